@@ -1,0 +1,5 @@
+"""``python -m approxkit`` is the ``approxkit`` command."""
+
+from approxkit.cli import run
+
+run()

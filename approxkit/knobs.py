@@ -1,0 +1,286 @@
+"""Knobs: the levels an approximation site can take, with a text form for the CLI and JSON.
+
+Text forms: ``exact``, ``modulo:0.75``, ``modulo:0.75:global``, ``truncate:0.3:end``,
+``random:0.2:seed=1``, ``memo:0.01``, ``bits:10``, ``value:1.5``. ``Knob.parse(str(k)) == k``.
+
+Rates are read as the decimal they print as (``0.29`` is exactly 29/100), so
+``floor(m * rate)`` is exact integer arithmetic, never a float rounding accident.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import ClassVar
+
+from approxkit.errors import ConfigError
+
+TEXT_FORMS = (
+    "exact, modulo:RATE[:loop|:global], truncate:RATE[:start|:end], random:RATE[:seed=N], "
+    "memo:TOLERANCE, bits:N, value:X"
+)
+MAX_MANTISSA_BITS = 52
+
+
+def _check_rate(rate: object, kind: str) -> float:
+    if isinstance(rate, bool) or not isinstance(rate, int | float):
+        raise ConfigError(f"{kind} rate {rate!r} is not a number; allowed: 0 <= rate < 1")
+    if not (0 <= rate < 1) or math.isnan(rate):
+        raise ConfigError(f"{kind} rate {rate!r} is out of range; allowed: 0 <= rate < 1")
+    return float(rate)
+
+
+def rate_fraction(rate: float) -> Fraction:
+    """The rate as the exact decimal it prints as: ``rate_fraction(0.29) == Fraction(29, 100)``."""
+    return Fraction(repr(float(rate)))
+
+
+def _fmt(x: float) -> str:
+    return repr(float(x)) if not float(x).is_integer() else str(int(x)) if abs(x) < 1e16 else repr(x)
+
+
+class Knob:
+    """Base class of all knobs. Subclasses are frozen dataclasses with a text form."""
+
+    kind: ClassVar[str]
+    site_kinds: ClassVar[frozenset[str]]  # the site kinds this knob may be applied to
+
+    @property
+    def is_exact(self) -> bool:
+        return False
+
+    @staticmethod
+    def parse(text: str | Knob) -> Knob:
+        """Parse a knob's text form (see the module docstring); a `Knob` passes through."""
+        if isinstance(text, Knob):
+            return text
+        if not isinstance(text, str):
+            raise ConfigError(f"knob {text!r} is not text; allowed forms: {TEXT_FORMS}")
+        parts = text.strip().split(":")
+        head = parts[0].lower()
+        parser = _PARSERS.get(head)
+        if parser is None:
+            raise ConfigError(f"unknown knob {text!r}; allowed forms: {TEXT_FORMS}")
+        try:
+            return parser(parts[1:])
+        except (ValueError, IndexError) as exc:
+            if isinstance(exc, ConfigError):
+                raise ConfigError(f"bad knob {text!r}: {exc}") from None
+            raise ConfigError(f"bad knob {text!r}; allowed forms: {TEXT_FORMS}") from None
+
+
+LOOP = "loop"
+MEMO = "memo"
+PRECISION = "precision"
+PARAM = "param"
+ENDORSE = "endorse"
+SITE_KINDS = (LOOP, MEMO, PRECISION, PARAM, ENDORSE)
+
+
+@dataclass(frozen=True)
+class Exact(Knob):
+    """Run the site exactly (the default for every site)."""
+
+    kind: ClassVar[str] = "exact"
+    site_kinds: ClassVar[frozenset[str]] = frozenset(SITE_KINDS)
+
+    @property
+    def is_exact(self) -> bool:
+        return True
+
+    def __str__(self) -> str:
+        return "exact"
+
+
+@dataclass(frozen=True)
+class Modulo(Knob):
+    """Skip exactly ``floor(m*rate)`` of the first m iterations, spread evenly; the first runs.
+
+    ``scope="loop"`` restarts the count at every loop entry; ``scope="global"`` keeps counting
+    across entries (for short loops entered often).
+    """
+
+    rate: float
+    scope: str = "loop"
+    kind: ClassVar[str] = "modulo"
+    site_kinds: ClassVar[frozenset[str]] = frozenset({LOOP})
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rate", _check_rate(self.rate, "modulo"))
+        if self.scope not in ("loop", "global"):
+            raise ConfigError(f"modulo scope {self.scope!r} is unknown; allowed: loop, global")
+
+    @property
+    def is_exact(self) -> bool:
+        return self.rate == 0
+
+    def __str__(self) -> str:
+        tail = ":global" if self.scope == "global" else ""
+        return f"modulo:{_fmt(self.rate)}{tail}"
+
+
+@dataclass(frozen=True)
+class Truncate(Knob):
+    """Of m iterations run only the first (``keep="start"``) or last (``keep="end"``) ``m - floor(m*rate)``."""
+
+    rate: float
+    keep: str = "start"
+    kind: ClassVar[str] = "truncate"
+    site_kinds: ClassVar[frozenset[str]] = frozenset({LOOP})
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rate", _check_rate(self.rate, "truncate"))
+        if self.keep not in ("start", "end"):
+            raise ConfigError(f"truncate keep {self.keep!r} is unknown; allowed: start, end")
+
+    @property
+    def is_exact(self) -> bool:
+        return self.rate == 0
+
+    def __str__(self) -> str:
+        tail = ":end" if self.keep == "end" else ""
+        return f"truncate:{_fmt(self.rate)}{tail}"
+
+
+@dataclass(frozen=True)
+class Random(Knob):
+    """Skip each iteration with probability ``rate``, reproducibly for a given ``seed``."""
+
+    rate: float
+    seed: int = 0
+    kind: ClassVar[str] = "random"
+    site_kinds: ClassVar[frozenset[str]] = frozenset({LOOP})
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rate", _check_rate(self.rate, "random"))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"random seed {self.seed!r} is not allowed; allowed: an integer >= 0")
+
+    @property
+    def is_exact(self) -> bool:
+        return self.rate == 0
+
+    def __str__(self) -> str:
+        tail = f":seed={self.seed}" if self.seed else ""
+        return f"random:{_fmt(self.rate)}{tail}"
+
+
+@dataclass(frozen=True)
+class Memo(Knob):
+    """Approximate memoization: numeric inputs are quantised to multiples of ``tolerance``."""
+
+    tolerance: float
+    kind: ClassVar[str] = "memo"
+    site_kinds: ClassVar[frozenset[str]] = frozenset({MEMO})
+
+    def __post_init__(self) -> None:
+        t = self.tolerance
+        if isinstance(t, bool) or not isinstance(t, int | float) or not (t >= 0 and math.isfinite(t)):
+            raise ConfigError(f"memo tolerance {t!r} is not allowed; allowed: a finite number >= 0")
+        object.__setattr__(self, "tolerance", float(t))
+
+    def __str__(self) -> str:
+        return f"memo:{_fmt(self.tolerance)}"
+
+
+@dataclass(frozen=True)
+class Bits(Knob):
+    """Precision scaling: floats keep ``n`` mantissa bits (0 to 52)."""
+
+    n: int
+    kind: ClassVar[str] = "bits"
+    site_kinds: ClassVar[frozenset[str]] = frozenset({PRECISION})
+
+    def __post_init__(self) -> None:
+        n = self.n
+        if isinstance(n, bool) or not isinstance(n, int) or not (0 <= n <= MAX_MANTISSA_BITS):
+            raise ConfigError(
+                f"bits {n!r} is not allowed; allowed: an integer from 0 to {MAX_MANTISSA_BITS}"
+            )
+
+    @property
+    def is_exact(self) -> bool:
+        return self.n == MAX_MANTISSA_BITS
+
+    def __str__(self) -> str:
+        return f"bits:{self.n}"
+
+
+@dataclass(frozen=True)
+class Value(Knob):
+    """A value knob for an `ak.param` site (PowerDial-style): the parameter takes ``x``."""
+
+    x: float = field()
+    kind: ClassVar[str] = "value"
+    site_kinds: ClassVar[frozenset[str]] = frozenset({PARAM})
+
+    def __post_init__(self) -> None:
+        x = self.x
+        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+            raise ConfigError(f"value {x!r} is not allowed; allowed: a finite number")
+
+    def __str__(self) -> str:
+        return f"value:{_fmt(self.x)}"
+
+
+def _number(text: str) -> float:
+    value = float(text)
+    return int(value) if value.is_integer() and "." not in text and "e" not in text.lower() else value
+
+
+def _no_extra(args: list[str], allowed: int) -> None:
+    if len(args) > allowed:
+        raise ConfigError(f"unexpected {':'.join(args[allowed:])!r}")
+
+
+def _parse_modulo(args: list[str]) -> Knob:
+    _no_extra(args, 2)
+    return Modulo(float(args[0]), args[1] if len(args) > 1 else "loop")
+
+
+def _parse_truncate(args: list[str]) -> Knob:
+    _no_extra(args, 2)
+    return Truncate(float(args[0]), args[1] if len(args) > 1 else "start")
+
+
+def _parse_random(args: list[str]) -> Knob:
+    _no_extra(args, 2)
+    seed = 0
+    if len(args) > 1:
+        key, _, value = args[1].partition("=")
+        if key != "seed" or not value:
+            raise ConfigError(f"expected seed=N, got {args[1]!r}")
+        seed = int(value)
+    return Random(float(args[0]), seed)
+
+
+def _parse_exact(args: list[str]) -> Knob:
+    _no_extra(args, 0)
+    return Exact()
+
+
+def _parse_memo(args: list[str]) -> Knob:
+    _no_extra(args, 1)
+    return Memo(float(args[0]))
+
+
+def _parse_bits(args: list[str]) -> Knob:
+    _no_extra(args, 1)
+    return Bits(int(args[0]))
+
+
+def _parse_value(args: list[str]) -> Knob:
+    _no_extra(args, 1)
+    return Value(_number(args[0]))
+
+
+_PARSERS = {
+    "exact": _parse_exact,
+    "modulo": _parse_modulo,
+    "truncate": _parse_truncate,
+    "random": _parse_random,
+    "memo": _parse_memo,
+    "bits": _parse_bits,
+    "value": _parse_value,
+}

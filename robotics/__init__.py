@@ -1,0 +1,1 @@
+"""robotics: grids, A*, assignment, fleets, conflicts and fleet safety for approxkit."""
