@@ -49,7 +49,8 @@ class Workload:
     ``run(case)`` computes one output; ``quality(exact_output, approx_output, case)`` returns a
     float error or a `Quality`; each constraint takes a `Config` and returns a `Verdict`.
     ``train`` cases drive the search; ``cases`` are the test cases of the final report
-    (when ``train`` is None the search uses ``cases`` too).
+    (when ``train`` is None the search uses ``cases`` too). ``sites`` optionally names the site
+    ids the explorer should vary (default: the sites of the module that defines ``run``).
     """
 
     name: str
@@ -58,7 +59,25 @@ class Workload:
     quality: Callable[[Any, Any, Any], Quality | float]
     constraints: Sequence[Callable[[Any], Verdict]] = field(default_factory=tuple)
     train: Sequence[Any] | None = None
+    sites: Sequence[str] | None = None
+
+    def __post_init__(self) -> None:
+        if not callable(self.run) or not callable(self.quality):
+            raise ApproxkitError(f"workload {self.name!r}: run and quality must be callables")
+        if len(self.cases) == 0:
+            raise ApproxkitError(f"workload {self.name!r} has no cases; allowed: one case or more")
+        if self.train is not None and len(self.train) == 0:
+            raise ApproxkitError(f"workload {self.name!r} has an empty train set; use None or cases")
+        if isinstance(self.sites, str):
+            raise ApproxkitError(
+                f"workload {self.name!r}: sites must be a sequence of site ids, not the text {self.sites!r}"
+            )
 
     @property
     def train_cases(self) -> Sequence[Any]:
         return self.cases if self.train is None else self.train
+
+    @property
+    def has_separate_train(self) -> bool:
+        """True when the search runs on cases other than those of the final report."""
+        return self.train is not None
