@@ -1,11 +1,29 @@
-"""approxkit: mark code that may be approximated, measure every version, reject unsafe ones."""
+"""approxkit: mark code that may be approximated, measure every version, reject unsafe ones.
 
+>>> import approxkit as ak
+>>> @ak.approximable
+... def total(xs):
+...     s = 0
+...     for x in xs:          # discovered site "<module>.total:for_x"
+...         s += x
+...     return s
+"""
+
+from approxkit.approximable import EndorseFailure, approximable, endorse, loop, param
+from approxkit.config import Config
 from approxkit.errors import ApproxkitError, ConfigError, SourceError, TargetError
 from approxkit.knobs import Bits, Exact, Knob, Memo, Modulo, Random, Truncate, Value
+from approxkit.memo import memoize
+from approxkit.precision import precision, scale
+from approxkit.runtime import Run, SiteStats, active, exact, record, use
+from approxkit.sites import Site, declare, sites
 from approxkit.workload import Quality, Verdict, Workload
 
 __all__ = [
-    "ApproxkitError", "ConfigError", "SourceError", "TargetError",
-    "Bits", "Exact", "Knob", "Memo", "Modulo", "Random", "Truncate", "Value",
-    "Quality", "Verdict", "Workload",
+    "ApproxkitError", "ConfigError", "SourceError", "TargetError", "EndorseFailure",
+    "Knob", "Exact", "Modulo", "Truncate", "Random", "Memo", "Bits", "Value",
+    "approximable", "loop", "param", "endorse", "memoize", "precision", "scale",
+    "Config", "use", "exact", "Run", "SiteStats", "active", "record", "declare",
+    "Site", "sites", "Workload", "Quality", "Verdict",
 ]
+__version__ = "0.1.0"

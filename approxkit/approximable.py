@@ -1,0 +1,171 @@
+"""The annotation API: ``@ak.approximable`` and the sites used inside it.
+
+``ak.loop`` marks a perforable loop, ``ak.param`` a value knob, ``ak.endorse`` a precise
+boundary whose check sends a failed approximate call back to an exact re-run. Inside a
+decorated function these calls are compiled away (see `approxkit.discovery`); elsewhere (a
+function without source, ``discover=False``) they work at run time, naming their site after
+the calling function.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from collections.abc import Callable, Iterable
+from types import CodeType, FunctionType
+from typing import Any, TypeVar, overload
+
+from approxkit import runtime
+from approxkit.discovery import Discovered, discover
+from approxkit.errors import ApproxkitError
+from approxkit.knobs import ENDORSE, Value
+from approxkit.sites import REGISTRY, Site, site_id_for, where_of
+
+F = TypeVar("F", bound=Callable[..., Any])
+T = TypeVar("T")
+
+
+class EndorseFailure(ApproxkitError):
+    """An approximate value failed its endorse check (caught by the enclosing approximable call,
+    which then re-runs exactly). Seen by users only when no approximable call encloses it."""
+
+    def __init__(self, site_id: str) -> None:
+        super().__init__(
+            f"endorse check at {site_id!r} failed under approximation and no @ak.approximable "
+            "call encloses it to re-run exactly"
+        )
+        self.site_id = site_id
+
+
+def _frame_site(label: str, depth: int = 2) -> str:
+    frame = sys._getframe(depth)
+    return site_id_for(frame.f_globals.get("__name__", "__main__"), frame.f_code.co_qualname, label)
+
+
+def _passes(check: Callable[[Any], Any] | None, value: Any) -> bool:
+    if check is None:
+        return True
+    try:
+        return bool(check(value))
+    except Exception:  # noqa: BLE001 - a check that crashes on an approximate value rejects it
+        return False
+
+
+# -- the helpers compiled into approximate versions (site ids are constants there) ------------
+def _param_at(site_id: str, default: T) -> T:
+    run = runtime.CURRENT.get()
+    if run is not None:
+        knob = run.knobs.get(site_id)
+        if isinstance(knob, Value):
+            return knob.x  # type: ignore[return-value]
+    return default
+
+
+def _endorse_at(site_id: str, value: T, check: Callable[[T], Any] | None) -> T:
+    if runtime.CURRENT.get() is not None and not _passes(check, value):
+        raise EndorseFailure(site_id)
+    return value
+
+
+_HELPERS: dict[str, Callable[..., Any]] = {
+    "loop": runtime.perforate,
+    "param": _param_at,
+    "endorse": _endorse_at,
+}
+
+
+# -- the public site functions (run-time forms) ---------------------------------------------
+def loop(iterable: Iterable[T], label: str, *, permit: bool = False) -> Iterable[T]:
+    """Mark a perforable loop: ``for x in ak.loop(xs, "label"):``. ``permit=True`` allows
+    perforating a loop whose body can leave early (break/return/raise/yield)."""
+    if runtime.CURRENT.get() is None:
+        return iterable
+    return runtime.perforate(iterable, _frame_site(label), permit)
+
+
+def param(name: str, default: T, *, levels: Iterable[float] = ()) -> T:
+    """A value knob (PowerDial-style): ``default`` when exact, ``x`` under ``ak.Value(x)``.
+    ``levels`` are the values the explorer tries (a literal tuple)."""
+    if runtime.CURRENT.get() is None:
+        return default
+    return _param_at(_frame_site(name), default)
+
+
+def endorse(value: T, check: Callable[[T], Any] | None = None) -> T:
+    """A precise boundary (EnerJ's endorse): under approximation, a value failing ``check``
+    makes the enclosing approximable call re-run exactly (counted as a fallback)."""
+    if runtime.CURRENT.get() is None:
+        return value
+    return _endorse_at(_frame_site("endorse"), value, check)
+
+
+# -- the decorator ----------------------------------------------------------------------------
+@overload
+def approximable(fn: F, /) -> F: ...
+@overload
+def approximable(*, discover: bool = True) -> Callable[[F], F]: ...
+
+
+def approximable(fn: F | None = None, /, *, discover: bool = True) -> F | Callable[[F], F]:
+    """Mark a function whose inner sites may be approximated (ACCEPT's APPROX).
+
+    Its plain ``for`` loops become sites ``<module>.<qualname>:for_<target>`` (a loop that can
+    leave early is listed with its blocker and not perforated); ``ak.loop``/``ak.param``/
+    ``ak.endorse`` calls are sites too. With no config active the user's code runs unchanged.
+    """
+    if fn is None:
+        return functools.partial(_decorate, discover=discover)
+    return _decorate(fn, discover=discover)
+
+
+def _decorate(fn: F, *, discover: bool) -> F:
+    if not isinstance(fn, FunctionType):
+        raise ApproxkitError(f"@ak.approximable needs a plain function, got {fn!r}")
+    function_id = f"{fn.__module__}.{fn.__qualname__}"
+    if discover:
+        found = _discover(fn)
+        exact_fn, approx_fn = found.exact, found.approximate
+        for site in found.sites:
+            REGISTRY.add(site)
+        sites = tuple(s.id for s in found.sites)
+    else:
+        exact_fn = approx_fn = fn
+        where = where_of(fn.__code__.co_filename, fn.__code__.co_firstlineno)
+        REGISTRY.add(Site(site_id_for(fn.__module__, fn.__qualname__, "endorse"), ENDORSE, where))
+        sites = ()
+    get = runtime.CURRENT.get
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        run = get()
+        if run is None:
+            return exact_fn(*args, **kwargs)
+        try:
+            return approx_fn(*args, **kwargs)
+        except EndorseFailure as failure:
+            run.counts(failure.site_id).fallbacks += 1
+            token = runtime.CURRENT.set(None)
+            try:
+                return exact_fn(*args, **kwargs)
+            finally:
+                runtime.CURRENT.reset(token)
+
+    wrapper.__approxkit_function__ = function_id  # type: ignore[attr-defined]
+    wrapper.__approxkit_sites__ = sites  # type: ignore[attr-defined]
+    return wrapper  # type: ignore[return-value]
+
+
+_CACHE: dict[CodeType, Discovered] = {}
+
+
+def _discover(fn: FunctionType) -> Discovered:
+    """Discovery of a function without a closure is cached per code object (a closure's
+    versions must be built with its own cells each time)."""
+    import approxkit
+
+    if fn.__code__.co_freevars:
+        return discover(fn, approxkit, _HELPERS)
+    found = _CACHE.get(fn.__code__)
+    if found is None:
+        found = _CACHE[fn.__code__] = discover(fn, approxkit, _HELPERS)
+    return found

@@ -1,0 +1,346 @@
+"""Reading a decorated function's source: its sites, and two compiled versions of it.
+
+The *exact* version has every ``ak.loop(x, ...)`` replaced by ``x``, ``ak.param(name, d)`` by
+``d`` and ``ak.endorse(v, ...)`` by ``v``, so with no config active it runs the user's own code
+at full speed. The *approximate* version routes each site through the runtime (helpers passed in
+as closure cells, so the module's globals are not touched). Both keep the original file and
+line numbers for tracebacks.
+"""
+
+from __future__ import annotations
+
+import ast
+import copy as copy_module
+import linecache
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from types import CellType, CodeType, FunctionType, ModuleType
+from typing import Any
+
+from approxkit.errors import SourceError
+from approxkit.knobs import ENDORSE, LOOP, PARAM, Knob, Value
+from approxkit.sites import DEFAULT_LEVELS, Site, site_id_for, where_of
+
+API_NAMES = ("loop", "param", "endorse")
+# single leading underscore: these names must survive private-name mangling inside classes
+HELPERS = {"loop": "_ak_perforate_", "param": "_ak_param_", "endorse": "_ak_endorse_"}
+_SCOPES = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)
+_NO_SOURCE_HINT = (
+    "so its for-loops cannot be discovered; define it in a file, or decorate with "
+    "@ak.approximable(discover=False) and mark loops explicitly with ak.loop(iterable, 'label')"
+)
+
+
+@dataclass(frozen=True)
+class _SiteNode:
+    site: Site
+    permit: bool
+    perforate: bool
+
+
+class _Analysis:
+    """Maps the AST nodes of one function to the sites they are."""
+
+    def __init__(self, node: ast.FunctionDef | ast.AsyncFunctionDef, fn: FunctionType, api: Any) -> None:
+        self._fn = fn
+        self._api = api
+        self._filename = fn.__code__.co_filename
+        self._prefix = (fn.__module__, fn.__qualname__)
+        self.by_node: dict[int, _SiteNode] = {}
+        self.sites: dict[str, Site] = {}
+        self._auto: dict[str, int] = {}
+        for child in _walk_scope(node.body):
+            if isinstance(child, ast.For):
+                self._for(child)
+            elif isinstance(child, ast.Call) and id(child) not in self.by_node:
+                self._call(child)
+
+    def api_name(self, node: ast.AST) -> str | None:
+        """'loop' / 'param' / 'endorse' when ``node`` calls that approxkit function."""
+        if not isinstance(node, ast.Call):
+            return None
+        func, env = node.func, self._fn.__globals__
+        if isinstance(func, ast.Attribute) and isinstance(func.value, ast.Name):
+            module = env.get(func.value.id)
+            if module is self._api and func.attr in API_NAMES:
+                return func.attr
+        elif isinstance(func, ast.Name):
+            obj = env.get(func.id)
+            for name in API_NAMES:
+                if obj is getattr(self._api, name):
+                    return name
+        return None
+
+    def _add(self, node: ast.AST, label: str, kind: str, *, levels: tuple[Knob, ...] = (),
+             blockers: tuple[str, ...] = (), permit: bool = False) -> None:
+        site_id = site_id_for(*self._prefix, label)
+        where = where_of(self._filename, getattr(node, "lineno", 0))
+        if site_id in self.sites and kind != ENDORSE:
+            raise SourceError(f"site label {label!r} is used twice in {self._fn.__qualname__} ({where})")
+        site = Site(site_id, kind, where, levels or DEFAULT_LEVELS[kind], blockers)
+        self.sites.setdefault(site_id, site)
+        self.by_node[id(node)] = _SiteNode(site, permit, perforate=kind == LOOP and not blockers)
+
+    def _for(self, node: ast.For) -> None:
+        call = node.iter
+        if self.api_name(call) == "loop":
+            assert isinstance(call, ast.Call)
+            label, permit = self._loop_args(call)
+            blockers = () if permit else _blockers(node)
+            self._add(call, label, LOOP, blockers=blockers, permit=permit)
+            return
+        base = "for_" + _target_name(node.target)
+        count = self._auto[base] = self._auto.get(base, 0) + 1
+        label = base if count == 1 else f"{base}_{count}"
+        self._add(node, label, LOOP, blockers=_blockers(node))
+
+    def _call(self, node: ast.Call) -> None:
+        name = self.api_name(node)
+        if name == "loop":
+            label, permit = self._loop_args(node)
+            self._add(node, label, LOOP, permit=permit)
+        elif name == "param":
+            label = self._literal_label(node, "param")
+            levels: tuple[Knob, ...] = ()
+            for kw in node.keywords:
+                if kw.arg == "levels":
+                    try:
+                        levels = tuple(Value(x) for x in ast.literal_eval(kw.value))
+                    except ValueError:
+                        raise SourceError(
+                            f"ak.param({label!r}, levels=...) must be a literal tuple of numbers "
+                            f"({where_of(self._filename, node.lineno)})"
+                        ) from None
+            self._add(node, label, PARAM, levels=levels)
+        elif name == "endorse":
+            self._add(node, "endorse", ENDORSE)
+
+    def _literal_label(self, call: ast.Call, what: str) -> str:
+        index = 1 if what == "loop" else 0
+        arg = call.args[index] if len(call.args) > index else next(
+            (kw.value for kw in call.keywords if kw.arg in ("label", "name")), None)
+        if not (isinstance(arg, ast.Constant) and isinstance(arg.value, str)):
+            raise SourceError(
+                f"ak.{what}(...) needs its label as a string literal "
+                f"({where_of(self._filename, call.lineno)})"
+            )
+        return arg.value
+
+    def _loop_args(self, call: ast.Call) -> tuple[str, bool]:
+        label = self._literal_label(call, "loop")
+        permit = any(
+            kw.arg == "permit" and isinstance(kw.value, ast.Constant) and kw.value.value is True
+            for kw in call.keywords
+        )
+        return label, permit
+
+
+def _walk_scope(nodes: list[ast.stmt]) -> Iterator[ast.AST]:
+    """The nodes of one function body in source order, not entering nested scopes."""
+    stack: list[ast.AST] = list(reversed(nodes))
+    while stack:
+        node = stack.pop()
+        yield node
+        if isinstance(node, _SCOPES):
+            continue
+        stack.extend(reversed(list(ast.iter_child_nodes(node))))
+
+
+def _blockers(loop: ast.For) -> tuple[str, ...]:
+    """How the loop's body can leave early: break (of this loop), return, raise, yield."""
+    found: list[str] = []
+
+    def visit(node: ast.AST, in_inner_loop: bool) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, _SCOPES):
+                continue
+            if isinstance(child, ast.Break) and not in_inner_loop:
+                found.append(f"break at line {child.lineno}")
+            elif isinstance(child, ast.Return | ast.Raise):
+                found.append(f"{type(child).__name__.lower()} at line {child.lineno}")
+            elif isinstance(child, ast.Yield | ast.YieldFrom):
+                found.append(f"yield at line {child.lineno}")
+            visit(child, in_inner_loop or isinstance(child, ast.For | ast.While | ast.AsyncFor))
+
+    for stmt in loop.body:
+        visit(ast.Module(body=[stmt], type_ignores=[]), False)
+    return tuple(found)
+
+
+def _target_name(target: ast.expr) -> str:
+    if isinstance(target, ast.Name):
+        return target.id
+    if isinstance(target, ast.Tuple | ast.List):
+        return "_".join(_target_name(e) for e in target.elts)
+    if isinstance(target, ast.Starred):
+        return _target_name(target.value)
+    return "".join(ch if ch.isalnum() else "_" for ch in ast.unparse(target)).strip("_")
+
+
+class _Rewriter(ast.NodeTransformer):
+    """Builds one version: ``approximate=False`` strips the sites, True routes them."""
+
+    def __init__(self, analysis: _Analysis, approximate: bool) -> None:
+        self.analysis = analysis
+        self.approximate = approximate
+
+    def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST:
+        return node  # nested scopes are left alone (they may be decorated themselves)
+
+    visit_AsyncFunctionDef = visit_FunctionDef  # type: ignore[assignment]
+    visit_Lambda = visit_FunctionDef  # type: ignore[assignment]
+    visit_ClassDef = visit_FunctionDef  # type: ignore[assignment]
+
+    def visit_For(self, node: ast.For) -> ast.AST:
+        info = self.analysis.by_node.get(id(node))
+        self.generic_visit(node)
+        if info is not None and self.approximate and info.perforate:
+            node.iter = _helper_call("loop", info.site.id, node.iter, ast.Constant(False))
+        return node
+
+    def visit_Call(self, node: ast.Call) -> ast.AST:
+        info = self.analysis.by_node.get(id(node))
+        name = self.analysis.api_name(node)
+        self.generic_visit(node)
+        if info is None or name is None:
+            return node
+        first = node.args[0] if node.args else _keyword(node, "iterable" if name == "loop" else "value")
+        if name == "param":
+            default = node.args[1] if len(node.args) > 1 else _keyword(node, "default")
+            if not self.approximate:
+                return default
+            return _helper_call("param", info.site.id, default)
+        if not self.approximate or (name == "loop" and not info.perforate):
+            return first
+        if name == "loop":
+            return _helper_call("loop", info.site.id, first, ast.Constant(info.permit))
+        check = node.args[1] if len(node.args) > 1 else _keyword(node, "check", ast.Constant(None))
+        return _helper_call("endorse", info.site.id, first, check)
+
+
+def _keyword(call: ast.Call, name: str, default: ast.expr | None = None) -> ast.expr:
+    for kw in call.keywords:
+        if kw.arg == name:
+            return kw.value
+    if default is None:
+        raise SourceError(f"call at line {call.lineno} is missing its {name!r} argument")
+    return default
+
+
+def _helper_call(name: str, site_id: str, *args: ast.expr) -> ast.Call:
+    if name == "loop":
+        call_args = [args[0], ast.Constant(site_id), *args[1:]]
+    else:
+        call_args = [ast.Constant(site_id), *args]
+    return ast.Call(func=ast.Name(HELPERS[name], ast.Load()), args=call_args, keywords=[])
+
+
+@dataclass(frozen=True)
+class Discovered:
+    sites: tuple[Site, ...]
+    exact: FunctionType
+    approximate: FunctionType
+
+
+def function_node(fn: FunctionType) -> ast.FunctionDef | ast.AsyncFunctionDef:
+    """The AST of ``fn``'s definition, found in its file by its first line."""
+    name = fn.__name__
+    if name == "<lambda>":
+        raise SourceError(f"a lambda has no source of its own, {_NO_SOURCE_HINT}")
+    filename = fn.__code__.co_filename
+    lines = linecache.getlines(filename, fn.__globals__)
+    if not lines:
+        raise SourceError(f"the source of {fn.__qualname__} ({filename}) cannot be read, {_NO_SOURCE_HINT}")
+    try:
+        tree = _parse("".join(lines), filename)
+    except SyntaxError:
+        raise SourceError(f"the source of {fn.__qualname__} in {filename} cannot be parsed, {_NO_SOURCE_HINT}") from None
+    first = fn.__code__.co_firstlineno
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name == name:
+            start = node.decorator_list[0].lineno if node.decorator_list else node.lineno
+            if start == first or node.lineno == first:
+                return node
+    raise SourceError(f"the definition of {fn.__qualname__} is not at {filename}:{first}, {_NO_SOURCE_HINT}")
+
+
+_PARSED: dict[tuple[str, int], ast.Module] = {}
+
+
+def _parse(text: str, filename: str) -> ast.Module:
+    key = (filename, hash(text))
+    tree = _PARSED.get(key)
+    if tree is None:
+        tree = _PARSED[key] = ast.parse(text, filename)
+    return tree
+
+
+def discover(fn: FunctionType, api: ModuleType, helpers: dict[str, Callable[..., Any]]) -> Discovered:
+    """The sites of ``fn`` and its exact and approximate versions (see the module docstring)."""
+    node = function_node(fn)
+    versions = []
+    sites: tuple[Site, ...] = ()
+    for approximate in (False, True):
+        copy = copy_module.deepcopy(node)
+        analysis = _Analysis(copy, fn, api)
+        sites = tuple(analysis.sites.values())
+        _Rewriter(analysis, approximate).generic_visit(copy)  # the root itself is not a nested scope
+        versions.append(_compile(fn, copy, helpers if approximate else {}))
+    return Discovered(sites, versions[0], versions[1])
+
+
+def _owner_class(qualname: str) -> str:
+    parts = qualname.split(".")
+    return parts[-2] if len(parts) > 1 and parts[-2] != "<locals>" else ""
+
+
+def _find_code(code: CodeType, name: str) -> CodeType | None:
+    """The first code object named ``name`` below ``code`` (depth first)."""
+    for const in code.co_consts:
+        if isinstance(const, CodeType):
+            if const.co_name == name:
+                return const
+            found = _find_code(const, name)
+            if found is not None:
+                return found
+    return None
+
+
+def _compile(fn: FunctionType, node: ast.FunctionDef | ast.AsyncFunctionDef,
+             helpers: dict[str, Callable[..., Any]]) -> FunctionType:
+    node.decorator_list = []
+    node.returns = None
+    for arg in (*node.args.posonlyargs, *node.args.args, *node.args.kwonlyargs,
+                node.args.vararg, node.args.kwarg):
+        if arg is not None:
+            arg.annotation = None
+    freevars = fn.__code__.co_freevars
+    helper_cells = {HELPERS[name]: impl for name, impl in helpers.items()}
+    params = [ast.arg(name) for name in (*freevars, *helper_cells)]
+    factory = ast.FunctionDef(
+        name="__approxkit_factory__",
+        args=ast.arguments(posonlyargs=[], args=params, kwonlyargs=[], kw_defaults=[], defaults=[]),
+        body=[node, ast.Return(ast.Name(node.name, ast.Load()))],
+        decorator_list=[],
+    )
+    body: ast.stmt = factory
+    owner = _owner_class(fn.__qualname__)
+    if owner:  # compile inside a class of the same name so private names mangle as before
+        body = ast.ClassDef(name=owner, bases=[], keywords=[], body=[factory], decorator_list=[])
+    for wrapper in (factory, factory.body[-1], body):
+        ast.copy_location(wrapper, node)
+    module = ast.fix_missing_locations(ast.Module(body=[body], type_ignores=[]))
+    code = compile(module, fn.__code__.co_filename, "exec", dont_inherit=True)
+    inner = _find_code(code, fn.__name__)
+    if inner is None:
+        raise SourceError(f"could not recompile {fn.__qualname__}: its code object was not found")
+    cells: dict[str, CellType] = dict(zip(freevars, fn.__closure__ or (), strict=True))
+    cells.update({name: CellType(impl) for name, impl in helper_cells.items()})
+    closure = tuple(cells[name] for name in inner.co_freevars)
+    new = FunctionType(inner, fn.__globals__, fn.__name__, fn.__defaults__, closure)
+    new.__kwdefaults__ = fn.__kwdefaults__
+    new.__qualname__ = fn.__qualname__
+    new.__module__ = fn.__module__
+    new.__doc__ = fn.__doc__
+    new.__annotations__ = fn.__annotations__
+    return new

@@ -1,0 +1,171 @@
+"""The active approximation: which config is in force for this thread or task, and its statistics.
+
+`use` puts a config in force in the current context only (contextvars): a config active in one
+thread never reaches another, and asyncio tasks inherit the config of the task that made them.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Iterable, Iterator, Mapping
+from contextlib import contextmanager
+from contextvars import ContextVar
+from dataclasses import dataclass, field
+from typing import Any
+
+from approxkit.config import Config
+from approxkit.knobs import LOOP, Exact, Knob
+from approxkit.perforation import LoopPerforation
+from approxkit.sites import REGISTRY
+
+_EXACT = Exact()
+
+
+@dataclass(frozen=True)
+class SiteStats:
+    """What one site did during a run."""
+
+    executed: int = 0
+    skipped: int = 0
+    hits: int = 0
+    misses: int = 0
+    fallbacks: int = 0
+    entries: int = 0
+
+    @property
+    def skip_rate(self) -> float:
+        total = self.executed + self.skipped
+        return self.skipped / total if total else 0.0
+
+
+@dataclass
+class _Counts:
+    executed: int = 0
+    skipped: int = 0
+    hits: int = 0
+    misses: int = 0
+    fallbacks: int = 0
+    entries: int = 0
+
+
+class Stats(dict[str, SiteStats]):
+    """Site id -> `SiteStats`; a site that did nothing reads as all zeros."""
+
+    def __missing__(self, site_id: str) -> SiteStats:
+        return SiteStats()
+
+
+@dataclass
+class Run:
+    """One activation of a config: its knobs, per-site state (perforation, memo caches), counts."""
+
+    config: Config
+    knobs: dict[str, Knob] = field(init=False)
+    loops: dict[str, LoopPerforation] = field(init=False)
+    _counts: dict[str, _Counts] = field(init=False, default_factory=dict)
+    _memo: dict[str, OrderedDict[Any, Any]] = field(init=False, default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.knobs = dict(self.config)
+        self.loops = {
+            site_id: LoopPerforation(site_id, knob)
+            for site_id, knob in self.knobs.items()
+            if REGISTRY.get(site_id).kind == LOOP
+        }
+
+    def counts(self, site_id: str) -> _Counts:
+        counts = self._counts.get(site_id)
+        if counts is None:
+            counts = self._counts[site_id] = _Counts()
+        return counts
+
+    def memo_cache(self, site_id: str) -> OrderedDict[Any, Any]:
+        cache = self._memo.get(site_id)
+        if cache is None:
+            cache = self._memo[site_id] = OrderedDict()
+        return cache
+
+    @property
+    def stats(self) -> Stats:
+        """A snapshot of every site's statistics so far."""
+        out = Stats()
+        for site_id in sorted(set(self._counts) | set(self.loops)):
+            c = self._counts.get(site_id, _Counts())
+            loop = self.loops.get(site_id)
+            executed, skipped, entries = (
+                (loop.executed, loop.skipped, loop.entries) if loop is not None else (0, 0, 0)
+            )
+            out[site_id] = SiteStats(
+                executed=c.executed + executed,
+                skipped=c.skipped + skipped,
+                hits=c.hits,
+                misses=c.misses,
+                fallbacks=c.fallbacks,
+                entries=c.entries + entries,
+            )
+        return out
+
+
+CURRENT: ContextVar[Run | None] = ContextVar("approxkit_run", default=None)
+
+
+@contextmanager
+def use(config: Config | Mapping[str, Knob | str]) -> Iterator[Run]:
+    """Put ``config`` in force for the current thread or task; yields the `Run` (its stats)."""
+    cfg = config if isinstance(config, Config) else Config(config)
+    run = Run(cfg.validate())
+    token = CURRENT.set(run)
+    try:
+        yield run
+    finally:
+        CURRENT.reset(token)
+
+
+@contextmanager
+def exact() -> Iterator[None]:
+    """Force exact execution in the current context, whatever config an outer block set."""
+    token = CURRENT.set(None)
+    try:
+        yield
+    finally:
+        CURRENT.reset(token)
+
+
+def active(site_id: str) -> Knob:
+    """The knob in force for ``site_id`` in this context (``Exact()`` when none)."""
+    run = CURRENT.get()
+    if run is None:
+        return _EXACT
+    return run.knobs.get(site_id, _EXACT)
+
+
+def record(
+    site_id: str,
+    *,
+    executed: int = 0,
+    skipped: int = 0,
+    hits: int = 0,
+    misses: int = 0,
+    entries: int = 1,
+) -> None:
+    """Add to a site's statistics; native sites call this. A no-op when no config is active."""
+    run = CURRENT.get()
+    if run is None:
+        return
+    c = run.counts(site_id)
+    c.executed += executed
+    c.skipped += skipped
+    c.hits += hits
+    c.misses += misses
+    c.entries += entries
+
+
+def perforate(iterable: Iterable[Any], site_id: str, permit: bool = False) -> Iterable[Any]:
+    """The iterations of a loop site that run under the active config."""
+    run = CURRENT.get()
+    if run is None:
+        return iterable
+    loop = run.loops.get(site_id)
+    if loop is None:
+        return iterable
+    return loop.apply(iterable, permit)
