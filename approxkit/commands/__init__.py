@@ -1,0 +1,1 @@
+"""Built-in subcommands of the approxkit CLI (each registered as an entry point)."""
