@@ -26,3 +26,7 @@ class MapFormatError(RoboticsError, ValueError):
         self.problem = problem
         where = f"{source}, line {line}" if line is not None else source
         super().__init__(f"{where}: {problem}")
+
+
+class OptionError(RoboticsError, ValueError):
+    """An option of a planner (variant, heuristic weight, ...) has a value that is not allowed."""

@@ -1,0 +1,322 @@
+"""Compiled (numba) kernels of the planners, with loop perforation implemented natively.
+
+The grid is the flat padded free mask of `GridMap.padded_free` (a blocked border, width W),
+so a neighbour index is always valid. Per-query scratch arrays are reused across queries:
+``seen[v] == gen`` marks the entries of ``g``, ``f``, ``parent`` and ``state`` that belong
+to the current query, so nothing of size N is cleared per query.
+
+Perforation modes (``mode, p, q, rate``; rate = p/q exactly, see `approxkit.knobs.rate_fraction`):
+
+- `EXACT`: every iteration runs.
+- `MODULO_LOOP` / `MODULO_GLOBAL`: iteration i of its counting scope runs iff
+  ``(i+1)*p // q == i*p // q``, so of the first m exactly ``m*p // q`` are skipped and
+  iteration 0 runs; ``LOOP`` restarts i at every loop entry, ``GLOBAL`` counts across the
+  entries of one call.
+- `TRUNCATE_START` / `TRUNCATE_END`: of m iterations the first / last ``m - m*p // q`` run.
+- `RANDOM`: each iteration is skipped iff the next draw of numba's MT19937 (``np.random``,
+  seeded with the knob's seed at the start of every call) is ``< rate``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+EXACT = 0
+MODULO_LOOP = 1
+MODULO_GLOBAL = 2
+TRUNCATE_START = 3
+TRUNCATE_END = 4
+RANDOM = 5
+
+SQRT2 = 1.4142135623730951
+UNSEEN, OPEN, CLOSED = 0, 1, 2
+
+
+@njit(inline="always")
+def _keep(mode: int, p: int, q: int, rate: float, i: int, m: int) -> bool:
+    """Does iteration ``i`` (of ``m`` in this loop entry, or global count) run?"""
+    if mode == EXACT:
+        return True
+    if mode in (MODULO_LOOP, MODULO_GLOBAL):
+        return ((i + 1) * p) // q == (i * p) // q
+    if mode == TRUNCATE_START:
+        return i < m - (m * p) // q
+    if mode == TRUNCATE_END:
+        return i >= (m * p) // q
+    return np.random.random() >= rate
+
+
+@njit(cache=True)
+def perforation_mask(mode, p, q, rate, seed, lengths):
+    """The run (True) / skip (False) mask of consecutive loop entries of ``lengths`` iterations.
+
+    Uses the same `_keep` as the planners, so tests can compare it with approxkit's loops.
+    """
+    if mode == RANDOM:
+        np.random.seed(seed)
+    out = np.empty(lengths.sum(), dtype=np.bool_)
+    k = 0
+    base = 0
+    for m in lengths:
+        for j in range(m):
+            i = base + j if mode == MODULO_GLOBAL else j
+            out[k] = _keep(mode, p, q, rate, i, m)
+            k += 1
+        base += m
+    return out
+
+
+@njit(inline="always")
+def _heuristic(v: int, tr: int, tc: int, w: int, diagonal: bool) -> float:
+    dr = abs(v // w - tr)
+    dc = abs(v % w - tc)
+    if diagonal:
+        lo = min(dr, dc)
+        return float(max(dr, dc)) + (SQRT2 - 1.0) * lo
+    return float(dr + dc)
+
+
+@njit(inline="always")
+def _moves(free, u, w, diagonal, nbr, cost):
+    """Fill ``nbr``/``cost`` with u's allowed moves (N, E, S, W, then NE, SE, SW, NW); return count.
+
+    A diagonal move needs both orthogonal cells beside it free (no corner cutting).
+    """
+    n = 0
+    up, right, down, left = free[u - w], free[u + 1], free[u + w], free[u - 1]
+    if up:
+        nbr[n] = u - w
+        cost[n] = 1.0
+        n += 1
+    if right:
+        nbr[n] = u + 1
+        cost[n] = 1.0
+        n += 1
+    if down:
+        nbr[n] = u + w
+        cost[n] = 1.0
+        n += 1
+    if left:
+        nbr[n] = u - 1
+        cost[n] = 1.0
+        n += 1
+    if diagonal:
+        if up and right and free[u - w + 1]:
+            nbr[n] = u - w + 1
+            cost[n] = SQRT2
+            n += 1
+        if down and right and free[u + w + 1]:
+            nbr[n] = u + w + 1
+            cost[n] = SQRT2
+            n += 1
+        if down and left and free[u + w - 1]:
+            nbr[n] = u + w - 1
+            cost[n] = SQRT2
+            n += 1
+        if up and left and free[u - w - 1]:
+            nbr[n] = u - w - 1
+            cost[n] = SQRT2
+            n += 1
+    return n
+
+
+@njit(inline="always")
+def _before(a, b, f, g):
+    """Heap order: smaller f first; ties towards larger g; then the smaller index."""
+    if f[a] != f[b]:
+        return f[a] < f[b]
+    if g[a] != g[b]:
+        return g[a] > g[b]
+    return a < b
+
+
+@njit(inline="always")
+def _sift_up(heap, pos, f, g, k):
+    v = heap[k]
+    while k > 0:
+        parent = (k - 1) >> 1
+        pv = heap[parent]
+        if not _before(v, pv, f, g):
+            break
+        heap[k] = pv
+        pos[pv] = k
+        k = parent
+    heap[k] = v
+    pos[v] = k
+
+
+@njit(inline="always")
+def _sift_down(heap, pos, f, g, k, size):
+    v = heap[k]
+    while True:
+        child = 2 * k + 1
+        if child >= size:
+            break
+        if child + 1 < size and _before(heap[child + 1], heap[child], f, g):
+            child += 1
+        cv = heap[child]
+        if not _before(cv, v, f, g):
+            break
+        heap[k] = cv
+        pos[cv] = k
+        k = child
+    heap[k] = v
+    pos[v] = k
+
+
+@njit(inline="always")
+def _trace(parent, s, t, out):
+    """Write the path s..t into ``out``; return its length."""
+    n = 0
+    v = t
+    while v != s:
+        out[n] = v
+        n += 1
+        v = parent[v]
+    out[n] = s
+    n += 1
+    out[:n] = out[:n][::-1].copy()
+    return n
+
+
+@njit(cache=True)
+def astar_heap(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, seed,
+               gen, seen, g, f, parent, pos, heap, out):
+    """Tuned A*: indexed binary heap with decrease-key, ties towards larger g, no re-expansion.
+
+    With ``t < 0`` and ``weight == 0`` it is Dijkstra over the whole component of ``s``,
+    leaving the distances in ``g`` where ``seen == gen``. Returns ``(path_length, expansions,
+    nb_executed, nb_skipped)``; path_length 0 means no path.
+    """
+    if nb_mode == RANDOM:
+        np.random.seed(seed)
+    tr = t // w
+    tc = t % w
+    nbr = np.empty(8, dtype=np.int64)
+    cost = np.empty(8, dtype=np.float64)
+    seen[s] = gen
+    g[s] = 0.0
+    f[s] = weight * _heuristic(s, tr, tc, w, diagonal)
+    parent[s] = s
+    heap[0] = s
+    pos[s] = 0
+    size = 1
+    expansions = 0
+    executed = 0
+    skipped = 0
+    base = 0
+    while size > 0:
+        u = heap[0]
+        size -= 1
+        if size > 0:
+            heap[0] = heap[size]
+            pos[heap[0]] = 0
+            _sift_down(heap, pos, f, g, 0, size)
+        pos[u] = -1  # closed
+        expansions += 1
+        if u == t:
+            return _trace(parent, s, t, out), expansions, executed, skipped
+        m = _moves(free, u, w, diagonal, nbr, cost)
+        gu = g[u]
+        for j in range(m):
+            i = base + j if nb_mode == MODULO_GLOBAL else j
+            if not _keep(nb_mode, nb_p, nb_q, nb_rate, i, m):
+                skipped += 1
+                continue
+            executed += 1
+            v = nbr[j]
+            ng = gu + cost[j]
+            if seen[v] != gen:
+                seen[v] = gen
+                g[v] = ng
+                f[v] = ng + weight * _heuristic(v, tr, tc, w, diagonal)
+                parent[v] = u
+                heap[size] = v
+                pos[v] = size
+                size += 1
+                _sift_up(heap, pos, f, g, size - 1)
+            elif pos[v] >= 0 and ng < g[v]:
+                g[v] = ng
+                f[v] = ng + weight * _heuristic(v, tr, tc, w, diagonal)
+                parent[v] = u
+                _sift_up(heap, pos, f, g, pos[v])
+        base += m
+    return 0, expansions, executed, skipped
+
+
+@njit(cache=True)
+def astar_scan(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
+               sc_mode, sc_p, sc_q, sc_rate, seed,
+               gen, seen, g, f, parent, state, openl, out):
+    """Textbook A*: an open list in insertion order, scanned for its minimum f every step.
+
+    The scan keeps the first entry with the smallest f (FIFO ties); closed nodes are never
+    reopened. Returns ``(path_length, expansions, nb_executed, nb_skipped, scan_executed,
+    scan_skipped)``; path_length 0 means no path.
+    """
+    if nb_mode == RANDOM or sc_mode == RANDOM:
+        np.random.seed(seed)
+    tr = t // w
+    tc = t % w
+    nbr = np.empty(8, dtype=np.int64)
+    cost = np.empty(8, dtype=np.float64)
+    seen[s] = gen
+    g[s] = 0.0
+    f[s] = weight * _heuristic(s, tr, tc, w, diagonal)
+    parent[s] = s
+    state[s] = OPEN
+    openl[0] = s
+    size = 1
+    expansions = 0
+    nb_exec = 0
+    nb_skip = 0
+    nb_base = 0
+    sc_exec = 0
+    sc_skip = 0
+    sc_base = 0
+    while size > 0:
+        best = -1
+        for k in range(size):
+            i = sc_base + k if sc_mode == MODULO_GLOBAL else k
+            if not _keep(sc_mode, sc_p, sc_q, sc_rate, i, size):
+                sc_skip += 1
+                continue
+            sc_exec += 1
+            if best < 0 or f[openl[k]] < f[openl[best]]:
+                best = k
+        sc_base += size
+        if best < 0:  # only a random scan can skip every entry: scan again
+            continue
+        u = openl[best]
+        for k in range(best, size - 1):
+            openl[k] = openl[k + 1]
+        size -= 1
+        state[u] = CLOSED
+        expansions += 1
+        if u == t:
+            return _trace(parent, s, t, out), expansions, nb_exec, nb_skip, sc_exec, sc_skip
+        m = _moves(free, u, w, diagonal, nbr, cost)
+        gu = g[u]
+        for j in range(m):
+            i = nb_base + j if nb_mode == MODULO_GLOBAL else j
+            if not _keep(nb_mode, nb_p, nb_q, nb_rate, i, m):
+                nb_skip += 1
+                continue
+            nb_exec += 1
+            v = nbr[j]
+            ng = gu + cost[j]
+            if seen[v] != gen:
+                seen[v] = gen
+                g[v] = ng
+                f[v] = ng + weight * _heuristic(v, tr, tc, w, diagonal)
+                parent[v] = u
+                state[v] = OPEN
+                openl[size] = v
+                size += 1
+            elif state[v] == OPEN and ng < g[v]:
+                g[v] = ng
+                f[v] = ng + weight * _heuristic(v, tr, tc, w, diagonal)
+                parent[v] = u
+        nb_base += m
+    return 0, expansions, nb_exec, nb_skip, sc_exec, sc_skip

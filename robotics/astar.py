@@ -1,0 +1,194 @@
+"""A* on grid maps: a tuned heap planner and the textbook open-list-scan planner.
+
+Both run as compiled kernels (`robotics._kernels`) and share one interface, one validation
+and one set of approximation sites:
+
+- ``robotics.astar.astar:neighbours`` (loop): the loop over a cell's allowed moves;
+- ``robotics.astar.astar:open_scan`` (loop): the textbook planner's scan for the open
+  minimum (the tuned planner has no such loop);
+- ``robotics.astar.astar:weight`` (param): the heuristic weight w >= 1 (weighted A*,
+  cost <= w * optimal).
+
+Moves: 4-connected (N, E, S, W) by default; ``diagonal=True`` adds NE, SE, SW, NW at cost
+sqrt(2), only when both orthogonal cells beside the move are free (no corner cutting).
+Heuristics: Manhattan (4-connected), octile (8-connected); both consistent.
+
+Tie-breaking (deterministic): the tuned planner pops the smallest f, then the larger g, then
+the smaller cell index (row-major); the textbook planner keeps the first open-list entry (in
+insertion order) with the smallest f.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from approxkit.knobs import Exact, Knob, Modulo, Random, Truncate, rate_fraction
+from robotics import _kernels as k
+from robotics.errors import NoPathError, OptionError
+from robotics.grid import Cell, GridMap
+
+VARIANTS = ("tuned", "textbook")
+NEIGHBOURS = "robotics.astar.astar:neighbours"
+OPEN_SCAN = "robotics.astar.astar:open_scan"
+WEIGHT = "robotics.astar.astar:weight"
+PAPER_RATES = (0.2, 0.25, 0.33, 0.5, 0.6, 0.75, 0.8, 0.83, 0.85, 0.88)
+LOOP_LEVELS = tuple(Modulo(r) for r in PAPER_RATES)
+_MAX_GEN = 2**31 - 2
+EXACT = Exact()
+
+
+@dataclass(frozen=True)
+class Path:
+    """A planned path: the cells from start to goal, its cost and the nodes expanded."""
+
+    cells: list[Cell]
+    cost: float
+    expansions: int
+
+    @property
+    def moves(self) -> int:
+        """Number of moves (``len(cells) - 1``)."""
+        return len(self.cells) - 1
+
+
+@dataclass
+class SearchResult:
+    """What one kernel run produced: the path (None when none was found) and loop counts."""
+
+    path: Path | None
+    expansions: int
+    counts: dict[str, tuple[int, int]]  # site id -> (executed, skipped)
+
+
+class _Workspace:
+    """Per-grid, per-thread scratch arrays, valid for one query where ``seen == gen``."""
+
+    def __init__(self, n: int) -> None:
+        self.gen = 0
+        self.seen = np.zeros(n, dtype=np.int32)
+        self.g = np.empty(n, dtype=np.float64)
+        self.f = np.empty(n, dtype=np.float64)
+        self.parent = np.empty(n, dtype=np.int64)
+        self.pos = np.empty(n, dtype=np.int64)
+        self.heap = np.empty(n, dtype=np.int64)
+        self.out = np.empty(n, dtype=np.int64)
+
+    def next_gen(self) -> int:
+        if self.gen >= _MAX_GEN:
+            self.seen[:] = 0
+            self.gen = 0
+        self.gen += 1
+        return self.gen
+
+
+def workspace(grid: GridMap) -> _Workspace:
+    """The calling thread's scratch space for ``grid`` (created on first use)."""
+    ws: _Workspace | None = getattr(grid._local, "astar", None)
+    if ws is None:
+        ws = _Workspace(grid.padded_free.size)
+        grid._local.astar = ws
+    return ws
+
+
+def encode_knob(knob: Knob, site: str) -> tuple[int, int, int, float, int]:
+    """A loop knob as the kernels' ``(mode, p, q, rate, seed)``; other knobs are refused."""
+    if knob.is_exact:
+        return (k.EXACT, 0, 1, 0.0, 0)
+    if isinstance(knob, Modulo | Truncate | Random):
+        frac: Fraction = rate_fraction(knob.rate)
+        p, q = frac.numerator, frac.denominator
+        if isinstance(knob, Modulo):
+            mode = k.MODULO_GLOBAL if knob.scope == "global" else k.MODULO_LOOP
+            return (mode, p, q, knob.rate, 0)
+        if isinstance(knob, Truncate):
+            return (k.TRUNCATE_END if knob.keep == "end" else k.TRUNCATE_START, p, q, knob.rate, 0)
+        return (k.RANDOM, p, q, knob.rate, knob.seed)
+    raise OptionError(
+        f"knob {knob} cannot drive the loop site {site}; allowed: exact, modulo, truncate, random"
+    )
+
+
+def search(
+    grid: GridMap,
+    start: Cell,
+    goal: Cell,
+    *,
+    diagonal: bool = False,
+    variant: str = "tuned",
+    weight: float = 1.0,
+    neighbours: Knob = EXACT,
+    open_scan: Knob = EXACT,
+) -> SearchResult:
+    """Run one planner kernel on validated cells with the given knobs (no approxkit context)."""
+    if variant not in VARIANTS:
+        raise OptionError(f"variant {variant!r} is unknown; allowed: {', '.join(VARIANTS)}")
+    if not (isinstance(weight, int | float) and math.isfinite(weight) and weight >= 1):
+        raise OptionError(f"heuristic weight {weight!r} is not allowed; allowed: a number >= 1")
+    nb = encode_knob(neighbours, NEIGHBOURS)
+    ws = workspace(grid)
+    gen = ws.next_gen()
+    s, t = grid.cell_index(start), grid.cell_index(goal)
+    free, w = grid.padded_free, grid.padded_width
+    counts: dict[str, tuple[int, int]] = {}
+    if variant == "tuned":
+        n, expansions, ne, ns = k.astar_heap(
+            free, w, s, t, diagonal, float(weight), *nb[:4], nb[4],
+            gen, ws.seen, ws.g, ws.f, ws.parent, ws.pos, ws.heap, ws.out,
+        )
+    else:
+        sc = encode_knob(open_scan, OPEN_SCAN)
+        n, expansions, ne, ns, se, ss = k.astar_scan(
+            free, w, s, t, diagonal, float(weight), *nb[:4], *sc[:4], nb[4] or sc[4],
+            gen, ws.seen, ws.g, ws.f, ws.parent, ws.pos, ws.out, ws.heap,
+        )
+        counts[OPEN_SCAN] = (se, ss)
+    counts[NEIGHBOURS] = (ne, ns)
+    path = None
+    if n:
+        path = Path(grid.index_cells(ws.out[:n]), float(ws.g[t]), int(expansions))
+    return SearchResult(path, int(expansions), counts)
+
+
+def is_valid_path(grid: GridMap, cells: list[Cell], start: Cell, goal: Cell,
+                  diagonal: bool = False) -> bool:
+    """True when ``cells`` runs from start to goal through free cells by allowed single moves.
+
+    Rejects paths that leave the map, cross a blocked cell, jump (a step that is not one
+    allowed move, including standing still) or cut a corner on a diagonal move.
+    """
+    if len(cells) == 0 or tuple(cells[0]) != tuple(start) or tuple(cells[-1]) != tuple(goal):
+        return False
+    arr = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    r, c = arr[:, 0], arr[:, 1]
+    if ((r < 0) | (r >= grid.rows) | (c < 0) | (c >= grid.cols)).any():
+        return False
+    blocked = grid.blocked
+    if blocked[r, c].any():
+        return False
+    dr, dc = np.abs(np.diff(r)), np.abs(np.diff(c))
+    if not diagonal:
+        return bool((dr + dc == 1).all())
+    if not (np.maximum(dr, dc) == 1).all():
+        return False
+    diag = (dr == 1) & (dc == 1)
+    r0, c0, r1, c1 = r[:-1][diag], c[:-1][diag], r[1:][diag], c[1:][diag]
+    return not (blocked[r0, c1].any() or blocked[r1, c0].any())
+
+
+def astar(grid: GridMap, start: Cell, goal: Cell, *, diagonal: bool = False,
+          variant: str = "tuned") -> Path:
+    """Plan a shortest path from ``start`` to ``goal`` (optimal and deterministic when exact).
+
+    Raises `InvalidCellError` for a start or goal off the map or blocked, `NoPathError` when
+    no path is found, `OptionError` for an unknown variant.
+    """
+    s = grid.check_cell(start, "start")
+    t = grid.check_cell(goal, "goal")
+    result = search(grid, s, t, diagonal=diagonal, variant=variant)
+    if result.path is None:
+        raise NoPathError(f"no path from {s} to {t} on {grid!r}")
+    return result.path
