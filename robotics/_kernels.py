@@ -14,7 +14,10 @@ Perforation modes (``mode, p, q, rate``; rate = p/q exactly, see `approxkit.knob
   entries of one call.
 - `TRUNCATE_START` / `TRUNCATE_END`: of m iterations the first / last ``m - m*p // q`` run.
 - `RANDOM`: each iteration is skipped iff the next draw of numba's MT19937 (``np.random``,
-  seeded with the knob's seed at the start of every call) is ``< rate``.
+  seeded at the start of every call with the ``seed`` argument) is ``< rate``.
+
+``nb_base`` / ``sc_base`` are where a ``GLOBAL`` count starts (the iterations its run has
+already seen), so the count continues across calls like approxkit's own global loops.
 """
 
 from __future__ import annotations
@@ -181,7 +184,7 @@ def _trace(parent, s, t, out):
 
 
 @njit(cache=True)
-def astar_heap(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, seed,
+def astar_heap(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, nb_base, seed,
                gen, seen, g, f, parent, pos, heap, out):
     """Tuned A*: indexed binary heap with decrease-key, ties towards larger g, no re-expansion.
 
@@ -205,7 +208,7 @@ def astar_heap(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, se
     expansions = 0
     executed = 0
     skipped = 0
-    base = 0
+    base = nb_base
     while size > 0:
         u = heap[0]
         size -= 1
@@ -246,8 +249,8 @@ def astar_heap(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, se
 
 
 @njit(cache=True)
-def astar_scan(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
-               sc_mode, sc_p, sc_q, sc_rate, seed,
+def astar_scan(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, nb_base,
+               sc_mode, sc_p, sc_q, sc_rate, sc_base, seed,
                gen, seen, g, f, parent, state, openl, out):
     """Textbook A*: an open list in insertion order, scanned for its minimum f every step.
 
@@ -271,11 +274,11 @@ def astar_scan(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
     expansions = 0
     nb_exec = 0
     nb_skip = 0
-    nb_base = 0
     sc_exec = 0
     sc_skip = 0
-    sc_base = 0
+    scans = 0
     while size > 0:
+        scans += 1
         best = -1
         for k in range(size):
             i = sc_base + k if sc_mode == MODULO_GLOBAL else k
@@ -295,7 +298,7 @@ def astar_scan(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
         state[u] = CLOSED
         expansions += 1
         if u == t:
-            return _trace(parent, s, t, out), expansions, nb_exec, nb_skip, sc_exec, sc_skip
+            return _trace(parent, s, t, out), expansions, nb_exec, nb_skip, sc_exec, sc_skip, scans
         m = _moves(free, u, w, diagonal, nbr, cost)
         gu = g[u]
         for j in range(m):
@@ -319,4 +322,4 @@ def astar_scan(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
                 f[v] = ng + weight * _heuristic(v, tr, tc, w, diagonal)
                 parent[v] = u
         nb_base += m
-    return 0, expansions, nb_exec, nb_skip, sc_exec, sc_skip
+    return 0, expansions, nb_exec, nb_skip, sc_exec, sc_skip, scans

@@ -21,11 +21,14 @@ insertion order) with the smallest f.
 from __future__ import annotations
 
 import math
+import zlib
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
 
+import approxkit as ak
+from approxkit import runtime
 from approxkit.knobs import Exact, Knob, Modulo, Random, Truncate, rate_fraction
 from robotics import _kernels as k
 from robotics.errors import NoPathError, OptionError
@@ -39,6 +42,9 @@ PAPER_RATES = (0.2, 0.25, 0.33, 0.5, 0.6, 0.75, 0.8, 0.83, 0.85, 0.88)
 LOOP_LEVELS = tuple(Modulo(r) for r in PAPER_RATES)
 _MAX_GEN = 2**31 - 2
 EXACT = Exact()
+
+ak.declare(NEIGHBOURS, "loop", LOOP_LEVELS)
+ak.declare(OPEN_SCAN, "loop", LOOP_LEVELS)
 
 
 @dataclass(frozen=True)
@@ -61,7 +67,7 @@ class SearchResult:
 
     path: Path | None
     expansions: int
-    counts: dict[str, tuple[int, int]]  # site id -> (executed, skipped)
+    counts: dict[str, tuple[int, int, int]]  # site id -> (executed, skipped, loop entries)
 
 
 class _Workspace:
@@ -94,22 +100,37 @@ def workspace(grid: GridMap) -> _Workspace:
     return ws
 
 
-def encode_knob(knob: Knob, site: str) -> tuple[int, int, int, float, int]:
-    """A loop knob as the kernels' ``(mode, p, q, rate, seed)``; other knobs are refused."""
+def encode_knob(knob: Knob, site: str) -> tuple[int, int, int, float]:
+    """A loop knob as the kernels' ``(mode, p, q, rate)``; other knobs are refused."""
     if knob.is_exact:
-        return (k.EXACT, 0, 1, 0.0, 0)
+        return (k.EXACT, 0, 1, 0.0)
     if isinstance(knob, Modulo | Truncate | Random):
         frac: Fraction = rate_fraction(knob.rate)
         p, q = frac.numerator, frac.denominator
         if isinstance(knob, Modulo):
-            mode = k.MODULO_GLOBAL if knob.scope == "global" else k.MODULO_LOOP
-            return (mode, p, q, knob.rate, 0)
+            return (k.MODULO_GLOBAL if knob.scope == "global" else k.MODULO_LOOP, p, q, knob.rate)
         if isinstance(knob, Truncate):
-            return (k.TRUNCATE_END if knob.keep == "end" else k.TRUNCATE_START, p, q, knob.rate, 0)
-        return (k.RANDOM, p, q, knob.rate, knob.seed)
+            return (k.TRUNCATE_END if knob.keep == "end" else k.TRUNCATE_START, p, q, knob.rate)
+        return (k.RANDOM, p, q, knob.rate)
     raise OptionError(
         f"knob {knob} cannot drive the loop site {site}; allowed: exact, modulo, truncate, random"
     )
+
+
+def _so_far(site: str) -> tuple[int, int]:
+    """(iterations, loop entries) the active run has recorded for a native site so far."""
+    run = runtime.CURRENT.get()
+    if run is None:
+        return (0, 0)
+    c = run.counts(site)
+    return (c.executed + c.skipped, c.entries)
+
+
+def _call_seed(knobs: tuple[Knob, ...], entries: tuple[int, ...]) -> int:
+    """The per-call seed of the kernel's random stream: reproducible from the knobs' seeds and
+    how far the run has got, so consecutive calls in one run draw different streams."""
+    seeds = tuple(kn.seed if isinstance(kn, Random) else -1 for kn in knobs)
+    return zlib.crc32(repr((seeds, entries)).encode())
 
 
 def search(
@@ -123,30 +144,44 @@ def search(
     neighbours: Knob = EXACT,
     open_scan: Knob = EXACT,
 ) -> SearchResult:
-    """Run one planner kernel on validated cells with the given knobs (no approxkit context)."""
+    """Run one planner kernel on validated cells with the given loop knobs.
+
+    A ``global`` Modulo count continues from what the active run (if any) has recorded for
+    the site, like approxkit's own loops; the counts are recorded into that run.
+    """
     if variant not in VARIANTS:
         raise OptionError(f"variant {variant!r} is unknown; allowed: {', '.join(VARIANTS)}")
-    if not (isinstance(weight, int | float) and math.isfinite(weight) and weight >= 1):
+    if isinstance(weight, bool) or not (
+        isinstance(weight, int | float) and math.isfinite(weight) and weight >= 1
+    ):
         raise OptionError(f"heuristic weight {weight!r} is not allowed; allowed: a number >= 1")
-    nb = encode_knob(neighbours, NEIGHBOURS)
+    tuned = variant == "tuned"
+    if tuned:
+        open_scan = EXACT
+    nb, sc = encode_knob(neighbours, NEIGHBOURS), encode_knob(open_scan, OPEN_SCAN)
+    nb_base, nb_entries = _so_far(NEIGHBOURS) if nb[0] != k.EXACT else (0, 0)
+    sc_base, sc_entries = _so_far(OPEN_SCAN) if sc[0] != k.EXACT else (0, 0)
+    seed = 0
+    if k.RANDOM in (nb[0], sc[0]):
+        seed = _call_seed((neighbours, open_scan), (nb_entries, sc_entries))
     ws = workspace(grid)
     gen = ws.next_gen()
     s, t = grid.cell_index(start), grid.cell_index(goal)
     free, w = grid.padded_free, grid.padded_width
-    counts: dict[str, tuple[int, int]] = {}
-    if variant == "tuned":
+    if tuned:
         n, expansions, ne, ns = k.astar_heap(
-            free, w, s, t, diagonal, float(weight), *nb[:4], nb[4],
+            free, w, s, t, diagonal, float(weight), *nb, nb_base, seed,
             gen, ws.seen, ws.g, ws.f, ws.parent, ws.pos, ws.heap, ws.out,
         )
+        counts = {NEIGHBOURS: (ne, ns, expansions - (1 if n else 0))}
     else:
-        sc = encode_knob(open_scan, OPEN_SCAN)
-        n, expansions, ne, ns, se, ss = k.astar_scan(
-            free, w, s, t, diagonal, float(weight), *nb[:4], *sc[:4], nb[4] or sc[4],
-            gen, ws.seen, ws.g, ws.f, ws.parent, ws.pos, ws.out, ws.heap,
+        n, expansions, ne, ns, se, ss, scans = k.astar_scan(
+            free, w, s, t, diagonal, float(weight), *nb, nb_base, *sc, sc_base, seed,
+            gen, ws.seen, ws.g, ws.f, ws.parent, ws.pos, ws.heap, ws.out,
         )
-        counts[OPEN_SCAN] = (se, ss)
-    counts[NEIGHBOURS] = (ne, ns)
+        counts = {NEIGHBOURS: (ne, ns, expansions - (1 if n else 0)), OPEN_SCAN: (se, ss, scans)}
+    for site, (executed, skipped, entries) in counts.items():
+        ak.record(site, executed=executed, skipped=skipped, entries=entries)
     path = None
     if n:
         path = Path(grid.index_cells(ws.out[:n]), float(ws.g[t]), int(expansions))
@@ -179,16 +214,22 @@ def is_valid_path(grid: GridMap, cells: list[Cell], start: Cell, goal: Cell,
     return not (blocked[r0, c1].any() or blocked[r1, c0].any())
 
 
+@ak.approximable
 def astar(grid: GridMap, start: Cell, goal: Cell, *, diagonal: bool = False,
           variant: str = "tuned") -> Path:
     """Plan a shortest path from ``start`` to ``goal`` (optimal and deterministic when exact).
 
-    Raises `InvalidCellError` for a start or goal off the map or blocked, `NoPathError` when
-    no path is found, `OptionError` for an unknown variant.
+    ``variant`` is ``"tuned"`` (binary heap) or ``"textbook"`` (open-list scan). Under an
+    approxkit config the sites of this module apply; an approximate path that fails
+    `is_valid_path` is replaced by an exact re-run (counted as a fallback). Raises
+    `InvalidCellError` for a start or goal off the map or blocked, `NoPathError` when no
+    path is found (an approximate planner may lose one), `OptionError` for a bad variant.
     """
     s = grid.check_cell(start, "start")
     t = grid.check_cell(goal, "goal")
-    result = search(grid, s, t, diagonal=diagonal, variant=variant)
+    weight = ak.param("weight", 1.0, levels=(1.1, 1.25, 1.5, 2.0, 3.0))
+    result = search(grid, s, t, diagonal=diagonal, variant=variant, weight=weight,
+                    neighbours=ak.active(NEIGHBOURS), open_scan=ak.active(OPEN_SCAN))
     if result.path is None:
         raise NoPathError(f"no path from {s} to {t} on {grid!r}")
-    return result.path
+    return ak.endorse(result.path, check=lambda p: is_valid_path(grid, p.cells, s, t, diagonal))
