@@ -62,11 +62,24 @@ def load_commands() -> list[Command]:
     """Every registered subcommand, sorted by name."""
     commands: dict[str, Command] = {}
     for ep in entry_points(group=ENTRY_POINT_GROUP):
-        command = ep.load()
+        try:
+            command = ep.load()
+        except Exception as exc:  # noqa: BLE001 - one broken plugin must not take the CLI down
+            command = _broken(ep.name, ep.value, exc)
         if not isinstance(command, Command):
-            raise TypeError(f"entry point {ep.name} = {ep.value} is not an approxkit.cli.Command")
+            command = _broken(ep.name, ep.value, TypeError("not an approxkit.cli.Command"))
         commands[command.name] = command
     return [commands[name] for name in sorted(commands)]
+
+
+def _broken(name: str, value: str, exc: BaseException) -> Command:
+    """A stand-in for a plugin that cannot be loaded: running it explains why (exit 3)."""
+
+    def run(_: argparse.Namespace) -> int:
+        print(f"approxkit: command {name!r} ({value}) cannot be loaded: {exc}", file=sys.stderr)
+        return EXIT_INTERNAL
+
+    return Command(name, f"(unavailable: {exc})", lambda parser: None, run)
 
 
 def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:

@@ -1,0 +1,243 @@
+"""@ak.approximable: discovery, stable ids, blockers, methods, nested functions, endorse, param."""
+
+import threading
+from pathlib import Path
+
+import pytest
+
+import approxkit as ak
+
+M = __name__
+
+
+@ak.approximable
+def blocked_search(xs, target):
+    for i in xs:
+        if i == target:
+            break
+    for j in ak.loop(xs, "permitted", permit=True):
+        if j == target:
+            return j
+    for k in xs:
+        for inner in xs:  # a break of an inner loop does not block the outer one
+            if inner:
+                break
+        yield k
+
+
+@ak.approximable
+def weighted(xs):
+    w = ak.param("weight", 1.0, levels=(1.5, 2.0))
+    return [x * w for x in xs]
+
+
+@ak.approximable
+def sort_some(xs):
+    out = []
+    for x in xs:
+        out.append(x)
+    return ak.endorse(sorted(out), check=lambda v: len(v) == len(xs))
+
+
+class Accumulator:
+    def __init__(self):
+        self.__base = 100  # private name: must survive recompilation inside the class
+
+    @ak.approximable
+    def add(self, xs):
+        total = self.__base
+        for x in xs:
+            total += x
+        return total
+
+
+def make_closure(scale):
+    @ak.approximable
+    def scaled(xs):
+        out = []
+        for x in xs:
+            out.append(x * scale)
+        return out
+
+    return scaled
+
+
+def test_discovered_ids_kinds_and_blockers():
+    found = {s.id: s for s in ak.sites(f"{M}:blocked_search")}
+    assert set(found) == {f"{M}.blocked_search:for_i", f"{M}.blocked_search:permitted",
+                          f"{M}.blocked_search:for_k", f"{M}.blocked_search:for_inner"}
+    lines = Path(__file__).read_text().splitlines()
+
+    def line_of(site):
+        return lines[int(found[f"{M}.blocked_search:{site}"].where.rsplit(":", 1)[1]) - 1]
+
+    def blocker_lines(site):
+        return [lines[int(b.rsplit(" ", 1)[1]) - 1].strip() for b in found[f"{M}.blocked_search:{site}"].blockers]
+
+    assert blocker_lines("for_i") == ["break"]
+    assert found[f"{M}.blocked_search:permitted"].blockers == ()
+    assert blocker_lines("for_k") == ["yield k"]
+    assert blocker_lines("for_inner") == ["break"]
+    assert all(s.kind == "loop" for s in found.values())
+    assert line_of("for_i").strip() == "for i in xs:"
+
+
+def test_blocked_loop_cannot_be_perforated_and_says_how_to_permit():
+    with pytest.raises(ak.ConfigError, match=r"break at line \d+.*permit=True"):
+        with ak.use({f"{M}.blocked_search:for_i": "modulo:0.5"}):
+            pass
+
+
+def test_permitted_loop_is_perforated_and_counted_exactly_on_early_exit():
+    site = f"{M}.blocked_search:permitted"
+    with ak.use({site: "modulo:0.5"}) as run:
+        assert list(blocked_search([1, 2, 3, 4, 5, 6], 5)) == []  # returns 5 from a generator
+    assert run.stats[site].executed == 3  # 1, 3, 5: then it returned
+    assert run.stats[site].skipped == 2  # 2 and 4; 6 was never reached
+
+
+def test_ids_do_not_depend_on_line_numbers(tmp_path, monkeypatch):
+    body = "import approxkit as ak\n\n@ak.approximable\ndef f(xs):\n    for x in xs:\n        pass\n"
+    ids = []
+    for i, padding in enumerate(("", "\n\n\n# moved down\n\n")):
+        (tmp_path / f"moved{i}.py").write_text(padding + body)
+        monkeypatch.syspath_prepend(str(tmp_path))
+        ids.append([s.id.split(".", 1)[1] for s in ak.sites(f"moved{i}")])
+    assert ids[0] == ids[1] == ["f:for_x"]
+
+
+def test_repeated_targets_get_numbered_labels():
+    @ak.approximable
+    def twice(xs):
+        for x in xs:
+            pass
+        for x in xs:
+            pass
+
+    labels = sorted(s.label for s in ak.sites(twice))
+    assert labels == ["for_x", "for_x_2"]
+
+
+def test_methods_keep_private_names_and_are_perforated():
+    site = f"{M}.Accumulator.add:for_x"
+    assert Accumulator().add([1, 2, 3, 4]) == 110
+    with ak.use({site: "modulo:0.5"}):
+        assert Accumulator().add([1, 2, 3, 4]) == 104
+
+
+def test_nested_functions_keep_their_closure():
+    scaled = make_closure(3)
+    site = f"{M}.make_closure.<locals>.scaled:for_x"
+    assert scaled([1, 2]) == [3, 6]
+    with ak.use({site: "truncate:0.5"}):
+        assert scaled([1, 2, 3, 4]) == [3, 6]
+    assert make_closure(10)([1]) == [10]
+
+
+def test_param_takes_its_value_only_under_a_value_knob():
+    site = f"{M}.weighted:weight"
+    assert weighted([1, 2]) == [1.0, 2.0]
+    (found,) = ak.sites(f"{M}:weighted")
+    assert found.kind == "param" and [str(k) for k in found.levels] == ["value:1.5", "value:2"]
+    with ak.use({site: "value:2"}):
+        assert weighted([1, 2]) == [2, 4]
+    with pytest.raises(ak.ConfigError, match="param sites take: exact, value"):
+        with ak.use({site: "modulo:0.5"}):
+            pass
+
+
+def test_endorse_falls_back_to_an_exact_rerun_and_counts_it():
+    loop_site, endorse_site = f"{M}.sort_some:for_x", f"{M}.sort_some:endorse"
+    with ak.use({loop_site: "modulo:0.5"}) as run:
+        assert sort_some([3, 1, 2, 0]) == [0, 1, 2, 3]
+    assert run.stats[endorse_site].fallbacks == 1
+    with ak.use({loop_site: "exact"}) as run:
+        assert sort_some([3, 1, 2]) == [1, 2, 3]
+    assert run.stats[endorse_site].fallbacks == 0
+
+
+def test_endorse_costs_nothing_and_checks_nothing_when_exact():
+    calls = []
+
+    @ak.approximable
+    def f(x):
+        return ak.endorse(x, check=lambda v: calls.append(v) or True)
+
+    assert f(3) == 3 and calls == []
+    with ak.use({}):
+        f(4)
+    assert calls == [4]
+
+
+def test_lambdas_and_sourceless_functions_say_so_and_point_to_ak_loop():
+    with pytest.raises(ak.SourceError, match=r"lambda.*ak\.loop"):
+        ak.approximable(lambda xs: xs)
+    namespace: dict = {"ak": ak}
+    exec("def typed_at_repl(xs):\n    return [x for x in ak.loop(xs, 'l')]\n", namespace)
+    with pytest.raises(ak.SourceError, match=r"cannot be read.*discover=False.*ak\.loop"):
+        ak.approximable(namespace["typed_at_repl"])
+
+
+def test_discover_false_uses_explicit_sites_at_run_time():
+    namespace: dict = {"ak": ak, "__name__": "repl"}
+    exec("def f(xs):\n    return [x for x in ak.loop(xs, 'items')]\n", namespace)
+    f = ak.approximable(discover=False)(namespace["f"])
+    ak.declare("repl.f:items", "loop")
+    with ak.use({"repl.f:items": "modulo:0.5"}) as run:
+        assert f([1, 2, 3, 4]) == [1, 3]
+    assert run.stats["repl.f:items"].skipped == 2
+
+
+def test_configs_never_leak_across_threads():
+    site = f"{M}.sort_some:for_x"
+    results: dict[str, list] = {}
+    barrier = threading.Barrier(2)
+
+    def approximate():
+        with ak.use({site: "modulo:0.75"}) as run:
+            barrier.wait()
+            results["approx"] = [sort_some(list(range(8))) for _ in range(50)]
+            results["fallbacks"] = [run.stats[f"{M}.sort_some:endorse"].fallbacks]
+            barrier.wait()
+
+    def exact():
+        barrier.wait()
+        results["exact"] = [ak.active(site) for _ in range(50)]
+        barrier.wait()
+
+    threads = [threading.Thread(target=approximate), threading.Thread(target=exact)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert all(k == ak.Exact() for k in results["exact"])
+    assert results["fallbacks"] == [50]
+
+
+def test_exact_block_overrides_an_outer_config():
+    site = f"{M}.collect_all:for_x"
+    with ak.use({site: "modulo:0.5"}):
+        assert collect_all([1, 2, 3, 4]) == [1, 3]
+        with ak.exact():
+            assert collect_all([1, 2, 3, 4]) == [1, 2, 3, 4]
+            assert ak.active(site) == ak.Exact()
+
+
+@ak.approximable
+def collect_all(xs):
+    out = []
+    for x in xs:
+        out.append(x)
+    return out
+
+
+def test_native_sites_are_configured_listed_and_counted():
+    site = f"{M}.kernel:steps"
+    ak.declare(site, "loop", ["modulo:0.5"])
+    assert ak.active(site) == ak.Exact()
+    with ak.use({site: "modulo:0.5"}) as run:
+        assert ak.active(site) == ak.Modulo(0.5)
+        ak.record(site, executed=5, skipped=5)
+    assert (run.stats[site].executed, run.stats[site].skipped) == (5, 5)
+    listed = {s.id: s for s in ak.sites(M)}
+    assert listed[site].kind == "loop" and listed[site].levels == (ak.Modulo(0.5),)

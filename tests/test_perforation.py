@@ -1,0 +1,150 @@
+"""Perforation semantics against direct references, for sized and unsized iterables."""
+
+import math
+from fractions import Fraction
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy import stats
+
+import approxkit as ak
+
+rates = st.floats(min_value=0, max_value=0.9999).map(lambda r: round(r, 4))
+
+
+@ak.approximable
+def collect(xs):
+    out = []
+    for x in xs:
+        out.append(x)
+    return out
+
+
+@ak.approximable
+def collect_twice(xs, ys):
+    out = []
+    for x in ak.loop(xs, "first"):
+        out.append(x)
+    for y in ak.loop(ys, "second"):
+        out.append(y)
+    return out
+
+
+SITE = f"{__name__}.collect:for_x"
+
+
+def modulo_reference(m: int, rate: float) -> list[int]:
+    """Iteration i runs iff floor((i+1) r) == floor(i r), with r the decimal rate."""
+    r = Fraction(repr(rate))
+    return [i for i in range(m) if math.floor((i + 1) * r) == math.floor(i * r)]
+
+
+def as_sized_or_not(draw_sized: bool, m: int):
+    return list(range(m)) if draw_sized else iter(range(m))
+
+
+@given(st.integers(0, 400), rates, st.booleans())
+def test_modulo_skips_exactly_floor_m_rate_and_keeps_the_first(m, rate, sized):
+    with ak.use({SITE: ak.Modulo(rate)}) as run:
+        out = collect(as_sized_or_not(sized, m))
+    assert out == modulo_reference(m, rate)
+    assert len(out) == m - math.floor(m * Fraction(repr(rate)))
+    if m:
+        assert out[0] == 0
+    assert run.stats[SITE].executed == len(out)
+    assert run.stats[SITE].skipped == m - len(out)
+
+
+def test_modulo_075_runs_every_fourth_iteration():
+    with ak.use({SITE: "modulo:0.75"}):
+        assert collect(range(13)) == [0, 4, 8, 12]
+
+
+@given(st.lists(st.integers(0, 30), min_size=1, max_size=12), rates, st.booleans())
+def test_global_scope_counts_across_loop_entries(lengths, rate, sized):
+    total = sum(lengths)
+    with ak.use({SITE: ak.Modulo(rate, "global")}) as run:
+        outs = [collect(as_sized_or_not(sized, n)) for n in lengths]
+    keep = set(modulo_reference(total, rate))
+    offset, expected = 0, []
+    for n in lengths:
+        expected.append([i - offset for i in range(offset, offset + n) if i in keep])
+        offset += n
+    assert outs == expected
+    assert run.stats[SITE].skipped == math.floor(total * Fraction(repr(rate)))
+
+
+@given(st.integers(0, 300), rates, st.sampled_from(["start", "end"]), st.booleans())
+def test_truncate_keeps_a_contiguous_block(m, rate, keep, sized):
+    with ak.use({SITE: ak.Truncate(rate, keep)}) as run:
+        out = collect(as_sized_or_not(sized, m))
+    n = m - math.floor(m * Fraction(repr(rate)))
+    assert out == (list(range(n)) if keep == "start" else list(range(m - n, m)))
+    assert run.stats[SITE].executed == n
+
+
+@given(st.integers(0, 300), rates, st.integers(0, 1000), st.booleans())
+def test_random_is_reproducible_by_seed_and_preserves_order(m, rate, seed, sized):
+    with ak.use({SITE: ak.Random(rate, seed)}):
+        first = collect(as_sized_or_not(sized, m))
+    with ak.use({SITE: ak.Random(rate, seed)}):
+        second = collect(as_sized_or_not(sized, m))
+    assert first == second
+    assert first == sorted(first)
+    assert set(first) <= set(range(m))
+
+
+@pytest.mark.parametrize("rate", [0.1, 0.5, 0.88])
+@pytest.mark.parametrize("sized", [True, False])
+def test_random_empirical_rate_matches(rate, sized):
+    m = 20000
+    with ak.use({SITE: ak.Random(rate, seed=7)}) as run:
+        collect(as_sized_or_not(sized, m))
+    skipped = run.stats[SITE].skipped
+    # a two-sided binomial test at 1e-4: fails only if the skip probability is not `rate`
+    assert stats.binomtest(skipped, m, rate).pvalue > 1e-4
+
+
+def test_random_seeds_differ():
+    with ak.use({SITE: ak.Random(0.5, 1)}):
+        a = collect(range(200))
+    with ak.use({SITE: ak.Random(0.5, 2)}):
+        b = collect(range(200))
+    assert a != b
+
+
+def test_exact_and_unconfigured_sites_change_nothing():
+    with ak.use({SITE: ak.Exact()}) as run:
+        assert collect(range(50)) == list(range(50))
+    assert run.stats[SITE].executed == 50
+    with ak.use({f"{__name__}.collect_twice:first": "modulo:0.5"}):
+        assert collect_twice([1, 2, 3, 4], [5, 6]) == [1, 3, 5, 6]
+
+
+def test_iterable_growing_during_iteration_is_followed():
+    # a worklist appended to while it is iterated: the pattern must go on past its first length
+    site = f"{__name__}.worklist:for_x"
+    with ak.use({site: ak.Modulo(0.5)}):
+        seen = worklist()
+    items, reference = list(range(10)), []
+    i = 0
+    while i < len(items):
+        if i % 2 == 0:  # modulo:0.5 runs iterations 0, 2, 4, ...
+            reference.append(items[i])
+            if len(items) < 60:
+                items += [items[i] + 100, items[i] + 200]
+        i += 1
+    assert seen == reference
+    assert max(seen) >= 100
+
+
+@ak.approximable
+def worklist():
+    items = list(range(10))
+    seen = []
+    for x in items:
+        seen.append(x)
+        if len(items) < 60:
+            items += [x + 100, x + 200]
+    return seen
