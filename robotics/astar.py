@@ -233,3 +233,22 @@ def astar(grid: GridMap, start: Cell, goal: Cell, *, diagonal: bool = False,
     if result.path is None:
         raise NoPathError(f"no path from {s} to {t} on {grid!r}")
     return ak.endorse(result.path, check=lambda p: is_valid_path(grid, p.cells, s, t, diagonal))
+
+
+def distance_field(grid: GridMap, source: Cell, *, diagonal: bool = False) -> np.ndarray:
+    """Exact path costs from ``source`` to every cell (rows x cols; inf where unreachable).
+
+    One Dijkstra over the whole component of ``source`` (the tuned kernel with no goal and
+    heuristic weight 0). Moves are symmetric, so it is also the cost from every cell *to*
+    ``source``.
+    """
+    src = grid.check_cell(source, "source")
+    ws = workspace(grid)
+    gen = ws.next_gen()
+    k.astar_heap(
+        grid.padded_free, grid.padded_width, grid.cell_index(src), -1, diagonal, 0.0,
+        k.EXACT, 0, 1, 0.0, 0, 0, gen, ws.seen, ws.g, ws.f, ws.parent, ws.pos, ws.heap, ws.out,
+    )
+    shape = (grid.rows + 2, grid.cols + 2)
+    dist = np.where(ws.seen == gen, ws.g, np.inf).reshape(shape)[1:-1, 1:-1]
+    return np.ascontiguousarray(dist)

@@ -1,0 +1,84 @@
+"""Task assignment: each robot to one goal, minimising the total true path cost.
+
+The Hungarian method (scipy's `linear_sum_assignment`) on a robots x goals matrix of exact
+path costs. One Dijkstra from each goal fills its whole column (moves are symmetric), so the
+matrix costs one search per goal, not one per pair.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping, Sequence
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from robotics.astar import distance_field
+from robotics.grid import Cell, GridMap
+
+
+class Assignment(Mapping[int, int]):
+    """Robot index -> goal index, with the cost matrix and what could not be assigned.
+
+    - ``costs[i, j]``: exact path cost from start i to goal j (inf where unreachable);
+    - ``cost``: the total cost of the assigned pairs;
+    - ``unreachable``: every (robot, goal) pair with no path;
+    - ``unassigned``: robots that got no goal (more robots than goals, or none reachable).
+    """
+
+    def __init__(self, pairs: dict[int, int], costs: np.ndarray) -> None:
+        self._pairs = dict(sorted(pairs.items()))
+        self.costs = costs
+        self.cost = float(sum(costs[i, j] for i, j in self._pairs.items()))
+        self.unreachable: list[tuple[int, int]] = [
+            (int(i), int(j)) for i, j in np.argwhere(np.isinf(costs))
+        ]
+        self.unassigned: list[int] = [i for i in range(costs.shape[0]) if i not in self._pairs]
+
+    def __getitem__(self, robot: int) -> int:
+        return self._pairs[robot]
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self._pairs)
+
+    def __len__(self) -> int:
+        return len(self._pairs)
+
+    def __repr__(self) -> str:
+        return (f"Assignment({self._pairs}, cost={self.cost}, unassigned={self.unassigned}, "
+                f"unreachable={len(self.unreachable)} pairs)")
+
+
+def cost_matrix(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
+                diagonal: bool = False) -> np.ndarray:
+    """Exact path costs, robots x goals (inf where unreachable): one search per goal."""
+    rows = [grid.check_cell(s, f"start {i}") for i, s in enumerate(starts)]
+    cols = [grid.check_cell(g, f"goal {j}") for j, g in enumerate(goals)]
+    costs = np.full((len(rows), len(cols)), np.inf)
+    if not rows:
+        return costs
+    r = np.array([c[0] for c in rows])
+    c = np.array([c[1] for c in rows])
+    for j, goal in enumerate(cols):
+        costs[:, j] = distance_field(grid, goal, diagonal=diagonal)[r, c]
+    return costs
+
+
+def assign(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
+           diagonal: bool = False) -> Assignment:
+    """Assign robots (at ``starts``) to ``goals``, one goal each, minimising total path cost.
+
+    Rectangular problems are fine: with more robots than goals some stay unassigned, with
+    more goals some stay unused. Unreachable pairs are never assigned: the assignment first
+    maximises the number of robots that get a reachable goal, then minimises the total cost.
+    The same input always gives the same answer (ties are resolved by scipy's solver, which
+    is deterministic). Raises `InvalidCellError` for a start or goal off the map or blocked.
+    """
+    costs = cost_matrix(grid, starts, goals, diagonal=diagonal)
+    finite = np.isfinite(costs)
+    if not finite.any():
+        return Assignment({}, costs)
+    # a penalty above any feasible total makes the solver prefer one more reachable pair
+    penalty = float(costs[finite].sum()) + 1.0
+    robots, chosen = linear_sum_assignment(np.where(finite, costs, penalty))
+    pairs = {int(i): int(j) for i, j in zip(robots, chosen, strict=True) if finite[i, j]}
+    return Assignment(pairs, costs)
