@@ -1,0 +1,70 @@
+"""``approxkit energy [--json] [--probe] [--cpu-watts W]``: which meters work here, and why not.
+
+A table (or JSON) of every energy backend in preference order, available or not and why, and
+the one ``energy.auto()`` picks; ``--probe`` measures a short busy loop with that meter and
+shows joules, watts and the provenance label (``measured: ...`` or ``estimated: ...``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from approxkit.cli import EXIT_OK, Command
+
+PROBE_LOOP = 20_000  # iterations of the probe's busy loop per call (about a millisecond)
+
+
+def _configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument(
+        "--probe", action="store_true",
+        help="measure a short busy loop with the chosen meter (about a second)",
+    )
+    parser.add_argument(
+        "--cpu-watts", type=float, default=None, metavar="W",
+        help="the model meter's power of one busy hardware thread, in watts "
+             "(default: the CPU's TDP per thread where known, else 4 W)",
+    )
+
+
+def _busy() -> int:
+    total = 0
+    for i in range(PROBE_LOOP):
+        total += i * i
+    return total
+
+
+def _run(args: argparse.Namespace) -> int:
+    import energy
+    from energy.status import report, table
+
+    statuses = energy.meters(watts_per_thread=args.cpu_watts)
+    meter = energy.auto(watts_per_thread=args.cpu_watts)
+    probe = energy.measure(_busy, meter=meter, repeats=3) if args.probe else None
+    if args.json:
+        out = report(statuses, meter.name)
+        if probe is not None:
+            out["probe"] = {**probe.to_dict(), "watts": probe.watts}
+        print(json.dumps(out, indent=2))
+        return EXIT_OK
+
+    from rich.console import Console
+    from rich.markup import escape
+
+    console = Console()
+    console.print(table(statuses, meter.name))
+    console.print(f"auto() picks [bold]{meter.name}[/]")
+    if probe is not None:
+        joules = "-" if probe.joules is None else f"{probe.joules * 1e3:.4g} mJ"
+        watts = "-" if probe.watts is None else f"{probe.watts:.3g} W"
+        console.print(
+            f"probe: busy loop of {PROBE_LOOP} iterations, {probe.calls_per_window} calls per "
+            f"window x {probe.repeats} windows: {joules} per call, {watts}, "
+            f"{probe.seconds * 1e3:.3g} ms per call"
+        )
+        console.print(f"source: {escape(probe.source)}")
+    return EXIT_OK
+
+
+command = Command("energy", "which energy meters work here, and why not", _configure, _run)
