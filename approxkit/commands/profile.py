@@ -1,0 +1,97 @@
+"""``approxkit profile WORKLOAD``: explore the approximate versions of a workload.
+
+Measures every version the strategy picks (time, energy, quality, constraint verdicts), stores
+each in the SQLite study store as it completes, prints the table and the recommended version.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from approxkit.cli import EXIT_INTERRUPTED, EXIT_OK, Command
+
+DEFAULT_DB = ".approxkit/results.sqlite"
+
+
+def _configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("workload", metavar="WORKLOAD", help="module:attribute naming an ak.Workload")
+    parser.add_argument("--strategy", default="grid", choices=("grid", "greedy"),
+                        help="grid: every combination; greedy: ACCEPT's per-site climb, then combine")
+    parser.add_argument("--sites", metavar="ID,..", help="site ids to vary (default: the workload's)")
+    parser.add_argument("--levels", metavar="KNOB,..",
+                        help="levels for every site, e.g. modulo:0.2,modulo:0.5 (default: each site's)")
+    parser.add_argument("--meter", default="auto", metavar="NAME",
+                        help="energy meter: auto, powercap, pyrapl, model, none (default: auto)")
+    parser.add_argument("--repeat", type=int, default=5, metavar="N",
+                        help="interleaved measured repeats per case (default: 5)")
+    parser.add_argument("--min-window", type=float, default=0.1, metavar="S",
+                        help="shortest measuring window in seconds (default: 0.1)")
+    parser.add_argument("--max-error", type=float, default=None, metavar="E",
+                        help="error budget of the recommended version (mean error)")
+    parser.add_argument("--max-failed", type=float, default=0.0, metavar="F",
+                        help="largest fraction of failed cases a recommended version may have (default 0)")
+    parser.add_argument("--objective", default="energy", choices=("energy", "time"),
+                        help="what the search minimises (default: energy; time with meter none)")
+    parser.add_argument("--report-on", default="all", choices=("all", "front"),
+                        help="which versions to measure on the test cases (default: all)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (recorded)")
+    parser.add_argument("--db", default=DEFAULT_DB, metavar="PATH",
+                        help=f"SQLite study store (default: {DEFAULT_DB})")
+    parser.add_argument("--json", metavar="PATH", help="also write the study as JSON")
+    parser.add_argument("--plot", metavar="PATH", help="also write the plots as PNG")
+    parser.add_argument("--jobs", type=int, default=1, metavar="N",
+                        help="worker processes for quality and constraint checks (default: 1)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C is the main process's business (it stops the pool)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import sys
+    from concurrent.futures import Executor, ProcessPoolExecutor
+
+    from rich.console import Console
+
+    from approxkit.explore.errors import ExploreError
+    from approxkit.explore.space import parse_list
+    from approxkit.explore.study import explore
+    from approxkit.explore.target import load_workload
+    from approxkit.render.cli_output import ProgressBar, show_study, stdout_console
+
+    if args.jobs < 1:
+        raise ExploreError(f"--jobs {args.jobs} is not allowed; allowed: an integer >= 1")
+    workload = load_workload(args.workload)
+    err = Console(stderr=True)
+    executor: Executor | None = None
+    if args.jobs > 1:
+        executor = ProcessPoolExecutor(max_workers=args.jobs, initializer=_ignore_sigint)
+    bar = ProgressBar(err, enabled=not args.no_progress)
+    try:
+        with bar:
+            study = explore(
+                args.workload, sites=parse_list(args.sites), levels=parse_list(args.levels),
+                strategy=args.strategy, objective=args.objective, max_error=args.max_error,
+                max_failed=args.max_failed, meter=args.meter, repeats=args.repeat,
+                min_window_s=args.min_window, store=args.db, executor=executor,
+                progress=bar.update, seed=args.seed, report_on=args.report_on,
+            )
+    except KeyboardInterrupt:
+        print(
+            f"approxkit: interrupted; {bar.stored} evaluations of workload {workload.name!r} are "
+            f"stored in {args.db}; rerun the same command (same options and --db) to resume",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    finally:
+        if executor is not None:
+            executor.shutdown(wait=True, cancel_futures=True)
+    show_study(study, stdout_console(), json_path=args.json, plot_path=args.plot)
+    return EXIT_OK
+
+
+command = Command("profile", "explore approximate versions: time, energy, quality", _configure, _run)

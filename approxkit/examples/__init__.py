@@ -1,0 +1,1 @@
+"""Small example workloads for docs, tests and trying the CLI (``approxkit profile``)."""

@@ -1,0 +1,30 @@
+"""Finding the workload a CLI or a worker process names as ``module:attribute``."""
+
+from __future__ import annotations
+
+import importlib
+
+from approxkit.errors import TargetError
+from approxkit.workload import Workload
+
+
+def load_workload(ref: str) -> Workload:
+    """The `Workload` named ``module:attribute``; a `TargetError` says what is wrong."""
+    module_name, sep, attr = ref.partition(":")
+    if not sep or not module_name or not attr:
+        raise TargetError(f"workload {ref!r} is malformed; expected 'module:attribute'")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise TargetError(f"cannot import module {module_name!r} of workload {ref!r}: {exc}") from None
+    obj: object = module
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise TargetError(f"module {module_name!r} has no attribute {attr!r} (workload {ref!r})")
+        obj = getattr(obj, part)
+    if not isinstance(obj, Workload):
+        raise TargetError(
+            f"{ref!r} is a {type(obj).__name__}, not an approxkit Workload; "
+            "allowed: 'module:attribute' naming an ak.Workload"
+        )
+    return obj
