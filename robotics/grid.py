@@ -191,7 +191,9 @@ class GridMap:
     def parse_movingai(cls, text: str, source: str = "<text>", name: str = "") -> GridMap:
         """Parse the text of a MovingAI ``.map`` file; errors name ``source``, line and problem."""
         lines = [ln.rstrip("\r") for ln in text.split("\n")]
-        if lines[0].split()[:1] != ["type"]:
+        if lines[-1] == "":  # the newline that ends the last line
+            lines.pop()
+        if _peek(lines, 0).split()[:1] != ["type"]:
             raise MapFormatError(source, 1, f"expected 'type octile', found {_peek(lines, 0)!r}")
         height = _header_int(lines, 1, "height", source)
         width = _header_int(lines, 2, "width", source)

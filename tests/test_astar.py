@@ -1,0 +1,350 @@
+"""A* against an independent shortest-path reference (scipy.sparse.csgraph), on random grids and
+on the real MovingAI maps; both planners; 4- and 8-connected; errors; native perforation."""
+
+import contextlib
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+import approxkit as ak
+from approxkit.errors import ApproxkitError
+from robotics import GridMap, InvalidCellError, NoPathError, OptionError, astar, load_scen, maps
+from robotics.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, is_valid_path, search
+from robotics.astar import distance_field as field
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared/data/movingai"
+SQRT2 = math.sqrt(2)
+VARIANTS = ("tuned", "textbook")
+
+
+# -- the independent reference ------------------------------------------------------------------
+def grid_graph(blocked: np.ndarray, diagonal: bool) -> coo_matrix:
+    """The move graph of a grid as a sparse matrix over row-major cell indices."""
+    rows, cols = blocked.shape
+    free = ~blocked
+    src, dst, w = [], [], []
+    steps = [(0, 1, 1.0), (1, 0, 1.0), (0, -1, 1.0), (-1, 0, 1.0)]
+    if diagonal:
+        steps += [(dr, dc, SQRT2) for dr in (-1, 1) for dc in (-1, 1)]
+    for r in range(rows):
+        for c in range(cols):
+            if not free[r, c]:
+                continue
+            for dr, dc, cost in steps:
+                r2, c2 = r + dr, c + dc
+                if not (0 <= r2 < rows and 0 <= c2 < cols) or not free[r2, c2]:
+                    continue
+                if dr and dc and not (free[r + dr, c] and free[r, c + dc]):
+                    continue  # no corner cutting
+                src.append(r * cols + c)
+                dst.append(r2 * cols + c2)
+                w.append(cost)
+    n = rows * cols
+    return coo_matrix((w, (src, dst)), shape=(n, n)).tocsr()
+
+
+def reference_distances(blocked: np.ndarray, source, diagonal: bool) -> np.ndarray:
+    cols = blocked.shape[1]
+    graph = grid_graph(blocked, diagonal)
+    return dijkstra(graph, indices=source[0] * cols + source[1]).reshape(blocked.shape)
+
+
+def moves_ok(grid: GridMap, cells, start, goal, diagonal: bool) -> bool:
+    """A direct, loop-by-loop validity check (independent of `is_valid_path`)."""
+    if cells[0] != start or cells[-1] != goal:
+        return False
+    for (r, c), (r2, c2) in zip(cells, cells[1:], strict=False):
+        if not grid.is_free((r2, c2)):
+            return False
+        dr, dc = abs(r2 - r), abs(c2 - c)
+        if (dr, dc) in ((0, 1), (1, 0)):
+            continue
+        if not (diagonal and dr == dc == 1 and grid.is_free((r, c2)) and grid.is_free((r2, c))):
+            return False
+    return grid.is_free(start)
+
+
+def path_cost(cells) -> float:
+    return sum(SQRT2 if r != r2 and c != c2 else 1.0
+               for (r, c), (r2, c2) in zip(cells, cells[1:], strict=False))
+
+
+# -- strategies --------------------------------------------------------------------------------
+@st.composite
+def grid_and_query(draw, max_side=14):
+    rows, cols = draw(st.integers(1, max_side)), draw(st.integers(1, max_side))
+    density = draw(st.sampled_from([0.0, 0.15, 0.3, 0.45]))
+    noise = draw(hnp.arrays(np.float64, (rows, cols), elements=st.floats(0, 1)))
+    blocked = noise < density
+    free = np.argwhere(~blocked)
+    if len(free) == 0:
+        blocked[0, 0] = False
+        free = np.argwhere(~blocked)
+    i = draw(st.integers(0, len(free) - 1))
+    j = draw(st.integers(0, len(free) - 1))
+    return GridMap(blocked), tuple(map(int, free[i])), tuple(map(int, free[j]))
+
+
+def need_data() -> Path:
+    if not DATA.is_dir():
+        pytest.skip(f"MovingAI data not found at {DATA} (it lives beside the checkout)")
+    return DATA
+
+
+# -- exact planners against the reference -------------------------------------------------------
+@given(grid_and_query(), st.booleans(), st.sampled_from(VARIANTS))
+def test_exact_astar_is_optimal_valid_and_deterministic(case, diagonal, variant):
+    grid, start, goal = case
+    expected = reference_distances(grid.blocked, start, diagonal)[goal]
+    if math.isinf(expected):
+        with pytest.raises(NoPathError, match="no path"):
+            astar(grid, start, goal, diagonal=diagonal, variant=variant)
+        return
+    path = astar(grid, start, goal, diagonal=diagonal, variant=variant)
+    assert path.cost == pytest.approx(expected, abs=1e-9)
+    assert path_cost(path.cells) == pytest.approx(path.cost, abs=1e-9)
+    assert moves_ok(grid, path.cells, start, goal, diagonal)
+    assert is_valid_path(grid, path.cells, start, goal, diagonal)
+    assert 1 <= path.expansions <= int((~grid.blocked).sum())
+    assert astar(grid, start, goal, diagonal=diagonal, variant=variant) == path
+
+
+@given(grid_and_query(max_side=12), st.booleans())
+def test_distance_field_equals_the_reference(case, diagonal):
+    grid, start, _ = case
+    expected = reference_distances(grid.blocked, start, diagonal)
+    got = field(grid, start, diagonal=diagonal)
+    assert np.array_equal(np.isinf(got), np.isinf(expected))
+    assert np.allclose(got[np.isfinite(got)], expected[np.isfinite(expected)])
+
+
+def test_tuned_ties_towards_larger_g_expand_only_the_path_on_an_open_floor():
+    grid = GridMap(np.zeros((30, 40), dtype=bool))
+    path = astar(grid, (0, 0), (29, 39))
+    assert path.cost == 29 + 39
+    assert path.expansions == len(path.cells)  # no tie is explored sideways
+    textbook = astar(grid, (0, 0), (29, 39), variant="textbook")
+    assert textbook.cost == path.cost and textbook.expansions > 10 * path.expansions
+
+
+def test_real_scenarios_8_connected_match_the_published_optimum():
+    data = need_data()
+    for name, scen in (("warehouse-10-20-10-2-1", "warehouse-10-20-10-2-1-random-1"),
+                       ("random-32-32-20", "random-32-32-20-random-1")):
+        grid = GridMap.load_movingai(data / f"maps/{name}.map")
+        for start, goal, optimal in load_scen(data / f"scen/{scen}.scen")[:150]:
+            path = astar(grid, start, goal, diagonal=True)
+            assert path.cost == pytest.approx(optimal, abs=1e-6), (name, start, goal)
+            assert moves_ok(grid, path.cells, start, goal, True)
+
+
+def test_real_scenarios_4_connected_match_the_reference_for_both_planners():
+    data = need_data()
+    for name, scen in (("warehouse-10-20-10-2-1", "warehouse-10-20-10-2-1-random-2"),
+                       ("random-32-32-20", "random-32-32-20-random-1")):
+        grid = GridMap.load_movingai(data / f"maps/{name}.map")
+        graph = grid_graph(grid.blocked, diagonal=False)
+        queries = load_scen(data / f"scen/{scen}.scen")[:40]
+        sources = [s[0] * grid.cols + s[1] for s, _, _ in queries]
+        dist = dijkstra(graph, indices=sources)
+        for k, (start, goal, optimal) in enumerate(queries):
+            expected = dist[k, goal[0] * grid.cols + goal[1]]
+            assert expected >= optimal - 1e-6  # the published 8-connected optimum is a bound
+            for variant in VARIANTS:
+                path = astar(grid, start, goal, variant=variant)
+                assert path.cost == expected
+                assert moves_ok(grid, path.cells, start, goal, False)
+
+
+# -- errors ---------------------------------------------------------------------------------------
+def test_invalid_cells_and_options_raise_typed_errors():
+    grid = GridMap.from_ascii(".#.\n...")
+    for start, goal, words in (((0, 1), (0, 0), "start (0, 1) is blocked"),
+                               ((0, 0), (2, 0), "goal (2, 0) is off the map"),
+                               ((0, 0), "a", "goal 'a' is not a (row, col) pair")):
+        with pytest.raises(InvalidCellError, match=words.replace("(", r"\(").replace(")", r"\)")):
+            astar(grid, start, goal)
+    assert issubclass(InvalidCellError, ValueError) and issubclass(InvalidCellError, ApproxkitError)
+    with pytest.raises(OptionError, match="variant 'fast' is unknown; allowed: tuned, textbook"):
+        astar(grid, (0, 0), (1, 2), variant="fast")
+    with pytest.raises(OptionError, match="weight 0.5"):
+        search(grid, (0, 0), (1, 2), weight=0.5)
+
+
+def test_walled_off_goal_raises_no_path_for_both_planners():
+    grid = GridMap.from_ascii("..#.\n..#.")
+    for variant in VARIANTS:
+        with pytest.raises(NoPathError):
+            astar(grid, (0, 0), (1, 3), variant=variant)
+    assert issubclass(NoPathError, ApproxkitError)
+
+
+def test_start_equals_goal():
+    grid = maps.room()
+    path = astar(grid, (3, 3), (3, 3))
+    assert path.cells == [(3, 3)] and path.cost == 0 and path.moves == 0
+
+
+def test_is_valid_path_rejects_every_kind_of_bad_path():
+    grid = GridMap.from_ascii("...\n.#.\n...")
+    s, g = (0, 0), (2, 2)
+    good = [(0, 0), (0, 1), (0, 2), (1, 2), (2, 2)]
+    assert is_valid_path(grid, good, s, g)
+    bad = {
+        "through the rack": [(0, 0), (1, 0), (1, 1), (1, 2), (2, 2)],
+        "jumps": [(0, 0), (0, 2), (1, 2), (2, 2)],
+        "stands still": [(0, 0), (0, 0), (0, 1), (0, 2), (1, 2), (2, 2)],
+        "leaves the map": [(0, 0), (-1, 0), (-1, 1), (0, 1), (0, 2), (1, 2), (2, 2)],
+        "misses the goal": good[:-1],
+        "misses the start": good[1:],
+        "empty": [],
+    }
+    for why, cells in bad.items():
+        assert not is_valid_path(grid, cells, s, g), why
+    diag_cut = [(0, 0), (0, 1), (1, 2), (2, 2)]  # cuts the rack's corner
+    assert not is_valid_path(grid, diag_cut, s, g, diagonal=True)
+    assert not is_valid_path(grid, [(0, 0), (1, 1), (2, 2)], s, g, diagonal=True)
+    assert is_valid_path(grid, [(0, 0), (0, 1), (0, 2), (1, 2), (2, 2)], s, g, diagonal=True)
+    assert not is_valid_path(GridMap(np.zeros((3, 3), bool)), [(0, 0), (1, 1)], s, (1, 1))
+
+
+# -- sites and approximation ---------------------------------------------------------------------
+def test_the_sites_are_listed_with_their_fixed_ids():
+    listed = {s.id: s for s in ak.sites("robotics.astar")}
+    assert listed[NEIGHBOURS].kind == "loop" and listed[OPEN_SCAN].kind == "loop"
+    assert listed[WEIGHT].kind == "param"
+    assert "robotics.astar.astar:endorse" in listed
+    paper = [ak.Modulo(r) for r in (0.2, 0.25, 0.33, 0.5, 0.6, 0.75, 0.8, 0.83, 0.85, 0.88)]
+    assert list(listed[NEIGHBOURS].levels) == paper == list(listed[OPEN_SCAN].levels)
+
+
+@given(st.lists(st.integers(0, 12), max_size=30),
+       st.sampled_from([ak.Modulo(0.75), ak.Modulo(0.33, "global"), ak.Modulo(0.88),
+                        ak.Truncate(0.5), ak.Truncate(0.3, "end"), ak.Modulo(0.6, "global")]))
+def test_native_perforation_runs_the_same_iterations_as_approxkit_loops(lengths, knob):
+    from robotics import _kernels
+    from robotics.astar import encode_knob
+
+    @ak.approximable
+    def entries(ms):
+        out = []
+        for m in ms:
+            out.append([i for i in ak.loop(range(m), "inner")])
+        return out
+
+    site = f"{__name__}.{entries.__qualname__}:inner"
+    with ak.use({site: knob}):
+        ran = entries(lengths)
+    expected = np.zeros(sum(lengths), dtype=bool)
+    base = 0
+    for m, kept in zip(lengths, ran, strict=True):
+        expected[[base + i for i in kept]] = True
+        base += m
+    mode, p, q, rate = encode_knob(knob, site)
+    got = _kernels.perforation_mask(mode, p, q, rate, 0, np.array(lengths, dtype=np.int64))
+    assert np.array_equal(got, expected)
+
+
+@pytest.mark.parametrize("rate", [0.2, 0.5, 0.75, 0.88])
+def test_global_modulo_skips_floor_m_rate_across_calls(rate):
+    grid = maps.warehouse()
+    queries = [((0, 0), (21, 23)), ((4, 5), (19, 21)), ((7, 2), (19, 14)), ((21, 0), (0, 23))]
+    config = {NEIGHBOURS: ak.Modulo(rate, "global"), OPEN_SCAN: ak.Modulo(rate, "global")}
+    with ak.use(config) as run:
+        for start, goal in queries:
+            with contextlib.suppress(NoPathError):
+                astar(grid, start, goal, variant="textbook")
+            for site in (NEIGHBOURS, OPEN_SCAN):
+                st_ = run.stats[site]
+                seen = st_.executed + st_.skipped
+                assert seen > 0
+                assert st_.skipped == math.floor(seen * ak.knobs.rate_fraction(rate))
+
+
+def test_loop_modulo_counts_per_entry():
+    """A 4-connected open floor: every expansion but the goal's sees 2, 3 or 4 moves, and under
+    modulo:0.75 exactly one of them runs, so executed == entries."""
+    grid = GridMap(np.zeros((9, 9), dtype=bool))
+    with ak.use({NEIGHBOURS: "modulo:0.75"}) as run:
+        with pytest.raises(NoPathError):
+            astar(grid, (8, 8), (0, 0))  # only the first move (north) survives: never west
+    stats = run.stats[NEIGHBOURS]
+    assert stats.executed == stats.entries == 9  # straight up the column, then stuck
+    # floor(m * 0.75) per entry: corner (m=2), 7 edge cells (m=3), corner (m=2)
+    assert stats.skipped == 1 + 2 * 7 + 1
+
+
+@given(grid_and_query(max_side=12), st.sampled_from([0.33, 0.5, 0.75, 0.88]),
+       st.sampled_from(["loop", "global"]))
+def test_perforated_open_scan_still_finds_a_valid_path_whenever_one_exists(case, rate, scope):
+    grid, start, goal = case
+    expected = reference_distances(grid.blocked, start, False)[goal]
+    with ak.use({OPEN_SCAN: ak.Modulo(rate, scope)}) as run:
+        if math.isinf(expected):
+            with pytest.raises(NoPathError):
+                astar(grid, start, goal, variant="textbook")
+            return
+        path = astar(grid, start, goal, variant="textbook")
+    assert moves_ok(grid, path.cells, start, goal, False)
+    assert path.cost >= expected
+    assert run.stats["robotics.astar.astar:endorse"].fallbacks == 0
+
+
+def test_perforated_open_scan_makes_some_warehouse_paths_longer():
+    data = need_data()
+    grid = GridMap.load_movingai(data / "maps/warehouse-10-20-10-2-1.map")
+    queries = load_scen(data / "scen/warehouse-10-20-10-2-1-random-1.scen")[:60]
+    exact = [astar(grid, s, g, variant="textbook").cost for s, g, _ in queries]
+    with ak.use({OPEN_SCAN: "modulo:0.75"}):
+        approx = [astar(grid, s, g, variant="textbook").cost for s, g, _ in queries]
+    longer = sum(a > e for a, e in zip(approx, exact, strict=True))
+    assert all(a >= e for a, e in zip(approx, exact, strict=True))
+    assert 0 < longer < len(queries)
+
+
+@given(grid_and_query(), st.sampled_from([1.0, 1.5, 2.0, 3.0]), st.sampled_from(VARIANTS),
+       st.booleans())
+def test_weighted_astar_cost_is_within_w_times_optimal(case, w, variant, diagonal):
+    grid, start, goal = case
+    expected = reference_distances(grid.blocked, start, diagonal)[goal]
+    if math.isinf(expected):
+        return
+    with ak.use({WEIGHT: ak.Value(w)}):
+        path = astar(grid, start, goal, variant=variant, diagonal=diagonal)
+    assert expected - 1e-9 <= path.cost <= w * expected + 1e-9
+    assert moves_ok(grid, path.cells, start, goal, diagonal)
+
+
+def test_random_perforation_is_reproducible_and_skips_about_its_rate():
+    grid = maps.random_warehouse(60, 60, seed=4)
+    free = grid.free_cells()
+    queries = [(free[i], free[-1 - 7 * i]) for i in range(20)]
+
+    def run_once(seed):
+        out = []
+        with ak.use({OPEN_SCAN: ak.Random(0.6, seed=seed)}) as run:
+            for s, g in queries:
+                out.append(astar(grid, s, g, variant="textbook").cells)
+        return out, run.stats[OPEN_SCAN]
+
+    first, stats = run_once(1)
+    again, stats_again = run_once(1)
+    other, stats_other = run_once(2)
+    assert first == again and stats == stats_again
+    assert stats != stats_other
+    seen = stats.executed + stats.skipped
+    assert abs(stats.skipped / seen - 0.6) < 4 * math.sqrt(0.24 / seen) + 0.01
+
+
+def test_exact_inside_a_config_ignores_it():
+    grid = maps.warehouse()
+    plain = astar(grid, (0, 0), (21, 23), variant="textbook")
+    with ak.use({OPEN_SCAN: "modulo:0.88"}), ak.exact():
+        assert astar(grid, (0, 0), (21, 23), variant="textbook") == plain
