@@ -138,16 +138,19 @@ def perforation_rows(m: int, repeats: int) -> list[tuple[str, ...]]:
         t = interleaved({
             "exact": lambda: perforated(data),
             "exact_gen": lambda: perforated(x for x in data),
+            "drain_gen": lambda: sum(1 for _ in (x for x in data)),
             "ak_list": lambda: under(lambda: data),
             "ak_gen": lambda: under(lambda: (x for x in data)),
             "continue": lambda: hand_continue(data, n),
             "slice": lambda: hand_slice(data, n),
         }, repeats)
         ak_list, ak_gen = t["exact"] / t["ak_list"], t["exact_gen"] / t["ak_gen"]
+        # a generator still produces every item in Python: that part cannot be skipped
+        attainable_gen = t["exact_gen"] / ((t["exact_gen"] - t["drain_gen"]) / ideal + t["drain_gen"])
         rows.append((
             f"{rate}", f"{ideal:.2f}x",
             f"{ak_list:.2f}x", f"{ak_list / ideal:.0%}",
-            f"{ak_gen:.2f}x", f"{ak_gen / ideal:.0%}",
+            f"{ak_gen:.2f}x", f"{ak_gen / ideal:.0%}", f"{ak_gen / attainable_gen:.0%}",
             f"{t['exact'] / t['continue']:.2f}x (1/{n})", f"{t['exact'] / t['slice']:.2f}x (1/{n})",
         ))
     return rows
@@ -179,12 +182,13 @@ def main() -> None:
 
     table = Table(title=f"perforation of a loop whose body dominates (2000 iterations, best of {repeats}, CPU time)")
     for col in ("rate", "ideal", "approxkit list", "of ideal", "approxkit generator", "of ideal",
-                "hand-written continue", "hand-written slice"):
+                "of attainable", "hand-written continue", "hand-written slice"):
         table.add_column(col)
     for row in perforation_rows(2000, repeats):
         table.add_row(*row)
     console.print(table)
-    console.print("target: approxkit reaches >= 90% of the ideal speedup 1/(1-rate)")
+    console.print("target: approxkit reaches >= 90% of the ideal speedup 1/(1-rate). For a generator, "
+                  "'attainable' deducts the generator's own cost of producing the skipped items.")
 
 
 if __name__ == "__main__":
