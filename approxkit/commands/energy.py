@@ -56,11 +56,15 @@ def _run(args: argparse.Namespace) -> int:
     console.print(table(statuses, meter.name))
     console.print(f"auto() picks [bold]{meter.name}[/]")
     if probe is not None:
+        kind = "time only" if probe.joules is None else (
+            "estimated" if probe.estimated else "measured")
         joules = "-" if probe.joules is None else f"{probe.joules * 1e3:.4g} mJ"
-        watts = "-" if probe.watts is None else f"{probe.watts:.3g} W"
+        spread = "" if probe.joules_spread is None else (
+            f" (min {probe.joules_spread[0] * 1e3:.4g}, max {probe.joules_spread[1] * 1e3:.4g})")
+        watts = "-" if probe.watts is None else f"{probe.watts:.2f} W"
         console.print(
-            f"probe: busy loop of {PROBE_LOOP} iterations, {probe.calls_per_window} calls per "
-            f"window x {probe.repeats} windows: {joules} per call, {watts}, "
+            f"probe ({kind}): busy loop of {PROBE_LOOP} iterations, {probe.calls_per_window} "
+            f"calls per window x {probe.repeats} windows: {joules} per call{spread}, {watts}, "
             f"{probe.seconds * 1e3:.3g} ms per call"
         )
         console.print(f"source: {escape(probe.source)}")
