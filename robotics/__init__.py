@@ -3,6 +3,7 @@
 from robotics import maps
 from robotics.assign import Assignment, assign, cost_matrix
 from robotics.astar import Path, astar, distance_field, is_valid_path
+from robotics.conflicts import Conflict, FleetError, find_conflicts
 from robotics.errors import (
     InvalidCellError,
     MapFormatError,
@@ -10,6 +11,7 @@ from robotics.errors import (
     OptionError,
     RoboticsError,
 )
+from robotics.fleet import FleetPlan, RepairError, Robot, Scenario, plan_fleet
 from robotics.grid import Cell, GridMap, Query, load_scen
 
 __all__ = [
@@ -17,5 +19,7 @@ __all__ = [
     "Cell", "GridMap", "Query", "load_scen",
     "Path", "astar", "distance_field", "is_valid_path",
     "Assignment", "assign", "cost_matrix",
+    "Robot", "Scenario", "FleetPlan", "plan_fleet", "Conflict", "find_conflicts",
+    "FleetError", "RepairError",
     "InvalidCellError", "MapFormatError", "NoPathError", "OptionError", "RoboticsError",
 ]
