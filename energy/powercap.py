@@ -208,6 +208,11 @@ class PowercapMeter(Meter):
         self._opener = opener
         self._max_watts = float(max_plausible_watts)
         self._topology: Topology | None = None
+        # filled by _load() from the topology, kept flat for the per-window reads
+        self._paths: list[str] = []
+        self._ranges: list[int] = []
+        self._wrap_s: list[float] = []
+        self._source = ""
 
     @property
     def topology(self) -> Topology:
