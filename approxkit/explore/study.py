@@ -110,7 +110,8 @@ def explore(
     study = Study(
         workload=header["workload"], strategy=search.name, goal=goal, space=space,
         settings=settings, machine=header["machine"], meter=MeterInfo(the_meter.name), seed=seed,
-        id=study_id, key=key, created=now(),
+        id=study_id, key=key,
+        created=db.study(study_id).created if db is not None and study_id is not None else now(),
     )
     judge = Judge(wl, ref, executor)
     results: dict[str, VersionResult] = {}
@@ -167,7 +168,7 @@ def explore(
         progress(ProgressEvent(counter["done"], counter["done"], "done", TEST, True))
     if db is not None and study_id is not None:
         db.finish_study(study_id)
-        study.finished = now()
+        study.finished = db.study(study_id).finished
         if isinstance(store, str | Path):
             db.close()
     return study

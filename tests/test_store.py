@@ -1,0 +1,114 @@
+"""The SQLite study store: per-version commits, resume, re-rendering, bad files."""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+import pytest
+
+from approxkit.explore.errors import StoreError
+from approxkit.explore.model import Study
+from approxkit.explore.study import ProgressEvent, explore, load_study
+from approxkit.render.jsonfmt import study_to_dict
+from tests import workloads_fixture as fx
+
+FAST = {"repeats": 2, "min_window_s": 1e-4, "levels": fx.LEVELS, "max_error": 0.31}
+
+
+def deterministic(study: Study) -> list[tuple[object, ...]]:
+    """What does not depend on timing noise: configs, counted energy, errors, decisions."""
+    return [(v.config, v.energy_saving, v.mean_error, v.on_front, v.recommended)
+            for v in study.versions]
+
+
+def count(db: Path, table: str) -> int:
+    with sqlite3.connect(db) as con:
+        return int(con.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0])
+
+
+def test_rerun_resumes_without_running_the_workload(tmp_path: Path) -> None:
+    db = tmp_path / "r.sqlite"
+    first = explore(fx.counting, store=db, meter=fx.CountingMeter(), **FAST)
+    assert first.complete and first.resumed == 0 and count(db, "evaluations") == 15
+    work_before = fx.WORK[0]
+    again = explore(fx.counting, store=db, meter=fx.CountingMeter(), **FAST)
+    assert fx.WORK[0] == work_before  # nothing was run: every version came from the store
+    assert again.resumed == 15 and count(db, "evaluations") == 15 and count(db, "studies") == 1
+    assert study_to_dict(again)["versions"] == study_to_dict(first)["versions"]
+
+
+def test_interrupted_study_keeps_finished_versions_and_resumes(tmp_path: Path) -> None:
+    db = tmp_path / "i.sqlite"
+
+    def stop_after_four(event: ProgressEvent) -> None:
+        if event.finished and event.done == 4:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        explore(fx.counting, store=db, meter=fx.CountingMeter(), progress=stop_after_four, **FAST)
+    assert count(db, "evaluations") == 4
+    with sqlite3.connect(db) as con:
+        assert con.execute("SELECT finished FROM studies").fetchone()[0] is None
+    partial = load_study(db)
+    assert len(partial.versions) == 4 and not partial.complete
+    resumed = explore(fx.counting, store=db, meter=fx.CountingMeter(), **FAST)
+    assert resumed.resumed == 4 and len(resumed.versions) == 15 and resumed.complete
+    assert count(db, "evaluations") == 15
+    fresh = explore(fx.counting, meter=fx.CountingMeter(), **FAST)  # no store, never interrupted
+    assert deterministic(resumed) == deterministic(fresh)
+
+
+def test_stored_study_rerenders_exactly(tmp_path: Path) -> None:
+    db = tmp_path / "s.sqlite"
+    study = explore(fx.fragile_workload, store=db, meter=fx.CountingMeter(), repeats=2,
+                    min_window_s=1e-4, levels=["modulo:0.2", "modulo:0.8"])
+    assert study_to_dict(load_study(db)) == study_to_dict(study)
+    assert count(db, "verdicts") == 2 and count(db, "outcomes") == 2 * 3
+    assert count(db, "measurements") == 2 * 3 * 2 * 1  # 0.8 raises: only 0.2 is timed (3 cases)
+
+
+def test_a_different_study_gets_its_own_record(tmp_path: Path) -> None:
+    db = tmp_path / "d.sqlite"
+    explore(fx.counting, store=db, meter=fx.CountingMeter(), **FAST)
+    other = explore(fx.counting, store=db, meter=fx.CountingMeter(), **{**FAST, "repeats": 3})
+    assert other.resumed == 0 and count(db, "studies") == 2
+    assert load_study(db).id == other.id  # the most recent by default
+    with pytest.raises(StoreError, match="no study 9; allowed: 1, 2"):
+        load_study(db, 9)
+
+
+def test_a_file_that_is_not_sqlite_is_a_store_error(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.sqlite"
+    bad.write_bytes(b"this is not a database" * 100)
+    with pytest.raises(StoreError, match="not a usable approxkit results store"):
+        load_study(bad)
+    with pytest.raises(StoreError, match="bad.sqlite"):
+        explore(fx.counting, store=bad, meter=fx.CountingMeter(), **FAST)
+
+
+def test_a_foreign_sqlite_file_is_a_store_error(tmp_path: Path) -> None:
+    foreign = tmp_path / "foreign.sqlite"
+    with sqlite3.connect(foreign) as con:
+        con.execute("CREATE TABLE customers (id INTEGER)")
+    with pytest.raises(StoreError, match="not an approxkit results store .tables: customers"):
+        load_study(foreign)
+
+
+def test_a_store_of_another_schema_version_is_refused(tmp_path: Path) -> None:
+    db = tmp_path / "v.sqlite"
+    explore(fx.counting, store=db, meter=fx.CountingMeter(), **FAST)
+    with sqlite3.connect(db) as con:
+        con.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
+    with pytest.raises(StoreError, match="schema version '99'"):
+        load_study(db)
+
+
+def test_reporting_a_missing_or_empty_store_is_a_store_error(tmp_path: Path) -> None:
+    with pytest.raises(StoreError, match="does not exist"):
+        load_study(tmp_path / "missing.sqlite")
+    from approxkit.explore.store import Store
+
+    Store(tmp_path / "empty.sqlite").close()
+    with pytest.raises(StoreError, match="holds no study yet"):
+        load_study(tmp_path / "empty.sqlite")
