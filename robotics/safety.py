@@ -1,0 +1,209 @@
+"""Fleet safety: does an approximation make robots collide that the exact plans keep apart?
+
+`verify` plans every scenario exactly and under the config, finds every conflict of both, and
+separates the conflicts the approximation *induced* (absent from the exact plans) from those the
+exact plans already have. A config is rejected when it induces any conflict, and also when a
+robot cannot be planned under it at all (a plan that does not exist cannot be certified safe;
+the report lists these failures separately). With k colliding
+scenarios out of n, the report also gives the exact (Clopper-Pearson) one-sided 95 % upper
+bound on the per-scenario collision probability: with k = 0 it is 1 - 0.05^(1/n), the "rule of
+three" ~3/n, the strongest claim n clean scenarios support.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+from typing import Any
+
+from scipy import stats
+
+import approxkit as ak
+from robotics.conflicts import Conflict
+from robotics.errors import NoPathError
+from robotics.fleet import Scenario, plan_fleet
+
+CONFIDENCE = 0.95
+DEFAULT_SHARD = 64
+
+
+@dataclass(frozen=True)
+class ScenarioConflict:
+    """A conflict in a named scenario."""
+
+    scenario: str
+    conflict: Conflict
+
+    def to_dict(self) -> dict[str, Any]:
+        c = self.conflict
+        return {"scenario": self.scenario, "kind": c.kind, "robots": list(c.robots), "t": c.t,
+                "cells": [list(cell) for cell in c.cells]}
+
+    def __str__(self) -> str:
+        return f"{self.scenario}: {self.conflict}"
+
+
+@dataclass(frozen=True)
+class ScenarioVerdict:
+    """One scenario's outcome: induced and baseline conflicts, and robots that lost their path."""
+
+    scenario: str
+    induced: tuple[Conflict, ...]
+    baseline: tuple[Conflict, ...]
+    failed: tuple[str, ...] = ()  # planning under the config raised (e.g. NoPathError)
+
+
+@dataclass(frozen=True)
+class SafetyReport:
+    """The verdict on one config over a set of scenarios (see the module docstring)."""
+
+    accepted: bool
+    conflicts: tuple[ScenarioConflict, ...]  # approximation-induced
+    n_scenarios: int
+    collision_rate_upper95: float
+    baseline_conflicts: tuple[ScenarioConflict, ...] = ()
+    n_colliding: int = 0
+    failures: tuple[tuple[str, str], ...] = ()  # (scenario, error) for plans that failed
+    config: str = ""
+    kinds: tuple[str, ...] = ("vertex", "swap")
+    details: tuple[ScenarioVerdict, ...] = field(default=(), repr=False, compare=False)
+
+    @property
+    def collision_rate(self) -> float:
+        return self.n_colliding / self.n_scenarios if self.n_scenarios else 0.0
+
+    def to_dict(self, max_conflicts: int | None = 50) -> dict[str, Any]:
+        """JSON-able; ``max_conflicts`` caps the conflicts listed (the counts stay complete)."""
+        cap = slice(None, max_conflicts)
+        return {
+            "accepted": self.accepted,
+            "config": self.config,
+            "n_scenarios": self.n_scenarios,
+            "n_colliding": self.n_colliding,
+            "collision_rate": self.collision_rate,
+            "collision_rate_upper95": self.collision_rate_upper95,
+            "n_conflicts": len(self.conflicts),
+            "conflicts": [c.to_dict() for c in self.conflicts[cap]],
+            "n_baseline_conflicts": len(self.baseline_conflicts),
+            "baseline_conflicts": [c.to_dict() for c in self.baseline_conflicts[cap]],
+            "failures": [{"scenario": s, "error": e} for s, e in self.failures[cap]],
+            "kinds": list(self.kinds),
+        }
+
+    def summary(self) -> str:
+        verdict = "accepted" if self.accepted else "REJECTED"
+        head = (f"{verdict}: {self.n_colliding} of {self.n_scenarios} scenarios collide under the "
+                f"approximation ({len(self.conflicts)} induced conflicts); collision probability "
+                f"<= {self.collision_rate_upper95:.3%} at {CONFIDENCE:.0%} confidence")
+        if self.failures:
+            head += f"; {len(self.failures)} scenarios could not be planned under it"
+        if self.baseline_conflicts:
+            head += f"; the exact plans already have {len(self.baseline_conflicts)} conflicts"
+        return head
+
+
+def collision_upper_bound(k: int, n: int, confidence: float = CONFIDENCE) -> float:
+    """Exact one-sided upper confidence bound on a binomial probability (Clopper-Pearson)."""
+    if n <= 0:
+        return 1.0
+    if k >= n:
+        return 1.0
+    return float(stats.beta.ppf(confidence, k + 1, n - k))
+
+
+def _key(c: Conflict) -> tuple[Any, ...]:
+    return (c.kind, c.robots, c.t, c.cells)
+
+
+def verify_scenario(config: ak.Config, scenario: Scenario, *, kinds: Sequence[str] = ("vertex", "swap"),
+                    clearance: int = 0, variant: str = "tuned") -> ScenarioVerdict:
+    """Plan one scenario exactly and under ``config``; split the conflicts (module docstring)."""
+    with ak.exact():
+        exact = plan_fleet(scenario.grid, scenario.robots, variant=variant)
+    baseline = tuple(exact.conflicts(kinds, clearance))
+    try:
+        approx = plan_fleet(scenario.grid, scenario.robots, config=config, variant=variant)
+    except NoPathError as exc:
+        return ScenarioVerdict(scenario.name, (), baseline, failed=(str(exc),))
+    known = {_key(c) for c in baseline}
+    induced = tuple(c for c in approx.conflicts(kinds, clearance) if _key(c) not in known)
+    return ScenarioVerdict(scenario.name, induced, baseline)
+
+
+def verify_shard(config_json: str, scenarios: Sequence[Scenario], kinds: Sequence[str],
+                 clearance: int, variant: str) -> list[ScenarioVerdict]:
+    """One task's worth of `verify_scenario` (the config travels as JSON)."""
+    config = ak.Config.from_json(config_json)
+    return [verify_scenario(config, s, kinds=kinds, clearance=clearance, variant=variant)
+            for s in scenarios]
+
+
+def shards(items: Sequence[Any], size: int) -> Iterator[Sequence[Any]]:
+    for start in range(0, len(items), size):
+        yield items[start:start + size]
+
+
+def verify(config: ak.Config | dict[str, str], scenarios: Iterable[Scenario], *,
+           kinds: Sequence[str] = ("vertex", "swap"), clearance: int = 0, variant: str = "tuned",
+           executor: Executor | None = None, shard_size: int = DEFAULT_SHARD) -> SafetyReport:
+    """The fleet-safety verdict on ``config`` over ``scenarios`` (see the module docstring).
+
+    With an ``executor`` (any `concurrent.futures.Executor`) the scenarios are checked in
+    shards of ``shard_size`` in parallel; the verdict does not depend on how they are split.
+    """
+    cfg = config if isinstance(config, ak.Config) else ak.Config(config)
+    cfg.validate()
+    scenario_list = list(scenarios)
+    kinds = tuple(kinds)
+    if executor is None:
+        verdicts = verify_shard(cfg.to_json(), scenario_list, kinds, clearance, variant)
+    else:
+        futures = [executor.submit(verify_shard, cfg.to_json(), shard, kinds, clearance, variant)
+                   for shard in shards(scenario_list, shard_size)]
+        verdicts = [v for f in futures for v in f.result()]
+    return report_of(cfg, verdicts, kinds)
+
+
+def report_of(config: ak.Config, verdicts: Sequence[ScenarioVerdict],
+              kinds: Sequence[str] = ("vertex", "swap")) -> SafetyReport:
+    """Combine per-scenario verdicts into a `SafetyReport`."""
+    induced = tuple(ScenarioConflict(v.scenario, c) for v in verdicts for c in v.induced)
+    baseline = tuple(ScenarioConflict(v.scenario, c) for v in verdicts for c in v.baseline)
+    failures = tuple((v.scenario, e) for v in verdicts for e in v.failed)
+    colliding = sum(1 for v in verdicts if v.induced)
+    n = len(verdicts)
+    return SafetyReport(
+        accepted=not induced and not failures,
+        conflicts=induced,
+        n_scenarios=n,
+        collision_rate_upper95=collision_upper_bound(colliding, n),
+        baseline_conflicts=baseline,
+        n_colliding=colliding,
+        failures=failures,
+        config=str(config),
+        kinds=tuple(kinds),
+        details=tuple(verdicts),
+    )
+
+
+class FleetSafety:
+    """`verify` as an approxkit workload constraint: ``FleetSafety(scenarios)(config)`` is an
+    ``ak.Verdict`` whose evidence is the report as a dict."""
+
+    def __init__(self, scenarios: Iterable[Scenario], *, kinds: Sequence[str] = ("vertex", "swap"),
+                 clearance: int = 0, variant: str = "tuned", executor: Executor | None = None) -> None:
+        self.scenarios = tuple(scenarios)
+        self.kinds = tuple(kinds)
+        self.clearance = clearance
+        self.variant = variant
+        self.executor = executor
+        self.__name__ = "FleetSafety"
+
+    def report(self, config: ak.Config, executor: Executor | None = None) -> SafetyReport:
+        return verify(config, self.scenarios, kinds=self.kinds, clearance=self.clearance,
+                      variant=self.variant, executor=executor or self.executor)
+
+    def __call__(self, config: ak.Config) -> ak.Verdict:
+        report = self.report(config)
+        return ak.Verdict(report.accepted, report.to_dict(max_conflicts=20))
