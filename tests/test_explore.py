@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import ProcessPoolExecutor
+from typing import Any
 
 import pytest
 
@@ -16,7 +17,7 @@ from approxkit.explore.target import load_workload
 from approxkit.workload import Workload
 from tests import workloads_fixture as fx
 
-FAST = {"repeats": 2, "min_window_s": 1e-4}
+FAST: dict[str, Any] = {"repeats": 2, "min_window_s": 1e-4}
 
 
 def rate(config: Config, site: str) -> float:

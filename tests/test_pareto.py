@@ -73,5 +73,5 @@ def test_decide_matches_brute_force(rows: list[tuple[float, float, float, bool]]
     else:
         assert len(chosen) == 1
         best = min(eligible)
-        assert (round(1 - chosen[0].train.energy_saving, 9), chosen[0].train.mean_error) == (
+        assert (round(1 - (chosen[0].train.energy_saving or 0.0), 9), chosen[0].train.mean_error) == (
             round(best[0], 9), best[1])

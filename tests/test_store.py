@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sqlite3
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -13,7 +14,7 @@ from approxkit.explore.study import ProgressEvent, explore, load_study
 from approxkit.render.jsonfmt import study_to_dict
 from tests import workloads_fixture as fx
 
-FAST = {"repeats": 2, "min_window_s": 1e-4, "levels": fx.LEVELS, "max_error": 0.31}
+FAST: dict[str, Any] = {"repeats": 2, "min_window_s": 1e-4, "levels": fx.LEVELS, "max_error": 0.31}
 
 
 def deterministic(study: Study) -> list[tuple[object, ...]]:

@@ -58,14 +58,16 @@ def _run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from approxkit.explore.errors import ExploreError
-    from approxkit.explore.space import parse_list
-    from approxkit.explore.study import explore
+    from approxkit.explore.space import build_space, parse_list
+    from approxkit.explore.study import explore, resolve_meter
     from approxkit.explore.target import load_workload
     from approxkit.render.cli_output import ProgressBar, show_study, stdout_console
 
     if args.jobs < 1:
         raise ExploreError(f"--jobs {args.jobs} is not allowed; allowed: an integer >= 1")
     workload = load_workload(args.workload)
+    space = build_space(workload, parse_list(args.sites), parse_list(args.levels))
+    meter = resolve_meter(args.meter)
     err = Console(stderr=True)
     executor: Executor | None = None
     if args.jobs > 1:
@@ -74,9 +76,9 @@ def _run(args: argparse.Namespace) -> int:
     try:
         with bar:
             study = explore(
-                args.workload, sites=parse_list(args.sites), levels=parse_list(args.levels),
-                strategy=args.strategy, objective=args.objective, max_error=args.max_error,
-                max_failed=args.max_failed, meter=args.meter, repeats=args.repeat,
+                args.workload, space=space, strategy=args.strategy, objective=args.objective,
+                max_error=args.max_error, max_failed=args.max_failed, meter=meter,
+                repeats=args.repeat,
                 min_window_s=args.min_window, store=args.db, executor=executor,
                 progress=bar.update, seed=args.seed, report_on=args.report_on,
             )

@@ -26,18 +26,22 @@ class ProgressBar:
             console=console, disable=not enabled, transient=False,
         )
         self._task = self._progress.add_task("starting", total=None, split="")
+        self._started = False
 
     def __enter__(self) -> ProgressBar:
-        self._progress.start()
-        return self
+        return self  # the bar starts with the first event, so early errors print alone
 
     def __exit__(
         self, exc_type: type[BaseException] | None, exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        self._progress.stop()
+        if self._started:
+            self._progress.stop()
 
     def update(self, event: ProgressEvent) -> None:
+        if not self._started:
+            self._progress.start()
+            self._started = True
         if event.finished and event.label != "done":
             self.stored += 1
         verb = "stored" if event.reused else "measured" if event.finished else "measuring"
