@@ -2,8 +2,8 @@
 
 The grid is the flat padded free mask of `GridMap.padded_free` (a blocked border, width W),
 so a neighbour index is always valid. Per-query scratch arrays are reused across queries:
-``seen[v] == gen`` marks the entries of ``g``, ``f``, ``parent`` and ``state`` that belong
-to the current query, so nothing of size N is cleared per query.
+``seen[v] == gen`` marks the entries of ``g``, ``parent``, ``state`` (and the textbook
+planner's ``f``) that belong to the current query, so nothing of size N is cleared per query.
 
 Perforation modes (``mode, p, q, rate``; rate = p/q exactly, see `approxkit.knobs.rate_fraction`):
 
@@ -125,125 +125,134 @@ def _moves(free, u, w, diagonal, nbr, cost):
 
 
 @njit(inline="always")
-def _before(a, b, f, g):
-    """Heap order: smaller f first; ties towards larger g; then the smaller index."""
-    if f[a] != f[b]:
-        return f[a] < f[b]
-    if g[a] != g[b]:
-        return g[a] > g[b]
-    return a < b
+def _push(hf, hg, hv, size, fv, gv, v):
+    """Push entry (fv, gv, v) on the heap; return the new size.
 
-
-@njit(inline="always")
-def _sift_up(heap, pos, f, g, k):
-    v = heap[k]
+    Heap order: smaller f first, ties towards larger g (equal (f, g): heap order).
+    """
+    k = size
     while k > 0:
-        parent = (k - 1) >> 1
-        pv = heap[parent]
-        if not _before(v, pv, f, g):
+        p = (k - 1) >> 1
+        pf = hf[p]
+        if pf < fv or (pf == fv and hg[p] >= gv):
             break
-        heap[k] = pv
-        pos[pv] = k
-        k = parent
-    heap[k] = v
-    pos[v] = k
+        hf[k] = pf
+        hg[k] = hg[p]
+        hv[k] = hv[p]
+        k = p
+    hf[k] = fv
+    hg[k] = gv
+    hv[k] = v
+    return size + 1
 
 
 @njit(inline="always")
-def _sift_down(heap, pos, f, g, k, size):
-    v = heap[k]
+def _pop(hf, hg, hv, size):
+    """Drop the top entry (read it first) from a heap of ``size``; return the new size."""
+    size -= 1
+    lf = hf[size]
+    lg = hg[size]
+    lv = hv[size]
+    k = 0
     while True:
-        child = 2 * k + 1
-        if child >= size:
+        c = 2 * k + 1
+        if c >= size:
             break
-        if child + 1 < size and _before(heap[child + 1], heap[child], f, g):
-            child += 1
-        cv = heap[child]
-        if not _before(cv, v, f, g):
+        cf = hf[c]
+        cg = hg[c]
+        if c + 1 < size:
+            df = hf[c + 1]
+            dg = hg[c + 1]
+            if df < cf or (df == cf and dg > cg):
+                c += 1
+                cf = df
+                cg = dg
+        if lf < cf or (lf == cf and lg >= cg):
             break
-        heap[k] = cv
-        pos[cv] = k
-        k = child
-    heap[k] = v
-    pos[v] = k
+        hf[k] = cf
+        hg[k] = cg
+        hv[k] = hv[c]
+        k = c
+    hf[k] = lf
+    hg[k] = lg
+    hv[k] = lv
+    return size
 
 
 @njit(inline="always")
-def _trace(parent, s, t, out):
-    """Write the path s..t into ``out``; return its length."""
+def _trace(parent, s, t, w, out):
+    """Write the path s..t into ``out`` as (row, col) pairs of the unpadded map; return its length."""
     n = 0
     v = t
     while v != s:
-        out[n] = v
         n += 1
         v = parent[v]
-    out[n] = s
     n += 1
-    out[:n] = out[:n][::-1].copy()
+    v = t
+    for k in range(n - 1, -1, -1):
+        out[k, 0] = v // w - 1
+        out[k, 1] = v % w - 1
+        v = parent[v]
     return n
 
 
 @njit(cache=True)
 def astar_heap(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, nb_base, seed,
-               gen, seen, g, f, parent, pos, heap, out):
-    """Tuned A*: indexed binary heap with decrease-key, ties towards larger g, no re-expansion.
+               gen, seen, g, state, parent, hf, hg, hv, out):
+    """Tuned A*: a binary heap (lazy deletion), ties towards larger g, no re-expansion.
 
     With ``t < 0`` and ``weight == 0`` it is Dijkstra over the whole component of ``s``,
-    leaving the distances in ``g`` where ``seen == gen``. Returns ``(path_length, expansions,
-    nb_executed, nb_skipped)``; path_length 0 means no path.
+    leaving the distances in ``g`` where ``seen == gen``. Returns ``(path_length,
+    expansions, nb_executed, nb_skipped)``; path_length 0 means no path, -1 that the heap
+    (capacity ``hv.size``) overflowed and the caller must retry with a larger one.
     """
     if nb_mode == RANDOM:
         np.random.seed(seed)
     tr = t // w
     tc = t % w
+    cap = hv.size
     nbr = np.empty(8, dtype=np.int64)
     cost = np.empty(8, dtype=np.float64)
     seen[s] = gen
     g[s] = 0.0
-    f[s] = weight * _heuristic(s, tr, tc, w, diagonal)
     parent[s] = s
-    heap[0] = s
-    pos[s] = 0
-    size = 1
+    state[s] = OPEN
+    size = _push(hf, hg, hv, 0, weight * _heuristic(s, tr, tc, w, diagonal), 0.0, s)
     expansions = 0
     executed = 0
     skipped = 0
     base = nb_base
     while size > 0:
-        u = heap[0]
-        size -= 1
-        if size > 0:
-            heap[0] = heap[size]
-            pos[heap[0]] = 0
-            _sift_down(heap, pos, f, g, 0, size)
-        pos[u] = -1  # closed
+        u = hv[0]
+        gtop = hg[0]
+        size = _pop(hf, hg, hv, size)
+        if state[u] == CLOSED or gtop > g[u]:
+            continue  # stale: u was expanded already, or reached more cheaply since
+        state[u] = CLOSED
         expansions += 1
         if u == t:
-            return _trace(parent, s, t, out), expansions, executed, skipped
+            return _trace(parent, s, t, w, out), expansions, executed, skipped
         m = _moves(free, u, w, diagonal, nbr, cost)
         gu = g[u]
         for j in range(m):
-            i = base + j if nb_mode == MODULO_GLOBAL else j
-            if not _keep(nb_mode, nb_p, nb_q, nb_rate, i, m):
-                skipped += 1
-                continue
+            if nb_mode != EXACT:
+                i = base + j if nb_mode == MODULO_GLOBAL else j
+                if not _keep(nb_mode, nb_p, nb_q, nb_rate, i, m):
+                    skipped += 1
+                    continue
             executed += 1
             v = nbr[j]
             ng = gu + cost[j]
             if seen[v] != gen:
                 seen[v] = gen
-                g[v] = ng
-                f[v] = ng + weight * _heuristic(v, tr, tc, w, diagonal)
-                parent[v] = u
-                heap[size] = v
-                pos[v] = size
-                size += 1
-                _sift_up(heap, pos, f, g, size - 1)
-            elif pos[v] >= 0 and ng < g[v]:
-                g[v] = ng
-                f[v] = ng + weight * _heuristic(v, tr, tc, w, diagonal)
-                parent[v] = u
-                _sift_up(heap, pos, f, g, pos[v])
+                state[v] = OPEN
+            elif state[v] == CLOSED or ng >= g[v]:
+                continue
+            if size == cap:
+                return -1, expansions, executed, skipped
+            g[v] = ng
+            parent[v] = u
+            size = _push(hf, hg, hv, size, ng + weight * _heuristic(v, tr, tc, w, diagonal), ng, v)
         base += m
     return 0, expansions, executed, skipped
 
@@ -282,7 +291,7 @@ def astar_scan(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, nb
         best = -1
         for k in range(size):
             i = sc_base + k if sc_mode == MODULO_GLOBAL else k
-            if not _keep(sc_mode, sc_p, sc_q, sc_rate, i, size):
+            if sc_mode != EXACT and not _keep(sc_mode, sc_p, sc_q, sc_rate, i, size):
                 sc_skip += 1
                 continue
             sc_exec += 1
@@ -298,12 +307,12 @@ def astar_scan(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, nb
         state[u] = CLOSED
         expansions += 1
         if u == t:
-            return _trace(parent, s, t, out), expansions, nb_exec, nb_skip, sc_exec, sc_skip, scans
+            return _trace(parent, s, t, w, out), expansions, nb_exec, nb_skip, sc_exec, sc_skip, scans
         m = _moves(free, u, w, diagonal, nbr, cost)
         gu = g[u]
         for j in range(m):
             i = nb_base + j if nb_mode == MODULO_GLOBAL else j
-            if not _keep(nb_mode, nb_p, nb_q, nb_rate, i, m):
+            if nb_mode != EXACT and not _keep(nb_mode, nb_p, nb_q, nb_rate, i, m):
                 nb_skip += 1
                 continue
             nb_exec += 1

@@ -7,15 +7,19 @@ and one set of approximation sites:
 - ``robotics.astar.astar:open_scan`` (loop): the textbook planner's scan for the open
   minimum (the tuned planner has no such loop);
 - ``robotics.astar.astar:weight`` (param): the heuristic weight w >= 1 (weighted A*,
-  cost <= w * optimal).
+  cost <= w * optimal);
+- ``robotics.astar.astar:endorse``: an approximate path that leaves the map, crosses a
+  blocked cell, jumps or misses start or goal is replaced by an exact re-run.
 
 Moves: 4-connected (N, E, S, W) by default; ``diagonal=True`` adds NE, SE, SW, NW at cost
 sqrt(2), only when both orthogonal cells beside the move are free (no corner cutting).
-Heuristics: Manhattan (4-connected), octile (8-connected); both consistent.
+Heuristics: Manhattan (4-connected), octile (8-connected); both consistent, so exact A* is
+optimal without re-expanding nodes.
 
-Tie-breaking (deterministic): the tuned planner pops the smallest f, then the larger g, then
-the smaller cell index (row-major); the textbook planner keeps the first open-list entry (in
-insertion order) with the smallest f.
+Tie-breaking (deterministic): the tuned planner pops the smallest f, then the larger g
+(deeper nodes first: on open floors it expands little more than the path), remaining ties in
+heap order; the textbook planner keeps the first open-list entry (insertion order) with the
+smallest f.
 """
 
 from __future__ import annotations
@@ -40,28 +44,57 @@ OPEN_SCAN = "robotics.astar.astar:open_scan"
 WEIGHT = "robotics.astar.astar:weight"
 PAPER_RATES = (0.2, 0.25, 0.33, 0.5, 0.6, 0.75, 0.8, 0.83, 0.85, 0.88)
 LOOP_LEVELS = tuple(Modulo(r) for r in PAPER_RATES)
-_MAX_GEN = 2**31 - 2
 EXACT = Exact()
+_MAX_GEN = 2**31 - 2
 
 ak.declare(NEIGHBOURS, "loop", LOOP_LEVELS)
 ak.declare(OPEN_SCAN, "loop", LOOP_LEVELS)
 
 
-@dataclass(frozen=True)
 class Path:
-    """A planned path: the cells from start to goal, its cost and the nodes expanded."""
+    """A planned path: its cells from start to goal, its cost and the nodes expanded.
 
-    cells: list[Cell]
-    cost: float
-    expansions: int
+    ``array`` holds the cells as an (n, 2) int array of (row, col); ``cells`` is the same as
+    a list of tuples, built on first access (planners that only need the cost or the array
+    never pay for it).
+    """
+
+    __slots__ = ("_cells", "array", "cost", "expansions")
+
+    def __init__(self, cells: list[Cell] | np.ndarray, cost: float, expansions: int) -> None:
+        if isinstance(cells, np.ndarray):
+            self.array = cells.astype(np.int64, copy=False).reshape(-1, 2)
+            self._cells: list[Cell] | None = None
+        else:
+            self._cells = [(int(r), int(c)) for r, c in cells]
+            self.array = np.array(self._cells, dtype=np.int64).reshape(-1, 2)
+        self.cost = float(cost)
+        self.expansions = int(expansions)
+
+    @property
+    def cells(self) -> list[Cell]:
+        if self._cells is None:
+            self._cells = list(zip(self.array[:, 0].tolist(), self.array[:, 1].tolist(),
+                                   strict=True))
+        return self._cells
 
     @property
     def moves(self) -> int:
         """Number of moves (``len(cells) - 1``)."""
-        return len(self.cells) - 1
+        return len(self.array) - 1
+
+    def __eq__(self, other: object) -> bool:
+        return (isinstance(other, Path) and self.cost == other.cost
+                and self.expansions == other.expansions
+                and np.array_equal(self.array, other.array))
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"Path(cells={self.cells!r}, cost={self.cost!r}, expansions={self.expansions!r})"
 
 
-@dataclass
+@dataclass(slots=True)
 class SearchResult:
     """What one kernel run produced: the path (None when none was found) and loop counts."""
 
@@ -77,11 +110,17 @@ class _Workspace:
         self.gen = 0
         self.seen = np.zeros(n, dtype=np.int32)
         self.g = np.empty(n, dtype=np.float64)
-        self.f = np.empty(n, dtype=np.float64)
+        self.state = np.empty(n, dtype=np.int8)
         self.parent = np.empty(n, dtype=np.int64)
-        self.pos = np.empty(n, dtype=np.int64)
-        self.heap = np.empty(n, dtype=np.int64)
-        self.out = np.empty(n, dtype=np.int64)
+        self.out = np.empty((n, 2), dtype=np.int64)
+        self.grow(n)
+
+    def grow(self, capacity: int) -> None:
+        """(Re)allocate the heap: f, g and node of each entry (the textbook planner uses
+        ``hf`` as its per-node f and ``hv`` as its open list)."""
+        self.hf = np.empty(capacity, dtype=np.float64)
+        self.hg = np.empty(capacity, dtype=np.float64)
+        self.hv = np.empty(capacity, dtype=np.int64)
 
     def next_gen(self) -> int:
         if self.gen >= _MAX_GEN:
@@ -117,6 +156,9 @@ def encode_knob(knob: Knob, site: str) -> tuple[int, int, int, float]:
     )
 
 
+_EXACT_CODE = encode_knob(EXACT, NEIGHBOURS)
+
+
 def _so_far(site: str) -> tuple[int, int]:
     """(iterations, loop entries) the active run has recorded for a native site so far."""
     run = runtime.CURRENT.get()
@@ -144,60 +186,65 @@ def search(
     neighbours: Knob = EXACT,
     open_scan: Knob = EXACT,
 ) -> SearchResult:
-    """Run one planner kernel on validated cells with the given loop knobs.
+    """Run one planner kernel with the given loop knobs; validates cells and options.
 
     A ``global`` Modulo count continues from what the active run (if any) has recorded for
     the site, like approxkit's own loops; the counts are recorded into that run.
     """
+    s = grid.index_of(start, "start")
+    t = grid.index_of(goal, "goal")
     if variant not in VARIANTS:
         raise OptionError(f"variant {variant!r} is unknown; allowed: {', '.join(VARIANTS)}")
-    if isinstance(weight, bool) or not (
-        isinstance(weight, int | float) and math.isfinite(weight) and weight >= 1
-    ):
+    if weight != 1.0 and (isinstance(weight, bool) or not (
+            isinstance(weight, int | float) and math.isfinite(weight) and weight >= 1)):
         raise OptionError(f"heuristic weight {weight!r} is not allowed; allowed: a number >= 1")
     tuned = variant == "tuned"
-    if tuned:
-        open_scan = EXACT
-    nb, sc = encode_knob(neighbours, NEIGHBOURS), encode_knob(open_scan, OPEN_SCAN)
-    nb_base, nb_entries = _so_far(NEIGHBOURS) if nb[0] != k.EXACT else (0, 0)
-    sc_base, sc_entries = _so_far(OPEN_SCAN) if sc[0] != k.EXACT else (0, 0)
-    seed = 0
-    if k.RANDOM in (nb[0], sc[0]):
-        seed = _call_seed((neighbours, open_scan), (nb_entries, sc_entries))
+    nb = _EXACT_CODE if neighbours is EXACT else encode_knob(neighbours, NEIGHBOURS)
+    sc = _EXACT_CODE if tuned or open_scan is EXACT else encode_knob(open_scan, OPEN_SCAN)
+    nb_base = sc_base = seed = 0
+    if nb[0] != k.EXACT or sc[0] != k.EXACT:
+        nb_base, nb_entries = _so_far(NEIGHBOURS)
+        sc_base, sc_entries = _so_far(OPEN_SCAN)
+        if k.RANDOM in (nb[0], sc[0]):
+            seed = _call_seed((neighbours, open_scan), (nb_entries, sc_entries))
     ws = workspace(grid)
-    gen = ws.next_gen()
-    s, t = grid.cell_index(start), grid.cell_index(goal)
     free, w = grid.padded_free, grid.padded_width
-    if tuned:
-        n, expansions, ne, ns = k.astar_heap(
-            free, w, s, t, diagonal, float(weight), *nb, nb_base, seed,
-            gen, ws.seen, ws.g, ws.f, ws.parent, ws.pos, ws.heap, ws.out,
-        )
-        counts = {NEIGHBOURS: (ne, ns, expansions - (1 if n else 0))}
-    else:
-        n, expansions, ne, ns, se, ss, scans = k.astar_scan(
-            free, w, s, t, diagonal, float(weight), *nb, nb_base, *sc, sc_base, seed,
-            gen, ws.seen, ws.g, ws.f, ws.parent, ws.pos, ws.heap, ws.out,
-        )
-        counts = {NEIGHBOURS: (ne, ns, expansions - (1 if n else 0)), OPEN_SCAN: (se, ss, scans)}
-    for site, (executed, skipped, entries) in counts.items():
-        ak.record(site, executed=executed, skipped=skipped, entries=entries)
-    path = None
-    if n:
-        path = Path(grid.index_cells(ws.out[:n]), float(ws.g[t]), int(expansions))
-    return SearchResult(path, int(expansions), counts)
+    while True:
+        gen = ws.next_gen()
+        if tuned:
+            n, expansions, ne, ns = k.astar_heap(
+                free, w, s, t, diagonal, float(weight), *nb, nb_base, seed,
+                gen, ws.seen, ws.g, ws.state, ws.parent, ws.hf, ws.hg, ws.hv, ws.out,
+            )
+            if n < 0:  # the lazy-deletion heap overflowed: grow it and search again
+                ws.grow(2 * ws.hv.size)
+                continue
+            counts = {NEIGHBOURS: (ne, ns, expansions - (1 if n else 0))}
+        else:
+            n, expansions, ne, ns, se, ss, scans = k.astar_scan(
+                free, w, s, t, diagonal, float(weight), *nb, nb_base, *sc, sc_base, seed,
+                gen, ws.seen, ws.g, ws.hf, ws.parent, ws.state, ws.hv, ws.out,
+            )
+            counts = {NEIGHBOURS: (ne, ns, expansions - (1 if n else 0)),
+                      OPEN_SCAN: (se, ss, scans)}
+        break
+    if runtime.CURRENT.get() is not None:
+        for site, (executed, skipped, entries) in counts.items():
+            ak.record(site, executed=executed, skipped=skipped, entries=entries)
+    path = Path(ws.out[:n].copy(), ws.g[t], expansions) if n else None
+    return SearchResult(path, expansions, counts)
 
 
-def is_valid_path(grid: GridMap, cells: list[Cell], start: Cell, goal: Cell,
+def is_valid_path(grid: GridMap, cells: list[Cell] | np.ndarray, start: Cell, goal: Cell,
                   diagonal: bool = False) -> bool:
     """True when ``cells`` runs from start to goal through free cells by allowed single moves.
 
     Rejects paths that leave the map, cross a blocked cell, jump (a step that is not one
     allowed move, including standing still) or cut a corner on a diagonal move.
     """
-    if len(cells) == 0 or tuple(cells[0]) != tuple(start) or tuple(cells[-1]) != tuple(goal):
-        return False
     arr = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    if len(arr) == 0 or tuple(arr[0]) != tuple(start) or tuple(arr[-1]) != tuple(goal):
+        return False
     r, c = arr[:, 0], arr[:, 1]
     if ((r < 0) | (r >= grid.rows) | (c < 0) | (c >= grid.cols)).any():
         return False
@@ -225,14 +272,12 @@ def astar(grid: GridMap, start: Cell, goal: Cell, *, diagonal: bool = False,
     `InvalidCellError` for a start or goal off the map or blocked, `NoPathError` when no
     path is found (an approximate planner may lose one), `OptionError` for a bad variant.
     """
-    s = grid.check_cell(start, "start")
-    t = grid.check_cell(goal, "goal")
     weight = ak.param("weight", 1.0, levels=(1.1, 1.25, 1.5, 2.0, 3.0))
-    result = search(grid, s, t, diagonal=diagonal, variant=variant, weight=weight,
-                    neighbours=ak.active(NEIGHBOURS), open_scan=ak.active(OPEN_SCAN))
-    if result.path is None:
-        raise NoPathError(f"no path from {s} to {t} on {grid!r}")
-    return ak.endorse(result.path, check=lambda p: is_valid_path(grid, p.cells, s, t, diagonal))
+    path = search(grid, start, goal, diagonal=diagonal, variant=variant, weight=weight,
+                  neighbours=ak.active(NEIGHBOURS), open_scan=ak.active(OPEN_SCAN)).path
+    if path is None:
+        raise NoPathError(f"no path from {start} to {goal} on {grid!r}")
+    return ak.endorse(path, check=lambda p: is_valid_path(grid, p.array, start, goal, diagonal))
 
 
 def distance_field(grid: GridMap, source: Cell, *, diagonal: bool = False) -> np.ndarray:
@@ -242,13 +287,17 @@ def distance_field(grid: GridMap, source: Cell, *, diagonal: bool = False) -> np
     heuristic weight 0). Moves are symmetric, so it is also the cost from every cell *to*
     ``source``.
     """
-    src = grid.check_cell(source, "source")
+    s = grid.index_of(source, "source")
     ws = workspace(grid)
-    gen = ws.next_gen()
-    k.astar_heap(
-        grid.padded_free, grid.padded_width, grid.cell_index(src), -1, diagonal, 0.0,
-        k.EXACT, 0, 1, 0.0, 0, 0, gen, ws.seen, ws.g, ws.f, ws.parent, ws.pos, ws.heap, ws.out,
-    )
+    while True:
+        gen = ws.next_gen()
+        n, *_ = k.astar_heap(
+            grid.padded_free, grid.padded_width, s, -1, diagonal, 0.0, *_EXACT_CODE, 0, 0,
+            gen, ws.seen, ws.g, ws.state, ws.parent, ws.hf, ws.hg, ws.hv, ws.out,
+        )
+        if n == 0:
+            break
+        ws.grow(2 * ws.hv.size)
     shape = (grid.rows + 2, grid.cols + 2)
     dist = np.where(ws.seen == gen, ws.g, np.inf).reshape(shape)[1:-1, 1:-1]
     return np.ascontiguousarray(dist)

@@ -113,6 +113,22 @@ class GridMap:
         flat.setflags(write=False)
         return flat
 
+    @cached_property
+    def _free_bytes(self) -> bytes:
+        return self.padded_free.tobytes()
+
+    def index_of(self, cell: object, what: str = "cell") -> int:
+        """The `padded_free` index of a valid free ``cell``; else `InvalidCellError` (see
+        `check_cell`). The fast path for planners: no tuple or numpy work on good input."""
+        if type(cell) is tuple and len(cell) == 2:
+            r, c = cell
+            if (type(r) is int and type(c) is int and 0 <= r < self.blocked.shape[0]
+                    and 0 <= c < self.blocked.shape[1]):
+                i = (r + 1) * (self.blocked.shape[1] + 2) + c + 1
+                if self._free_bytes[i]:
+                    return i
+        return self.cell_index(self.check_cell(cell, what))
+
     @property
     def padded_width(self) -> int:
         return self.cols + 2
@@ -120,11 +136,6 @@ class GridMap:
     def cell_index(self, cell: Cell) -> int:
         """Index of ``cell`` in `padded_free`."""
         return (cell[0] + 1) * (self.cols + 2) + cell[1] + 1
-
-    def index_cells(self, indices: np.ndarray) -> list[Cell]:
-        """The cells of `padded_free` indices (the inverse of `cell_index`)."""
-        r, c = np.divmod(np.asarray(indices, dtype=np.int64), self.cols + 2)
-        return list(zip((r - 1).tolist(), (c - 1).tolist(), strict=True))
 
     # --- ASCII ---------------------------------------------------------------------------------
     @classmethod
