@@ -113,7 +113,13 @@ def test_space_from_sites_and_levels_is_checked() -> None:
     with pytest.raises(ConfigError, match="nope"):
         build_space(fx.counting, sites=["tests.workloads_fixture.compute:nope"])
     with pytest.raises(ConfigError, match="bits:8"):
+        build_space(fx.counting, sites=[fx.SITE_A], levels=["bits:8"])
+    with pytest.raises(ExploreError, match="no site of workload 'counting' takes the levels bits:8"):
         build_space(fx.counting, levels=["bits:8"])
+    mixed = Workload("mixed", run=fx.compute, cases=[10], quality=fx.relative_shortfall,
+                     sites=[fx.SITE_A, fx.SITE_SCALE])
+    assert build_space(mixed, levels=["modulo:0.5"]).sites == (fx.SITE_A,)  # the param site
+    assert build_space(mixed, levels=["value:2"]).sites == (fx.SITE_SCALE,)  # takes no modulo
     with pytest.raises(ExploreError, match="no non-exact levels"):
         build_space(fx.counting, levels=["exact"])
     bare = Workload("bare", run=len, cases=[[1]], quality=fx.relative_shortfall)

@@ -90,7 +90,9 @@ MC = "approxkit.examples.montecarlo"
     [
         (["profile", "no_such_module:workload"], "cannot import module 'no_such_module'"),
         (["profile", f"{MC}:run"], "not an approxkit Workload"),
-        (["profile", f"{MC}:workload", "--levels", "bits:4"], "cannot be applied to loop site"),
+        (["profile", f"{MC}:workload", "--levels", "bits:4"], "takes the levels bits:4"),
+        (["profile", f"{MC}:workload", "--sites", f"{MC}.integrate:samples", "--levels", "bits:4"],
+         "cannot be applied to loop site"),
         (["profile", f"{MC}:workload", "--sites", f"{MC}.integrate:nope"], "unknown site id"),
         (["profile", f"{MC}:workload", "--meter", "abacus"], "unknown meter 'abacus'"),
         (["profile", f"{MC}:workload", "--repeat", "0"], "repeats 0"),

@@ -22,6 +22,7 @@ WORK = [0]
 SITE_A = f"{__name__}.compute:a"
 SITE_B = f"{__name__}.compute:b"
 SITE_STEPS = f"{__name__}.fragile:steps"
+SITE_SCALE = f"{__name__}.compute:scale"
 LEVELS = ("modulo:0.2", "modulo:0.4", "modulo:0.6")
 
 
@@ -54,7 +55,7 @@ def compute(n: int) -> int:
     for _ in ak.loop(range(n), "b"):
         WORK[0] += 2
         total += 1
-    return total
+    return total * ak.param("scale", 1)
 
 
 def relative_shortfall(exact: int, approx: int, case: Any) -> float:

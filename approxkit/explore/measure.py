@@ -50,7 +50,7 @@ def run_exact(workload: Workload, split: str, index: int) -> Any:
     except Exception as exc:  # noqa: BLE001 - reported as the user's workload error
         raise ExploreError(
             f"workload {workload.name!r}: {split} case {index} fails under exact execution: "
-            f"{type(exc).__name__}: {exc}"
+            f"{describe_exception(exc)}"
         ) from exc
 
 
@@ -65,11 +65,18 @@ def case_outcome(
         fallbacks = sum(s.fallbacks for s in run.stats.values())
         quality = Quality.of(workload.quality(exact_output, output, case))
     except Exception as exc:  # noqa: BLE001 - an approximate run may fail; that is data
-        return CaseOutcome(index, None, False, True, 0, f"{type(exc).__name__}: {exc}")
+        return CaseOutcome(index, None, False, True, 0, describe_exception(exc))
     message = "endorse fallback" if fallbacks and not quality.failed else ""
     return CaseOutcome(
         index, quality.error, bool(quality.degraded), quality.failed or fallbacks > 0, fallbacks, message
     )
+
+
+def describe_exception(exc: BaseException, limit: int = 200) -> str:
+    """``Type: first line of the message``, cut to ``limit`` characters (for one-line reports)."""
+    lines = str(exc).strip().splitlines()
+    text = f"{type(exc).__name__}: {lines[0] if lines else ''}".rstrip(": ")
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 def constraint_name(constraint: Callable[[Any], Any]) -> str:
@@ -85,7 +92,7 @@ def check_constraint(workload: Workload, index: int, config: Config) -> VerdictR
         verdict = constraint(config)
         accepted, evidence = bool(verdict.accepted), verdict.evidence
     except Exception as exc:  # noqa: BLE001 - a failing check is a rejection, not a crash
-        return VerdictRecord(name, False, f"constraint raised {type(exc).__name__}: {exc}")
+        return VerdictRecord(name, False, f"constraint raised {describe_exception(exc)}")
     return VerdictRecord(name, accepted, jsonable(evidence))
 
 

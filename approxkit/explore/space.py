@@ -141,13 +141,29 @@ def build_space(
     levels: Sequence[Knob | str] | None = None,
 ) -> Space:
     """The space of a study: ``sites`` (default: the workload's) each with ``levels`` (default:
-    each site's own levels). Bad ids and levels raise a `ConfigError` naming them."""
-    chosen = [lookup_site(s) for s in sites] if sites else workload_sites(workload)
-    dims: dict[str, Dimension] = {}
-    for site in chosen:
-        site_levels: Sequence[Knob | str] = levels if levels else site.levels
-        dims.setdefault(site.id, Dimension(site.id, _checked_levels(site, site_levels)))
-    return Space(tuple(dims.values()))
+    each site's own levels). Named sites must take every level given (else `ConfigError`);
+    the workload's own sites take those of the levels that fit their kind, and a site that
+    fits none is left out (``--levels modulo:0.5`` varies the loops, not a param site)."""
+    if sites:
+        chosen = [lookup_site(s) for s in sites]
+        dims = {site.id: Dimension(site.id, _checked_levels(site, levels or site.levels))
+                for site in chosen}
+        return Space(tuple(dims.values()))
+    if not levels:
+        return Space(tuple(
+            Dimension(site.id, _checked_levels(site, site.levels)) for site in workload_sites(workload)
+        ))
+    knobs = [Knob.parse(level) for level in levels]
+    fitting = []
+    for site in workload_sites(workload):
+        fit = [k for k in knobs if site.kind in k.site_kinds]
+        if fit:
+            fitting.append(Dimension(site.id, _checked_levels(site, fit)))
+    if not fitting:
+        raise ExploreError(
+            f"no site of workload {workload.name!r} takes the levels {', '.join(map(str, knobs))}"
+        )
+    return Space(tuple(fitting))
 
 
 def parse_list(text: str | None) -> list[str] | None:

@@ -1,0 +1,23 @@
+"""The explorer: measure time, energy and quality of approximate versions; store; decide.
+
+    from approxkit.explore import explore, load_study
+    study = explore("pkg.mod:workload", levels=["modulo:0.5"], max_error=0.01, store="r.sqlite")
+
+See docs/profiling.md. Renderers of the result live in `approxkit.render`.
+"""
+
+from approxkit.explore.errors import ExploreError, StoreError
+from approxkit.explore.model import Goal, Study, VersionResult
+from approxkit.explore.pareto import pareto_front
+from approxkit.explore.records import MeterInfo, VerdictRecord
+from approxkit.explore.space import Dimension, Space, build_space
+from approxkit.explore.store import Store
+from approxkit.explore.strategies import STRATEGIES, Greedy, Grid, Strategy
+from approxkit.explore.study import ProgressEvent, explore, load_study
+from approxkit.explore.summary import Metrics
+
+__all__ = [
+    "ExploreError", "StoreError", "Goal", "Study", "VersionResult", "pareto_front", "MeterInfo",
+    "VerdictRecord", "Dimension", "Space", "build_space", "Store", "STRATEGIES", "Greedy", "Grid",
+    "Strategy", "ProgressEvent", "explore", "load_study", "Metrics",
+]
