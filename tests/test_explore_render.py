@@ -1,0 +1,42 @@
+"""Renderers on studies with several sites, rejected versions and unmeasurable ones."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rich.console import Console
+
+from approxkit.explore.study import explore
+from approxkit.render.jsonfmt import study_to_dict
+from approxkit.render.plots import plot_study
+from approxkit.render.table import recommendation_text, study_table
+from tests import workloads_fixture as fx
+
+FAST = {"repeats": 2, "min_window_s": 1e-4, "meter": fx.CountingMeter()}
+
+
+def text_of(renderable: object) -> str:
+    console = Console(width=200, record=True)
+    console.print(renderable)
+    return console.export_text()
+
+
+def test_multi_site_study_renders_short_labels_and_a_plot(tmp_path: Path) -> None:
+    study = explore(fx.counting, levels=["modulo:0.2", "modulo:0.6"], max_error=0.31, **FAST)
+    table = text_of(study_table(study))
+    assert "a=modulo:0.2, b=modulo:0.6" in table
+    assert "estimated: test counter of work units" in table
+    assert "★" in table and "recommended under max error 0.31: b=modulo:0.6" in recommendation_text(study)
+    png = plot_study(study, tmp_path / "multi.png")
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_rejected_and_failed_versions_render(tmp_path: Path) -> None:
+    study = explore(fx.fragile_workload, levels=["modulo:0.2", "modulo:0.6", "modulo:0.8"], **FAST)
+    table = text_of(study_table(study))
+    assert table.count("REJECTED at_most_half") == 2
+    rows = {v["label"].rpartition("=")[2]: v for v in study_to_dict(study)["versions"]}
+    assert rows["modulo:0.8"]["train"]["speedup"] is None  # every case raised: nothing timed
+    assert rows["modulo:0.8"]["train"]["failure_examples"][0].startswith("RuntimeError")
+    png = plot_study(study, tmp_path / "fragile.png")
+    assert png.read_bytes()[:4] == b"\x89PNG"
