@@ -1,9 +1,11 @@
 """Compiled (numba) kernels of the planners, with loop perforation implemented natively.
 
 The grid is the flat padded free mask of `GridMap.padded_free` (a blocked border, width W),
-so a neighbour index is always valid. Per-query scratch arrays are reused across queries:
-``seen[v] == gen`` marks the entries of ``g``, ``parent``, ``state`` (and the textbook
-planner's ``f``) that belong to the current query, so nothing of size N is cleared per query.
+so a neighbour index is always valid. Per-query scratch arrays are reused across queries and passed as two arrays (numba's call
+overhead grows with the number of array arguments): ``ints`` rows are seen, state, parent,
+heap node (the textbook planner's open list), path rows, path columns; ``floats`` rows are g,
+heap f (the textbook planner's per-node f), heap g. ``seen[v] == gen`` marks the entries
+that belong to the current query, so nothing of size N is cleared per query.
 
 Perforation modes (``mode, p, q, rate``; rate = p/q exactly, see `approxkit.knobs.rate_fraction`):
 
@@ -180,8 +182,8 @@ def _pop(hf, hg, hv, size):
 
 
 @njit(inline="always")
-def _trace(parent, s, t, w, out):
-    """Write the path s..t into ``out`` as (row, col) pairs of the unpadded map; return its length."""
+def _trace(parent, s, t, w, out_r, out_c):
+    """Write the path s..t as rows and columns of the unpadded map; return its length."""
     n = 0
     v = t
     while v != s:
@@ -190,22 +192,24 @@ def _trace(parent, s, t, w, out):
     n += 1
     v = t
     for k in range(n - 1, -1, -1):
-        out[k, 0] = v // w - 1
-        out[k, 1] = v % w - 1
+        out_r[k] = v // w - 1
+        out_c[k] = v % w - 1
         v = parent[v]
     return n
 
 
 @njit(cache=True)
-def astar_heap(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, nb_base, seed,
-               gen, seen, g, state, parent, hf, hg, hv, out):
+def astar_heap(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
+               nb_base, seed, gen):
     """Tuned A*: a binary heap (lazy deletion), ties towards larger g, no re-expansion.
 
     With ``t < 0`` and ``weight == 0`` it is Dijkstra over the whole component of ``s``,
     leaving the distances in ``g`` where ``seen == gen``. Returns ``(path_length,
     expansions, nb_executed, nb_skipped)``; path_length 0 means no path, -1 that the heap
-    (capacity ``hv.size``) overflowed and the caller must retry with a larger one.
+    (capacity ``ints.shape[1]``) overflowed and the caller must retry with a larger one.
     """
+    seen, state, parent, hv, out_r, out_c = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
+    g, hf, hg = floats[0], floats[1], floats[2]
     if nb_mode == RANDOM:
         np.random.seed(seed)
     tr = t // w
@@ -231,7 +235,7 @@ def astar_heap(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, nb
         state[u] = CLOSED
         expansions += 1
         if u == t:
-            return _trace(parent, s, t, w, out), expansions, executed, skipped
+            return _trace(parent, s, t, w, out_r, out_c), expansions, executed, skipped
         m = _moves(free, u, w, diagonal, nbr, cost)
         gu = g[u]
         for j in range(m):
@@ -258,15 +262,16 @@ def astar_heap(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, nb
 
 
 @njit(cache=True)
-def astar_scan(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, nb_base,
-               sc_mode, sc_p, sc_q, sc_rate, sc_base, seed,
-               gen, seen, g, f, parent, state, openl, out):
+def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
+               nb_base, sc_mode, sc_p, sc_q, sc_rate, sc_base, seed, gen):
     """Textbook A*: an open list in insertion order, scanned for its minimum f every step.
 
     The scan keeps the first entry with the smallest f (FIFO ties); closed nodes are never
     reopened. Returns ``(path_length, expansions, nb_executed, nb_skipped, scan_executed,
-    scan_skipped)``; path_length 0 means no path.
+    scan_skipped, scans)``; path_length 0 means no path.
     """
+    seen, state, parent, openl, out_r, out_c = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
+    g, f = floats[0], floats[1]
     if nb_mode == RANDOM or sc_mode == RANDOM:
         np.random.seed(seed)
     tr = t // w
@@ -307,7 +312,7 @@ def astar_scan(free, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate, nb
         state[u] = CLOSED
         expansions += 1
         if u == t:
-            return _trace(parent, s, t, w, out), expansions, nb_exec, nb_skip, sc_exec, sc_skip, scans
+            return _trace(parent, s, t, w, out_r, out_c), expansions, nb_exec, nb_skip, sc_exec, sc_skip, scans
         m = _moves(free, u, w, diagonal, nbr, cost)
         gu = g[u]
         for j in range(m):

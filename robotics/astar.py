@@ -71,6 +71,13 @@ class Path:
         self.cost = float(cost)
         self.expansions = int(expansions)
 
+    @classmethod
+    def _of(cls, array: np.ndarray, cost: float, expansions: int) -> Path:
+        """A path straight from a kernel's (n, 2) int64 array (no conversions)."""
+        path = object.__new__(cls)
+        path.array, path._cells, path.cost, path.expansions = array, None, cost, expansions
+        return path
+
     @property
     def cells(self) -> list[Cell]:
         if self._cells is None:
@@ -100,31 +107,26 @@ class SearchResult:
 
     path: Path | None
     expansions: int
-    counts: dict[str, tuple[int, int, int]]  # site id -> (executed, skipped, loop entries)
+    counts: dict[str, tuple[int, ...]]  # site id -> (executed, skipped, loop entries)
 
 
 class _Workspace:
-    """Per-grid, per-thread scratch arrays, valid for one query where ``seen == gen``."""
+    """Per-grid, per-thread scratch arrays (layout in `robotics._kernels`), valid for one
+    query where ``seen == gen``."""
 
     def __init__(self, n: int) -> None:
         self.gen = 0
-        self.seen = np.zeros(n, dtype=np.int32)
-        self.g = np.empty(n, dtype=np.float64)
-        self.state = np.empty(n, dtype=np.int8)
-        self.parent = np.empty(n, dtype=np.int64)
-        self.out = np.empty((n, 2), dtype=np.int64)
         self.grow(n)
 
     def grow(self, capacity: int) -> None:
-        """(Re)allocate the heap: f, g and node of each entry (the textbook planner uses
-        ``hf`` as its per-node f and ``hv`` as its open list)."""
-        self.hf = np.empty(capacity, dtype=np.float64)
-        self.hg = np.empty(capacity, dtype=np.float64)
-        self.hv = np.empty(capacity, dtype=np.int64)
+        """(Re)allocate for a heap of ``capacity`` entries (>= the number of cells)."""
+        self.ints = np.zeros((6, capacity), dtype=np.int64)
+        self.floats = np.empty((3, capacity), dtype=np.float64)
+        self.gen = 0
 
     def next_gen(self) -> int:
         if self.gen >= _MAX_GEN:
-            self.seen[:] = 0
+            self.ints[0] = 0
             self.gen = 0
         self.gen += 1
         return self.gen
@@ -191,9 +193,21 @@ def search(
     A ``global`` Modulo count continues from what the active run (if any) has recorded for
     the site, like approxkit's own loops; the counts are recorded into that run.
     """
+    path, expansions, c = _plan(grid, start, goal, diagonal, variant, weight, neighbours,
+                                open_scan)
+    counts = {NEIGHBOURS: c[0:3]}
+    if variant == "textbook":
+        counts[OPEN_SCAN] = c[3:6]
+    return SearchResult(path, expansions, counts)
+
+
+def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, weight: float,
+          neighbours: Knob, open_scan: Knob) -> tuple[Path | None, int, tuple[int, ...]]:
+    """`search` without the result object: (path or None, expansions, (neighbour executed,
+    skipped, entries, scan executed, skipped, entries))."""
     s = grid.index_of(start, "start")
     t = grid.index_of(goal, "goal")
-    if variant not in VARIANTS:
+    if variant != "tuned" and variant != "textbook":  # noqa: PLR1714 - the fast test first
         raise OptionError(f"variant {variant!r} is unknown; allowed: {', '.join(VARIANTS)}")
     if weight != 1.0 and (isinstance(weight, bool) or not (
             isinstance(weight, int | float) and math.isfinite(weight) and weight >= 1)):
@@ -202,37 +216,37 @@ def search(
     nb = _EXACT_CODE if neighbours is EXACT else encode_knob(neighbours, NEIGHBOURS)
     sc = _EXACT_CODE if tuned or open_scan is EXACT else encode_knob(open_scan, OPEN_SCAN)
     nb_base = sc_base = seed = 0
-    if nb[0] != k.EXACT or sc[0] != k.EXACT:
+    approximate = nb[0] != k.EXACT or sc[0] != k.EXACT
+    if approximate:
         nb_base, nb_entries = _so_far(NEIGHBOURS)
         sc_base, sc_entries = _so_far(OPEN_SCAN)
         if k.RANDOM in (nb[0], sc[0]):
             seed = _call_seed((neighbours, open_scan), (nb_entries, sc_entries))
     ws = workspace(grid)
     free, w = grid.padded_free, grid.padded_width
-    while True:
-        gen = ws.next_gen()
-        if tuned:
+    if tuned:
+        while True:
             n, expansions, ne, ns = k.astar_heap(
-                free, w, s, t, diagonal, float(weight), *nb, nb_base, seed,
-                gen, ws.seen, ws.g, ws.state, ws.parent, ws.hf, ws.hg, ws.hv, ws.out,
+                free, ws.ints, ws.floats, w, s, t, diagonal, float(weight), *nb, nb_base, seed,
+                ws.next_gen(),
             )
-            if n < 0:  # the lazy-deletion heap overflowed: grow it and search again
-                ws.grow(2 * ws.hv.size)
-                continue
-            counts = {NEIGHBOURS: (ne, ns, expansions - (1 if n else 0))}
-        else:
-            n, expansions, ne, ns, se, ss, scans = k.astar_scan(
-                free, w, s, t, diagonal, float(weight), *nb, nb_base, *sc, sc_base, seed,
-                gen, ws.seen, ws.g, ws.hf, ws.parent, ws.state, ws.hv, ws.out,
-            )
-            counts = {NEIGHBOURS: (ne, ns, expansions - (1 if n else 0)),
-                      OPEN_SCAN: (se, ss, scans)}
-        break
-    if runtime.CURRENT.get() is not None:
-        for site, (executed, skipped, entries) in counts.items():
-            ak.record(site, executed=executed, skipped=skipped, entries=entries)
-    path = Path(ws.out[:n].copy(), ws.g[t], expansions) if n else None
-    return SearchResult(path, expansions, counts)
+            if n >= 0:
+                break
+            ws.grow(2 * ws.ints.shape[1])  # the lazy-deletion heap overflowed: grow it, search again
+        se = ss = scans = 0
+    else:
+        n, expansions, ne, ns, se, ss, scans = k.astar_scan(
+            free, ws.ints, ws.floats, w, s, t, diagonal, float(weight), *nb, nb_base, *sc,
+            sc_base, seed, ws.next_gen(),
+        )
+    counts = (ne, ns, expansions - (1 if n else 0), se, ss, scans)
+    if approximate or runtime.CURRENT.get() is not None:
+        ak.record(NEIGHBOURS, executed=ne, skipped=ns, entries=counts[2])
+        if not tuned:
+            ak.record(OPEN_SCAN, executed=se, skipped=ss, entries=scans)
+    if not n:
+        return None, expansions, counts
+    return Path._of(ws.ints[4:6, :n].T.copy(), ws.floats.item(0, t), expansions), expansions, counts
 
 
 def is_valid_path(grid: GridMap, cells: list[Cell] | np.ndarray, start: Cell, goal: Cell,
@@ -273,8 +287,8 @@ def astar(grid: GridMap, start: Cell, goal: Cell, *, diagonal: bool = False,
     path is found (an approximate planner may lose one), `OptionError` for a bad variant.
     """
     weight = ak.param("weight", 1.0, levels=(1.1, 1.25, 1.5, 2.0, 3.0))
-    path = search(grid, start, goal, diagonal=diagonal, variant=variant, weight=weight,
-                  neighbours=ak.active(NEIGHBOURS), open_scan=ak.active(OPEN_SCAN)).path
+    path = _plan(grid, start, goal, diagonal, variant, weight, ak.active(NEIGHBOURS),
+                 ak.active(OPEN_SCAN))[0]
     if path is None:
         raise NoPathError(f"no path from {start} to {goal} on {grid!r}")
     return ak.endorse(path, check=lambda p: is_valid_path(grid, p.array, start, goal, diagonal))
@@ -292,12 +306,14 @@ def distance_field(grid: GridMap, source: Cell, *, diagonal: bool = False) -> np
     while True:
         gen = ws.next_gen()
         n, *_ = k.astar_heap(
-            grid.padded_free, grid.padded_width, s, -1, diagonal, 0.0, *_EXACT_CODE, 0, 0,
-            gen, ws.seen, ws.g, ws.state, ws.parent, ws.hf, ws.hg, ws.hv, ws.out,
+            grid.padded_free, ws.ints, ws.floats, grid.padded_width, s, -1, diagonal, 0.0,
+            *_EXACT_CODE, 0, 0, gen,
         )
         if n == 0:
             break
-        ws.grow(2 * ws.hv.size)
+        ws.grow(2 * ws.ints.shape[1])
+    size = grid.padded_free.size
     shape = (grid.rows + 2, grid.cols + 2)
-    dist = np.where(ws.seen == gen, ws.g, np.inf).reshape(shape)[1:-1, 1:-1]
+    dist = np.where(ws.ints[0, :size] == gen, ws.floats[0, :size], np.inf)
+    dist = dist.reshape(shape)[1:-1, 1:-1]
     return np.ascontiguousarray(dist)
