@@ -1,5 +1,8 @@
 """The paper's scenes and the random warehouse generator."""
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -92,3 +95,29 @@ def test_clutter_blocks_about_that_fraction_of_the_floor():
 def test_random_warehouse_rejects_bad_options(kwargs, words):
     with pytest.raises(OptionError, match=words):
         maps.random_warehouse(**kwargs)
+
+
+def draw_scene(grid, routes) -> str:
+    """A scene as docs/robotics.md draws it: exact paths as digits, '+' where two meet, starts
+    A/B, goals a/b, waypoints '*'."""
+    from robotics import astar
+
+    marks: dict = {}
+    for k, cells in enumerate(routes.values()):
+        digit = str(k + 1)
+        for a, b in zip(cells, cells[1:], strict=False):
+            for c in astar(grid, a, b).cells:
+                marks[c] = "+" if marks.get(c, digit) != digit else digit
+    for k, cells in enumerate(routes.values()):
+        marks[cells[0]], marks[cells[-1]] = "AB"[k], "ab"[k]
+        for c in cells[1:-1]:
+            marks[c] = "*"
+    return grid.to_ascii(marks)
+
+
+def test_the_scenes_in_the_docs_are_the_maps_and_their_exact_paths():
+    text = (Path(__file__).resolve().parents[1] / "docs/robotics.md").read_text()
+    pictures = re.findall(r"```text\n(.*?)\n```", text, re.S)
+    assert draw_scene(maps.warehouse(), maps.PAPER_WAREHOUSE_ROUTES) in pictures
+    assert draw_scene(maps.room(), maps.PAPER_ROOM_ROUTES) in pictures
+    assert maps.random_warehouse(12, 40, seed=7).to_ascii() in pictures
