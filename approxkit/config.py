@@ -20,7 +20,7 @@ class Config(Mapping[str, Knob]):
     against the registered sites (done by `ak.use`).
     """
 
-    __slots__ = ("_knobs", "_hash")
+    __slots__ = ("_knobs", "_hash", "_valid_for")
 
     def __init__(self, knobs: Mapping[str, Knob | str] | None = None) -> None:
         if knobs is not None and not isinstance(knobs, Mapping):
@@ -28,6 +28,7 @@ class Config(Mapping[str, Knob]):
         items = {check_site_id(site): Knob.parse(knob) for site, knob in (knobs or {}).items()}
         self._knobs: dict[str, Knob] = dict(sorted(items.items()))
         self._hash: int | None = None
+        self._valid_for = -1  # the registry version this config was last validated against
 
     def __getitem__(self, site_id: str) -> Knob:
         return self._knobs[site_id]
@@ -55,6 +56,11 @@ class Config(Mapping[str, Knob]):
         return ", ".join(f"{site}={knob}" for site, knob in self._knobs.items()) or "exact"
 
     @property
+    def knobs(self) -> Mapping[str, Knob]:
+        """The knobs as a plain mapping (shared, not copied: do not modify)."""
+        return self._knobs
+
+    @property
     def is_exact(self) -> bool:
         """True when every knob is exact (the config changes nothing)."""
         return all(knob.is_exact for knob in self._knobs.values())
@@ -67,8 +73,11 @@ class Config(Mapping[str, Knob]):
 
     def validate(self) -> Config:
         """Raise `ConfigError` for an unknown site id or a knob that does not fit its site."""
+        if self._valid_for == REGISTRY.version:
+            return self
         for site_id, knob in self._knobs.items():
             REGISTRY.get(site_id).check(knob)
+        self._valid_for = REGISTRY.version
         return self
 
     def to_dict(self) -> dict[str, str]:

@@ -10,13 +10,12 @@ from collections import OrderedDict
 from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from contextvars import ContextVar
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from approxkit.config import Config
-from approxkit.knobs import LOOP, Exact, Knob
+from approxkit.knobs import Exact, Knob
 from approxkit.perforation import LoopPerforation
-from approxkit.sites import REGISTRY
 
 _EXACT = Exact()
 
@@ -55,23 +54,29 @@ class Stats(dict[str, SiteStats]):
         return SiteStats()
 
 
-@dataclass
 class Run:
-    """One activation of a config: its knobs, per-site state (perforation, memo caches), counts."""
+    """One activation of a config: its knobs, per-site state (perforation, memo caches), counts.
 
-    config: Config
-    knobs: dict[str, Knob] = field(init=False)
-    loops: dict[str, LoopPerforation] = field(init=False)
-    _counts: dict[str, _Counts] = field(init=False, default_factory=dict)
-    _memo: dict[str, OrderedDict[Any, Any]] = field(init=False, default_factory=dict)
+    Per-site state is made on first use, so activating a config costs little."""
 
-    def __post_init__(self) -> None:
-        self.knobs = dict(self.config)
-        self.loops = {
-            site_id: LoopPerforation(site_id, knob)
-            for site_id, knob in self.knobs.items()
-            if REGISTRY.get(site_id).kind == LOOP
-        }
+    __slots__ = ("config", "knobs", "loops", "_counts", "_memo")
+
+    def __init__(self, config: Config) -> None:
+        self.config = config
+        self.knobs: Mapping[str, Knob] = config.knobs
+        self.loops: dict[str, LoopPerforation] = {}
+        self._counts: dict[str, _Counts] = {}
+        self._memo: dict[str, OrderedDict[Any, Any]] = {}
+
+    def loop(self, site_id: str) -> LoopPerforation | None:
+        """The perforation state of a configured loop site (None when the site is not configured)."""
+        loop = self.loops.get(site_id)
+        if loop is None:
+            knob = self.knobs.get(site_id)
+            if knob is None:
+                return None
+            loop = self.loops[site_id] = LoopPerforation(site_id, knob)
+        return loop
 
     def counts(self, site_id: str) -> _Counts:
         counts = self._counts.get(site_id)
@@ -109,16 +114,25 @@ class Run:
 CURRENT: ContextVar[Run | None] = ContextVar("approxkit_run", default=None)
 
 
-@contextmanager
-def use(config: Config | Mapping[str, Knob | str]) -> Iterator[Run]:
-    """Put ``config`` in force for the current thread or task; yields the `Run` (its stats)."""
-    cfg = config if isinstance(config, Config) else Config(config)
-    run = Run(cfg.validate())
-    token = CURRENT.set(run)
-    try:
-        yield run
-    finally:
-        CURRENT.reset(token)
+class use:  # noqa: N801 - a context manager used like a function: ``with ak.use(cfg) as run``
+    """Put ``config`` in force for the current thread or task; ``as`` gives the `Run` (its stats).
+
+    A plain class rather than a generator-based context manager: it is entered once per
+    approximate call in measurements, so it must be cheap.
+    """
+
+    __slots__ = ("run", "_token")
+
+    def __init__(self, config: Config | Mapping[str, Knob | str]) -> None:
+        cfg = config if isinstance(config, Config) else Config(config)
+        self.run = Run(cfg.validate())
+
+    def __enter__(self) -> Run:
+        self._token = CURRENT.set(self.run)
+        return self.run
+
+    def __exit__(self, *exc: object) -> None:
+        CURRENT.reset(self._token)
 
 
 @contextmanager
@@ -165,7 +179,7 @@ def perforate(iterable: Iterable[Any], site_id: str, permit: bool = False) -> It
     run = CURRENT.get()
     if run is None:
         return iterable
-    loop = run.loops.get(site_id)
+    loop = run.loops.get(site_id) or run.loop(site_id)
     if loop is None:
         return iterable
     return loop.apply(iterable, permit)

@@ -116,6 +116,7 @@ class Registry:
     def __init__(self) -> None:
         self._sites: dict[str, Site] = {}
         self._lock = threading.Lock()
+        self.version = 0  # bumped on every change, so validated configs know when to recheck
 
     def add(self, site: Site) -> Site:
         check_site_id(site.id)
@@ -126,6 +127,7 @@ class Registry:
                 site.check(level)
         with self._lock:
             self._sites[site.id] = site
+            self.version += 1
         return site
 
     def get(self, site_id: str) -> Site:
