@@ -96,18 +96,24 @@ class Reservations:
         held = self.forever.get(cell)
         return (held is not None and t >= held) or (t, cell) in self.vertex
 
-    def step_allowed(self, t: int, u: Cell, v: Cell, *, last_step: bool = False) -> bool:
-        """True when moving (or waiting) from ``u`` at ``t`` to ``v`` at ``t + 1`` conflicts with
-        no reservation. ``last_step`` with ``at_goal="vanish"``: the robot is gone after ``v``."""
-        if self.occupied(t + 1, v):
+    def may_be_at(self, t: int, cell: Cell, *, last: bool = False) -> bool:
+        """True when being on ``cell`` at ``t`` conflicts with no reservation: no vertex
+        conflict and (with ``"following"``) no robot entering ``cell`` at ``t -> t+1``.
+        ``last`` with ``at_goal="vanish"``: the robot is gone after ``t``."""
+        if self.occupied(t, cell):
             return False
+        gone = last and self.at_goal == "vanish"
+        return gone or "following" not in self.kinds or (t, cell) not in self.entered
+
+    def step_allowed(self, t: int, u: Cell, v: Cell, *, last: bool = False) -> bool:
+        """True when moving (or waiting) from ``u`` at ``t`` to ``v`` at ``t + 1`` conflicts with
+        no reservation (``last`` as for `may_be_at`)."""
         if u != v:
             if "swap" in self.kinds and (t, v, u) in self.moves:
                 return False
             if "following" in self.kinds and (t, v) in self.exact:
                 return False
-        gone = last_step and self.at_goal == "vanish"
-        return not ("following" in self.kinds and not gone and (t + 1, v) in self.entered)
+        return self.may_be_at(t + 1, v, last=last)
 
     def can_stay(self, t: int, cell: Cell) -> bool:
         """True when a robot may stay on ``cell`` from ``t`` on, for good, with no conflict."""
@@ -173,7 +179,7 @@ def spacetime_astar(
     p0 = phases.settle(0, start)
     nodes: list[tuple[Cell, int, int, int]] = [(start, 0, p0, -1)]  # cell, t, phase, parent
     h0 = heuristic(p0, start)
-    if res.occupied(0, start) or h0 == np.inf:
+    if not res.may_be_at(0, start, last=p0 == phases.done) or h0 == np.inf:
         raise NoPathError(f"no conflict-free path from {start} through {wps}: start unusable")
     heap: list[tuple[float, int, int]] = [(h0, 0, 0)]  # f, -t, node
     closed: set[tuple[Cell, int, int]] = set()
@@ -186,7 +192,7 @@ def spacetime_astar(
             continue
         closed.add(key)
         expansions += 1
-        if phase == phases.done and (not stay or res.can_stay(t, cell)):
+        if phase == phases.done and cell == phases.goal and (not stay or res.can_stay(t, cell)):
             return SpacetimePath(_unwind(nodes, node), expansions)
         if max_time is not None and t >= max_time:
             continue
@@ -199,7 +205,7 @@ def spacetime_astar(
                 continue  # no corner cutting
             nxt = (r, c)
             new_phase = phases.settle(phase + 1, nxt) if forced_wait else phases.settle(phase, nxt)
-            if not res.step_allowed(t, cell, nxt, last_step=new_phase == phases.done):
+            if not res.step_allowed(t, cell, nxt, last=new_phase == phases.done):
                 continue
             if (nxt, min(t + 1, res.static_from), new_phase) in closed:
                 continue

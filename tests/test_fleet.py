@@ -1,0 +1,215 @@
+"""plan_fleet: valid timed paths, missions with dwell, and repair that is conflict-free."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import approxkit as ak
+from robotics import (
+    FleetError,
+    GridMap,
+    InvalidCellError,
+    NoPathError,
+    RepairError,
+    Robot,
+    Scenario,
+    astar,
+    find_conflicts,
+    maps,
+    plan_fleet,
+)
+from robotics.testing import fleets
+
+NEIGHBOURS = "robotics.astar.astar:neighbours"
+OPEN_SCAN = "robotics.astar.astar:open_scan"
+
+
+def check_mission(grid, robot, cells, diagonal=False):
+    """The path starts on the start, makes single moves or waits on free cells, visits the
+    waypoints in order waiting ``dwell`` steps at each intermediate one, and ends on the goal."""
+    assert cells[0] == robot.start
+    for (r0, c0), (r1, c1) in zip(cells, cells[1:], strict=False):
+        dr, dc = abs(r0 - r1), abs(c0 - c1)
+        assert (max(dr, dc) <= 1) if diagonal else (dr + dc <= 1), (r0, c0, r1, c1)
+        assert not grid.blocked[r1, c1]
+        if dr and dc:
+            assert not grid.blocked[r0, c1] and not grid.blocked[r1, c0]
+    t = 0
+    for k, w in enumerate(robot.waypoints):
+        t = cells.index(w, t)
+        if k < len(robot.waypoints) - 1:
+            assert cells[t:t + robot.dwell + 1] == [w] * (robot.dwell + 1)
+            t += robot.dwell
+    assert cells[-1] == robot.goal
+
+
+def room_robots(dwell=3):
+    return [Robot(n, r[0], r[1:], dwell=dwell) for n, r in maps.PAPER_ROOM_ROUTES.items()]
+
+
+def warehouse_robots():
+    return [Robot(n, r[0], r[1:]) for n, r in maps.PAPER_WAREHOUSE_ROUTES.items()]
+
+
+@settings(max_examples=60)
+@given(fleets(), st.booleans())
+def test_independent_paths_are_joined_exact_legs(scenario, diagonal):
+    plan = plan_fleet(scenario.grid, scenario.robots, diagonal=diagonal)
+    for robot in scenario.robots:
+        cells = plan.paths[robot.name]
+        check_mission(scenario.grid, robot, cells, diagonal)
+        legs, here = 0, robot.start
+        for w in robot.waypoints:
+            legs += len(astar(scenario.grid, here, w, diagonal=diagonal).cells) - 1
+            here = w
+        assert plan.costs[robot.name] == legs + robot.dwell * (len(robot.waypoints) - 1)
+    assert plan.cost == sum(plan.costs.values())
+    assert plan.paths == plan.paths_before and plan.conflicts_before is None
+
+
+def test_room_mission_meets_at_the_table_and_dwells():
+    grid = maps.room()
+    plan = plan_fleet(grid, room_robots(dwell=3))
+    for robot in room_robots(dwell=3):
+        check_mission(grid, robot, plan.paths[robot.name])
+        meet = plan.paths[robot.name].index(robot.waypoints[0])
+        assert plan.paths[robot.name][meet:meet + 4] == [robot.waypoints[0]] * 4
+
+
+def repaired_is_safe(scenario, plan, kinds, clearance, at_goal, diagonal=False):
+    assert find_conflicts(plan.paths, kinds=kinds, clearance=clearance, at_goal=at_goal) == []
+    for robot in scenario.robots:
+        check_mission(scenario.grid, robot, plan.paths[robot.name], diagonal)
+    changed = {n for n in plan.paths if plan.paths[n] != plan.paths_before[n]}
+    assert changed <= set(plan.repaired)
+    if plan.strategy in ("independent", "targeted", "prioritised-conflicting"):
+        conflicting = {n for c in plan.conflicts_before for n in c.robots}
+        assert set(plan.repaired) <= conflicting  # only conflicting robots are touched
+    assert (plan.strategy == "independent") == (plan.conflicts_before == [])
+
+
+@settings(max_examples=150)
+@given(
+    fleets(well_formed=True, max_robots=4),
+    st.sampled_from([("vertex", "swap"), ("vertex", "swap", "edge", "following")]),
+    st.sampled_from(["stay", "vanish"]),
+    st.booleans(),
+)
+def test_repair_is_conflict_free_on_well_formed_fleets(scenario, kinds, at_goal, diagonal):
+    plan = plan_fleet(scenario.grid, scenario.robots, repair=True, kinds=kinds,
+                      at_goal=at_goal, diagonal=diagonal)
+    repaired_is_safe(scenario, plan, kinds, 0, at_goal, diagonal)
+
+
+@settings(max_examples=100)
+@given(fleets(max_robots=5), st.integers(0, 1), st.sampled_from(["stay", "vanish"]))
+def test_repair_is_conflict_free_or_says_why(scenario, clearance, at_goal):
+    try:
+        plan = plan_fleet(scenario.grid, scenario.robots, repair=True, clearance=clearance,
+                          at_goal=at_goal)
+    except RepairError as exc:
+        assert "robots" in str(exc)
+        return
+    repaired_is_safe(scenario, plan, ("vertex", "swap"), clearance, at_goal)
+
+
+@settings(max_examples=40)
+@given(fleets(well_formed=True), st.sampled_from([0.5, 0.75, 0.88]),
+       st.sampled_from(["tuned", "textbook"]))
+def test_repair_under_an_approximate_config(scenario, rate, variant):
+    site = NEIGHBOURS if variant == "tuned" else OPEN_SCAN
+    cfg = ak.Config({site: f"modulo:{rate}"})
+    plan = plan_fleet(scenario.grid, scenario.robots, config=cfg, repair=True, variant=variant)
+    repaired_is_safe(scenario, plan, ("vertex", "swap"), 0, "stay")
+    for name in plan.lost:  # planned exactly after the approximate planner lost a leg
+        assert plan.paths_before[name] == plan_fleet(
+            scenario.grid, [r for r in scenario.robots if r.name == name], variant=variant
+        ).paths[name]
+
+
+def test_repair_replans_only_one_of_two_conflicting_robots():
+    # both cross the same cell at the same time; one detour or wait is enough
+    grid = maps.room()
+    robots = [Robot("a", (5, 0), [(5, 8)]), Robot("b", (1, 4), [(9, 4)])]
+    plan = plan_fleet(grid, robots, repair=True)
+    assert [c.kind for c in plan.conflicts_before] == ["vertex"]
+    assert plan.strategy == "targeted" and len(plan.repaired) == 1
+    kept = ({"a", "b"} - set(plan.repaired)).pop()
+    assert plan.paths[kept] == plan.paths_before[kept]
+    assert find_conflicts(plan.paths) == []
+    assert plan.cost > plan.cost_before  # the repaired robot waits or detours
+
+
+def test_paper_warehouse_case_is_repaired_under_perforation():
+    grid = maps.warehouse()
+    cfg = ak.Config({OPEN_SCAN: "modulo:0.6"})
+    unsafe = plan_fleet(grid, warehouse_robots(), config=cfg, variant="textbook")
+    found = find_conflicts(unsafe.paths)
+    assert found  # the paper's point: each path is fine, the fleet collides
+    safe = plan_fleet(grid, warehouse_robots(), config=cfg, variant="textbook", repair=True)
+    assert safe.conflicts_before == found
+    assert find_conflicts(safe.paths) == [] and len(safe.repaired) == 1
+
+
+def test_repair_rejects_unrepairable_fleets():
+    grid = maps.room()
+    same_start = [Robot("a", (0, 0), [(5, 5)]), Robot("b", (0, 0), [(6, 6)])]
+    with pytest.raises(RepairError, match="'a' and 'b' start"):
+        plan_fleet(grid, same_start, repair=True)
+    same_goal = [Robot("a", (0, 0), [(5, 5)]), Robot("b", (0, 3), [(5, 5)])]
+    with pytest.raises(RepairError, match="stay on their goals"):
+        plan_fleet(grid, same_goal, repair=True)
+    plan = plan_fleet(grid, same_goal, repair=True, at_goal="vanish")
+    assert find_conflicts(plan.paths, at_goal="vanish") == []
+
+
+def test_repair_error_when_robots_must_pass_in_a_one_wide_corridor():
+    corridor = GridMap.from_ascii("....")
+    robots = [Robot("a", (0, 0), [(0, 3)]), Robot("b", (0, 3), [(0, 0)])]
+    with pytest.raises(RepairError, match="no conflict-free plan"):
+        plan_fleet(corridor, robots, repair=True)
+
+
+def test_bad_robots():
+    grid = maps.room()
+    with pytest.raises(FleetError, match="no waypoints"):
+        Robot("a", (0, 0), [])
+    with pytest.raises(FleetError, match="sequence of"):
+        Robot("a", (0, 0), (3, 4))
+    with pytest.raises(FleetError, match="dwell -1"):
+        Robot("a", (0, 0), [(3, 4)], dwell=-1)
+    with pytest.raises(FleetError, match="named 'a'"):
+        Scenario(grid, [Robot("a", (0, 0), [(1, 1)]), Robot("a", (2, 2), [(1, 2)])])
+    with pytest.raises(InvalidCellError, match="waypoint 0 of robot 'a'"):
+        plan_fleet(grid, [Robot("a", (0, 0), [(10, 13)])])  # the table
+    walled = GridMap.from_ascii("..#..")
+    with pytest.raises(NoPathError, match="robot 'a'"):
+        plan_fleet(walled, [Robot("a", (0, 0), [(0, 4)])])
+
+
+def test_scenario_plan_is_plan_fleet():
+    scenario = Scenario(maps.room(), room_robots(), name="room")
+    assert scenario.plan(repair=True).paths == plan_fleet(
+        scenario.grid, scenario.robots, repair=True
+    ).paths
+
+
+def test_prioritised_fallback_when_targeted_repair_is_stuck():
+    # found by the property test: no single conflicting robot can be replanned around the
+    # others' paths, so the fleet is re-planned robot by robot (revised prioritised planning)
+    grid = GridMap.from_ascii("...\n...\n##.\n...")
+    robots = [
+        Robot("r0", (3, 1), [(0, 1)], dwell=2),
+        Robot("r1", (0, 0), [(0, 2)], dwell=2),
+        Robot("r2", (1, 0), [(1, 1)]),
+        Robot("r3", (3, 0), [(1, 2)], dwell=1),
+    ]
+    plan = plan_fleet(grid, robots, repair=True)
+    assert [(c.kind, c.robots) for c in plan.conflicts_before] == [("vertex", ("r0", "r1"))]
+    assert plan.strategy == "prioritised-all"
+    assert plan.repaired == ("r0", "r1", "r2", "r3")
+    assert find_conflicts(plan.paths) == []
+    for robot in robots:
+        check_mission(grid, robot, plan.paths[robot.name])

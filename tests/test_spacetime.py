@@ -1,0 +1,133 @@
+"""Space-time A*: valid timed paths, optimal arrival, and no conflict with the reservations."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from robotics import GridMap, NoPathError, astar, find_conflicts
+from robotics.spacetime import Reservations, spacetime_astar
+from robotics.testing import fleets
+
+CORRIDOR = GridMap.from_ascii(
+    """
+    .....
+    ##.##
+    """
+)
+
+
+def is_timed_path(grid, cells, start):
+    """Starts at start; each step is a wait or one 4-connected move onto a free cell."""
+    if cells[0] != start:
+        return False
+    for (r0, c0), (r1, c1) in zip(cells, cells[1:], strict=False):
+        if abs(r0 - r1) + abs(c0 - c1) > 1 or grid.blocked[r1, c1]:
+            return False
+    return True
+
+
+def visits(cells, waypoints, dwell):
+    """The earliest visiting schedule: each waypoint in order, then ``dwell`` repeats of it."""
+    t = 0
+    for k, w in enumerate(waypoints):
+        while t < len(cells) and cells[t] != w:
+            t += 1
+        if t == len(cells):
+            return False
+        if k < len(waypoints) - 1:
+            if cells[t:t + dwell + 1] != [w] * (dwell + 1):
+                return False
+            t += dwell
+    return cells[-1] == waypoints[-1]
+
+
+@settings(max_examples=60)
+@given(fleets(max_robots=1, min_robots=1))
+def test_without_reservations_arrival_is_the_sum_of_exact_legs(scenario):
+    (robot,) = scenario.robots
+    found = spacetime_astar(scenario.grid, robot.start, robot.waypoints, dwell=robot.dwell)
+    here, steps = robot.start, 0
+    for w in robot.waypoints:
+        steps += len(astar(scenario.grid, here, w).cells) - 1
+        here = w
+    steps += robot.dwell * (len(robot.waypoints) - 1)
+    assert len(found.cells) - 1 == steps
+    assert is_timed_path(scenario.grid, found.cells, robot.start)
+    assert visits(found.cells, list(robot.waypoints), robot.dwell)
+
+
+@settings(max_examples=80)
+@given(
+    fleets(min_robots=2, max_robots=4),
+    st.sampled_from([("vertex", "swap"), ("vertex", "swap", "following")]),
+    st.integers(0, 1),
+    st.sampled_from(["stay", "vanish"]),
+)
+def test_path_avoids_every_reserved_conflict(scenario, kinds, clearance, at_goal):
+    *others, robot = scenario.robots
+    # the others follow their exact independent paths
+    paths = {}
+    for r in others:
+        cells, here = [r.start], r.start
+        for w in r.waypoints:
+            cells += astar(scenario.grid, here, w).cells[1:]
+            here = w
+        paths[r.name] = cells
+    res = Reservations(paths, at_goal=at_goal, clearance=clearance, kinds=kinds)
+    try:
+        found = spacetime_astar(scenario.grid, robot.start, robot.waypoints, dwell=robot.dwell,
+                                reservations=res)
+    except NoPathError:
+        return  # possible: another robot may block a corridor for good
+    assert is_timed_path(scenario.grid, found.cells, robot.start)
+    assert visits(found.cells, list(robot.waypoints), robot.dwell)
+    mine = find_conflicts({**paths, robot.name: found.cells}, kinds=kinds + ("edge",),
+                          clearance=clearance, at_goal=at_goal)
+    assert [c for c in mine if robot.name in c.robots] == []
+
+
+def test_waits_for_a_robot_to_pass_a_corridor():
+    # a walks along the top row; b must come up the only gap without meeting it
+    a = [(0, 0), (0, 1), (0, 2), (0, 3), (0, 4)]
+    found = spacetime_astar(CORRIDOR, (1, 2), [(0, 0)], reservations=Reservations({"a": a}))
+    assert find_conflicts({"a": a, "b": found.cells}, kinds=("vertex", "swap", "edge")) == []
+    # exact would take 3 steps; b waits for a to pass, yet cannot overtake it
+    assert len(found.cells) - 1 > 3
+
+
+def test_does_not_finish_where_another_robot_passes_later():
+    # b's goal (0, 2) is crossed by a at t=4: b may not arrive earlier and stay there
+    a = [(0, 4), (0, 4), (0, 3), (0, 3), (0, 2), (0, 1), (0, 0)]
+    found = spacetime_astar(CORRIDOR, (1, 2), [(0, 2)], reservations=Reservations({"a": a}))
+    b = found.cells
+    assert b[-1] == (0, 2)
+    assert len(b) - 1 > 4  # it arrives only after a has passed
+    assert find_conflicts({"a": a, "b": b}) == []
+
+
+def test_goal_held_forever_blocks_the_corridor():
+    # a parks on the gap for good: b cannot get through
+    a = [(0, 1), (0, 2)]
+    with pytest.raises(NoPathError, match="no conflict-free path"):
+        spacetime_astar(CORRIDOR, (1, 2), [(0, 4)], reservations=Reservations({"a": a}))
+    # if a vanishes on arrival, b waits a step and goes
+    res = Reservations({"a": a}, at_goal="vanish")
+    found = spacetime_astar(CORRIDOR, (1, 2), [(0, 4)], reservations=res)
+    assert find_conflicts({"a": a, "b": found.cells}, at_goal="vanish") == []
+
+
+def test_max_time_bounds_the_arrival():
+    a = [(0, 1), (0, 1), (0, 1), (0, 1), (0, 2), (0, 3)]
+    res = Reservations({"a": a}, at_goal="vanish")
+    with pytest.raises(NoPathError, match="by t=2"):
+        spacetime_astar(CORRIDOR, (0, 0), [(0, 2)], reservations=res, max_time=2)
+
+
+def test_deterministic():
+    a = [(0, 0), (0, 1), (0, 2), (0, 3), (0, 4)]
+    res = Reservations({"a": a}, at_goal="vanish")
+    runs = [spacetime_astar(CORRIDOR, (1, 2), [(0, 4), (0, 0)], dwell=1, reservations=res)
+            for _ in range(3)]
+    assert runs[0] == runs[1] == runs[2]
