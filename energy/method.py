@@ -122,13 +122,16 @@ def measure(
     repeats: int = 5,
     warmup: int = 1,
     baseline: bool = False,
+    calls: int | None = None,
     **kwargs: Any,
 ) -> Measurement:
     """Energy and time per call of ``fn(*args, **kwargs)``, from `repeats` calibrated windows.
 
     `meter` defaults to `energy.auto()`. Each window repeats the call until it lasts at least
     `min_window_s` and the meter's `resolution_window_s`; `warmup` windows are run first and
-    discarded; `baseline=True` subtracts the energy of an equally long idle window.
+    discarded; `baseline=True` subtracts the energy of an equally long idle window. `calls`
+    skips the calibration with a count known from an earlier measurement (its
+    ``calls_per_window``): a window still runs until it is long enough.
     """
     if not callable(fn):
         raise EnergyError(f"measure() needs a callable, got {fn!r}")
@@ -143,7 +146,9 @@ def measure(
 
     meter.check()  # fail now, with the reason, before calibrating
     target_s = max(min_window_s, meter.resolution_window_s)
-    n = calibrate(call, target_s)
+    if calls is not None and (isinstance(calls, bool) or not isinstance(calls, int) or calls < 1):
+        raise EnergyError(f"calls={calls!r} is not allowed; allowed: an integer >= 1 or None")
+    n = calibrate(call, target_s) if calls is None else calls
     for _ in range(warmup):
         window(meter, call, n, target_s)
     windows = []

@@ -104,3 +104,13 @@ def test_not_callable_and_unavailable_meter_are_refused(tmp_path: Path) -> None:
         energy.measure(42)  # type: ignore[arg-type]
     with pytest.raises(MeterUnavailableError, match="does not exist"):
         energy.measure(spin, meter=energy.PowercapMeter(tmp_path / "absent"))
+
+
+def test_known_call_count_skips_calibration():
+    calls = []
+    m = energy.measure(lambda: calls.append(1), meter=energy.NullMeter(), min_window_s=1e-6,
+                       repeats=2, warmup=0, calls=7)
+    assert m.calls_per_window == 7
+    assert len(calls) == 14  # two windows of seven calls, no calibration calls
+    with pytest.raises(EnergyError, match="calls=0"):
+        energy.measure(lambda: None, calls=0)

@@ -205,6 +205,7 @@ def time_version(
     samples: list[Sample] = []
     info = MeterInfo(meter.name)
     broken: set[int] = set()
+    calls: dict[tuple[int, str], int] = {}  # calibrated once per case and role, then reused
     for r in range(repeats):
         for i in timed:
             if i in broken:
@@ -215,8 +216,10 @@ def time_version(
             for role, fn in order:
                 try:
                     m = energy.measure(
-                        fn, cases[i], meter=meter, min_window_s=min_window_s, repeats=1, warmup=0
+                        fn, cases[i], meter=meter, min_window_s=min_window_s, repeats=1, warmup=0,
+                        calls=calls.get((i, role)),
                     )
+                    calls[i, role] = m.calls_per_window
                 except Exception:  # noqa: BLE001 - nondeterministic failure: leave the case untimed
                     broken.add(i)
                     break
