@@ -24,6 +24,17 @@ __all__ = [
     "Knob", "Exact", "Modulo", "Truncate", "Random", "Memo", "Bits", "Value",
     "approximable", "loop", "param", "endorse", "memoize", "precision", "scale",
     "Config", "use", "exact", "Run", "SiteStats", "active", "record", "declare",
-    "Site", "sites", "Workload", "Quality", "Verdict",
+    "Site", "sites", "Workload", "Quality", "Verdict", "profile", "Study", "load_study",
 ]
 __version__ = "0.1.0"
+
+# The explorer pulls in energy, scipy and matplotlib-free rendering; load it on first use.
+_EXPLORER = {"profile": "explore", "Study": "Study", "load_study": "load_study"}
+
+
+def __getattr__(name: str) -> object:
+    if name in _EXPLORER:
+        from approxkit import explore
+
+        return getattr(explore, _EXPLORER[name])
+    raise AttributeError(f"module 'approxkit' has no attribute {name!r}")
