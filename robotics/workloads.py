@@ -74,12 +74,12 @@ def path_quality(exact: Path, approx: Path, query: Query) -> ak.Quality:
 
 
 def astar_workload(variant: str, n_train: int = 40, n_test: int = 60) -> ak.Workload:
-    """The A* query workload for one planner variant."""
+    """The A* query workload for one planner variant (``n_train=0``: search on the test cases)."""
     return ak.Workload(
         name=f"warehouse_astar[{variant}]",
         run=plan_query,
         cases=queries(n_test, TEST_SEED, variant),
-        train=queries(n_train, TRAIN_SEED, variant),
+        train=queries(n_train, TRAIN_SEED, variant) if n_train else None,
         quality=path_quality,
         sites=SITES[variant],
     )

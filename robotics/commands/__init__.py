@@ -1,0 +1,1 @@
+"""The robotics subcommands of the approxkit CLI (registered as ``approxkit.commands`` entry points)."""

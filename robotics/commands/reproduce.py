@@ -1,0 +1,42 @@
+"""``approxkit reproduce [--quick] [--out DIR]``: the paper's experiment end to end."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from approxkit.cli import EXIT_INTERRUPTED, EXIT_OK, Command
+
+
+def _configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quick", action="store_true", help="a smaller run (about a minute)")
+    parser.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
+                        help="where report.md, the figures and the study go (default: results/)")
+    parser.add_argument("--meter", default="auto", metavar="NAME",
+                        help="energy meter: auto, powercap, pyrapl, model, none (default auto)")
+
+
+def _run(args: argparse.Namespace) -> int:
+    import sys
+
+    from rich.console import Console
+
+    import energy
+    from robotics.reproduce.run import reproduce
+    from robotics.reproduce.settings import FULL, QUICK
+
+    meter = energy.auto() if args.meter == "auto" else energy.get_meter(args.meter)
+    console = Console()
+    try:
+        result = reproduce(args.out, QUICK if args.quick else FULL, meter=meter)
+    except KeyboardInterrupt:
+        print(f"approxkit: interrupted; what was measured is in {args.out}/ (study.sqlite, "
+              "results.json); run the same command again to resume Table 1 from the store",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    console.print(f"report: {args.out / 'report.md'}  (stages: {result.stage_seconds})")
+    return EXIT_OK
+
+
+command = Command("reproduce", "the paper's experiment end to end: tables, cases, figures, report",
+                  _configure, _run)

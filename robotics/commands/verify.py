@@ -1,0 +1,64 @@
+"""``approxkit verify WORKLOAD --config CFG [--json PATH]``: the fleet-safety verdict on one config.
+
+Runs every constraint of the workload under the config; a `FleetSafety` constraint prints its
+full report (induced conflicts, the exact plans' own conflicts, the collision bound). Exit 0
+when every constraint accepts, 1 when one rejects, 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from approxkit.cli import EXIT_OK, EXIT_REJECTED, Command
+
+
+def _configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("workload", metavar="WORKLOAD", help="module:attribute naming an ak.Workload")
+    parser.add_argument("--config", required=True, metavar="CFG",
+                        help="the config: a JSON file or inline JSON {site: knob}")
+    parser.add_argument("--json", metavar="PATH", type=Path, help="also write the report as JSON")
+    parser.add_argument("--max-listed", type=int, default=20, metavar="N",
+                        help="conflicts listed in the table (default 20; the JSON lists all)")
+
+
+def _run(args: argparse.Namespace) -> int:
+    from rich.console import Console
+
+    import approxkit as ak
+    from approxkit.errors import ApproxkitError
+    from approxkit.explore.target import load_workload
+    from robotics.commands.render import safety_table
+    from robotics.safety import FleetSafety
+
+    workload = load_workload(args.workload)
+    config = ak.Config.from_json(args.config).validate()
+    if not workload.constraints:
+        raise ApproxkitError(f"workload {args.workload!r} has no constraints to verify; "
+                             "allowed: a workload with e.g. robotics.FleetSafety among its constraints")
+    console = Console()
+    results = []
+    for constraint in workload.constraints:
+        if isinstance(constraint, FleetSafety):
+            report = constraint.report(config)
+            console.print(safety_table(report, args.max_listed))
+            results.append({"constraint": "FleetSafety", **report.to_dict(max_conflicts=None)})
+        else:
+            verdict = constraint(config)
+            name = getattr(constraint, "__name__", type(constraint).__name__)
+            console.print(f"{name}: {'accepted' if verdict.accepted else 'REJECTED'} {verdict.evidence}")
+            results.append({"constraint": name, "accepted": verdict.accepted,
+                            "evidence": verdict.evidence})
+    accepted = all(r["accepted"] for r in results)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({"schema": 1, "workload": args.workload,
+                                         "config": config.to_dict(), "accepted": accepted,
+                                         "constraints": results}, indent=2))
+    console.print(f"[bold]{'accepted' if accepted else 'REJECTED'}[/bold]: {config}")
+    return EXIT_OK if accepted else EXIT_REJECTED
+
+
+command = Command("verify", "fleet-safety verdict for one config (exit 0 accepted, 1 rejected)",
+                  _configure, _run)

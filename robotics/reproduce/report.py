@@ -1,0 +1,131 @@
+"""report.md: our measured tables beside the paper's, and what differs and why."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+from robotics.reproduce import paper
+from robotics.reproduce.results import Table1
+from robotics.reproduce.run import Reproduction
+
+
+def _x(v: float | None, digits: int = 2) -> str:
+    return "–" if v is None else f"{v:.{digits}f}×"
+
+
+def _pct(v: float | None, digits: int = 0) -> str:
+    return "–" if v is None else f"{v:.{digits}f} %"
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def table1_section(t: Table1) -> str:
+    rows = []
+    for r in t.rows:
+        p = paper.TABLE1.get(r.rate)
+        interval = ("" if r.speedup_low is None or r.speedup_high is None
+                    else f" [{r.speedup_low:.2f}, {r.speedup_high:.2f}]")
+        rows.append((
+            f"{r.rate}", f"{p[0]}×" if p else "–",
+            _x(r.speedup) + interval, _x(r.speedup_vs_fastest),
+            _x(r.work_ratio, 2).replace("×", ""),
+            f"{p[1]} %" if p else "–", _pct(r.pct_longer), f"{p[2]} %" if p else "–", _pct(r.pct_failed),
+            _pct(r.mean_increase_pct, 1),
+            "–" if r.energy_saving is None else f"{100 * r.energy_saving:.0f} %",
+        ))
+    header = ("rate", "paper speedup", "our speedup vs own exact [95 % CI]", "vs fastest exact",
+              "work ratio", "paper % longer", "our % longer", "paper % fail", "our % fail",
+              "E_p", "energy saving")
+    return (f"### Table 1 — {t.variant} A* (site `{t.site}`)\n\n"
+            f"{t.n_cases} test queries on the warehouse, {t.repeats} interleaved timing sweeps. "
+            f"Exact {t.variant} A*: {t.exact_ms_per_query:.3f} ms per query, work ratio "
+            f"{t.exact_work_ratio:.2f}; fastest exact (tuned) A*: {t.fastest_exact_ms_per_query:.3f} ms. "
+            f"Energy: {t.energy_source}.\n\n" + _table(header, rows))
+
+
+def markdown(r: Reproduction) -> str:
+    s = r.settings
+    parts = [
+        "# Reproduction: Approximate Computing for Robotic path planning (Barua)",
+        f"Produced by `approxkit reproduce{' --quick' if s.name == 'quick' else ''}` "
+        f"({s.name} run, seed {s.seed}) on {r.machine.get('cpu', 'this machine')}, "
+        f"{r.machine.get('cpus', '?')} CPUs. Energy meter: {r.meter}. "
+        "Every energy number here is labelled with where it came from; on a machine without RAPL "
+        "it is an estimate from CPU time and a stated power model, never a measurement. "
+        f"Stage times (s): {', '.join(f'{k} {v}' for k, v in r.stage_seconds.items())}.",
+        "## Table 1: perforation rate, speedup, longer paths, failures",
+        "The work ratio is expansions divided by the cells of the returned path: a search must at "
+        "least expand the cells of the path it returns, so 1.00 is the lower bound on work.",
+        *[table1_section(t) for t in r.table1],
+        "## Table 2: collisions of robots planned with perforated A*",
+        "Fleet scenarios whose exact independent plans (by both planners) are collision-free: "
+        + ", ".join(f"{k}: {v['scenarios']} scenarios (drawn {v['drawn']})" for k, v in r.families.items())
+        + ". A collision is a vertex or swap conflict absent from the exact plans. The bound is the "
+        "exact one-sided 95 % Clopper–Pearson upper bound on the per-scenario collision probability.",
+        _table(("planner", "scene", "rate", "paper % collisions", "our % collisions", "95 % bound",
+                "could not plan", "verifier"),
+               [(t.variant, t.scene, f"{t.rate}", f"{paper.TABLE2.get(t.rate, '–')} %" if t.scene == "warehouse" else "–",
+                 f"{t.pct_colliding:.1f} % ({t.n_colliding}/{t.n_scenarios})", f"{100 * t.upper95:.1f} %",
+                 str(t.n_failed), "accepted" if t.accepted else "**rejected**") for t in r.table2]),
+        "## The paper's two cases, exact and at rate 0.75",
+        _table(("case", "planner", "rate", "path lengths", "first collision", "conflicts (all kinds)"),
+               [(c.case, c.variant, "exact" if c.rate == 0 else f"{c.rate}",
+                 c.error or ", ".join(f"{k} {v}" for k, v in c.lengths.items()),
+                 "none" if c.first_collision_t is None else f"t={c.first_collision_t} at {c.first_collision_cell}",
+                 str(len(c.conflicts))) for c in r.cases]),
+        f"The paper reports, at 0.75: warehouse collision at t={paper.WAREHOUSE_CASE['t']} "
+        f"({paper.WAREHOUSE_CASE['note']}); room: {paper.ROOM_CASE['note']} at t={paper.ROOM_CASE['t']}.",
+        "## Controlled approximation (beyond the paper)",
+        "### Repair: plan approximately, verify, replan only the conflicting robots",
+        _table(("planner", "rate", "scenarios", "robots", "colliding before", "conflicts before",
+                "robots repaired", "robots lost", "conflicts after", "path steps vs exact",
+                "time saving, repaired", "time saving, unrepaired", "energy saving"),
+               [(c.variant, f"{c.rate}", str(c.n_scenarios), str(c.n_robots), str(c.scenarios_colliding_before),
+                 str(c.conflicts_before), str(c.robots_repaired), str(c.robots_lost), str(c.conflicts_after),
+                 f"{c.cost_change_pct:+.1f} %", f"{100 * c.time_saving:.0f} %",
+                 f"{100 * c.time_saving_unrepaired:.0f} %",
+                 "–" if c.energy_saving is None else f"{100 * c.energy_saving:.0f} % (estimated)"
+                 if "estimated" in r.meter or "model" in r.meter else f"{100 * c.energy_saving:.0f} %")
+                for c in r.controlled]),
+        "### Fleet-aware levels: a perforation rate per scenario class, chosen on training scenarios",
+        *[_table(("class", "chosen rate", "test saving", "test scenarios colliding"),
+                 [(cls, f"{d['rate']}", f"{100 * d['saving']:.0f} %", f"{int(d['colliding'])}/{int(d['scenarios'])}")
+                  for cls, d in fa.class_savings.items()])
+          + f"\n\nPer-class policy ({fa.variant} A*): planning-time saving {100 * fa.saving:.0f} %, "
+          f"{fa.test_colliding} of {fa.test_scenarios} test scenarios collide (95 % bound "
+          f"{100 * fa.upper95:.1f} %). Best uniform rate {fa.uniform_rate}: saving "
+          f"{100 * fa.uniform_saving:.0f} %, {fa.uniform_test_colliding} test scenarios collide."
+          for fa in r.fleet_aware],
+        "## Figures",
+        "\n".join(f"![{k}]({v})" for k, v in r.figures.items()),
+        "## Where our numbers differ from the paper's, and why",
+        DIFFERENCES,
+    ]
+    return "\n\n".join(parts) + "\n"
+
+
+DIFFERENCES = """\
+- **Speedups.** The paper does not say which loop it perforated nor how its A* kept its open
+  list. We perforate the textbook A*'s open-list scan, the only loop whose perforation keeps
+  finding paths (perforating a 4-connected neighbour loop loses the path in most queries, as
+  the tuned A*'s rows show). Our exact planners are compiled kernels, so fixed per-query costs
+  (validation, path building, the endorse check) weigh more than in the paper's A*, and a
+  perforated scan that picks a worse node expands more nodes: both shrink our speedups.
+  The speedup against the fastest exact planner shows what perforation is worth once A* is
+  implemented well: the tuned A* already comes close to the lower bound on work, so there is
+  little left for perforation to remove.
+- **Longer paths and failures.** Perforating the scan changes the order of expansion but A*
+  still closes every node it needs, so paths are found; they are longer only when the goal is
+  picked before a cheaper route is finished. The paper's Table 1 is on ~20 cases (steps of
+  5 %); ours are on the number of queries stated, so single cases move our percentages less.
+- **Collisions.** Our scenarios are restricted to those whose exact plans are collision-free,
+  so every collision counted is one the approximation caused; the paper's Table 2 does not say
+  how its scenarios were drawn. Our rates of collision differ with the map: the paper's
+  warehouse is known only from its figure.
+- **Energy.** Without RAPL the energy saving is an estimate proportional to CPU time (the
+  model meter); on a RAPL machine the same command reports measured joules.
+"""

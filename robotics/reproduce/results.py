@@ -1,0 +1,108 @@
+"""Plain result objects of a reproduction (JSON-able through `asdict`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Table1Row:
+    """One perforation rate of one planner (the paper's Table 1, plus what it leaves out)."""
+
+    rate: float
+    speedup: float | None  # against this planner's own exact version
+    speedup_low: float | None
+    speedup_high: float | None
+    speedup_vs_fastest: float | None  # against the fastest exact planner (the tuned A*)
+    pct_longer: float
+    pct_failed: float
+    mean_increase_pct: float | None  # the paper's E_p over the cases that found a path
+    energy_saving: float | None
+    work_ratio: float | None  # mean expansions / cells of the returned path (>= 1)
+    fallbacks: int
+
+
+@dataclass(frozen=True)
+class Table1:
+    variant: str
+    site: str
+    rows: tuple[Table1Row, ...]
+    exact_ms_per_query: float
+    exact_work_ratio: float
+    fastest_exact_ms_per_query: float
+    n_cases: int
+    repeats: int
+    energy_source: str
+
+
+@dataclass(frozen=True)
+class Table2Row:
+    """Fleet safety at one rate on one scene: the paper's Table 2, with the verifier's verdict."""
+
+    variant: str
+    scene: str
+    rate: float
+    n_scenarios: int
+    n_colliding: int
+    pct_colliding: float
+    upper95: float
+    n_failed: int
+    accepted: bool
+    first_conflict: str = ""
+
+
+@dataclass(frozen=True)
+class RobotPath:
+    name: str
+    cells: tuple[tuple[int, int], ...]
+    waypoints: tuple[tuple[int, int], ...]
+
+
+@dataclass(frozen=True)
+class CaseRun:
+    """One of the paper's two cases planned by one planner at one rate (0 = exact)."""
+
+    case: str
+    variant: str
+    rate: float
+    paths: tuple[RobotPath, ...]
+    lengths: dict[str, int]
+    conflicts: tuple[str, ...]
+    first_collision_t: int | None
+    first_collision_cell: tuple[int, int] | None
+    error: str = ""
+
+
+@dataclass(frozen=True)
+class ControlledRow:
+    """Repair (plan approximately, verify, replan the conflicting robots) at one rate."""
+
+    variant: str
+    rate: float
+    n_scenarios: int
+    n_robots: int
+    conflicts_before: int
+    scenarios_colliding_before: int
+    conflicts_after: int
+    robots_repaired: int
+    robots_lost: int
+    cost_change_pct: float  # total path steps against exact independent planning
+    time_saving: float  # 1 - t(approximate + verify + repair) / t(exact independent planning)
+    energy_saving: float | None
+    time_saving_unrepaired: float  # 1 - t(approximate independent planning) / t(exact)
+
+
+@dataclass(frozen=True)
+class FleetAware:
+    """Per-scenario-class levels chosen on training scenarios, checked on test scenarios."""
+
+    variant: str
+    levels: dict[str, float]  # class -> rate (0 = exact)
+    uniform_rate: float
+    saving: float  # planning-time saving of the per-class policy on the test scenarios
+    uniform_saving: float
+    test_scenarios: int
+    test_colliding: int
+    uniform_test_colliding: int
+    upper95: float
+    class_savings: dict[str, dict[str, float]] = field(default_factory=dict)

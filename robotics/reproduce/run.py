@@ -1,0 +1,161 @@
+"""The reproduction end to end: stages with progress bars, results saved as each stage ends."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+import energy
+from approxkit.explore.store import Store
+from approxkit.explore.study import ProgressEvent, machine
+from robotics.reproduce import figures
+from robotics.reproduce.cases import run_case
+from robotics.reproduce.controlled import fleet_aware, repair_row
+from robotics.reproduce.results import CaseRun, ControlledRow, FleetAware, Table1, Table2Row
+from robotics.reproduce.settings import CASE_RATE, Settings
+from robotics.reproduce.table1 import table1
+from robotics.reproduce.table2 import table2
+from robotics.scenarios import Family, family, paper_room_case, paper_warehouse_case
+
+VARIANTS = ("textbook", "tuned")
+
+
+@dataclass
+class Reproduction:
+    """Everything a reproduction measured; `report.markdown` renders it."""
+
+    settings: Settings
+    machine: dict[str, Any]
+    meter: str
+    table1: list[Table1] = field(default_factory=list)
+    table2: list[Table2Row] = field(default_factory=list)
+    cases: list[CaseRun] = field(default_factory=list)
+    controlled: list[ControlledRow] = field(default_factory=list)
+    fleet_aware: list[FleetAware] = field(default_factory=list)
+    families: dict[str, dict[str, int]] = field(default_factory=dict)
+    stage_seconds: dict[str, float] = field(default_factory=dict)
+    figures: dict[str, str] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"schema": 1, **asdict(self)}
+
+
+def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = None,
+              console: Console | None = None) -> Reproduction:
+    """Run every stage into ``out`` (report.md, results.json, figures, study.sqlite)."""
+    from robotics.reproduce.report import markdown
+
+    out.mkdir(parents=True, exist_ok=True)
+    meter = meter or energy.auto()
+    console = console or Console(stderr=True)
+    result = Reproduction(settings, machine(), meter.status().reason)
+
+    def save() -> None:
+        (out / "results.json").write_text(json.dumps(result.to_dict(), indent=1, default=str))
+
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn(), TextColumn("{task.fields[detail]}"))
+    store = Store(out / "study.sqlite")
+    try:
+        with Progress(*columns, console=console) as bars:
+            def stage(name: str, total: int) -> tuple[Callable[..., None], Callable[[], None]]:
+                task = bars.add_task(name, total=total, detail="")
+                started = time.perf_counter()
+
+                def advance(detail: str = "") -> None:
+                    bars.update(task, advance=1, detail=detail)
+
+                def done() -> None:
+                    bars.update(task, completed=bars.tasks[task].total, detail="done")
+                    result.stage_seconds[name] = round(time.perf_counter() - started, 2)
+                    save()
+
+                return advance, done
+
+            for variant in VARIANTS:
+                task = bars.add_task(f"Table 1, {variant} A*", total=None, detail="")
+                started = time.perf_counter()
+
+                def on_event(e: ProgressEvent, task: Any = task) -> None:
+                    bars.update(task, completed=e.done, total=e.total, detail=e.label[-40:])
+
+                result.table1.append(table1(variant, settings, store=store, meter=meter, progress=on_event))
+                result.stage_seconds[f"Table 1, {variant} A*"] = round(time.perf_counter() - started, 2)
+                save()
+
+            advance, done = stage("fleet scenarios", 4)
+            families: dict[str, Family] = {}
+            for scene, n, seed in (("warehouse", settings.n_warehouse, settings.seed),
+                                   ("room", settings.n_room, settings.seed)):
+                families[scene] = family(scene, n, seed=seed)
+                advance(scene)
+            train = {s: family(s, max(n // 2, 8), seed=settings.seed + 1)
+                     for s, n in (("warehouse", settings.n_warehouse), ("room", settings.n_room))}
+            advance("train")
+            result.families = {s: {"scenarios": len(f.scenarios), "drawn": f.drawn, "seed": f.seed}
+                               for s, f in families.items()}
+            advance("done")
+            done()
+
+            rates = settings.table2_rates
+            advance, done = stage("Table 2: fleet safety", len(VARIANTS) * len(families) * len(rates))
+            for variant in VARIANTS:
+                result.table2 += table2(variant, families, rates, advance=advance)
+            done()
+
+            scenes = (paper_warehouse_case(), paper_room_case())
+            advance, done = stage("the paper's two cases", len(scenes) * len(VARIANTS) * 2)
+            for scenario in scenes:
+                for variant in VARIANTS:
+                    for rate in (0.0, CASE_RATE):
+                        result.cases.append(run_case(scenario, variant, rate))
+                        advance(f"{scenario.name} {variant} {rate}")
+            done()
+
+            everything = [s for f in families.values() for s in f.scenarios]
+            advance, done = stage("controlled approximation: repair", len(VARIANTS) * len(rates))
+            for variant in VARIANTS:
+                for rate in rates:
+                    result.controlled.append(repair_row(everything, variant, rate, meter,
+                                                        settings.min_window_s * 5, settings.repeats))
+                    advance(f"{variant} {rate}")
+            done()
+
+            train_all = [s for f in train.values() for s in f.scenarios]
+            n_classes = 4
+            advance, done = stage("controlled approximation: fleet-aware levels",
+                                  n_classes * (len(rates) + 1) + 2 * n_classes)
+            result.fleet_aware.append(fleet_aware(train_all, everything, "textbook", rates, meter,
+                                                  settings.min_window_s * 5, settings.repeats,
+                                                  advance=advance))
+            done()
+    finally:
+        store.close()
+        save()
+
+    result.figures = make_figures(result, out)
+    save()
+    (out / "report.md").write_text(markdown(result))
+    return result
+
+
+def make_figures(result: Reproduction, out: Path) -> dict[str, str]:
+    made = {}
+    if result.table1:
+        made["speedup"] = figures.speedup_figure(result.table1, out / "fig_speedup.png").name
+        made["errors"] = figures.error_figure(result.table1, out / "fig_errors.png").name
+    if result.table2:
+        made["collisions"] = figures.collision_figure(result.table2, out / "fig_collisions.png").name
+    for scenario in (paper_warehouse_case(), paper_room_case()):
+        runs = [c for c in result.cases if c.case == scenario.name and c.variant == "textbook"]
+        if runs:
+            name = f"fig_case_{scenario.name}.png"
+            made[scenario.name] = figures.case_figure(scenario.grid, runs, out / name).name
+    return made

@@ -1,0 +1,33 @@
+"""How big a reproduction is: the quick run (<= 60 s on 2 cores) and the full run (<= 5 min)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from approxkit.sites import PAPER_RATES
+
+TABLE2_RATES = (0.6, 0.75, 0.8)
+CASE_RATE = 0.75
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Sizes and measurement effort of one reproduction."""
+
+    name: str
+    n_test: int  # A* queries of Table 1 (every rate is reported, so no separate search set)
+    repeats: int  # interleaved timing sweeps per version
+    min_window_s: float  # each timing window at least this long
+    n_warehouse: int  # fleet scenarios per family for Table 2 and controlled approximation
+    n_room: int
+    rates: tuple[float, ...] = PAPER_RATES
+    table2_rates: tuple[float, ...] = TABLE2_RATES
+    seed: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+QUICK = Settings("quick", n_test=24, repeats=3, min_window_s=0.002, n_warehouse=120, n_room=30)
+FULL = Settings("full", n_test=60, repeats=4, min_window_s=0.003, n_warehouse=600, n_room=150)
