@@ -199,14 +199,14 @@ def _trace(parent, s, t, w, out_r, out_c):
 
 
 @njit(cache=True)
-def astar_heap(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
+def astar_heap(free, ints, floats, cap, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
                nb_base, seed, gen):
     """Tuned A*: a binary heap (lazy deletion), ties towards larger g, no re-expansion.
 
     With ``t < 0`` and ``weight == 0`` it is Dijkstra over the whole component of ``s``,
     leaving the distances in ``g`` where ``seen == gen``. Returns ``(path_length,
     expansions, nb_executed, nb_skipped)``; path_length 0 means no path, -1 that the heap
-    (capacity ``ints.shape[1]``) overflowed and the caller must retry with a larger one.
+    (``cap`` entries, at most ``ints.shape[1]``) overflowed: retry with a larger one.
     """
     seen, state, parent, hv, out_r, out_c = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
     g, hf, hg = floats[0], floats[1], floats[2]
@@ -214,7 +214,6 @@ def astar_heap(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_
         np.random.seed(seed)
     tr = t // w
     tc = t % w
-    cap = hv.size
     nbr = np.empty(8, dtype=np.int64)
     cost = np.empty(8, dtype=np.float64)
     seen[s] = gen

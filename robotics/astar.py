@@ -115,13 +115,16 @@ class _Workspace:
     query where ``seen == gen``."""
 
     def __init__(self, n: int) -> None:
+        self.cells = n
         self.gen = 0
         self.grow(n)
 
     def grow(self, capacity: int) -> None:
-        """(Re)allocate for a heap of ``capacity`` entries (>= the number of cells)."""
-        self.ints = np.zeros((6, capacity), dtype=np.int64)
-        self.floats = np.empty((3, capacity), dtype=np.float64)
+        """(Re)allocate for a heap of ``capacity`` entries (at least one per cell)."""
+        size = max(capacity, self.cells)
+        self.ints = np.zeros((6, size), dtype=np.int64)
+        self.floats = np.empty((3, size), dtype=np.float64)
+        self.heap_capacity = size
         self.gen = 0
 
     def next_gen(self) -> int:
@@ -227,12 +230,12 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
     if tuned:
         while True:
             n, expansions, ne, ns = k.astar_heap(
-                free, ws.ints, ws.floats, w, s, t, diagonal, float(weight), *nb, nb_base, seed,
-                ws.next_gen(),
+                free, ws.ints, ws.floats, ws.heap_capacity, w, s, t, diagonal, float(weight),
+                *nb, nb_base, seed, ws.next_gen(),
             )
             if n >= 0:
                 break
-            ws.grow(2 * ws.ints.shape[1])  # the lazy-deletion heap overflowed: grow it, search again
+            ws.grow(2 * ws.heap_capacity)  # the lazy-deletion heap overflowed: grow it, search again
         se = ss = scans = 0
     else:
         n, expansions, ne, ns, se, ss, scans = k.astar_scan(
@@ -306,12 +309,12 @@ def distance_field(grid: GridMap, source: Cell, *, diagonal: bool = False) -> np
     while True:
         gen = ws.next_gen()
         n, *_ = k.astar_heap(
-            grid.padded_free, ws.ints, ws.floats, grid.padded_width, s, -1, diagonal, 0.0,
-            *_EXACT_CODE, 0, 0, gen,
+            grid.padded_free, ws.ints, ws.floats, ws.heap_capacity, grid.padded_width, s, -1,
+            diagonal, 0.0, *_EXACT_CODE, 0, 0, gen,
         )
         if n == 0:
             break
-        ws.grow(2 * ws.ints.shape[1])
+        ws.grow(2 * ws.heap_capacity)
     size = grid.padded_free.size
     shape = (grid.rows + 2, grid.cols + 2)
     dist = np.where(ws.ints[0, :size] == gen, ws.floats[0, :size], np.inf)

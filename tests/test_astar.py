@@ -348,3 +348,32 @@ def test_exact_inside_a_config_ignores_it():
     plain = astar(grid, (0, 0), (21, 23), variant="textbook")
     with ak.use({OPEN_SCAN: "modulo:0.88"}), ak.exact():
         assert astar(grid, (0, 0), (21, 23), variant="textbook") == plain
+
+
+def test_a_full_heap_grows_and_the_search_is_repeated():
+    from robotics.astar import workspace
+
+    grid = maps.random_warehouse(40, 40, seed=5)
+    start, goal = (0, 0), (39, 39)
+    expected = astar(grid, start, goal, diagonal=True)
+    ws = workspace(grid)
+    ws.heap_capacity = 3  # as if the heap had filled up
+    again = astar(grid, start, goal, diagonal=True)
+    assert again == expected
+    assert ws.heap_capacity >= grid.padded_free.size
+    ws.heap_capacity = 3
+    got, want = field(grid, start, diagonal=True), reference_distances(grid.blocked, start, True)
+    assert np.array_equal(np.isinf(got), np.isinf(want))
+    assert np.allclose(got[np.isfinite(got)], want[np.isfinite(want)])
+
+
+def test_threads_plan_on_one_grid_without_disturbing_each_other():
+    from concurrent.futures import ThreadPoolExecutor
+
+    grid = maps.random_warehouse(60, 60, seed=6)
+    free = grid.free_cells()
+    queries = [(free[i], free[-1 - 11 * i]) for i in range(40)]
+    sequential = [astar(grid, s, g) for s, g in queries]
+    with ThreadPoolExecutor(4) as pool:
+        parallel = list(pool.map(lambda q: astar(grid, *q), queries))
+    assert parallel == sequential
