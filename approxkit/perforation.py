@@ -23,21 +23,26 @@ _RANDOM_CHUNK = 1024
 
 
 @lru_cache(maxsize=256)
+def _fraction(rate: float) -> tuple[int, int]:
+    frac = rate_fraction(rate)
+    return frac.numerator, frac.denominator
+
+
+@lru_cache(maxsize=256)
 def modulo_pattern(rate: float) -> bytes:
     """One period of Modulo's keep pattern: iteration i runs iff floor((i+1)r) == floor(i r).
 
     Every prefix of m iterations then skips exactly floor(m r), spread evenly, and iteration 0
     always runs. With r = p/q in lowest terms the pattern repeats every q iterations.
     """
-    frac = rate_fraction(rate)
-    p, q = frac.numerator, frac.denominator
+    p, q = _fraction(rate)
     return bytes(1 if ((i + 1) * p) // q == (i * p) // q else 0 for i in range(q))
 
 
 def skipped_of(m: int, rate: float) -> int:
     """floor(m * rate), exactly."""
-    frac = rate_fraction(rate)
-    return (m * frac.numerator) // frac.denominator
+    p, q = _fraction(rate)
+    return (m * p) // q
 
 
 class _Tally:
@@ -77,10 +82,14 @@ class LoopPerforation:
         self._kept = _Tally()
         self._global_seen = 0
         self._shared: Iterator[int] | None = None
+        # the common case (modulo, loop scope, a sized iterable) has a fast path in `apply`
+        self._fast: tuple[int, int, bytes] | None = None
         if isinstance(knob, Modulo):
             self._pattern = modulo_pattern(knob.rate)
             if knob.scope == "global":
                 self._shared = itertools.cycle(self._pattern)
+            elif not knob.is_exact:
+                self._fast = (*_fraction(knob.rate), self._pattern)
         if isinstance(knob, Random):
             self._rng = np.random.default_rng([knob.seed, zlib.crc32(site_id.encode())])
             self._shared = itertools.chain.from_iterable(self._random_chunks())
@@ -107,6 +116,18 @@ class LoopPerforation:
     # -- application --------------------------------------------------------------------------
     def apply(self, iterable: Iterable[Any], permit: bool = False) -> Iterable[Any]:
         """The iterations of ``iterable`` that run under this site's knob."""
+        fast = self._fast
+        if fast is not None and not permit and hasattr(iterable, "__len__"):
+            m = len(iterable)  # type: ignore[arg-type]
+            p, q, pattern = fast
+            skipped = (m * p) // q
+            self.entries += 1
+            self._executed += m - skipped
+            self._skipped += skipped
+            return itertools.compress(iterable, itertools.cycle(pattern))
+        return self._apply(iterable, permit)
+
+    def _apply(self, iterable: Iterable[Any], permit: bool) -> Iterable[Any]:
         self.entries += 1
         knob = self.knob
         if isinstance(knob, Truncate):

@@ -179,7 +179,9 @@ def perforate(iterable: Iterable[Any], site_id: str, permit: bool = False) -> It
     run = CURRENT.get()
     if run is None:
         return iterable
-    loop = run.loops.get(site_id) or run.loop(site_id)
+    loop = run.loops.get(site_id)
     if loop is None:
-        return iterable
+        loop = run.loop(site_id)
+        if loop is None:
+            return iterable
     return loop.apply(iterable, permit)
