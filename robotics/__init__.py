@@ -13,6 +13,7 @@ from robotics.errors import (
 )
 from robotics.fleet import FleetPlan, RepairError, Robot, Scenario, plan_fleet
 from robotics.grid import Cell, GridMap, Query, load_scen
+from robotics.safety import FleetSafety, SafetyReport, verify
 
 __all__ = [
     "maps",
@@ -21,5 +22,6 @@ __all__ = [
     "Assignment", "assign", "cost_matrix",
     "Robot", "Scenario", "FleetPlan", "plan_fleet", "Conflict", "find_conflicts",
     "FleetError", "RepairError",
+    "verify", "SafetyReport", "FleetSafety",
     "InvalidCellError", "MapFormatError", "NoPathError", "OptionError", "RoboticsError",
 ]
