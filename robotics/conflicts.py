@@ -162,7 +162,8 @@ class _Fleet:
         )
         self.n, self.steps, self.pad = n, steps, pad
         self.span = span = self.area + 1
-        shift = max(1, (n - 1).bit_length())
+        self.shift = shift = max(1, (n - 1).bit_length())
+        self.mask = (1 << shift) - 1
         if (steps * span) << shift >= 2**62:
             raise FleetError(
                 f"paths too large to check: {n} robots x {steps} steps over a "
@@ -175,40 +176,25 @@ class _Fleet:
         keys.sort(axis=1)
         flat = keys.ravel()
         self.prefix = flat >> shift  # t * span + id, sorted
-        self.robot = flat & ((1 << shift) - 1)
+        self.robot = flat & self.mask
         if not stay:
             present = self.prefix % span != self.area
             self.prefix, self.robot = self.prefix[present], self.robot[present]
-        self._same: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def cell(self, ident: np.ndarray) -> list[Cell]:
         r, c = np.divmod(ident, self.width)
         return list(zip((r + self.origin[0]).tolist(), (c + self.origin[1]).tolist(), strict=True))
 
-    def lookup(self, query: np.ndarray, after: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def lookup(self, query: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(query index, position) of every entry whose prefix equals the query's.
 
-        ``query`` must be sorted (searching is then cache-friendly, ~10x faster). With
-        ``after``, only positions greater than ``after[i]`` match query ``i``.
+        ``query`` must be sorted (numpy's search is then cache-friendly, ~10x faster).
         """
         lo = np.searchsorted(self.prefix, query, side="left")
-        if after is not None:
-            lo = np.maximum(lo, after + 1)
         hit = np.flatnonzero(lo < len(self.prefix))
         hit = hit[self.prefix[lo[hit]] == query[hit]]
         hi = np.searchsorted(self.prefix, query[hit], side="right")
         return _expand(hit, lo[hit], hi)
-
-    def same_cell(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(t, a, b) with a < b for every pair of robots on the same cell at t."""
-        if self._same is None:
-            prefix = self.prefix
-            dup = np.flatnonzero(prefix[1:] == prefix[:-1])
-            first = np.unique(np.concatenate([dup, dup + 1]))
-            q, p = self.lookup(prefix[first], after=first)
-            i = first[q]  # entries of a run are sorted by robot, so robot[i] < robot[p]
-            self._same = (prefix[i] // self.span, self.robot[i], self.robot[p])
-        return self._same
 
 
 def _expand(index: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -223,8 +209,9 @@ def _expand(index: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarr
 def _vertex(fleet: _Fleet, names: list[str]) -> list[Conflict]:
     """Pairs within Chebyshev distance ``clearance`` at the same time step."""
     pad, prefix, robot, ids = fleet.pad, fleet.prefix, fleet.robot, fleet.ids
-    t0, a0, b0 = fleet.same_cell()
-    ts, ra, rb = [t0], [a0], [b0]
+    # offset (0, 0): runs of equal (t, cell); a run is sorted by robot
+    i, j = _run_pairs(prefix)
+    ts, ra, rb = [prefix[i] // fleet.span], [robot[i]], [robot[j]]
     # the other offsets: one half of the square, so each unordered pair is found once
     for dr in range(0, pad + 1):
         for dc in range(-pad, pad + 1):
@@ -247,7 +234,13 @@ def _vertex(fleet: _Fleet, names: list[str]) -> list[Conflict]:
 
 def _moves(fleet: _Fleet, names: list[str], kinds: Sequence[str]) -> list[Conflict]:
     """Swap, edge and following conflicts of the steps t -> t+1 where both robots exist."""
-    ids, exists, span = fleet.ids, fleet.exists, fleet.span
+    if fleet.steps < 2:
+        return []
+    ids, exists, span, n = fleet.ids, fleet.exists, fleet.span, fleet.n
+    both = exists[:-1] & exists[1:]
+    moving = both & (ids[:-1] != ids[1:])
+    rows = np.arange(fleet.steps - 1)[:, None]
+    robots = np.arange(n)[None, :]
     found: list[Conflict] = []
 
     def emit(kind: str, t: np.ndarray, mover: np.ndarray, other: np.ndarray) -> None:
@@ -259,29 +252,61 @@ def _moves(fleet: _Fleet, names: list[str], kinds: Sequence[str]) -> list[Confli
             for x, y, tt, cu, cv in zip(lo, hi, t.tolist(), u, v, strict=True)
         )
 
-    if "swap" in kinds or "following" in kinds:
-        # every robot a's cell at t+1, as a sorted query at time t: the robots b that were there
-        start = int(np.searchsorted(fleet.prefix, span))
-        query, mover = fleet.prefix[start:] - span, fleet.robot[start:]
-        t = query // span
-        moves = ids[t, mover] != ids[t + 1, mover]
-        query, mover, t = query[moves], mover[moves], t[moves]
-        q, p = fleet.lookup(query)
-        t, a, b = t[q], mover[q], fleet.robot[p]
-        keep = exists[t, a] & exists[t + 1, b]
-        t, a, b = t[keep], a[keep], b[keep]
-        if "following" in kinds:
-            emit("following", t, a, b)
+    if "swap" in kinds or "edge" in kinds:
+        # robots crossing the same undirected edge {u, v} in the same step: sorted keys
+        # (t, edge, robot) per row; a run of equal (t, edge) is a swap or an edge conflict
+        small, large = _edge_ids(fleet, np.minimum(ids[:-1], ids[1:]), np.maximum(ids[:-1], ids[1:]))
+        width = int(large.max()) + 1
+        none = width * width  # the edge id of robots that do not move
+        if ((fleet.steps * (none + 1)) << fleet.shift) >= 2**62:
+            raise FleetError(f"paths too large to check: {n} robots x {fleet.steps} steps")
+        edge = np.where(moving, small * width + large, none)
+        keys = ((rows * (none + 1) + edge) << fleet.shift) | robots
+        keys.sort(axis=1)
+        flat = keys.ravel()
+        prefix = flat >> fleet.shift
+        i, j = _run_pairs(prefix, skip=prefix % (none + 1) == none)
+        t, a, b = i // n, flat[i] & fleet.mask, flat[j] & fleet.mask
+        same_way = ids[t, a] == ids[t, b]
+        if "edge" in kinds:
+            emit("edge", t[same_way], a[same_way], b[same_way])
         if "swap" in kinds:
-            swap = (ids[t + 1, b] == ids[t, a]) & (a < b)
-            emit("swap", t[swap], a[swap], b[swap])
-    if "edge" in kinds:
-        t, a, b = fleet.same_cell()
-        inside = t + 1 < fleet.steps
-        t, a, b = t[inside], a[inside], b[inside]
-        edge = (
-            exists[t + 1, a] & exists[t + 1, b]
-            & (ids[t + 1, a] == ids[t + 1, b]) & (ids[t, a] != ids[t + 1, a])
-        )
-        emit("edge", t[edge], a[edge], b[edge])
+            emit("swap", t[~same_way], a[~same_way], b[~same_way])
+    if "following" in kinds:
+        # each moving robot a's next cell as sorted keys (t * span + next cell, a), one row per
+        # t, searched among the cells at t: the robots b that were there. Robots not moving
+        # get the absent id, which matches nothing.
+        target = np.where(moving, ids[1:], fleet.area)
+        keys = ((rows * span + target) << fleet.shift) | robots
+        keys.sort(axis=1)
+        flat = keys.ravel()
+        q, p = fleet.lookup(flat >> fleet.shift)
+        t, a, b = q // n, flat[q] & fleet.mask, fleet.robot[p]
+        keep = both[t, b]
+        emit("following", t[keep], a[keep], b[keep])
     return found
+
+
+def _edge_ids(
+    fleet: _Fleet, small: np.ndarray, large: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Cell ids for edge keys: the padded ids, or dense ranks when those would overflow."""
+    if ((fleet.steps * (fleet.span**2 + 1)) << fleet.shift) < 2**62:
+        return small, large
+    _, inverse = np.unique(np.concatenate([small.ravel(), large.ravel()]), return_inverse=True)
+    half = small.size
+    return inverse[:half].reshape(small.shape), inverse[half:].reshape(large.shape)
+
+
+def _run_pairs(
+    prefix: np.ndarray, skip: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (i, j), i < j, in the same run of equal values of the sorted ``prefix``
+    (runs whose values are marked in ``skip`` excepted)."""
+    same = prefix[1:] == prefix[:-1]
+    if skip is not None:
+        same &= ~skip[1:]
+    dup = np.flatnonzero(same)
+    members = np.unique(np.concatenate([dup, dup + 1]))
+    end = np.searchsorted(prefix, prefix[members], side="right")
+    return _expand(members, members + 1, end)

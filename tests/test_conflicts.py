@@ -190,3 +190,17 @@ def test_bad_paths_name_the_robot(path, message):
     with pytest.raises(FleetError, match=message) as info:
         find_conflicts({"good": [(0, 0)], "bad": path})
     assert "'bad'" in str(info.value)
+
+
+def test_far_apart_cells_use_dense_edge_ids():
+    # cells a million apart: the padded area is too large to pack edge keys, so cell ids are
+    # ranked first; the result must not change
+    far = 10**6
+    paths = {
+        "a": [(0, 0), (0, 1), (far, far), (far, far + 1)],
+        "b": [(0, 1), (0, 0), (far, far + 1), (far, far)],
+        "c": [(0, 0), (0, 1), (0, 1), (far, far)],
+    }
+    got = find_conflicts(paths, kinds=ALL)
+    assert set(as_tuples(got)) == brute_force(paths, ALL, 0, "stay")
+    assert {c.kind for c in got} == {"vertex", "swap", "edge", "following"}
