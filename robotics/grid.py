@@ -52,6 +52,10 @@ class GridMap:
         self.name = name
         self._local = threading.local()  # per-thread scratch space for the compiled planners
 
+    def __reduce__(self) -> tuple[type[GridMap], tuple[np.ndarray, str]]:
+        """Pickle (for worker processes, Dask) as the array and the name; caches are rebuilt."""
+        return (GridMap, (self.blocked, self.name))
+
     # --- shape and cells -------------------------------------------------------------------
     @property
     def rows(self) -> int:
