@@ -261,6 +261,54 @@ def astar_heap(free, ints, floats, cap, w, s, t, diagonal, weight, nb_mode, nb_p
 
 
 @njit(cache=True)
+def _kept_offsets(mode, p, q):
+    """The positions 0..q-1 that a modulo pattern with rate p/q runs (one period)."""
+    if mode not in (MODULO_LOOP, MODULO_GLOBAL):
+        return np.zeros(1, dtype=np.int64)
+    out = np.empty(q, dtype=np.int64)
+    n = 0
+    for i in range(q):
+        if ((i + 1) * p) // q == (i * p) // q:
+            out[n] = i
+            n += 1
+    return out[:n]
+
+
+@njit(inline="always")
+def _perforated_scan(f, openl, size, mode, p, q, base, offsets):
+    """The open-list scan visiting only the entries the knob keeps, so a skipped entry costs
+    nothing. Returns (index of the smallest f among the visited, how many were visited).
+    The best f is kept in a local so the loop stays simple enough for LLVM to optimise."""
+    best = -1
+    best_f = np.inf
+    executed = 0
+    if mode in (TRUNCATE_START, TRUNCATE_END):
+        cut = (size * p) // q
+        lo, hi = (0, size - cut) if mode == TRUNCATE_START else (cut, size)
+        for k in range(lo, hi):
+            v = f[openl[k]]
+            if v < best_f:
+                best_f = v
+                best = k
+        return best, hi - lo
+    n_off = offsets.shape[0]
+    start = -(base % q) if mode == MODULO_GLOBAL else 0  # entry 0 sits at pattern position base
+    for block in range(start, size, q):
+        for o in range(n_off):
+            k = block + offsets[o]
+            if k >= size:
+                break
+            if k < 0:
+                continue
+            executed += 1
+            v = f[openl[k]]
+            if v < best_f:
+                best_f = v
+                best = k
+    return best, executed
+
+
+@njit(cache=True)
 def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
                nb_base, sc_mode, sc_p, sc_q, sc_rate, sc_base, seed, gen):
     """Textbook A*: an open list in insertion order, scanned for its minimum f every step.
@@ -290,17 +338,25 @@ def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_
     sc_exec = 0
     sc_skip = 0
     scans = 0
+    offsets = _kept_offsets(sc_mode, sc_p, sc_q)
     while size > 0:
         scans += 1
-        best = -1
-        for k in range(size):
-            i = sc_base + k if sc_mode == MODULO_GLOBAL else k
-            if sc_mode != EXACT and not _keep(sc_mode, sc_p, sc_q, sc_rate, i, size):
-                sc_skip += 1
-                continue
-            sc_exec += 1
-            if best < 0 or f[openl[k]] < f[openl[best]]:
-                best = k
+        if sc_mode in (EXACT, RANDOM):
+            best = -1
+            best_f = np.inf
+            for k in range(size):
+                if sc_mode == RANDOM and np.random.random() < sc_rate:
+                    sc_skip += 1
+                    continue
+                sc_exec += 1
+                v = f[openl[k]]
+                if v < best_f:
+                    best_f = v
+                    best = k
+        else:
+            best, executed = _perforated_scan(f, openl, size, sc_mode, sc_p, sc_q, sc_base, offsets)
+            sc_exec += executed
+            sc_skip += size - executed
         sc_base += size
         if best < 0:  # only a random scan can skip every entry: scan again
             continue
@@ -336,3 +392,27 @@ def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_
                 parent[v] = u
         nb_base += m
     return 0, expansions, nb_exec, nb_skip, sc_exec, sc_skip, scans
+
+
+@njit(cache=True)
+def path_is_valid(blocked, cells, sr, sc, gr, gc, diagonal):
+    """True when ``cells`` (n x 2 rows and columns) runs from (sr, sc) to (gr, gc) through free
+    cells of ``blocked`` by single allowed moves, without cutting corners on diagonals."""
+    n = cells.shape[0]
+    rows, cols = blocked.shape
+    if n == 0 or cells[0, 0] != sr or cells[0, 1] != sc or cells[n - 1, 0] != gr or cells[n - 1, 1] != gc:
+        return False
+    for i in range(n):
+        r, c = cells[i, 0], cells[i, 1]
+        if r < 0 or r >= rows or c < 0 or c >= cols or blocked[r, c]:
+            return False
+        if i == 0:
+            continue
+        dr, dc = abs(r - cells[i - 1, 0]), abs(c - cells[i - 1, 1])
+        if dr + dc == 1:
+            continue
+        if not (diagonal and dr == 1 and dc == 1):
+            return False
+        if blocked[cells[i - 1, 0], c] or blocked[r, cells[i - 1, 1]]:
+            return False
+    return True

@@ -28,6 +28,7 @@ import math
 import zlib
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import lru_cache
 
 import numpy as np
 
@@ -144,6 +145,7 @@ def workspace(grid: GridMap) -> _Workspace:
     return ws
 
 
+@lru_cache(maxsize=256)
 def encode_knob(knob: Knob, site: str) -> tuple[int, int, int, float]:
     """A loop knob as the kernels' ``(mode, p, q, rate)``; other knobs are refused."""
     if knob.is_exact:
@@ -162,6 +164,7 @@ def encode_knob(knob: Knob, site: str) -> tuple[int, int, int, float]:
 
 
 _EXACT_CODE = encode_knob(EXACT, NEIGHBOURS)
+_STATEFUL = frozenset({k.MODULO_GLOBAL, k.RANDOM})
 
 
 def _so_far(site: str) -> tuple[int, int]:
@@ -220,7 +223,8 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
     sc = _EXACT_CODE if tuned or open_scan is EXACT else encode_knob(open_scan, OPEN_SCAN)
     nb_base = sc_base = seed = 0
     approximate = nb[0] != k.EXACT or sc[0] != k.EXACT
-    if approximate:
+    if approximate and _STATEFUL.intersection((nb[0], sc[0])):
+        # global counts and random streams continue from where the run has got
         nb_base, nb_entries = _so_far(NEIGHBOURS)
         sc_base, sc_entries = _so_far(OPEN_SCAN)
         if k.RANDOM in (nb[0], sc[0]):
@@ -257,25 +261,12 @@ def is_valid_path(grid: GridMap, cells: list[Cell] | np.ndarray, start: Cell, go
     """True when ``cells`` runs from start to goal through free cells by allowed single moves.
 
     Rejects paths that leave the map, cross a blocked cell, jump (a step that is not one
-    allowed move, including standing still) or cut a corner on a diagonal move.
+    allowed move, including standing still) or cut a corner on a diagonal move. Compiled: it
+    is the endorse check of every approximate query, so it must cost little beside the search.
     """
-    arr = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-    if len(arr) == 0 or tuple(arr[0]) != tuple(start) or tuple(arr[-1]) != tuple(goal):
-        return False
-    r, c = arr[:, 0], arr[:, 1]
-    if ((r < 0) | (r >= grid.rows) | (c < 0) | (c >= grid.cols)).any():
-        return False
-    blocked = grid.blocked
-    if blocked[r, c].any():
-        return False
-    dr, dc = np.abs(np.diff(r)), np.abs(np.diff(c))
-    if not diagonal:
-        return bool((dr + dc == 1).all())
-    if not (np.maximum(dr, dc) == 1).all():
-        return False
-    diag = (dr == 1) & (dc == 1)
-    r0, c0, r1, c1 = r[:-1][diag], c[:-1][diag], r[1:][diag], c[1:][diag]
-    return not (blocked[r0, c1].any() or blocked[r1, c0].any())
+    arr = np.ascontiguousarray(np.asarray(cells, dtype=np.int64).reshape(-1, 2))
+    return bool(k.path_is_valid(grid.blocked, arr, int(start[0]), int(start[1]),
+                                int(goal[0]), int(goal[1]), bool(diagonal)))
 
 
 @ak.approximable
