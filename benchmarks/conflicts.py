@@ -14,6 +14,8 @@ import argparse
 import statistics
 import time
 from collections.abc import Callable
+from functools import partial
+from typing import TypeVar
 
 import numpy as np
 from rich.console import Console
@@ -21,6 +23,7 @@ from rich.table import Table
 
 from robotics import find_conflicts
 
+T = TypeVar("T")
 TARGET_S = 0.2
 SIDE = 256
 MOVES = np.array([[0, 0], [0, 1], [0, -1], [1, 0], [-1, 0]])
@@ -52,13 +55,14 @@ def pairwise(paths: dict[str, np.ndarray]) -> set[tuple]:
     return found
 
 
-def timed(fn: Callable[[], object], repeat: int) -> tuple[float, object]:
-    times, out = [], None
+def timed(fn: Callable[[], T], repeat: int) -> tuple[float, float, T]:
+    """Median and best wall-clock seconds of ``repeat`` runs, and the last result."""
+    times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+    return statistics.median(times), min(times), out
 
 
 def main() -> None:
@@ -68,31 +72,32 @@ def main() -> None:
     args = parser.parse_args()
     console = Console(width=150)
 
-    table = Table(title="Conflict detection, vertex + swap (median seconds)")
+    table = Table(title="Conflict detection, vertex + swap (median seconds; best in brackets)")
     for col in ("robots x steps", "conflicts", "vectorised, arrays", "vectorised, lists",
-                "pairwise reference", "reference / vectorised", "vs 0.2 s target"):
+                "pairwise reference", "reference / vectorised", "median vs 0.2 s target"):
         table.add_column(col, justify="right")
     sizes = [(100, 1000), (300, 1000), (1000, 1000)]
     for robots, steps in sizes:
         arrays = random_walks(robots, steps)
         lists = {n: [tuple(c) for c in p.tolist()] for n, p in arrays.items()}
-        t_arr, got = timed(lambda a=arrays: find_conflicts(a), args.repeat)
-        t_list, _ = timed(lambda li=lists: find_conflicts(li), max(1, args.repeat // 2))
-        found = {(c.kind, c.robots, c.t) for c in got}  # type: ignore[attr-defined]
+        t_arr, best_arr, got = timed(partial(find_conflicts, arrays), args.repeat)
+        t_list, best_list, _ = timed(partial(find_conflicts, lists), args.repeat)
+        found = {(c.kind, c.robots, c.t) for c in got}
         if args.quick and robots >= 1000:
             ref_cell, ratio = "skipped (--quick)", "-"
         else:
-            t_ref, ref = timed(lambda a=arrays: pairwise(a), 1)
+            t_ref, _, ref = timed(partial(pairwise, arrays), 1)
             if ref != found:
                 raise SystemExit(f"mismatch at {robots} x {steps}: {len(ref ^ found)} differ")
             ref_cell, ratio = f"{t_ref:.2f}", f"{t_ref / t_arr:.0f}x"
         target = f"{t_arr / TARGET_S:.2f} of it" if robots == 1000 else "-"
-        table.add_row(f"{robots:,} x {steps:,}", f"{len(found):,}", f"{t_arr:.3f}",
-                      f"{t_list:.3f}", ref_cell, ratio, target)
+        table.add_row(f"{robots:,} x {steps:,}", f"{len(found):,}",
+                      f"{t_arr:.3f} ({best_arr:.3f})", f"{t_list:.3f} ({best_list:.3f})",
+                      ref_cell, ratio, target)
     console.print(table)
 
-    more = Table(title="1,000 robots x 1,000 steps, other options (arrays, median seconds)")
-    for col in ("kinds", "clearance", "at_goal", "conflicts", "seconds", "vs 0.2 s target"):
+    more = Table(title="1,000 robots x 1,000 steps, other options (arrays; median, best)")
+    for col in ("kinds", "clearance", "at_goal", "conflicts", "seconds", "median vs 0.2 s"):
         more.add_column(col, justify="right")
     arrays = random_walks(1000, 1000)
     for kinds, clearance, at_goal in (
@@ -100,14 +105,12 @@ def main() -> None:
         (("vertex", "swap", "edge", "following"), 0, "stay"),
         (("vertex", "swap"), 1, "stay"),
     ):
-        t, got = timed(
-            lambda k=kinds, c=clearance, g=at_goal: find_conflicts(
-                arrays, kinds=k, clearance=c, at_goal=g
-            ),
+        t, best, got = timed(
+            partial(find_conflicts, arrays, kinds=kinds, clearance=clearance, at_goal=at_goal),
             args.repeat,
         )
-        more.add_row(", ".join(kinds), str(clearance), at_goal, f"{len(got):,}",  # type: ignore[arg-type]
-                     f"{t:.3f}", f"{t / TARGET_S:.2f} of it")
+        more.add_row(", ".join(kinds), str(clearance), at_goal, f"{len(got):,}",
+                     f"{t:.3f} ({best:.3f})", f"{t / TARGET_S:.2f} of it")
     console.print(more)
 
 
