@@ -90,7 +90,7 @@ def repaired_is_safe(scenario, plan, kinds, clearance, at_goal, diagonal=False):
     assert (plan.strategy == "independent") == (plan.conflicts_before == [])
 
 
-@settings(max_examples=150)
+@settings(max_examples=1000)  # with the next test: 2,000 generated scenarios repaired
 @given(
     fleets(well_formed=True, max_robots=4),
     st.sampled_from([("vertex", "swap"), ("vertex", "swap", "edge", "following")]),
@@ -103,7 +103,7 @@ def test_repair_is_conflict_free_on_well_formed_fleets(scenario, kinds, at_goal,
     repaired_is_safe(scenario, plan, kinds, 0, at_goal, diagonal)
 
 
-@settings(max_examples=100)
+@settings(max_examples=1000)
 @given(fleets(max_robots=5), st.integers(0, 1), st.sampled_from(["stay", "vanish"]))
 def test_repair_is_conflict_free_or_says_why(scenario, clearance, at_goal):
     try:
