@@ -46,7 +46,8 @@ def planning_cost(scenarios: Sequence[Scenario], variant: str, rate: float, mete
                 except NoPathError:
                     continue
 
-    return energy.measure(plan_all, meter=meter, min_window_s=min_window_s, repeats=repeats)
+    return energy.measure(plan_all, meter=meter, min_window_s=min_window_s, repeats=repeats,
+                          warmup=0)
 
 
 def repair_row(scenarios: Sequence[Scenario], variant: str, rate: float, meter: energy.Meter,

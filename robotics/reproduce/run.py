@@ -120,8 +120,9 @@ def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = Non
             done()
 
             everything = [s for f in families.values() for s in f.scenarios]
-            advance, done = stage("controlled approximation: repair", len(VARIANTS) * len(rates))
-            for variant in VARIANTS:
+            advance, done = stage("controlled approximation: repair",
+                                  len(settings.repair_variants) * len(rates))
+            for variant in settings.repair_variants:
                 for rate in rates:
                     result.controlled.append(repair_row(everything, variant, rate, meter,
                                                         settings.min_window_s * 5, settings.repeats))

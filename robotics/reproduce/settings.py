@@ -21,6 +21,7 @@ class Settings:
     min_window_s: float  # each timing window at least this long
     n_warehouse: int  # fleet scenarios per family for Table 2 and controlled approximation
     n_room: int
+    repair_variants: tuple[str, ...] = ("textbook", "tuned")  # planners the repair stage runs
     rates: tuple[float, ...] = PAPER_RATES
     table2_rates: tuple[float, ...] = TABLE2_RATES
     seed: int = 0
@@ -29,5 +30,6 @@ class Settings:
         return asdict(self)
 
 
-QUICK = Settings("quick", n_test=24, repeats=3, min_window_s=0.002, n_warehouse=120, n_room=30)
+QUICK = Settings("quick", n_test=24, repeats=3, min_window_s=0.002, n_warehouse=120, n_room=30,
+                 repair_variants=("textbook",))
 FULL = Settings("full", n_test=60, repeats=4, min_window_s=0.003, n_warehouse=600, n_room=150)
