@@ -20,6 +20,7 @@ every other robot's start and goal).
 
 from __future__ import annotations
 
+import operator
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -52,15 +53,16 @@ class Robot:
         waypoints = tuple(self.waypoints)
         if not waypoints:
             raise FleetError(f"robot {self.name!r} has no waypoints; expected at least its goal")
-        if any(not isinstance(w, Sequence) for w in waypoints):
-            raise FleetError(
-                f"waypoints of robot {self.name!r} are {self.waypoints!r}; expected a sequence "
-                "of (row, col) cells, e.g. [(3, 4)]"
-            )
         if isinstance(self.dwell, bool) or not isinstance(self.dwell, int) or self.dwell < 0:
             raise FleetError(f"dwell {self.dwell!r} of robot {self.name!r}: expected an int >= 0")
-        object.__setattr__(self, "start", _cell(self.start))
-        object.__setattr__(self, "waypoints", tuple(_cell(w) for w in waypoints))
+        try:
+            object.__setattr__(self, "start", _cell(self.start))
+            object.__setattr__(self, "waypoints", tuple(_cell(w) for w in waypoints))
+        except FleetError as exc:
+            raise FleetError(
+                f"robot {self.name!r}: {exc}; start is a (row, col) cell and waypoints a "
+                "sequence of cells, e.g. [(3, 4)]"
+            ) from None
 
     @property
     def goal(self) -> Cell:
@@ -314,6 +316,9 @@ def _check_names(robots: Sequence[Robot]) -> None:
 
 def _cell(value: object) -> Cell:
     pair = tuple(value) if isinstance(value, Iterable) else ()
-    if len(pair) != 2:
-        raise FleetError(f"{value!r} is not a (row, col) cell")
-    return (pair[0], pair[1])
+    try:
+        if len(pair) == 2:
+            return (operator.index(pair[0]), operator.index(pair[1]))
+    except TypeError:
+        pass
+    raise FleetError(f"{value!r} is not a (row, col) cell of integers")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -176,8 +177,15 @@ def test_bad_robots():
     grid = maps.room()
     with pytest.raises(FleetError, match="no waypoints"):
         Robot("a", (0, 0), [])
-    with pytest.raises(FleetError, match="sequence of"):
+    with pytest.raises(FleetError, match="robot 'a': 3 is not a .row, col. cell"):
         Robot("a", (0, 0), (3, 4))
+    with pytest.raises(FleetError, match="robot 'a': 7 is not"):
+        Robot("a", 7, [(3, 4)])
+    with pytest.raises(FleetError, match=r"\(0, 0.5\) is not a .row, col. cell of integers"):
+        Robot("a", (0, 0.5), [(3, 4)])
+    robot = Robot("a", [0, 0], np.array([[3, 4]]))
+    assert robot.start == (0, 0) and robot.waypoints == ((3, 4),)
+    assert type(robot.waypoints[0][0]) is int
     with pytest.raises(FleetError, match="dwell -1"):
         Robot("a", (0, 0), [(3, 4)], dwell=-1)
     with pytest.raises(FleetError, match="named 'a'"):
