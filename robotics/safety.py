@@ -205,5 +205,24 @@ class FleetSafety:
                       variant=self.variant, executor=executor or self.executor)
 
     def __call__(self, config: ak.Config) -> ak.Verdict:
-        report = self.report(config)
+        return self._verdict(self.report(config))
+
+    # approxkit's ShardedConstraint protocol: the explorer's Judge runs the shards on its workers
+
+    def shards(self, n: int) -> list[range]:
+        """About ``n`` consecutive ranges of scenario indices (at least one scenario each)."""
+        size = max(1, -(-len(self.scenarios) // max(1, n)))
+        return [range(a, min(a + size, len(self.scenarios))) for a in range(0, len(self.scenarios), size)]
+
+    def check_shard(self, config: ak.Config, shard: range) -> list[ScenarioVerdict]:
+        """The per-scenario verdicts of one shard (run on a worker)."""
+        return verify_shard(config.to_json(), self.scenarios[shard.start:shard.stop], self.kinds,
+                            self.clearance, self.variant)
+
+    def combine(self, config: ak.Config, results: Sequence[Sequence[ScenarioVerdict]]) -> ak.Verdict:
+        """The verdict from the shards' results in shard order: the same as ``self(config)``."""
+        return self._verdict(report_of(config.validate(), [v for r in results for v in r], self.kinds))
+
+    @staticmethod
+    def _verdict(report: SafetyReport) -> ak.Verdict:
         return ak.Verdict(report.accepted, report.to_dict(max_conflicts=20))

@@ -40,58 +40,68 @@ def _configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="PATH", help="also write the study as JSON")
     parser.add_argument("--plot", metavar="PATH", help="also write the plots as PNG")
     parser.add_argument("--jobs", type=int, default=1, metavar="N",
-                        help="worker processes for quality and constraint checks (default: 1)")
+                        help="worker processes for quality and constraint checks (default: 1); "
+                             "shorthand for --executor processes:N")
+    parser.add_argument("--executor", metavar="SPEC",
+                        help="where quality and constraint checks run: serial, processes:N, local "
+                             "(a fresh Dask LocalCluster), local:N, dask://HOST:PORT (a running "
+                             "Dask scheduler); timing and energy always run here, alone")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C is the main process's business (it stops the pool)."""
-    import signal
+def executor_spec(executor: str | None, jobs: int) -> str | None:
+    """The ``--executor`` spec, with ``--jobs N`` as a shorthand for ``processes:N``."""
+    from approxkit.executors import ExecutorError
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if jobs < 1:
+        raise ExecutorError(f"--jobs {jobs} is not allowed; allowed: an integer >= 1")
+    if executor is not None and jobs > 1:
+        raise ExecutorError(f"--jobs {jobs} and --executor {executor!r} are alternatives; give one")
+    return executor if executor is not None else (f"processes:{jobs}" if jobs > 1 else None)
+
+
+def where_message(executor_text: str) -> str:
+    """What the CLI says about where the work runs."""
+    return (f"approxkit: timing and energy measured on this machine, alone; "
+            f"quality and constraint checks on {executor_text}")
 
 
 def _run(args: argparse.Namespace) -> int:
     import sys
-    from concurrent.futures import Executor, ProcessPoolExecutor
 
     from rich.console import Console
 
-    from approxkit.explore.errors import ExploreError
+    from approxkit.executors import ExecutorSpec, describe, open_executor
     from approxkit.explore.space import build_space, parse_list
     from approxkit.explore.study import explore, resolve_meter
     from approxkit.explore.target import load_workload
     from approxkit.render.cli_output import ProgressBar, show_study, stdout_console
 
-    if args.jobs < 1:
-        raise ExploreError(f"--jobs {args.jobs} is not allowed; allowed: an integer >= 1")
+    spec = ExecutorSpec.parse(executor_spec(args.executor, args.jobs))
     workload = load_workload(args.workload)
     space = build_space(workload, parse_list(args.sites), parse_list(args.levels))
     meter = resolve_meter(args.meter)
     err = Console(stderr=True)
-    executor: Executor | None = None
-    if args.jobs > 1:
-        executor = ProcessPoolExecutor(max_workers=args.jobs, initializer=_ignore_sigint)
     bar = ProgressBar(err, enabled=not args.no_progress)
-    try:
-        with bar:
-            study = explore(
-                args.workload, space=space, strategy=args.strategy, objective=args.objective,
-                max_error=args.max_error, max_failed=args.max_failed, meter=meter,
-                repeats=args.repeat,
-                min_window_s=args.min_window, store=args.db, executor=executor,
-                progress=bar.update, seed=args.seed, report_on=args.report_on,
-            )
-    except KeyboardInterrupt:
-        print(
-            f"approxkit: interrupted; {bar.stored} evaluations of workload {workload.name!r} are "
-            f"stored in {args.db}; rerun the same command (same options and --db) to resume",
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-    finally:
+    with open_executor(spec) as executor:
         if executor is not None:
-            executor.shutdown(wait=True, cancel_futures=True)
+            print(where_message(describe(executor)), file=sys.stderr)
+        try:
+            with bar:
+                study = explore(
+                    args.workload, space=space, strategy=args.strategy, objective=args.objective,
+                    max_error=args.max_error, max_failed=args.max_failed, meter=meter,
+                    repeats=args.repeat,
+                    min_window_s=args.min_window, store=args.db, executor=executor,
+                    progress=bar.update, seed=args.seed, report_on=args.report_on,
+                )
+        except KeyboardInterrupt:
+            print(
+                f"approxkit: interrupted; {bar.stored} evaluations of workload {workload.name!r} "
+                f"are stored in {args.db}; rerun the same command (same options and --db) to resume",
+                file=sys.stderr,
+            )
+            return EXIT_INTERRUPTED
     show_study(study, stdout_console(), json_path=args.json, plot_path=args.plot)
     return EXIT_OK
 

@@ -1,19 +1,24 @@
 """Measuring one version: quality of every case (parallel-safe) and time/energy (alone).
 
 Quality and constraint checks are pure functions of (workload, config, case), so they may run
-in any `concurrent.futures.Executor`; a worker re-imports the workload from its
-``module:attribute`` reference (or unpickles it) and keeps its own exact outputs. Timing and
-energy always run here, in the calling process, after the parallel work is finished, so no
-measured window overlaps other work of the study.
+in any `concurrent.futures.Executor` (a process pool, a Dask cluster): the `Judge` sends cases
+out in shards, a few per worker, and a `ShardedConstraint` (the fleet verifier) as its shards; a
+worker re-imports the workload from its ``module:attribute`` reference (or unpickles it) and
+keeps its own exact outputs. Tasks store nothing, so a shard retried after a worker died cannot
+duplicate a result; the client stores each evaluation once. Timing and energy always run here,
+in the calling process, after the parallel work is finished, so no measured window overlaps
+other work of the study.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import uuid
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor
-from typing import Any
+from concurrent.futures import Executor, Future
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
 
 import energy
 from approxkit.config import Config
@@ -28,10 +33,14 @@ from approxkit.explore.records import (
     VerdictRecord,
 )
 from approxkit.runtime import exact, use
-from approxkit.workload import Quality, Workload
+from approxkit.workload import Quality, Verdict, Workload
 
-#: What a worker receives to find the workload: ``"module:attribute"`` or the workload itself.
-WorkloadPayload = str | Workload
+#: What a worker receives to find the workload: ``"module:attribute"``, or the workload itself
+#: with a token naming it in the workers' caches.
+WorkloadPayload = str | tuple[str, Workload]
+#: Tasks per worker and split or constraint: enough to balance load, few enough to amortise
+#: the cost of a task (a case is often well under a millisecond).
+TASKS_PER_WORKER = 4
 
 _WORKLOADS: dict[str, Workload] = {}
 _EXACT_OUTPUTS: dict[tuple[str, str, int], Any] = {}
@@ -106,8 +115,9 @@ def jsonable(value: Any) -> Any:
 # --- worker side -------------------------------------------------------------------------
 
 def _workload(payload: WorkloadPayload) -> tuple[str, Workload]:
-    if isinstance(payload, Workload):
-        return f"object:{payload.name}", payload
+    """The workload a task names, loaded once per worker process; and its cache key."""
+    if isinstance(payload, tuple):
+        return payload
     if payload not in _WORKLOADS:
         from approxkit.explore.target import load_workload
 
@@ -115,13 +125,23 @@ def _workload(payload: WorkloadPayload) -> tuple[str, Workload]:
     return payload, _WORKLOADS[payload]
 
 
-def outcome_task(payload: WorkloadPayload, config_json: str, split: str, index: int) -> CaseOutcome:
-    """Executor task: the outcome of one case (exact outputs are cached per process)."""
+def outcomes_task(
+    payload: WorkloadPayload, config_json: str, split: str, indices: Sequence[int]
+) -> list[CaseOutcome]:
+    """Executor task: the outcomes of a shard of cases (exact outputs are cached per process).
+
+    Pure: a retried shard (after a worker died) returns the same outcomes; nothing is stored
+    here, the client stores each evaluation once.
+    """
     key, workload = _workload(payload)
-    slot = (key, split, index)
-    if slot not in _EXACT_OUTPUTS:
-        _EXACT_OUTPUTS[slot] = run_exact(workload, split, index)
-    return case_outcome(workload, Config.from_json(config_json), split, index, _EXACT_OUTPUTS[slot])
+    config = Config.from_json(config_json)
+    out = []
+    for index in indices:
+        slot = (key, split, index)
+        if slot not in _EXACT_OUTPUTS:
+            _EXACT_OUTPUTS[slot] = run_exact(workload, split, index)
+        out.append(case_outcome(workload, config, split, index, _EXACT_OUTPUTS[slot]))
+    return out
 
 
 def verdict_task(payload: WorkloadPayload, config_json: str, index: int) -> VerdictRecord:
@@ -130,10 +150,56 @@ def verdict_task(payload: WorkloadPayload, config_json: str, index: int) -> Verd
     return check_constraint(workload, index, Config.from_json(config_json))
 
 
+@dataclass(frozen=True)
+class ShardFailure:
+    """What a constraint shard that raised returns instead of its result (it rejects)."""
+
+    message: str
+
+
+def constraint_shard_task(payload: WorkloadPayload, config_json: str, index: int, shard: Any) -> Any:
+    """Executor task: one shard of a `ShardedConstraint` (a `ShardFailure` if it raises)."""
+    _, workload = _workload(payload)
+    constraint = workload.constraints[index]
+    assert isinstance(constraint, ShardedConstraint)
+    try:
+        return constraint.check_shard(Config.from_json(config_json), shard)
+    except Exception as exc:  # noqa: BLE001 - a failing check is a rejection, not a crash
+        return ShardFailure(describe_exception(exc))
+
+
 # --- main-process side -------------------------------------------------------------------
 
+@runtime_checkable
+class ShardedConstraint(Protocol):
+    """A constraint whose check splits into independent shards (e.g. `robotics.FleetSafety`).
+
+    Through an executor the `Judge` runs ``check_shard(config, shard)`` for each of
+    ``shards(n)`` (about ``n`` picklable descriptors, independent of the config) on the
+    workers and ``combine(config, results)`` here, results in shard order; the verdict must
+    equal ``constraint(config)``, however many shards there are.
+    """
+
+    def __call__(self, config: Config) -> Verdict: ...
+    def shards(self, n: int) -> Sequence[Any]: ...
+    def check_shard(self, config: Config, shard: Any) -> Any: ...
+    def combine(self, config: Config, results: Sequence[Any]) -> Verdict: ...
+
+
+def shard_ranges(n_items: int, workers: int, per_worker: int = TASKS_PER_WORKER) -> list[range]:
+    """``range(n_items)`` cut into consecutive shards of ``max(1, n_items // (per_worker *
+    workers))`` items: a few tasks per worker (load balance) without one task per item."""
+    size = max(1, n_items // (per_worker * max(1, workers)))
+    return [range(a, min(a + size, n_items)) for a in range(0, n_items, size)]
+
+
 class Judge:
-    """Evaluates quality and constraints of versions, serially or through an executor."""
+    """Evaluates quality and constraints of versions, serially or through an executor.
+
+    Through an executor, cases go out in shards (`shard_ranges`), each constraint as one task
+    or, if it is a `ShardedConstraint`, as its shards; results are gathered in submission
+    order, so the outcome does not depend on the executor or the number of workers.
+    """
 
     def __init__(
         self, workload: Workload, payload: WorkloadPayload | None = None,
@@ -141,7 +207,11 @@ class Judge:
     ) -> None:
         self.workload = workload
         self.executor = executor
-        self.payload: WorkloadPayload = payload if payload is not None else workload
+        # an object payload travels with a token unique to this judge, which keys the
+        # workers' caches of exact outputs (two workloads may share a name)
+        self.payload: WorkloadPayload = (
+            payload if payload is not None else (f"object:{workload.name}:{uuid.uuid4().hex}", workload)
+        )
         self._exact: dict[tuple[str, int], Any] = {}
 
     def exact_output(self, split: str, index: int) -> Any:
@@ -153,23 +223,54 @@ class Judge:
         self, config: Config, split: str, with_constraints: bool
     ) -> tuple[list[CaseOutcome], list[VerdictRecord]]:
         n_cases = len(cases_of(self.workload, split))
-        n_constraints = len(self.workload.constraints) if with_constraints else 0
+        constraints = self.workload.constraints if with_constraints else ()
         if self.executor is None:
             outcomes = [
                 case_outcome(self.workload, config, split, i, self.exact_output(split, i))
                 for i in range(n_cases)
             ]
-            verdicts = [check_constraint(self.workload, i, config) for i in range(n_constraints)]
+            verdicts = [check_constraint(self.workload, i, config) for i in range(len(constraints))]
             return outcomes, verdicts
+        from approxkit.executors import worker_count
+
+        workers = worker_count(self.executor)
         text = config.to_json(indent=None)
-        futures = [self.executor.submit(outcome_task, self.payload, text, split, i) for i in range(n_cases)]
-        checks = [self.executor.submit(verdict_task, self.payload, text, i) for i in range(n_constraints)]
+        submit = self.executor.submit
+        cases = [submit(outcomes_task, self.payload, text, split, r) for r in shard_ranges(n_cases, workers)]
+        checks: list[list[Future[Any]]] = []
+        for i, constraint in enumerate(constraints):
+            if isinstance(constraint, ShardedConstraint):
+                parts = constraint.shards(TASKS_PER_WORKER * workers)
+                checks.append([submit(constraint_shard_task, self.payload, text, i, p) for p in parts])
+            else:
+                checks.append([submit(verdict_task, self.payload, text, i)])
         try:
-            return [f.result() for f in futures], [f.result() for f in checks]
+            outcomes = [o for f in cases for o in f.result()]
+            verdicts = [
+                self._verdict(constraints[i], config, [f.result() for f in futures])
+                for i, futures in enumerate(checks)
+            ]
         except BaseException:
-            for f in futures + checks:
+            for f in cases + [f for futures in checks for f in futures]:
                 f.cancel()
             raise
+        return outcomes, verdicts
+
+    @staticmethod
+    def _verdict(constraint: Callable[[Any], Any], config: Config, results: list[Any]) -> VerdictRecord:
+        """A constraint's record from its task results: one record, or shards to combine."""
+        if not isinstance(constraint, ShardedConstraint):
+            record: VerdictRecord = results[0]
+            return record
+        name = constraint_name(constraint)
+        failed = next((r for r in results if isinstance(r, ShardFailure)), None)
+        if failed is not None:
+            return VerdictRecord(name, False, f"constraint raised {failed.message}")
+        try:
+            verdict = constraint.combine(config, results)
+        except Exception as exc:  # noqa: BLE001 - as in check_constraint
+            return VerdictRecord(name, False, f"constraint raised {describe_exception(exc)}")
+        return VerdictRecord(name, bool(verdict.accepted), jsonable(verdict.evidence))
 
 
 def time_version(

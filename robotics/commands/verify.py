@@ -21,17 +21,25 @@ def _configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="PATH", type=Path, help="also write the report as JSON")
     parser.add_argument("--max-listed", type=int, default=20, metavar="N",
                         help="conflicts listed in the table (default 20; the JSON lists all)")
+    parser.add_argument("--executor", metavar="SPEC",
+                        help="where fleet verification runs, in shards: serial (default), "
+                             "processes:N, local (a fresh Dask LocalCluster), local:N, "
+                             "dask://HOST:PORT (a running Dask scheduler)")
 
 
 def _run(args: argparse.Namespace) -> int:
+    import sys
+
     from rich.console import Console
 
     import approxkit as ak
     from approxkit.errors import ApproxkitError
+    from approxkit.executors import ExecutorSpec, describe, open_executor
     from approxkit.explore.target import load_workload
     from robotics.commands.render import safety_table
     from robotics.safety import FleetSafety
 
+    spec = ExecutorSpec.parse(args.executor)  # checked first; opened once the input is valid
     workload = load_workload(args.workload)
     config = ak.Config.from_json(args.config).validate()
     if not workload.constraints:
@@ -39,17 +47,21 @@ def _run(args: argparse.Namespace) -> int:
                              "allowed: a workload with e.g. robotics.FleetSafety among its constraints")
     console = Console()
     results = []
-    for constraint in workload.constraints:
-        if isinstance(constraint, FleetSafety):
-            report = constraint.report(config)
-            console.print(safety_table(report, args.max_listed))
-            results.append({"constraint": "FleetSafety", **report.to_dict(max_conflicts=None)})
-        else:
-            verdict = constraint(config)
-            name = getattr(constraint, "__name__", type(constraint).__name__)
-            console.print(f"{name}: {'accepted' if verdict.accepted else 'REJECTED'} {verdict.evidence}")
-            results.append({"constraint": name, "accepted": verdict.accepted,
-                            "evidence": verdict.evidence})
+    with open_executor(spec) as executor:
+        if executor is not None:
+            print(f"approxkit: fleet verification on {describe(executor)}; other constraints "
+                  "checked on this machine", file=sys.stderr)
+        for constraint in workload.constraints:
+            if isinstance(constraint, FleetSafety):
+                report = constraint.report(config, executor=executor)
+                console.print(safety_table(report, args.max_listed))
+                results.append({"constraint": "FleetSafety", **report.to_dict(max_conflicts=None)})
+            else:
+                verdict = constraint(config)
+                name = getattr(constraint, "__name__", type(constraint).__name__)
+                console.print(f"{name}: {'accepted' if verdict.accepted else 'REJECTED'} {verdict.evidence}")
+                results.append({"constraint": name, "accepted": verdict.accepted,
+                                "evidence": verdict.evidence})
     accepted = all(r["accepted"] for r in results)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
