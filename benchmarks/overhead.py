@@ -141,8 +141,8 @@ def perforation_rows(m: int, repeats: int) -> list[tuple[str, ...]]:
             "drain_gen": lambda: sum(1 for _ in (x for x in data)),
             "ak_list": lambda: under(lambda: data),
             "ak_gen": lambda: under(lambda: (x for x in data)),
-            "continue": lambda: hand_continue(data, n),
-            "slice": lambda: hand_slice(data, n),
+            "continue": lambda n=n: hand_continue(data, n),
+            "slice": lambda n=n: hand_slice(data, n),
         }, repeats)
         ak_list, ak_gen = t["exact"] / t["ak_list"], t["exact_gen"] / t["ak_gen"]
         # a generator still produces every item in Python: that part cannot be skipped

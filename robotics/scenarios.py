@@ -22,9 +22,25 @@ from robotics.conflicts import find_conflicts
 from robotics.errors import OptionError
 from robotics.fleet import Robot, Scenario, plan_fleet
 from robotics.grid import Cell, GridMap
-from robotics.maps import PAPER_ROOM_ROUTES, PAPER_WAREHOUSE_ROUTES, room, warehouse
+from robotics.maps import (
+    PAPER_ROOM_ROUTES,
+    PAPER_WAREHOUSE_ROUTES,
+    random_warehouse,
+    room,
+    warehouse,
+)
 
 HANDSHAKE_DWELL = 2
+
+
+LARGE_WAREHOUSE = (64, 160, 1)  # rows, cols, seed: about the size of MovingAI's warehouse maps
+
+
+def large_warehouse() -> GridMap:
+    """A 64 x 160 warehouse-like map (racks in rows, two-cell aisles), seeded: large enough that
+    a search costs more than the fixed cost of a query, unlike the paper's 22 x 24 warehouse."""
+    rows, cols, seed = LARGE_WAREHOUSE
+    return random_warehouse(rows, cols, seed=seed)
 
 
 def paper_warehouse_case() -> Scenario:
@@ -98,16 +114,19 @@ def _meeting_pairs(grid: GridMap) -> list[tuple[Cell, Cell]]:
     return pairs
 
 
+SCENES = {"warehouse": warehouse, "room": room, "large-warehouse": large_warehouse}
+
+
 def family(scene: str, n: int, *, robots: Sequence[int] = (2, 4), seed: int = 0,
            exact_safe: bool = True, max_draws_per_scenario: int = 50) -> Family:
-    """``n`` seeded scenarios on ``scene`` ("warehouse" or "room"), robot counts cycling through
+    """``n`` seeded scenarios on ``scene`` (one of `SCENES`), robot counts cycling through
     ``robots``. Scenario i is drawn from its own seed ``(seed, i)``, so a family is the same
     however it is later split into shards."""
-    if scene not in ("warehouse", "room"):
-        raise OptionError(f"scene {scene!r} is unknown; allowed: warehouse, room")
+    if scene not in SCENES:
+        raise OptionError(f"scene {scene!r} is unknown; allowed: {', '.join(SCENES)}")
     if n < 0:
         raise OptionError(f"number of scenarios {n!r} is negative; allowed: n >= 0")
-    grid = warehouse() if scene == "warehouse" else room()
+    grid = SCENES[scene]()
     out, drawn = [], 0
     for i in range(n):
         rng = np.random.default_rng([seed, i])
@@ -115,8 +134,8 @@ def family(scene: str, n: int, *, robots: Sequence[int] = (2, 4), seed: int = 0,
         for _ in range(max_draws_per_scenario):
             drawn += 1
             name = f"{scene}-{seed}-{i}"
-            scenario = (warehouse_scenario(rng, n_robots, grid, name) if scene == "warehouse"
-                        else room_scenario(rng, n_robots, name))
+            scenario = (room_scenario(rng, n_robots, name) if scene == "room"
+                        else warehouse_scenario(rng, n_robots, grid, name))
             if not exact_safe or _exact_safe(scenario):
                 out.append(scenario)
                 break

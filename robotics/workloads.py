@@ -18,17 +18,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cache
-from typing import Any
 
 import numpy as np
 
 import approxkit as ak
 from robotics.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, Path, astar
+from robotics.errors import OptionError
 from robotics.fleet import FleetPlan, Scenario, plan_fleet
-from robotics.grid import Cell
-from robotics.maps import warehouse
+from robotics.grid import Cell, GridMap
 from robotics.safety import FleetSafety
-from robotics.scenarios import family
+from robotics.scenarios import SCENES, family
 
 TRAIN_SEED, TEST_SEED, SAFETY_SEED = 101, 202, 303
 SITES = {"textbook": (OPEN_SCAN, WEIGHT), "tuned": (NEIGHBOURS, WEIGHT)}
@@ -36,16 +35,18 @@ SITES = {"textbook": (OPEN_SCAN, WEIGHT), "tuned": (NEIGHBOURS, WEIGHT)}
 
 @dataclass(frozen=True)
 class Query:
-    """One A* query on the warehouse, with the planner that answers it."""
+    """One A* query on a scene (see `robotics.scenarios.SCENES`), with the planner that answers it."""
 
     start: Cell
     goal: Cell
     variant: str = "textbook"
+    scene: str = "warehouse"
 
 
-def queries(n: int, seed: int, variant: str = "textbook", min_distance: int = 4) -> list[Query]:
+def queries(n: int, seed: int, variant: str = "textbook", min_distance: int = 4,
+            scene: str = "warehouse") -> list[Query]:
     """``n`` seeded random queries between free cells at least ``min_distance`` apart (L1)."""
-    grid = warehouse()
+    grid = scene_grid(scene)
     free = np.argwhere(~grid.blocked)
     rng = np.random.default_rng(seed)
     out: list[Query] = []
@@ -53,18 +54,21 @@ def queries(n: int, seed: int, variant: str = "textbook", min_distance: int = 4)
         a, b = rng.choice(len(free), size=2, replace=False)
         start, goal = (int(free[a][0]), int(free[a][1])), (int(free[b][0]), int(free[b][1]))
         if abs(start[0] - goal[0]) + abs(start[1] - goal[1]) >= min_distance:
-            out.append(Query(start, goal, variant))
+            out.append(Query(start, goal, variant, scene))
     return out
 
 
 def plan_query(query: Query) -> Path:
-    """The workload's computation: one A* query on the warehouse."""
-    return astar(_grid(), query.start, query.goal, variant=query.variant)
+    """The workload's computation: one A* query."""
+    return astar(scene_grid(query.scene), query.start, query.goal, variant=query.variant)
 
 
 @cache
-def _grid() -> Any:
-    return warehouse()
+def scene_grid(scene: str) -> GridMap:
+    """The map of a scene, built once per process."""
+    if scene not in SCENES:
+        raise OptionError(f"scene {scene!r} is unknown; allowed: {', '.join(SCENES)}")
+    return SCENES[scene]()
 
 
 def path_quality(exact: Path, approx: Path, query: Query) -> ak.Quality:
@@ -73,13 +77,14 @@ def path_quality(exact: Path, approx: Path, query: Query) -> ak.Quality:
     return ak.Quality(increase, degraded=approx.cost > exact.cost + 1e-9)
 
 
-def astar_workload(variant: str, n_train: int = 40, n_test: int = 60) -> ak.Workload:
+def astar_workload(variant: str, n_train: int = 40, n_test: int = 60,
+                   scene: str = "warehouse") -> ak.Workload:
     """The A* query workload for one planner variant (``n_train=0``: search on the test cases)."""
     return ak.Workload(
-        name=f"warehouse_astar[{variant}]",
+        name=f"{scene}_astar[{variant}]",
         run=plan_query,
-        cases=queries(n_test, TEST_SEED, variant),
-        train=queries(n_train, TRAIN_SEED, variant) if n_train else None,
+        cases=queries(n_test, TEST_SEED, variant, scene=scene),
+        train=queries(n_train, TRAIN_SEED, variant, scene=scene) if n_train else None,
         quality=path_quality,
         sites=SITES[variant],
     )

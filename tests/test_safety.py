@@ -124,7 +124,7 @@ def test_verify_cli_exit_codes_and_json(tmp_path):
     assert "REJECTED" in result.stdout
     report = json.loads(out.read_text())
     assert report["accepted"] is False and report["constraints"][0]["n_colliding"] > 0
-    exact = run_cli("verify", "robotics.workloads:fleet", "--config", '{"%s": "exact"}' % OPEN_SCAN, cwd=tmp_path)
+    exact = run_cli("verify", "robotics.workloads:fleet", "--config", json.dumps({OPEN_SCAN: "exact"}), cwd=tmp_path)
     assert exact.returncode == 0, exact.stderr
-    bad = run_cli("verify", "robotics.workloads:fleet", "--config", '{"%s": "modulo:1.5"}' % OPEN_SCAN, cwd=tmp_path)
+    bad = run_cli("verify", "robotics.workloads:fleet", "--config", json.dumps({OPEN_SCAN: "modulo:1.5"}), cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "out of range" in bad.stderr

@@ -5,44 +5,42 @@ Two ways, both measured against exact independent planning of the same scenarios
 - *repair*: plan every robot approximately, find the conflicts, and replan only the robots in
   them with space-time A* (`plan_fleet(..., repair=True)`): conflict-free by construction;
 - *fleet-aware levels*: per scenario class (scene and fleet size) pick, on training scenarios,
-  the perforation rate that saves the most planning time with no induced collision and no
-  planning failure, then check that policy on separate test scenarios; compared with the best
-  single rate for every class (the best uniform level).
+  the level that saves the most planning time with no induced collision and no planning
+  failure, then check that policy on separate test scenarios; compared with the best single
+  level for every class (the best uniform level).
+
+A level is one knob on one site (a perforation rate on the scan, a heuristic weight).
 """
 
 from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import approxkit as ak
 import energy
 from robotics.errors import NoPathError
 from robotics.fleet import Scenario, plan_fleet
 from robotics.reproduce.results import ControlledRow, FleetAware
-from robotics.reproduce.table1 import PERFORATED
 from robotics.safety import collision_upper_bound, verify
 
 Advance = Callable[[], None]
+EXACT = ak.Config({})
 
 
-def _config(variant: str, rate: float) -> ak.Config:
-    return ak.Config({PERFORATED[variant]: ak.Modulo(rate)} if rate else {})
-
-
-def planning_cost(scenarios: Sequence[Scenario], variant: str, rate: float, meter: energy.Meter,
-                  *, repair: bool = False, min_window_s: float = 0.02,
+def planning_cost(scenarios: Sequence[Scenario], variant: str, config: ak.Config,
+                  meter: energy.Meter, *, repair: bool = False, min_window_s: float = 0.02,
                   repeats: int = 3) -> energy.Measurement:
-    """Time and energy of planning every scenario (approximately at ``rate``, optionally
-    repaired). Without repair a fleet whose approximate planner loses a path costs what it cost
-    up to the failure (that fleet then has no plan)."""
-    config = _config(variant, rate) if rate else None
-
+    """Time and energy of planning every scenario under ``config`` (optionally repaired).
+    Without repair a fleet whose approximate planner loses a path costs what it cost up to the
+    failure (that fleet then has no plan)."""
     def plan_all() -> None:
         with ak.exact():
             for s in scenarios:
                 try:
-                    plan_fleet(s.grid, s.robots, config=config, variant=variant, repair=repair)
+                    plan_fleet(s.grid, s.robots, config=config or None, variant=variant,
+                               repair=repair)
                 except NoPathError:
                     continue
 
@@ -50,19 +48,20 @@ def planning_cost(scenarios: Sequence[Scenario], variant: str, rate: float, mete
                           warmup=0)
 
 
-def repair_row(scenarios: Sequence[Scenario], variant: str, rate: float, meter: energy.Meter,
-               min_window_s: float, repeats: int) -> ControlledRow:
-    config = _config(variant, rate)
+def repair_row(scene: str, scenarios: Sequence[Scenario], variant: str, config: ak.Config,
+               meter: energy.Meter, min_window_s: float, repeats: int) -> ControlledRow:
+    """Repair at one level: conflicts before and after, robots replanned, what was saved."""
     plans = [plan_fleet(s.grid, s.robots, config=config, variant=variant, repair=True)
              for s in scenarios]
     exact_plans = [plan_fleet(s.grid, s.robots, variant=variant) for s in scenarios]
-    exact = planning_cost(scenarios, variant, 0, meter, min_window_s=min_window_s, repeats=repeats)
-    approx = planning_cost(scenarios, variant, rate, meter, min_window_s=min_window_s, repeats=repeats)
-    repaired = planning_cost(scenarios, variant, rate, meter, repair=True,
-                             min_window_s=min_window_s, repeats=repeats)
+    cost = {name: planning_cost(scenarios, variant, cfg, meter, repair=repair,
+                                min_window_s=min_window_s, repeats=repeats)
+            for name, cfg, repair in (("exact", EXACT, False), ("approx", config, False),
+                                      ("repaired", config, True))}
+    exact, approx, repaired = cost["exact"], cost["approx"], cost["repaired"]
     exact_cost = sum(p.cost for p in exact_plans)
     return ControlledRow(
-        variant=variant, rate=rate, n_scenarios=len(scenarios),
+        variant=variant, scene=scene, level=str(config), n_scenarios=len(scenarios),
         n_robots=sum(len(s.robots) for s in scenarios),
         conflicts_before=sum(len(p.conflicts_before or ()) for p in plans),
         scenarios_colliding_before=sum(1 for p in plans if p.conflicts_before),
@@ -78,8 +77,8 @@ def repair_row(scenarios: Sequence[Scenario], variant: str, rate: float, meter: 
 
 
 def scenario_class(scenario: Scenario) -> str:
-    """Scene and fleet size, e.g. ``warehouse-4``: what a fleet controller knows before planning."""
-    return f"{scenario.name.split('-')[0]}-{len(scenario.robots)}"
+    """Scene and fleet size, e.g. ``room-4``: what a fleet controller knows before planning."""
+    return f"{scenario.name.rsplit('-', 2)[0]}-{len(scenario.robots)}"
 
 
 def by_class(scenarios: Sequence[Scenario]) -> dict[str, list[Scenario]]:
@@ -90,45 +89,49 @@ def by_class(scenarios: Sequence[Scenario]) -> dict[str, list[Scenario]]:
 
 
 def fleet_aware(train: Sequence[Scenario], test: Sequence[Scenario], variant: str,
-                rates: Sequence[float], meter: energy.Meter, min_window_s: float, repeats: int,
-                advance: Advance = lambda: None) -> FleetAware:
-    """Choose a rate per scenario class on ``train``; evaluate it and the best uniform rate on ``test``."""
+                levels: Sequence[ak.Config], meter: energy.Meter, min_window_s: float,
+                repeats: int, advance: Advance = lambda: None) -> FleetAware:
+    """Choose a level per scenario class on ``train``; evaluate it and the best uniform level
+    on ``test``. The exact config is always a candidate, so a class may stay exact."""
+    candidates = [EXACT, *levels]
     train_classes, test_classes = by_class(train), by_class(test)
-    safe: dict[tuple[str, float], bool] = {}
-    seconds: dict[tuple[str, float], float] = {}
+    safe: dict[tuple[str, ak.Config], bool] = {}
+    seconds: dict[tuple[str, ak.Config], float] = {}
     for cls, group in train_classes.items():
-        for rate in (0.0, *rates):
-            seconds[cls, rate] = planning_cost(group, variant, rate, meter,
-                                               min_window_s=min_window_s, repeats=repeats).seconds
-            safe[cls, rate] = rate == 0 or verify(_config(variant, rate), group, variant=variant).accepted
+        for cfg in candidates:
+            seconds[cls, cfg] = planning_cost(group, variant, cfg, meter,
+                                              min_window_s=min_window_s, repeats=repeats).seconds
+            safe[cls, cfg] = cfg is EXACT or verify(cfg, group, variant=variant).accepted
             advance()
-    levels = {cls: min((r for r in (0.0, *rates) if safe[cls, r]), key=lambda r: seconds[cls, r])
+    chosen = {cls: min((c for c in candidates if safe[cls, c]), key=lambda c: seconds[cls, c])
               for cls in train_classes}
-    uniform_candidates = [r for r in (0.0, *rates) if all(safe[c, r] for c in train_classes)]
-    uniform = min(uniform_candidates,
-                  key=lambda r: sum(seconds[c, r] for c in train_classes))
+    uniform = min((c for c in candidates if all(safe[k, c] for k in train_classes)),
+                  key=lambda c: sum(seconds[k, c] for k in train_classes))
 
-    def test_run(rate_of: Callable[[str], float]) -> tuple[float, int, dict[str, dict[str, float]]]:
+    def on_test(level_of: Callable[[str], ak.Config]) -> tuple[float, int, dict[str, dict[str, Any]]]:
         exact_s = approx_s = 0.0
         colliding = 0
-        detail: dict[str, dict[str, float]] = {}
+        detail: dict[str, dict[str, Any]] = {}
         for cls, group in test_classes.items():
-            rate = rate_of(cls)
-            e = planning_cost(group, variant, 0, meter, min_window_s=min_window_s, repeats=repeats).seconds
-            a = planning_cost(group, variant, rate, meter, min_window_s=min_window_s, repeats=repeats).seconds
-            report = verify(_config(variant, rate), group, variant=variant)
-            colliding += report.n_colliding
+            cfg = level_of(cls)
+            e = planning_cost(group, variant, EXACT, meter, min_window_s=min_window_s,
+                              repeats=repeats).seconds
+            a = planning_cost(group, variant, cfg, meter, min_window_s=min_window_s,
+                              repeats=repeats).seconds
+            n_colliding = verify(cfg, group, variant=variant).n_colliding
+            colliding += n_colliding
             exact_s, approx_s = exact_s + e, approx_s + a
-            detail[cls] = {"rate": rate, "saving": 1.0 - a / e, "colliding": report.n_colliding,
+            detail[cls] = {"level": str(cfg), "saving": 1.0 - a / e, "colliding": n_colliding,
                            "scenarios": len(group)}
             advance()
         return 1.0 - approx_s / exact_s, colliding, detail
 
-    saving, colliding, detail = test_run(lambda cls: levels.get(cls, 0.0))
-    uniform_saving, uniform_colliding, _ = test_run(lambda cls: uniform)
+    saving, colliding, detail = on_test(lambda cls: chosen.get(cls, EXACT))
+    uniform_saving, uniform_colliding, _ = on_test(lambda cls: uniform)
     return FleetAware(
-        variant=variant, levels=levels, uniform_rate=uniform, saving=saving,
-        uniform_saving=uniform_saving, test_scenarios=len(test), test_colliding=colliding,
+        variant=variant, levels={cls: str(cfg) for cls, cfg in chosen.items()},
+        uniform_level=str(uniform), saving=saving, uniform_saving=uniform_saving,
+        test_scenarios=len(test), test_colliding=colliding,
         uniform_test_colliding=uniform_colliding,
         upper95=collision_upper_bound(colliding, len(test)), class_savings=detail,
     )

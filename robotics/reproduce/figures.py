@@ -25,7 +25,8 @@ def speedup_figure(tables: Sequence[Table1], path: Path) -> Path:
     ax.plot(rates, [paper.TABLE1[r][0] for r in rates], "k--o", label="paper (its A*)")
     for colour, t in zip(COLOURS, tables, strict=False):
         measured = [(row.rate, row.speedup, row.speedup_vs_fastest) for row in t.rows
-                    if row.speedup is not None and row.speedup_vs_fastest is not None]
+                    if row.rate is not None and row.speedup is not None
+                    and row.speedup_vs_fastest is not None]
         xs = [m[0] for m in measured]
         ax.plot(xs, [m[1] for m in measured], "-o", color=colour, label=f"{t.variant} A*, vs its own exact")
         if t.variant != "tuned":
@@ -46,8 +47,9 @@ def error_figure(tables: Sequence[Table1], path: Path) -> Path:
     for ax, index, what in ((axes[0], 1, "% cases with a longer path"), (axes[1], 2, "% cases where A* fails")):
         ax.plot(rates, [paper.TABLE1[r][index] for r in rates], "k--o", label="paper")
         for colour, t in zip(COLOURS, tables, strict=False):
-            ys = [row.pct_longer if index == 1 else row.pct_failed for row in t.rows]
-            ax.plot([row.rate for row in t.rows], ys, "-o", color=colour, label=f"{t.variant} A*")
+            rows = [row for row in t.rows if row.rate is not None]
+            ys = [row.pct_longer if index == 1 else row.pct_failed for row in rows]
+            ax.plot([row.rate for row in rows], ys, "-o", color=colour, label=f"{t.variant} A*")
         ax.set_xlabel("perforation rate")
         ax.set_ylabel(what)
         ax.legend(fontsize=8)

@@ -23,32 +23,42 @@ def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> str:
     return "\n".join(lines)
 
 
-def table1_section(t: Table1) -> str:
-    rows = []
+def table1_section(t: Table1, with_paper: bool) -> str:
+    rows: list[tuple[str, ...]] = []
     for r in t.rows:
-        p = paper.TABLE1.get(r.rate)
+        p = paper.TABLE1.get(r.rate) if with_paper and r.rate is not None else None
         interval = ("" if r.speedup_low is None or r.speedup_high is None
                     else f" [{r.speedup_low:.2f}, {r.speedup_high:.2f}]")
-        rows.append((
-            f"{r.rate}", f"{p[0]}×" if p else "–",
-            _x(r.speedup) + interval, _x(r.speedup_vs_fastest),
-            _x(r.work_ratio, 2).replace("×", ""),
-            f"{p[1]} %" if p else "–", _pct(r.pct_longer), f"{p[2]} %" if p else "–", _pct(r.pct_failed),
-            _pct(r.mean_increase_pct, 1),
-            "–" if r.energy_saving is None else f"{100 * r.energy_saving:.0f} %",
-        ))
-    header = ("rate", "paper speedup", "our speedup vs own exact [95 % CI]", "vs fastest exact",
-              "work ratio", "paper % longer", "our % longer", "paper % fail", "our % fail",
-              "E_p", "energy saving")
-    return (f"### Table 1 — {t.variant} A* (site `{t.site}`)\n\n"
-            f"{t.n_cases} test queries on the warehouse, {t.repeats} interleaved timing sweeps. "
-            f"Exact {t.variant} A*: {t.exact_ms_per_query:.3f} ms per query, work ratio "
-            f"{t.exact_work_ratio:.2f}; fastest exact (tuned) A*: {t.fastest_exact_ms_per_query:.3f} ms. "
-            f"Energy: {t.energy_source}.\n\n" + _table(header, rows))
+        ours = (_x(r.speedup) + interval, _x(r.speedup_vs_fastest),
+                "–" if r.work_ratio is None else f"{r.work_ratio:.2f}", _pct(r.pct_longer),
+                _pct(r.pct_failed), _pct(r.mean_increase_pct, 1),
+                "–" if r.energy_saving is None else f"{100 * r.energy_saving:.0f} %")
+        if with_paper:
+            rows.append((r.level, f"{p[0]}×" if p else "–", *ours[:3],
+                         f"{p[1]} %" if p else "–", ours[3], f"{p[2]} %" if p else "–", *ours[4:]))
+        else:
+            rows.append((r.level, *ours))
+    header: tuple[str, ...] = ("version", "our speedup vs own exact [95 % CI]", "vs fastest exact",
+                               "work ratio", "% longer", "% fail", "E_p", "energy saving")
+    if with_paper:
+        header = ("version", "paper speedup", *header[1:4], "paper % longer", "our % longer",
+                  "paper % fail", "our % fail", "E_p", "energy saving")
+    return (f"### {t.variant} A* on the {t.scene} (sites {', '.join(f'`{s}`' for s in t.sites)})\n\n"
+            f"{t.n_cases} test queries, {t.repeats} interleaved timing sweeps. Exact {t.variant} A*: "
+            f"{t.exact_ms_per_query:.3f} ms per query, work ratio {t.exact_work_ratio:.2f}; fastest "
+            f"exact (tuned) A*: {t.fastest_exact_ms_per_query:.3f} ms. Energy: {t.energy_source}.\n\n"
+            + _table(header, rows))
+
+
+def _energy(value: float | None, estimated: bool) -> str:
+    if value is None:
+        return "–"
+    return f"{100 * value:.0f} %" + (" (estimated)" if estimated else "")
 
 
 def markdown(r: Reproduction) -> str:
     s = r.settings
+    estimated = any(t.energy_source.startswith("estimated") for t in r.table1) or "estimated" in r.meter
     parts = [
         "# Reproduction: Approximate Computing for Robotic path planning (Barua)",
         f"Produced by `approxkit reproduce{' --quick' if s.name == 'quick' else ''}` "
@@ -60,7 +70,13 @@ def markdown(r: Reproduction) -> str:
         "## Table 1: perforation rate, speedup, longer paths, failures",
         "The work ratio is expansions divided by the cells of the returned path: a search must at "
         "least expand the cells of the path it returns, so 1.00 is the lower bound on work.",
-        *[table1_section(t) for t in r.table1],
+        *[table1_section(t, with_paper=True) for t in r.table1],
+        "### Beyond the paper: the same planners on a larger warehouse, with the heuristic weight",
+        "On the paper's 22 × 24 warehouse a query costs microseconds, most of it the fixed cost of a "
+        "query (checking the cells, building the path, the endorse check), so no approximation of "
+        "the search can pay for itself there. On a 64 × 160 warehouse the search dominates; the "
+        "heuristic weight (weighted A*, cost ≤ w × optimal) is the knob that removes work.",
+        *[table1_section(t, with_paper=False) for t in r.table1_large],
         "## Table 2: collisions of robots planned with perforated A*",
         "Fleet scenarios whose exact independent plans (by both planners) are collision-free: "
         + ", ".join(f"{k}: {v['scenarios']} scenarios (drawn {v['drawn']})" for k, v in r.families.items())
@@ -81,24 +97,23 @@ def markdown(r: Reproduction) -> str:
         f"({paper.WAREHOUSE_CASE['note']}); room: {paper.ROOM_CASE['note']} at t={paper.ROOM_CASE['t']}.",
         "## Controlled approximation (beyond the paper)",
         "### Repair: plan approximately, verify, replan only the conflicting robots",
-        _table(("planner", "rate", "scenarios", "robots", "colliding before", "conflicts before",
-                "robots repaired", "robots lost", "conflicts after", "path steps vs exact",
-                "time saving, repaired", "time saving, unrepaired", "energy saving"),
-               [(c.variant, f"{c.rate}", str(c.n_scenarios), str(c.n_robots), str(c.scenarios_colliding_before),
-                 str(c.conflicts_before), str(c.robots_repaired), str(c.robots_lost), str(c.conflicts_after),
-                 f"{c.cost_change_pct:+.1f} %", f"{100 * c.time_saving:.0f} %",
-                 f"{100 * c.time_saving_unrepaired:.0f} %",
-                 "–" if c.energy_saving is None else f"{100 * c.energy_saving:.0f} % (estimated)"
-                 if "estimated" in r.meter or "model" in r.meter else f"{100 * c.energy_saving:.0f} %")
-                for c in r.controlled]),
-        "### Fleet-aware levels: a perforation rate per scenario class, chosen on training scenarios",
-        *[_table(("class", "chosen rate", "test saving", "test scenarios colliding"),
-                 [(cls, f"{d['rate']}", f"{100 * d['saving']:.0f} %", f"{int(d['colliding'])}/{int(d['scenarios'])}")
-                  for cls, d in fa.class_savings.items()])
-          + f"\n\nPer-class policy ({fa.variant} A*): planning-time saving {100 * fa.saving:.0f} %, "
-          f"{fa.test_colliding} of {fa.test_scenarios} test scenarios collide (95 % bound "
-          f"{100 * fa.upper95:.1f} %). Best uniform rate {fa.uniform_rate}: saving "
-          f"{100 * fa.uniform_saving:.0f} %, {fa.uniform_test_colliding} test scenarios collide."
+        _table(("scenes", "planner", "level", "scenarios", "robots", "colliding before",
+                "conflicts before", "robots repaired", "robots lost", "conflicts after",
+                "path steps vs exact", "time saving, repaired", "time saving, unrepaired",
+                "energy saving, repaired"),
+               [(c.scene, c.variant, c.level, str(c.n_scenarios), str(c.n_robots),
+                 str(c.scenarios_colliding_before), str(c.conflicts_before), str(c.robots_repaired),
+                 str(c.robots_lost), str(c.conflicts_after), f"{c.cost_change_pct:+.1f} %",
+                 f"{100 * c.time_saving:.0f} %", f"{100 * c.time_saving_unrepaired:.0f} %",
+                 _energy(c.energy_saving, estimated)) for c in r.controlled]),
+        "### Fleet-aware levels: a level per scenario class, chosen on training scenarios",
+        *[_table(("class", "chosen level", "test saving", "test scenarios colliding"),
+                 [(cls, str(d["level"]), f"{100 * d['saving']:.0f} %",
+                   f"{d['colliding']}/{d['scenarios']}") for cls, d in fa.class_savings.items()])
+          + f"\n\nPer-class policy ({fa.variant} A*, large warehouse): planning-time saving "
+          f"{100 * fa.saving:.0f} %, {fa.test_colliding} of {fa.test_scenarios} test scenarios "
+          f"collide (95 % bound {100 * fa.upper95:.1f} %). Best uniform level ({fa.uniform_level}): "
+          f"saving {100 * fa.uniform_saving:.0f} %, {fa.uniform_test_colliding} test scenarios collide."
           for fa in r.fleet_aware],
         "## Figures",
         "\n".join(f"![{k}]({v})" for k, v in r.figures.items()),

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 
 @dataclass(frozen=True)
 class Table1Row:
-    """One perforation rate of one planner (the paper's Table 1, plus what it leaves out)."""
+    """One version of one planner (the paper's Table 1, plus what it leaves out)."""
 
-    rate: float
+    level: str  # e.g. "open_scan=modulo:0.75" or "weight=value:1.5"
+    rate: float | None  # the perforation rate when the version is a single Modulo knob
     speedup: float | None  # against this planner's own exact version
     speedup_low: float | None
     speedup_high: float | None
@@ -25,7 +27,8 @@ class Table1Row:
 @dataclass(frozen=True)
 class Table1:
     variant: str
-    site: str
+    scene: str
+    sites: tuple[str, ...]
     rows: tuple[Table1Row, ...]
     exact_ms_per_query: float
     exact_work_ratio: float
@@ -75,10 +78,11 @@ class CaseRun:
 
 @dataclass(frozen=True)
 class ControlledRow:
-    """Repair (plan approximately, verify, replan the conflicting robots) at one rate."""
+    """Repair (plan approximately, verify, replan the conflicting robots) at one level."""
 
     variant: str
-    rate: float
+    scene: str
+    level: str
     n_scenarios: int
     n_robots: int
     conflicts_before: int
@@ -97,12 +101,12 @@ class FleetAware:
     """Per-scenario-class levels chosen on training scenarios, checked on test scenarios."""
 
     variant: str
-    levels: dict[str, float]  # class -> rate (0 = exact)
-    uniform_rate: float
+    levels: dict[str, str]  # class -> the chosen config ("exact" when none was safe and saving)
+    uniform_level: str
     saving: float  # planning-time saving of the per-class policy on the test scenarios
     uniform_saving: float
     test_scenarios: int
     test_colliding: int
     uniform_test_colliding: int
     upper95: float
-    class_savings: dict[str, dict[str, float]] = field(default_factory=dict)
+    class_savings: dict[str, dict[str, Any]] = field(default_factory=dict)

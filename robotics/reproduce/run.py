@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -12,19 +12,24 @@ from typing import Any
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+import approxkit as ak
 import energy
+from approxkit.explore.space import Dimension, Space
 from approxkit.explore.store import Store
 from approxkit.explore.study import ProgressEvent, machine
+from robotics.astar import OPEN_SCAN, WEIGHT
+from robotics.fleet import Scenario
 from robotics.reproduce import figures
 from robotics.reproduce.cases import run_case
 from robotics.reproduce.controlled import fleet_aware, repair_row
 from robotics.reproduce.results import CaseRun, ControlledRow, FleetAware, Table1, Table2Row
 from robotics.reproduce.settings import CASE_RATE, Settings
-from robotics.reproduce.table1 import table1
+from robotics.reproduce.table1 import PERFORATED, perforation_space, table1
 from robotics.reproduce.table2 import table2
 from robotics.scenarios import Family, family, paper_room_case, paper_warehouse_case
 
 VARIANTS = ("textbook", "tuned")
+LARGE_FLEETS = (2, 3, 4, 5, 6)  # robots per scenario on the large warehouse
 
 
 @dataclass
@@ -35,6 +40,7 @@ class Reproduction:
     machine: dict[str, Any]
     meter: str
     table1: list[Table1] = field(default_factory=list)
+    table1_large: list[Table1] = field(default_factory=list)
     table2: list[Table2Row] = field(default_factory=list)
     cases: list[CaseRun] = field(default_factory=list)
     controlled: list[ControlledRow] = field(default_factory=list)
@@ -79,29 +85,46 @@ def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = Non
 
                 return advance, done
 
-            for variant in VARIANTS:
-                task = bars.add_task(f"Table 1, {variant} A*", total=None, detail="")
+            def explorer_stage(name: str, variant: str, space: Space, scene: str) -> Table1:
+                task = bars.add_task(name, total=None, detail="")
                 started = time.perf_counter()
 
-                def on_event(e: ProgressEvent, task: Any = task) -> None:
+                def on_event(e: ProgressEvent) -> None:
                     bars.update(task, completed=e.done, total=e.total, detail=e.label[-40:])
 
-                result.table1.append(table1(variant, settings, store=store, meter=meter, progress=on_event))
-                result.stage_seconds[f"Table 1, {variant} A*"] = round(time.perf_counter() - started, 2)
+                table = table1(variant, settings, space=space, scene=scene, store=store,
+                               meter=meter, progress=on_event)
+                result.stage_seconds[name] = round(time.perf_counter() - started, 2)
                 save()
+                return table
+
+            for variant in VARIANTS:
+                result.table1.append(explorer_stage(
+                    f"Table 1, {variant} A*", variant, perforation_space(variant, settings.rates),
+                    "warehouse"))
+            weights = tuple(ak.Value(w) for w in settings.weights)
+            large_spaces = {
+                "textbook": Space((Dimension(OPEN_SCAN, tuple(ak.Modulo(r) for r in settings.large_rates)),
+                                   Dimension(WEIGHT, weights))),
+                "tuned": Space((Dimension(WEIGHT, weights),)),
+            }
+            for variant, space in large_spaces.items():
+                result.table1_large.append(explorer_stage(
+                    f"Table 1 on the large warehouse, {variant} A*", variant, space, "large-warehouse"))
 
             advance, done = stage("fleet scenarios", 4)
             families: dict[str, Family] = {}
-            for scene, n, seed in (("warehouse", settings.n_warehouse, settings.seed),
-                                   ("room", settings.n_room, settings.seed)):
-                families[scene] = family(scene, n, seed=seed)
+            for scene, n in (("warehouse", settings.n_warehouse), ("room", settings.n_room)):
+                families[scene] = family(scene, n, seed=settings.seed)
                 advance(scene)
-            train = {s: family(s, max(n // 2, 8), seed=settings.seed + 1)
-                     for s, n in (("warehouse", settings.n_warehouse), ("room", settings.n_room))}
-            advance("train")
+            large = family("large-warehouse", settings.n_large, robots=LARGE_FLEETS, seed=settings.seed)
+            advance("large-warehouse")
+            large_train = family("large-warehouse", settings.n_large, robots=LARGE_FLEETS,
+                                 seed=settings.seed + 1)
+            advance("large-warehouse, training")
             result.families = {s: {"scenarios": len(f.scenarios), "drawn": f.drawn, "seed": f.seed}
-                               for s, f in families.items()}
-            advance("done")
+                               for s, f in (*families.items(), ("large-warehouse", large),
+                                            ("large-warehouse (training)", large_train))}
             done()
 
             rates = settings.table2_rates
@@ -119,22 +142,27 @@ def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = Non
                         advance(f"{scenario.name} {variant} {rate}")
             done()
 
-            everything = [s for f in families.values() for s in f.scenarios]
-            advance, done = stage("controlled approximation: repair",
-                                  len(settings.repair_variants) * len(rates))
-            for variant in settings.repair_variants:
-                for rate in rates:
-                    result.controlled.append(repair_row(everything, variant, rate, meter,
-                                                        settings.min_window_s * 5, settings.repeats))
-                    advance(f"{variant} {rate}")
+            paper_scenes = [s for f in families.values() for s in f.scenarios]
+            window = settings.min_window_s * 5
+            repairs: list[tuple[str, Sequence[Scenario], str, ak.Config]]
+            repairs = [("paper scenes", paper_scenes, variant, ak.Config({PERFORATED[variant]: ak.Modulo(r)}))
+                       for variant in settings.repair_variants for r in rates]
+            repairs += [("large warehouse", large.scenarios, "textbook", ak.Config({WEIGHT: w}))
+                        for w in weights]
+            advance, done = stage("controlled approximation: repair", len(repairs))
+            for scene, scenarios, variant, config in repairs:
+                result.controlled.append(repair_row(scene, scenarios, variant, config, meter,
+                                                    window, settings.repeats))
+                advance(f"{scene} {variant} {config}")
             done()
 
-            train_all = [s for f in train.values() for s in f.scenarios]
-            n_classes = 4
+            candidates = [ak.Config({WEIGHT: w}) for w in weights]
+            candidates += [ak.Config({OPEN_SCAN: ak.Modulo(r)}) for r in settings.large_rates]
+            n_classes = len(LARGE_FLEETS)
             advance, done = stage("controlled approximation: fleet-aware levels",
-                                  n_classes * (len(rates) + 1) + 2 * n_classes)
-            result.fleet_aware.append(fleet_aware(train_all, everything, "textbook", rates, meter,
-                                                  settings.min_window_s * 5, settings.repeats,
+                                  n_classes * (len(candidates) + 1) + 2 * n_classes)
+            result.fleet_aware.append(fleet_aware(large_train.scenarios, large.scenarios, "textbook",
+                                                  candidates, meter, window, settings.repeats,
                                                   advance=advance))
             done()
     finally:

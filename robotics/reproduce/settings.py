@@ -9,6 +9,7 @@ from approxkit.sites import PAPER_RATES
 
 TABLE2_RATES = (0.6, 0.75, 0.8)
 CASE_RATE = 0.75
+WEIGHTS = (1.25, 1.5, 2.0)
 
 
 @dataclass(frozen=True)
@@ -21,8 +22,11 @@ class Settings:
     min_window_s: float  # each timing window at least this long
     n_warehouse: int  # fleet scenarios per family for Table 2 and controlled approximation
     n_room: int
+    n_large: int  # scenarios on the large warehouse (controlled approximation with savings)
     repair_variants: tuple[str, ...] = ("textbook", "tuned")  # planners the repair stage runs
     rates: tuple[float, ...] = PAPER_RATES
+    weights: tuple[float, ...] = WEIGHTS  # heuristic weights tried beyond the paper
+    large_rates: tuple[float, ...] = (0.5, 0.75)  # perforation rates tried on the large warehouse
     table2_rates: tuple[float, ...] = TABLE2_RATES
     seed: int = 0
 
@@ -31,5 +35,6 @@ class Settings:
 
 
 QUICK = Settings("quick", n_test=24, repeats=3, min_window_s=0.002, n_warehouse=120, n_room=30,
-                 repair_variants=("textbook",))
-FULL = Settings("full", n_test=60, repeats=4, min_window_s=0.003, n_warehouse=600, n_room=150)
+                 n_large=50, repair_variants=("textbook",))
+FULL = Settings("full", n_test=60, repeats=4, min_window_s=0.003, n_warehouse=600, n_room=150,
+                n_large=200)
