@@ -107,6 +107,46 @@ def find_conflicts(
     return found
 
 
+SMALL_FLEET = 16  # up to this many robots, `has_conflicts` checks in plain Python
+
+
+def has_conflicts(
+    paths: Mapping[str, Sequence[Cell]],
+    *,
+    kinds: Iterable[str] = ("vertex", "swap"),
+    clearance: int = 0,
+    at_goal: str = "stay",
+) -> bool:
+    """Whether `find_conflicts` would find anything, answered cheaply where it can be.
+
+    A small fleet checked for vertex and swap conflicts without clearance is scanned step by
+    step in Python (a set of cells and of moves per step), which costs far less than setting up
+    the vectorised search; anything else asks `find_conflicts`.
+    """
+    kinds = check_options(kinds, clearance, at_goal)
+    if clearance or not set(kinds) <= {"vertex", "swap"} or len(paths) > SMALL_FLEET:
+        return bool(find_conflicts(paths, kinds=kinds, clearance=clearance, at_goal=at_goal))
+    tracks = [[tuple(c) for c in p] for p in paths.values() if len(p)]
+    stay = at_goal == "stay"
+    horizon = max((len(p) for p in tracks), default=0)
+    vertex, swap = "vertex" in kinds, "swap" in kinds
+    for t in range(horizon):
+        here = [p[t] if t < len(p) else p[-1] for p in tracks if stay or t < len(p)]
+        if vertex and len(set(here)) < len(here):
+            return True
+        if swap and t + 1 < horizon:
+            moves = set()
+            for p in tracks:
+                if not stay and t + 1 >= len(p):
+                    continue
+                a, b = p[min(t, len(p) - 1)], p[min(t + 1, len(p) - 1)]
+                if a != b:
+                    if (b, a) in moves:
+                        return True
+                    moves.add((a, b))
+    return False
+
+
 def _as_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:
     """A path as an int64 array of shape (steps, 2), or `FleetError` naming the robot."""
     if isinstance(path, np.ndarray):

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import approxkit as ak
 from robotics.astar import astar
-from robotics.conflicts import Conflict, FleetError, check_options, find_conflicts
+from robotics.conflicts import Conflict, FleetError, check_options, find_conflicts, has_conflicts
 from robotics.errors import NoPathError, RoboticsError
 from robotics.grid import Cell, GridMap
 from robotics.spacetime import Reservations, spacetime_astar
@@ -220,6 +220,8 @@ def _repair(
     def conflicts_of(paths: dict[str, list[Cell]]) -> list[Conflict]:
         return find_conflicts(paths, kinds=kinds, clearance=clearance, at_goal=at_goal)
 
+    if not has_conflicts(before, kinds=kinds, clearance=clearance, at_goal=at_goal):
+        return FleetPlan(dict(before), at_goal, before, expansions, [], (), "independent", lost, 0)
     _check_repairable(robots, clearance, at_goal)
     by_name = {r.name: r for r in robots}
     work = [0]

@@ -20,9 +20,9 @@ from typing import Any
 from scipy import stats
 
 import approxkit as ak
-from robotics.conflicts import Conflict
+from robotics.conflicts import Conflict, has_conflicts
 from robotics.errors import NoPathError
-from robotics.fleet import Scenario, plan_fleet
+from robotics.fleet import FleetPlan, Scenario, plan_fleet
 
 CONFIDENCE = 0.95
 DEFAULT_SHARD = 64
@@ -121,14 +121,21 @@ def verify_scenario(config: ak.Config, scenario: Scenario, *, kinds: Sequence[st
     """Plan one scenario exactly and under ``config``; split the conflicts (module docstring)."""
     with ak.exact():
         exact = plan_fleet(scenario.grid, scenario.robots, variant=variant)
-    baseline = tuple(exact.conflicts(kinds, clearance))
+    baseline = _conflicts(exact, kinds, clearance)
     try:
         approx = plan_fleet(scenario.grid, scenario.robots, config=config, variant=variant)
     except NoPathError as exc:
         return ScenarioVerdict(scenario.name, (), baseline, failed=(str(exc),))
     known = {_key(c) for c in baseline}
-    induced = tuple(c for c in approx.conflicts(kinds, clearance) if _key(c) not in known)
+    induced = tuple(c for c in _conflicts(approx, kinds, clearance) if _key(c) not in known)
     return ScenarioVerdict(scenario.name, induced, baseline)
+
+
+def _conflicts(plan: FleetPlan, kinds: Sequence[str], clearance: int) -> tuple[Conflict, ...]:
+    """Every conflict of a plan; the cheap existence check first, as most plans have none."""
+    if not has_conflicts(plan.paths, kinds=kinds, clearance=clearance, at_goal=plan.at_goal):
+        return ()
+    return tuple(plan.conflicts(kinds, clearance))
 
 
 def verify_shard(config_json: str, scenarios: Sequence[Scenario], kinds: Sequence[str],
