@@ -126,24 +126,22 @@ def has_conflicts(
     kinds = check_options(kinds, clearance, at_goal)
     if clearance or not set(kinds) <= {"vertex", "swap"} or len(paths) > SMALL_FLEET:
         return bool(find_conflicts(paths, kinds=kinds, clearance=clearance, at_goal=at_goal))
-    tracks = [[tuple(c) for c in p] for p in paths.values() if len(p)]
-    stay = at_goal == "stay"
-    horizon = max((len(p) for p in tracks), default=0)
-    vertex, swap = "vertex" in kinds, "swap" in kinds
-    for t in range(horizon):
-        here = [p[t] if t < len(p) else p[-1] for p in tracks if stay or t < len(p)]
-        if vertex and len(set(here)) < len(here):
+    tracks = [p if isinstance(p, list) and isinstance(p[0], tuple) else [tuple(c) for c in p]
+              for p in paths.values() if len(p)]
+    if "vertex" in kinds:
+        # two robots on one cell at one time: a repeated (t, cell) across the fleet...
+        timed = [pair for p in tracks for pair in enumerate(p)]
+        if len(set(timed)) < len(timed):
             return True
-        if swap and t + 1 < horizon:
-            moves = set()
-            for p in tracks:
-                if not stay and t + 1 >= len(p):
-                    continue
-                a, b = p[min(t, len(p) - 1)], p[min(t + 1, len(p) - 1)]
-                if a != b:
-                    if (b, a) in moves:
-                        return True
-                    moves.add((a, b))
+        # ...or, when robots stay at their goals, a robot passing a goal after its owner arrived
+        if at_goal == "stay" and any(
+            a[-1] in b[len(a) - 1:] for i, a in enumerate(tracks) for j, b in enumerate(tracks) if i != j
+        ):
+            return True
+    if "swap" in kinds:  # a move x -> y at t and another robot's move y -> x at the same t
+        moves = {(t, x, y) for p in tracks for t, (x, y) in enumerate(zip(p, p[1:], strict=False)) if x != y}
+        if any((t, y, x) in moves for t, x, y in moves):
+            return True
     return False
 
 
