@@ -103,10 +103,7 @@ def open_executor(
 def _dask_client(spec: ExecutorSpec, connect_timeout_s: float) -> Iterator[Any]:
     distributed = import_distributed()
     if spec.kind == LOCAL:
-        cluster = distributed.LocalCluster(
-            n_workers=spec.workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-            dashboard_address=None,
-        )
+        cluster = distributed.LocalCluster(**local_cluster_options(spec.workers or os.cpu_count() or 1))
         try:
             with distributed.Client(cluster) as client:
                 yield client
@@ -123,6 +120,15 @@ def _dask_client(spec: ExecutorSpec, connect_timeout_s: float) -> Iterator[Any]:
         ) from None
     with client:
         yield client
+
+
+def local_cluster_options(n_workers: int) -> dict[str, Any]:
+    """`LocalCluster` arguments: worker processes of one thread each (the planners hold the
+    GIL), on loopback, no dashboard, and the scheduler's small HTTP server (health checks) on a
+    free port rather than 8787, which another cluster on the machine may hold."""
+    return {"n_workers": n_workers, "threads_per_worker": 1, "processes": True,
+            "host": "127.0.0.1", "dashboard_address": None,
+            "scheduler_kwargs": {"dashboard_address": "127.0.0.1:0"}}
 
 
 def import_distributed() -> Any:
@@ -142,28 +148,30 @@ def ignore_sigint() -> None:
 
 
 def worker_count(executor: Executor | None) -> int:
-    """How many tasks ``executor`` runs at once (1 for None; a Dask client: its worker threads,
-    at least 1 while workers are still joining)."""
+    """How many tasks ``executor`` runs at once: 1 for None, a Dask client's worker threads now
+    (0 while no worker has joined), a pool's ``max_workers``, else the number of CPUs."""
     if executor is None:
         return 1
     client = _client_of(executor)
     if client is not None:
-        return max(1, sum(client.nthreads().values()))
+        return int(sum(client.nthreads().values()))
     max_workers = getattr(executor, "_max_workers", None)  # ProcessPool/ThreadPoolExecutor
     return int(max_workers) if isinstance(max_workers, int) else os.cpu_count() or 1
 
 
 def describe(executor: Executor | None) -> str:
-    """One phrase saying where ``executor`` runs tasks, e.g. ``2 workers (Dask tcp://...)``."""
+    """One phrase saying where ``executor`` runs tasks, e.g. ``2 workers (Dask scheduler ...)``."""
     if executor is None:
         return "this process"
     n = worker_count(executor)
+    workers = f"{n} worker{'' if n == 1 else 's'}"
     client = _client_of(executor)
     if client is not None:
-        return f"{n} workers (Dask scheduler {client.scheduler.address})"
+        waiting = "; tasks wait until workers join" if n == 0 else ""
+        return f"{workers} (Dask scheduler {client.scheduler.address}{waiting})"
     if isinstance(executor, ProcessPoolExecutor):
-        return f"{n} worker processes on this machine"
-    return f"{n} workers ({type(executor).__name__})"
+        return f"{n} worker process{'' if n == 1 else 'es'} on this machine"
+    return f"{workers} ({type(executor).__name__})"
 
 
 def _client_of(executor: Executor) -> Any:

@@ -32,6 +32,7 @@ from approxkit.executors import (
     ExecutorError,
     ExecutorSpec,
     describe,
+    local_cluster_options,
     open_executor,
     worker_count,
 )
@@ -75,8 +76,7 @@ small_fleet = fleet_workload("tuned", n_cases=(6, 2), n_safety=(20, 6))
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[Client]:
-    cluster = LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                           dashboard_address=None, host="127.0.0.1")
+    cluster = LocalCluster(**local_cluster_options(2))  # 2 processes, 1 thread each, no dashboard
     with Client(cluster) as c:
         yield c
     cluster.close()
@@ -247,6 +247,7 @@ def test_grids_and_scenarios_pickle_for_workers() -> None:
 
 def test_executor_reports_its_dask_workers(dask_executor: Executor, client: Client) -> None:
     assert worker_count(dask_executor) == 2
+    assert sorted(client.nthreads().values()) == [1, 1]  # two workers of one thread each
     assert client.scheduler.address in describe(dask_executor)
     pids = set(client.run(os.getpid).values())
     assert len(pids) == 2 and os.getpid() not in pids

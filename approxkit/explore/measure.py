@@ -233,7 +233,7 @@ class Judge:
             return outcomes, verdicts
         from approxkit.executors import worker_count
 
-        workers = worker_count(self.executor)
+        workers = max(1, worker_count(self.executor))  # 0 while a cluster has no workers yet
         text = config.to_json(indent=None)
         submit = self.executor.submit
         cases = [submit(outcomes_task, self.payload, text, split, r) for r in shard_ranges(n_cases, workers)]
