@@ -16,9 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import approxkit as ak
 from robotics.assign import assign
 from robotics.astar import VARIANTS
-from robotics.conflicts import find_conflicts
+from robotics.conflicts import has_conflicts
 from robotics.errors import OptionError
 from robotics.fleet import Robot, Scenario, plan_fleet
 from robotics.grid import Cell, GridMap
@@ -143,8 +144,10 @@ def family(scene: str, n: int, *, robots: Sequence[int] = (2, 4), seed: int = 0,
 
 
 def _exact_safe(scenario: Scenario) -> bool:
-    """True when the exact plans of both planners are conflict-free."""
-    return not any(
-        find_conflicts(plan_fleet(scenario.grid, scenario.robots, variant=variant).paths)
-        for variant in VARIANTS
-    )
+    """True when the exact plans of both planners are conflict-free (exact whatever config an
+    outer block has in force: a family must not depend on the approximation it will test)."""
+    with ak.exact():
+        return not any(
+            has_conflicts(plan_fleet(scenario.grid, scenario.robots, variant=variant).paths)
+            for variant in VARIANTS
+        )

@@ -56,8 +56,8 @@ def repair_row(scene: str, scenarios: Sequence[Scenario], variant: str, config: 
     exact_plans = [plan_fleet(s.grid, s.robots, variant=variant) for s in scenarios]
     cost = {name: planning_cost(scenarios, variant, cfg, meter, repair=repair,
                                 min_window_s=min_window_s, repeats=repeats)
-            for name, cfg, repair in (("exact", EXACT, False), ("approx", config, False),
-                                      ("repaired", config, True))}
+            for name, cfg, repair in (("exact", EXACT, False), ("exact repaired", EXACT, True),
+                                      ("approx", config, False), ("repaired", config, True))}
     exact, approx, repaired = cost["exact"], cost["approx"], cost["repaired"]
     exact_cost = sum(p.cost for p in exact_plans)
     return ControlledRow(
@@ -73,6 +73,8 @@ def repair_row(scene: str, scenarios: Sequence[Scenario], variant: str, config: 
         energy_saving=(None if repaired.joules is None or not exact.joules
                        else 1.0 - repaired.joules / exact.joules),
         time_saving_unrepaired=1.0 - approx.seconds / exact.seconds,
+        time_saving_vs_exact_repaired=1.0 - repaired.seconds / cost["exact repaired"].seconds,
+        exact_conflicts=sum(len(p.conflicts()) for p in exact_plans),
     )
 
 

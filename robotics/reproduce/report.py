@@ -97,14 +97,21 @@ def markdown(r: Reproduction) -> str:
         f"({paper.WAREHOUSE_CASE['note']}); room: {paper.ROOM_CASE['note']} at t={paper.ROOM_CASE['t']}.",
         "## Controlled approximation (beyond the paper)",
         "### Repair: plan approximately, verify, replan only the conflicting robots",
-        _table(("scenes", "planner", "level", "scenarios", "robots", "colliding before",
+        "Conflicts before repair count every conflict of the approximate plans; the exact "
+        "plans' own conflicts are given beside them (on the paper's scenes there are none by "
+        "construction; the large warehouse's fleets of 4 to 16 robots are drawn without that "
+        "filter). After repair no plan has a conflict. Savings are against exact independent "
+        "planning, and against exact planning repaired the same way (the fair comparison when "
+        "the exact plans collide too).",
+        _table(("scenes", "planner", "level", "scenarios", "robots", "exact conflicts",
                 "conflicts before", "robots repaired", "robots lost", "conflicts after",
-                "path steps vs exact", "time saving, repaired", "time saving, unrepaired",
-                "energy saving, repaired"),
-               [(c.scene, c.variant, c.level, str(c.n_scenarios), str(c.n_robots),
-                 str(c.scenarios_colliding_before), str(c.conflicts_before), str(c.robots_repaired),
-                 str(c.robots_lost), str(c.conflicts_after), f"{c.cost_change_pct:+.1f} %",
-                 f"{100 * c.time_saving:.0f} %", f"{100 * c.time_saving_unrepaired:.0f} %",
+                "path steps vs exact", "saving, unrepaired", "saving, repaired",
+                "saving vs exact + repair", "energy saving, repaired"),
+               [(c.scene, c.variant, c.level.rpartition(":")[2] if "=" not in c.level else c.level.split(":", 2)[-1],
+                 str(c.n_scenarios), str(c.n_robots), str(c.exact_conflicts), str(c.conflicts_before),
+                 str(c.robots_repaired), str(c.robots_lost), str(c.conflicts_after),
+                 f"{c.cost_change_pct:+.1f} %", f"{100 * c.time_saving_unrepaired:.0f} %",
+                 f"{100 * c.time_saving:.0f} %", f"{100 * c.time_saving_vs_exact_repaired:.0f} %",
                  _energy(c.energy_saving, estimated)) for c in r.controlled]),
         "### Fleet-aware levels: a level per scenario class, chosen on training scenarios",
         *[_table(("class", "chosen level", "test saving", "test scenarios colliding"),

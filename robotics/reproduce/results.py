@@ -94,6 +94,8 @@ class ControlledRow:
     time_saving: float  # 1 - t(approximate + verify + repair) / t(exact independent planning)
     energy_saving: float | None
     time_saving_unrepaired: float  # 1 - t(approximate independent planning) / t(exact)
+    time_saving_vs_exact_repaired: float  # against exact planning made conflict-free the same way
+    exact_conflicts: int  # conflicts of exact independent planning (not the approximation's doing)
 
 
 @dataclass(frozen=True)

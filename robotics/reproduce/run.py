@@ -29,7 +29,7 @@ from robotics.reproduce.table2 import table2
 from robotics.scenarios import Family, family, paper_room_case, paper_warehouse_case
 
 VARIANTS = ("textbook", "tuned")
-LARGE_FLEETS = (2, 3, 4, 5, 6)  # robots per scenario on the large warehouse
+LARGE_FLEETS = (4, 8, 12, 16)  # robots per scenario on the large warehouse
 
 
 @dataclass
@@ -117,10 +117,13 @@ def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = Non
             for scene, n in (("warehouse", settings.n_warehouse), ("room", settings.n_room)):
                 families[scene] = family(scene, n, seed=settings.seed)
                 advance(scene)
-            large = family("large-warehouse", settings.n_large, robots=LARGE_FLEETS, seed=settings.seed)
+            # big fleets, drawn without the exact-safety filter: exact independent planning
+            # collides here too, and the repair stage must fix both kinds of conflict
+            large = family("large-warehouse", settings.n_large, robots=LARGE_FLEETS,
+                           seed=settings.seed, exact_safe=False)
             advance("large-warehouse")
             large_train = family("large-warehouse", settings.n_large, robots=LARGE_FLEETS,
-                                 seed=settings.seed + 1)
+                                 seed=settings.seed + 1, exact_safe=False)
             advance("large-warehouse, training")
             result.families = {s: {"scenarios": len(f.scenarios), "drawn": f.drawn, "seed": f.seed}
                                for s, f in (*families.items(), ("large-warehouse", large),

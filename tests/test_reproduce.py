@@ -1,0 +1,57 @@
+"""`approxkit reproduce --quick` end to end in a subprocess: tables, cases, figures, store."""
+
+import json
+import os
+import sqlite3
+import subprocess
+import sys
+
+import pytest
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def reproduction(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduction")
+    result = subprocess.run([sys.executable, "-m", "approxkit", "reproduce", "--quick", "--out", str(out)],
+                            capture_output=True, text=True, timeout=600,
+                            env={**os.environ, "COLUMNS": "120"})
+    assert result.returncode == 0, result.stderr[-2000:]
+    return out
+
+
+def test_report_holds_both_tables_and_the_cases(reproduction):
+    report = (reproduction / "report.md").read_text()
+    for heading in ("## Table 1", "textbook A* on the warehouse", "tuned A* on the warehouse",
+                    "## Table 2", "## The paper's two cases", "### Repair", "### Fleet-aware levels",
+                    "## Where our numbers differ"):
+        assert heading in report
+    results = json.loads((reproduction / "results.json").read_text())
+    textbook = next(t for t in results["table1"] if t["variant"] == "textbook")
+    assert [row["rate"] for row in textbook["rows"]] == [0.2, 0.25, 0.33, 0.5, 0.6, 0.75, 0.8, 0.83, 0.85, 0.88]
+    assert all(row["speedup"] is not None and row["work_ratio"] >= 1 for row in textbook["rows"])
+    rates = {(row["variant"], row["scene"], row["rate"]) for row in results["table2"]}
+    assert {(v, s, r) for v in ("textbook", "tuned") for s in ("warehouse", "room") for r in (0.6, 0.75, 0.8)} <= rates
+    for row in results["table2"]:  # the verdict follows from the evidence
+        assert row["accepted"] == (row["n_colliding"] == 0 and row["n_failed"] == 0)
+    assert all(row["conflicts_after"] == 0 for row in results["controlled"])
+    cases = {(c["case"], c["variant"], c["rate"]) for c in results["cases"]}
+    assert ("paper-warehouse", "textbook", 0.75) in cases and ("paper-room", "textbook", 0.0) in cases
+
+
+def test_energy_is_labelled_estimated_without_rapl(reproduction):
+    results = json.loads((reproduction / "results.json").read_text())
+    assert all(t["energy_source"].startswith(("estimated", "measured")) for t in results["table1"])
+    if not os.path.exists("/sys/class/powercap/intel-rapl:0/energy_uj"):
+        assert "estimated" in (reproduction / "report.md").read_text()
+
+
+def test_figures_are_pngs_and_the_study_is_stored(reproduction):
+    results = json.loads((reproduction / "results.json").read_text())
+    assert {"speedup", "errors", "collisions", "paper-warehouse", "paper-room"} <= set(results["figures"])
+    for name in results["figures"].values():
+        data = (reproduction / name).read_bytes()
+        assert data.startswith(PNG) and len(data) > 5000
+    with sqlite3.connect(reproduction / "study.sqlite") as db:
+        assert db.execute("SELECT COUNT(*) FROM studies").fetchone()[0] >= 4
