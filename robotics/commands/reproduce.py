@@ -14,6 +14,10 @@ def _configure(parser: argparse.ArgumentParser) -> None:
                         help="where report.md, the figures and the study go (default: results/)")
     parser.add_argument("--meter", default="auto", metavar="NAME",
                         help="energy meter: auto, powercap, pyrapl, model, none (default auto)")
+    parser.add_argument("--executor", default=None, metavar="SPEC",
+                        help="where quality and fleet-safety checks run: serial (default), "
+                             "processes:N, local[:N] (a Dask LocalCluster), dask://HOST:PORT; "
+                             "timing and energy always run here, alone")
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -22,13 +26,19 @@ def _run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     import energy
+    from approxkit.executors import describe, open_executor
     from robotics.reproduce.run import reproduce
     from robotics.reproduce.settings import FULL, QUICK
 
     meter = energy.auto() if args.meter == "auto" else energy.get_meter(args.meter)
     console = Console()
     try:
-        result = reproduce(args.out, QUICK if args.quick else FULL, meter=meter)
+        with open_executor(args.executor) as executor:
+            if executor is not None:
+                console.print(f"timing and energy measured on this machine, alone; quality and "
+                              f"fleet-safety checks on {describe(executor)}")
+            result = reproduce(args.out, QUICK if args.quick else FULL, meter=meter,
+                               executor=executor)
     except KeyboardInterrupt:
         print(f"approxkit: interrupted; what was measured is in {args.out}/ (study.sqlite, "
               "results.json); run the same command again to resume Table 1 from the store",

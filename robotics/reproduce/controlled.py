@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
 from typing import Any
 
 import approxkit as ak
@@ -92,7 +93,8 @@ def by_class(scenarios: Sequence[Scenario]) -> dict[str, list[Scenario]]:
 
 def fleet_aware(train: Sequence[Scenario], test: Sequence[Scenario], variant: str,
                 levels: Sequence[ak.Config], meter: energy.Meter, min_window_s: float,
-                repeats: int, advance: Advance = lambda: None) -> FleetAware:
+                repeats: int, advance: Advance = lambda: None,
+                executor: Executor | None = None) -> FleetAware:
     """Choose a level per scenario class on ``train``; evaluate it and the best uniform level
     on ``test``. The exact config is always a candidate, so a class may stay exact."""
     candidates = [EXACT, *levels]
@@ -103,7 +105,8 @@ def fleet_aware(train: Sequence[Scenario], test: Sequence[Scenario], variant: st
         for cfg in candidates:
             seconds[cls, cfg] = planning_cost(group, variant, cfg, meter,
                                               min_window_s=min_window_s, repeats=repeats).seconds
-            safe[cls, cfg] = cfg is EXACT or verify(cfg, group, variant=variant).accepted
+            safe[cls, cfg] = cfg is EXACT or verify(cfg, group, variant=variant,
+                                                    executor=executor).accepted
             advance()
     chosen = {cls: min((c for c in candidates if safe[cls, c]), key=lambda c: seconds[cls, c])
               for cls in train_classes}
@@ -120,7 +123,7 @@ def fleet_aware(train: Sequence[Scenario], test: Sequence[Scenario], variant: st
                               repeats=repeats).seconds
             a = planning_cost(group, variant, cfg, meter, min_window_s=min_window_s,
                               repeats=repeats).seconds
-            n_colliding = verify(cfg, group, variant=variant).n_colliding
+            n_colliding = verify(cfg, group, variant=variant, executor=executor).n_colliding
             colliding += n_colliding
             exact_s, approx_s = exact_s + e, approx_s + a
             detail[cls] = {"level": str(cfg), "saving": 1.0 - a / e, "colliding": n_colliding,

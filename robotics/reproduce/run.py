@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -54,8 +55,11 @@ class Reproduction:
 
 
 def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = None,
-              console: Console | None = None) -> Reproduction:
-    """Run every stage into ``out`` (report.md, results.json, figures, study.sqlite)."""
+              console: Console | None = None, executor: Executor | None = None) -> Reproduction:
+    """Run every stage into ``out`` (report.md, results.json, figures, study.sqlite).
+
+    With an ``executor`` the explorer's quality checks and the fleet verifications run there;
+    timing and energy always run in this process, alone."""
     from robotics.reproduce.report import markdown
 
     out.mkdir(parents=True, exist_ok=True)
@@ -93,7 +97,7 @@ def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = Non
                     bars.update(task, completed=e.done, total=e.total, detail=e.label[-40:])
 
                 table = table1(variant, settings, space=space, scene=scene, store=store,
-                               meter=meter, progress=on_event)
+                               meter=meter, progress=on_event, executor=executor)
                 result.stage_seconds[name] = round(time.perf_counter() - started, 2)
                 save()
                 return table
@@ -133,7 +137,7 @@ def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = Non
             rates = settings.table2_rates
             advance, done = stage("Table 2: fleet safety", len(VARIANTS) * len(families) * len(rates))
             for variant in VARIANTS:
-                result.table2 += table2(variant, families, rates, advance=advance)
+                result.table2 += table2(variant, families, rates, advance=advance, executor=executor)
             done()
 
             scenes = (paper_warehouse_case(), paper_room_case())
@@ -166,7 +170,7 @@ def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = Non
                                   n_classes * (len(candidates) + 1) + 2 * n_classes)
             result.fleet_aware.append(fleet_aware(large_train.scenarios, large.scenarios, "textbook",
                                                   candidates, meter, window, settings.repeats,
-                                                  advance=advance))
+                                                  advance=advance, executor=executor))
             done()
     finally:
         store.close()

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import statistics
 from collections.abc import Sequence
+from concurrent.futures import Executor
 
 import approxkit as ak
 import energy
@@ -56,12 +57,13 @@ def perforation_space(variant: str, rates: Sequence[float]) -> Space:
 
 
 def table1(variant: str, settings: Settings, *, space: Space, scene: str = "warehouse",
-           store: Store | None, meter: energy.Meter, progress: Progress | None = None) -> Table1:
+           store: Store | None, meter: energy.Meter, progress: Progress | None = None,
+           executor: Executor | None = None) -> Table1:
     """Measure one Table 1: every version of ``space`` for one planner on one scene."""
     workload = astar_workload(variant, n_train=0, n_test=settings.n_test, scene=scene)
     study = explore(workload, space=space, strategy="grid", objective="time", meter=meter,
                     repeats=settings.repeats, min_window_s=settings.min_window_s, store=store,
-                    progress=progress, seed=settings.seed)
+                    progress=progress, seed=settings.seed, executor=executor)
     cases = list(workload.cases)
     own_ms = exact_ms_per_query(variant, cases, meter, settings.repeats)
     fast_ms = own_ms if variant == "tuned" else exact_ms_per_query(

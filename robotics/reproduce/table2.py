@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from concurrent.futures import Executor
 
 import approxkit as ak
 from robotics.reproduce.results import Table2Row
@@ -12,13 +13,14 @@ from robotics.scenarios import Family
 
 
 def table2(variant: str, families: Mapping[str, Family], rates: tuple[float, ...],
-           advance: Callable[[], None] = lambda: None) -> list[Table2Row]:
+           advance: Callable[[], None] = lambda: None,
+           executor: Executor | None = None) -> list[Table2Row]:
     """One row per (scene, rate): scenarios with an induced collision and the verdict."""
     rows = []
     for scene, fam in families.items():
         for rate in rates:
             report = verify(ak.Config({PERFORATED[variant]: ak.Modulo(rate)}), fam.scenarios,
-                            variant=variant)
+                            variant=variant, executor=executor)
             first = str(report.conflicts[0]) if report.conflicts else ""
             rows.append(Table2Row(
                 variant=variant, scene=scene, rate=rate, n_scenarios=report.n_scenarios,
