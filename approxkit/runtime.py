@@ -20,9 +20,9 @@ from approxkit.perforation import LoopPerforation
 _EXACT = Exact()
 
 
-@dataclass(frozen=True)
+@dataclass
 class SiteStats:
-    """What one site did during a run."""
+    """What one site did during a run (`Run.stats` hands out copies: changing one changes nothing)."""
 
     executed: int = 0
     skipped: int = 0
@@ -35,16 +35,6 @@ class SiteStats:
     def skip_rate(self) -> float:
         total = self.executed + self.skipped
         return self.skipped / total if total else 0.0
-
-
-@dataclass
-class _Counts:
-    executed: int = 0
-    skipped: int = 0
-    hits: int = 0
-    misses: int = 0
-    fallbacks: int = 0
-    entries: int = 0
 
 
 class Stats(dict[str, SiteStats]):
@@ -65,7 +55,7 @@ class Run:
         self.config = config
         self.knobs: Mapping[str, Knob] = config.knobs
         self.loops: dict[str, LoopPerforation] = {}
-        self._counts: dict[str, _Counts] = {}
+        self._counts: dict[str, SiteStats] = {}
         self._memo: dict[str, OrderedDict[Any, Any]] = {}
 
     def loop(self, site_id: str) -> LoopPerforation | None:
@@ -78,10 +68,10 @@ class Run:
             loop = self.loops[site_id] = LoopPerforation(site_id, knob)
         return loop
 
-    def counts(self, site_id: str) -> _Counts:
+    def counts(self, site_id: str) -> SiteStats:
         counts = self._counts.get(site_id)
         if counts is None:
-            counts = self._counts[site_id] = _Counts()
+            counts = self._counts[site_id] = SiteStats()
         return counts
 
     def memo_cache(self, site_id: str) -> OrderedDict[Any, Any]:
@@ -95,7 +85,7 @@ class Run:
         """A snapshot of every site's statistics so far."""
         out = Stats()
         for site_id in sorted(set(self._counts) | set(self.loops)):
-            c = self._counts.get(site_id, _Counts())
+            c = self._counts.get(site_id, SiteStats())
             loop = self.loops.get(site_id)
             executed, skipped, entries = (
                 (loop.executed, loop.skipped, loop.entries) if loop is not None else (0, 0, 0)

@@ -52,6 +52,15 @@ def _keep(mode: int, p: int, q: int, rate: float, i: int, m: int) -> bool:
     return np.random.random() >= rate
 
 
+@njit(inline="always")
+def _runs(mode: int, p: int, q: int, rate: float, base: int, j: int, m: int) -> bool:
+    """Does iteration ``j`` of a loop entry of ``m`` run? ``base`` is the global count before
+    this entry (used by global-scope modulo only)."""
+    if mode == EXACT:
+        return True
+    return _keep(mode, p, q, rate, base + j if mode == MODULO_GLOBAL else j, m)
+
+
 @njit(cache=True)
 def perforation_mask(mode, p, q, rate, seed, lengths):
     """The run (True) / skip (False) mask of consecutive loop entries of ``lengths`` iterations.
@@ -238,11 +247,9 @@ def astar_heap(free, ints, floats, cap, w, s, t, diagonal, weight, nb_mode, nb_p
         m = _moves(free, u, w, diagonal, nbr, cost)
         gu = g[u]
         for j in range(m):
-            if nb_mode != EXACT:
-                i = base + j if nb_mode == MODULO_GLOBAL else j
-                if not _keep(nb_mode, nb_p, nb_q, nb_rate, i, m):
-                    skipped += 1
-                    continue
+            if not _runs(nb_mode, nb_p, nb_q, nb_rate, base, j, m):
+                skipped += 1
+                continue
             executed += 1
             v = nbr[j]
             ng = gu + cost[j]
@@ -371,8 +378,7 @@ def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_
         m = _moves(free, u, w, diagonal, nbr, cost)
         gu = g[u]
         for j in range(m):
-            i = nb_base + j if nb_mode == MODULO_GLOBAL else j
-            if nb_mode != EXACT and not _keep(nb_mode, nb_p, nb_q, nb_rate, i, m):
+            if not _runs(nb_mode, nb_p, nb_q, nb_rate, nb_base, j, m):
                 nb_skip += 1
                 continue
             nb_exec += 1
