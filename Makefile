@@ -23,8 +23,12 @@ demo: $(STAMP)
 	$(BIN)/approxkit reproduce
 
 bench: $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[bench]'
+	$(BIN)/python -m pip install --quiet -e '.[bench,distributed]'
 	$(BIN)/python benchmarks/overhead.py
+	$(BIN)/python benchmarks/meters.py
+	$(BIN)/python benchmarks/astar_peers.py
+	$(BIN)/python benchmarks/conflicts.py
+	$(BIN)/python benchmarks/verify_scale.py
 
 clean:
 	rm -rf $(VENV) .approxkit results
