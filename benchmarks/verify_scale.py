@@ -14,12 +14,12 @@ the machine is otherwise idle), and scenarios per CPU-minute the workers actuall
 from the worker processes with psutil: robust to other load on a shared machine, and it
 includes the workers' own task overhead). "cores used" is the workers' CPU time over the wall
 time: below the worker count, other load on the machine took the rest. The client's CPU time
-(shipping shards, gathering verdicts) is shown apart. Every run must return the same report, whatever the executor: the
-script fails otherwise. Scenario generation (with the exact-safety filter) happens once,
-before, in this process, and is timed separately.
+(shipping shards, gathering verdicts) is shown apart. Every run must return the same report,
+whatever the executor: the script fails otherwise. Scenario generation (with the exact-safety
+filter) happens once, before, in this process, and is timed separately.
 
 Run: ``.venv/bin/python benchmarks/verify_scale.py [--n 20000] [--variant textbook] [--level
-modulo:0.5] [--shard-size 64] [--json PATH]`` (needs ``pip install 'approxkit[distributed]'``).
+modulo:0.5] [--shard-size 256] [--json PATH]`` (needs ``pip install 'approxkit[distributed]'``).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ from rich.table import Table
 import approxkit as ak
 from approxkit.executors import describe, open_executor
 from robotics.astar import NEIGHBOURS, OPEN_SCAN
-from robotics.safety import SafetyReport, verify
+from robotics.safety import DEFAULT_SHARD, SafetyReport, verify
 from robotics.scenarios import family
 
 ROBOTS = (2, 3, 4, 5, 6)
@@ -141,7 +141,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--variant", default="textbook", choices=sorted(SITE),
                         help="planner (default: textbook, the paper's A*, its open-list scan perforated)")
     parser.add_argument("--level", default="modulo:0.5", help="knob of the planner's loop site")
-    parser.add_argument("--shard-size", type=int, default=64, help="scenarios per task (default 64)")
+    parser.add_argument("--shard-size", type=int, default=DEFAULT_SHARD,
+                        help=f"scenarios per task (default {DEFAULT_SHARD}, the verifier's)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="also write the results as JSON")
     args = parser.parse_args(argv)

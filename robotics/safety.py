@@ -25,7 +25,7 @@ from robotics.errors import NoPathError
 from robotics.fleet import FleetPlan, Scenario, plan_fleet
 
 CONFIDENCE = 0.95
-DEFAULT_SHARD = 64
+DEFAULT_SHARD = 256  # scenarios per task: ~50 ms of work, amortising a Dask task (docs/scaling.md)
 
 
 @dataclass(frozen=True)
