@@ -23,7 +23,9 @@ class Settings:
     n_warehouse: int  # fleet scenarios per family for Table 2 and controlled approximation
     n_room: int
     n_large: int  # scenarios on the large warehouse (controlled approximation with savings)
-    repair_variants: tuple[str, ...] = ("textbook", "tuned")  # planners the repair stage runs
+    # planners the repair stage runs: the tuned A*'s perforated neighbour loop loses most paths,
+    # so repairing it measures mostly the exact re-planning of the lost robots
+    repair_variants: tuple[str, ...] = ("textbook",)
     rates: tuple[float, ...] = PAPER_RATES
     weights: tuple[float, ...] = WEIGHTS  # heuristic weights tried beyond the paper
     large_rates: tuple[float, ...] = (0.5, 0.75)  # perforation rates tried on the large warehouse
@@ -35,6 +37,6 @@ class Settings:
 
 
 QUICK = Settings("quick", n_test=24, repeats=3, min_window_s=0.002, n_warehouse=120, n_room=30,
-                 n_large=50, repair_variants=("textbook",))
+                 n_large=50)
 FULL = Settings("full", n_test=60, repeats=4, min_window_s=0.003, n_warehouse=600, n_room=150,
                 n_large=200)
