@@ -49,34 +49,41 @@ def planning_cost(scenarios: Sequence[Scenario], variant: str, config: ak.Config
                           warmup=0)
 
 
-def repair_row(scene: str, scenarios: Sequence[Scenario], variant: str, config: ak.Config,
-               meter: energy.Meter, min_window_s: float, repeats: int) -> ControlledRow:
-    """Repair at one level: conflicts before and after, robots replanned, what was saved."""
-    plans = [plan_fleet(s.grid, s.robots, config=config, variant=variant, repair=True)
-             for s in scenarios]
+def repair_rows(scene: str, scenarios: Sequence[Scenario], variant: str,
+                configs: Sequence[ak.Config], meter: energy.Meter, min_window_s: float,
+                repeats: int, advance: Advance = lambda: None) -> list[ControlledRow]:
+    """Repair at each level: conflicts before and after, robots replanned, what was saved.
+    The exact baselines (independent, and repaired the same way) are measured once."""
+    def cost(config: ak.Config, repair: bool) -> energy.Measurement:
+        return planning_cost(scenarios, variant, config, meter, repair=repair,
+                             min_window_s=min_window_s, repeats=repeats)
+
     exact_plans = [plan_fleet(s.grid, s.robots, variant=variant) for s in scenarios]
-    cost = {name: planning_cost(scenarios, variant, cfg, meter, repair=repair,
-                                min_window_s=min_window_s, repeats=repeats)
-            for name, cfg, repair in (("exact", EXACT, False), ("exact repaired", EXACT, True),
-                                      ("approx", config, False), ("repaired", config, True))}
-    exact, approx, repaired = cost["exact"], cost["approx"], cost["repaired"]
     exact_cost = sum(p.cost for p in exact_plans)
-    return ControlledRow(
-        variant=variant, scene=scene, level=str(config), n_scenarios=len(scenarios),
-        n_robots=sum(len(s.robots) for s in scenarios),
-        conflicts_before=sum(len(p.conflicts_before or ()) for p in plans),
-        scenarios_colliding_before=sum(1 for p in plans if p.conflicts_before),
-        conflicts_after=sum(len(p.conflicts()) for p in plans),
-        robots_repaired=sum(len(p.repaired) for p in plans),
-        robots_lost=sum(len(p.lost) for p in plans),
-        cost_change_pct=100.0 * (sum(p.cost for p in plans) - exact_cost) / max(exact_cost, 1),
-        time_saving=1.0 - repaired.seconds / exact.seconds,
-        energy_saving=(None if repaired.joules is None or not exact.joules
-                       else 1.0 - repaired.joules / exact.joules),
-        time_saving_unrepaired=1.0 - approx.seconds / exact.seconds,
-        time_saving_vs_exact_repaired=1.0 - repaired.seconds / cost["exact repaired"].seconds,
-        exact_conflicts=sum(len(p.conflicts()) for p in exact_plans),
-    )
+    exact, exact_repaired = cost(EXACT, False), cost(EXACT, True)
+    rows = []
+    for config in configs:
+        plans = [plan_fleet(s.grid, s.robots, config=config, variant=variant, repair=True)
+                 for s in scenarios]
+        approx, repaired = cost(config, False), cost(config, True)
+        rows.append(ControlledRow(
+            variant=variant, scene=scene, level=str(config), n_scenarios=len(scenarios),
+            n_robots=sum(len(s.robots) for s in scenarios),
+            conflicts_before=sum(len(p.conflicts_before or ()) for p in plans),
+            scenarios_colliding_before=sum(1 for p in plans if p.conflicts_before),
+            conflicts_after=sum(len(p.conflicts()) for p in plans),
+            robots_repaired=sum(len(p.repaired) for p in plans),
+            robots_lost=sum(len(p.lost) for p in plans),
+            cost_change_pct=100.0 * (sum(p.cost for p in plans) - exact_cost) / max(exact_cost, 1),
+            time_saving=1.0 - repaired.seconds / exact.seconds,
+            energy_saving=(None if repaired.joules is None or not exact.joules
+                           else 1.0 - repaired.joules / exact.joules),
+            time_saving_unrepaired=1.0 - approx.seconds / exact.seconds,
+            time_saving_vs_exact_repaired=1.0 - repaired.seconds / exact_repaired.seconds,
+            exact_conflicts=sum(len(p.conflicts()) for p in exact_plans),
+        ))
+        advance()
+    return rows
 
 
 def scenario_class(scenario: Scenario) -> str:

@@ -22,7 +22,7 @@ from robotics.astar import OPEN_SCAN, WEIGHT
 from robotics.fleet import Scenario
 from robotics.reproduce import figures
 from robotics.reproduce.cases import run_case
-from robotics.reproduce.controlled import fleet_aware, repair_row
+from robotics.reproduce.controlled import fleet_aware, repair_rows
 from robotics.reproduce.results import CaseRun, ControlledRow, FleetAware, Table1, Table2Row
 from robotics.reproduce.settings import CASE_RATE, Settings
 from robotics.reproduce.table1 import PERFORATED, perforation_space, table1
@@ -31,6 +31,7 @@ from robotics.scenarios import Family, family, paper_room_case, paper_warehouse_
 
 VARIANTS = ("textbook", "tuned")
 LARGE_FLEETS = (4, 8, 12, 16)  # robots per scenario on the large warehouse
+REPAIR_REPEATS = 2  # each window plans a whole scenario family, so two repeats suffice
 
 
 @dataclass
@@ -151,16 +152,17 @@ def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = Non
 
             paper_scenes = [s for f in families.values() for s in f.scenarios]
             window = settings.min_window_s * 5
-            repairs: list[tuple[str, Sequence[Scenario], str, ak.Config]]
-            repairs = [("paper scenes", paper_scenes, variant, ak.Config({PERFORATED[variant]: ak.Modulo(r)}))
-                       for variant in settings.repair_variants for r in rates]
-            repairs += [("large warehouse", large.scenarios, "textbook", ak.Config({WEIGHT: w}))
-                        for w in weights]
-            advance, done = stage("controlled approximation: repair", len(repairs))
-            for scene, scenarios, variant, config in repairs:
-                result.controlled.append(repair_row(scene, scenarios, variant, config, meter,
-                                                    window, settings.repeats))
-                advance(f"{scene} {variant} {config}")
+            repairs: list[tuple[str, Sequence[Scenario], str, list[ak.Config]]] = [
+                ("paper scenes", paper_scenes, variant,
+                 [ak.Config({PERFORATED[variant]: ak.Modulo(r)}) for r in rates])
+                for variant in settings.repair_variants]
+            repairs.append(("large warehouse", large.scenarios, "textbook",
+                            [ak.Config({WEIGHT: w}) for w in weights]))
+            advance, done = stage("controlled approximation: repair",
+                                  sum(len(configs) for *_, configs in repairs))
+            for scene, scenarios, variant, configs in repairs:
+                result.controlled += repair_rows(scene, scenarios, variant, configs, meter,
+                                                 window, REPAIR_REPEATS, advance=advance)
             done()
 
             candidates = [ak.Config({WEIGHT: w}) for w in weights]
