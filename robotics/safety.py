@@ -78,6 +78,7 @@ class SafetyReport:
         cap = slice(None, max_conflicts)
         return {
             "accepted": self.accepted,
+            "summary": self.summary(),
             "config": self.config,
             "n_scenarios": self.n_scenarios,
             "n_colliding": self.n_colliding,

@@ -128,3 +128,14 @@ def test_verify_cli_exit_codes_and_json(tmp_path):
     assert exact.returncode == 0, exact.stderr
     bad = run_cli("verify", "robotics.workloads:fleet", "--config", json.dumps({OPEN_SCAN: "modulo:1.5"}), cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "out of range" in bad.stderr
+
+
+def test_fleet_safety_evidence_is_summarised_in_the_study_table(room_family):
+    from approxkit.render.table import _short
+    from robotics.safety import FleetSafety
+
+    verdict = FleetSafety(room_family.scenarios, variant="textbook")(COLLIDING)
+    assert not verdict.accepted
+    assert verdict.evidence["n_colliding"] > 0
+    assert _short(verdict.evidence).startswith("REJECTED: ")
+    assert json.loads(json.dumps(verdict.evidence)) == verdict.evidence  # JSON-able for the store

@@ -15,7 +15,7 @@ from approxkit.render.labels import (
     version_label,
 )
 
-EVIDENCE_CHARS = 80
+EVIDENCE_CHARS = 160
 
 
 def study_table(study: Study) -> Table:
@@ -97,5 +97,8 @@ def recommendation_text(study: Study) -> str:
 
 
 def _short(evidence: object) -> str:
+    """Evidence in a table cell: its ``summary`` when it is a mapping that has one."""
+    if isinstance(evidence, dict) and isinstance(evidence.get("summary"), str):
+        evidence = evidence["summary"]
     text = evidence if isinstance(evidence, str) else str(evidence)
     return text if len(text) <= EVIDENCE_CHARS else text[: EVIDENCE_CHARS - 1] + "…"
