@@ -21,16 +21,17 @@ COLLIDING = ak.Config({OPEN_SCAN: "modulo:0.75"})
 
 
 def brute_force_vertex_swap(paths):
-    """Every vertex and swap conflict by checking each pair of robots at each time step."""
+    """Every vertex and swap conflict by checking each pair of robots at each time step, as
+    (kind, robots, t, cells): a conflict is the same one only if all four agree."""
     horizon = max(len(p) for p in paths.values())
     at = {n: (lambda t, p=p: p[min(t, len(p) - 1)]) for n, p in paths.items()}
     found = set()
     for a, b in itertools.combinations(sorted(paths), 2):
         for t in range(horizon):
             if at[a](t) == at[b](t):
-                found.add(("vertex", (a, b), t))
+                found.add(("vertex", (a, b), t, (at[a](t), at[b](t))))
             if t + 1 < horizon and at[a](t) == at[b](t + 1) and at[a](t + 1) == at[b](t) and at[a](t) != at[a](t + 1):
-                found.add(("swap", (a, b), t))
+                found.add(("swap", (a, b), t, (at[a](t), at[a](t + 1))))
     return found
 
 
@@ -44,8 +45,8 @@ def test_verifier_finds_every_conflict_brute_force_finds(scenario, rate):
     approx = plan_fleet(scenario.grid, scenario.robots, config=config, variant="textbook").paths
     exact = plan_fleet(scenario.grid, scenario.robots, variant="textbook").paths
     truth_approx, truth_exact = brute_force_vertex_swap(approx), brute_force_vertex_swap(exact)
-    assert {(c.kind, c.robots, c.t) for c in verdict.baseline} == truth_exact
-    assert {(c.kind, c.robots, c.t) for c in verdict.induced} == truth_approx - truth_exact
+    assert {(c.kind, c.robots, c.t, c.cells) for c in verdict.baseline} == truth_exact
+    assert {(c.kind, c.robots, c.t, c.cells) for c in verdict.induced} == truth_approx - truth_exact
 
 
 @pytest.fixture(scope="module")
