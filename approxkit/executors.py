@@ -17,6 +17,7 @@ is an `ApproxkitError` saying so. Usage: ``with open_executor(spec) as executor:
 
 from __future__ import annotations
 
+import logging
 import os
 import re
 from collections.abc import Iterator
@@ -103,7 +104,8 @@ def open_executor(
 def _dask_client(spec: ExecutorSpec, connect_timeout_s: float) -> Iterator[Any]:
     distributed = import_distributed()
     if spec.kind == LOCAL:
-        cluster = distributed.LocalCluster(**local_cluster_options(spec.workers or os.cpu_count() or 1))
+        with _children_ignore_sigint():
+            cluster = distributed.LocalCluster(**local_cluster_options(spec.workers or os.cpu_count() or 1))
         try:
             with distributed.Client(cluster) as client:
                 yield client
@@ -124,10 +126,10 @@ def _dask_client(spec: ExecutorSpec, connect_timeout_s: float) -> Iterator[Any]:
 
 def local_cluster_options(n_workers: int) -> dict[str, Any]:
     """`LocalCluster` arguments: worker processes of one thread each (the planners hold the
-    GIL), on loopback, no dashboard, and the scheduler's small HTTP server (health checks) on a
-    free port rather than 8787, which another cluster on the machine may hold."""
+    GIL), on loopback, no dashboard, only errors logged, and the scheduler's small HTTP server
+    (health checks) on a free port rather than 8787, which another cluster may hold."""
     return {"n_workers": n_workers, "threads_per_worker": 1, "processes": True,
-            "host": "127.0.0.1", "dashboard_address": None,
+            "host": "127.0.0.1", "dashboard_address": None, "silence_logs": logging.ERROR,
             "scheduler_kwargs": {"dashboard_address": "127.0.0.1:0"}}
 
 
@@ -138,6 +140,24 @@ def import_distributed() -> Any:
     except ImportError:
         raise ExecutorError(f"Dask executors need dask.distributed: {INSTALL_HINT}") from None
     return distributed
+
+
+@contextmanager
+def _children_ignore_sigint() -> Iterator[None]:
+    """Processes started inside ignore Ctrl-C (an ignored signal stays ignored across exec, and
+    Python then installs no KeyboardInterrupt handler): the client stops them, without a
+    traceback from every worker. Only the main thread may touch signal handlers."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def ignore_sigint() -> None:

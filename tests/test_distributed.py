@@ -27,6 +27,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import approxkit as ak
+from approxkit.cli import main
 from approxkit.executors import (
     INSTALL_HINT,
     ExecutorError,
@@ -147,14 +148,13 @@ def test_without_dask_the_error_says_exactly_what_to_install(monkeypatch: pytest
         assert pool.submit(os.getpid).result() != os.getpid()
 
 
-def test_without_dask_the_cli_exits_2_with_the_install_hint() -> None:
-    code = ("import sys; sys.modules['dask.distributed'] = None; from approxkit.cli import main; "
-            "sys.exit(main(sys.argv[1:]))")
-    run = subprocess.run(
-        [sys.executable, "-c", code, "profile", "tests.workloads_fixture:counting", "--no-progress",
-         "--executor", "local"], capture_output=True, text=True, timeout=120, cwd=ROOT, env=_env())
-    assert run.returncode == 2, run.stderr
-    assert INSTALL_HINT in run.stderr and "Traceback" not in run.stderr
+def test_without_dask_the_cli_exits_2_with_the_install_hint(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)
+    code = main(["profile", "tests.workloads_fixture:counting", "--no-progress", "--executor", "local"])
+    err = capsys.readouterr().err
+    assert code == 2 and INSTALL_HINT in err and len(err.strip().splitlines()) == 1
 
 
 def test_unreachable_scheduler_is_a_user_error() -> None:
@@ -374,10 +374,35 @@ def test_cli_profile_on_the_cluster_says_what_runs_where(tmp_path: Path, client:
     assert stored(tmp_path / "d.sqlite") == stored(tmp_path / "l.sqlite")
 
 
-def test_cli_verify_on_a_fresh_local_cluster(tmp_path: Path) -> None:
-    run = cli("verify", f"{ME}:small_fleet", "--config", "{}", "--executor", "local:2")
-    assert run.returncode == 0, run.stderr  # the exact config is accepted
-    assert "fleet verification on 2 workers (Dask scheduler tcp://127.0.0.1:" in run.stderr
+def test_cli_ctrl_c_on_a_local_cluster_stores_and_resumes(tmp_path: Path) -> None:
+    db = tmp_path / "s.sqlite"
+    args = [sys.executable, "-m", "approxkit", "profile", f"{ME}:slow_counting", "--levels",
+            "modulo:0.2,modulo:0.4", "--meter", "none", "--repeat", "1", "--min-window", "0",
+            "--no-progress", "--db", str(db)]
+    proc = subprocess.Popen([*args, "--executor", "local:2"], cwd=ROOT, env=_env(), text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 90
+    while _evaluations(db) < 1 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole group, workers included
+    _, err = proc.communicate(timeout=90)
+    assert proc.returncode == 130, err
+    assert "1 evaluations" in err and "to resume" in err
+    assert "Dask Worker process" not in err, err  # no traceback from the workers: they ignore it
+    resumed = subprocess.run(args, cwd=ROOT, env=_env(), text=True, capture_output=True, timeout=120)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "resumed: 1 evaluation" in resumed.stdout + resumed.stderr
+    assert _evaluations(db) == 2
+
+
+def _evaluations(db: Path) -> int:
+    if not db.exists():  # connecting would create it
+        return 0
+    try:
+        with sqlite3.connect(db, timeout=5) as con:
+            return int(con.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0])
+    except sqlite3.OperationalError:  # not created yet
+        return 0
 
 
 @pytest.mark.parametrize(("args", "message"), [
@@ -385,6 +410,12 @@ def test_cli_verify_on_a_fresh_local_cluster(tmp_path: Path) -> None:
     (["--executor", "local", "--jobs", "2"], "are alternatives; give one"),
     (["--jobs", "0"], "--jobs 0 is not allowed"),
 ])
-def test_cli_bad_executor_is_exit_2(args: list[str], message: str) -> None:
-    run = cli("profile", f"{ME}:small_fleet", "--levels", "modulo:0.3", "--no-progress", *args)
-    assert run.returncode == 2 and message in run.stderr and "Traceback" not in run.stderr
+def test_cli_bad_executor_is_exit_2(args: list[str], message: str,
+                                    capsys: pytest.CaptureFixture[str]) -> None:
+    for command in (["profile", "tests.workloads_fixture:counting", "--no-progress"],
+                    ["verify", f"{ME}:small_fleet", "--config", "{}"]):
+        if command[0] == "verify" and "--jobs" in args:
+            continue  # verify has no --jobs
+        code = main([*command, *args])
+        err = capsys.readouterr().err
+        assert code == 2 and message in err and len(err.strip().splitlines()) == 1
