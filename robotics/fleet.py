@@ -25,9 +25,18 @@ from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
+
 import approxkit as ak
 from robotics.astar import astar
-from robotics.conflicts import Conflict, FleetError, check_options, find_conflicts, has_conflicts
+from robotics.conflicts import (
+    SMALL_FLEET,
+    Conflict,
+    FleetError,
+    check_options,
+    find_conflicts,
+    has_conflicts,
+)
 from robotics.errors import NoPathError, RoboticsError
 from robotics.grid import Cell, GridMap
 from robotics.spacetime import Reservations, spacetime_astar
@@ -218,47 +227,43 @@ def _repair(
     diagonal: bool,
 ) -> FleetPlan:
     def conflicts_of(paths: dict[str, list[Cell]]) -> list[Conflict]:
-        return find_conflicts(paths, kinds=kinds, clearance=clearance, at_goal=at_goal)
+        arrays = {n: np.array(p, dtype=np.int64) for n, p in paths.items()}  # the fast path
+        return find_conflicts(arrays, kinds=kinds, clearance=clearance, at_goal=at_goal)
 
-    if not has_conflicts(before, kinds=kinds, clearance=clearance, at_goal=at_goal):
+    if len(before) <= SMALL_FLEET and not has_conflicts(
+            before, kinds=kinds, clearance=clearance, at_goal=at_goal):
+        return FleetPlan(dict(before), at_goal, before, expansions, [], (), "independent", lost, 0)
+    first = conflicts_of(before)
+    if not first:
         return FleetPlan(dict(before), at_goal, before, expansions, [], (), "independent", lost, 0)
     _check_repairable(robots, clearance, at_goal)
     by_name = {r.name: r for r in robots}
     work = [0]
 
-    def replan(name: str, others: dict[str, list[Cell]], blocked: Iterable[Cell] = ()) -> list[Cell]:
+    def replan(name: str, res: Reservations) -> list[Cell]:
         robot = by_name[name]
-        res = Reservations(others, at_goal=at_goal, clearance=clearance, kinds=kinds,
-                           blocked=blocked)
         found = spacetime_astar(grid, robot.start, robot.waypoints, dwell=robot.dwell,
                                 reservations=res, diagonal=diagonal)
         work[0] += found.expansions
         return found.cells
 
-    first = conflicts_of(before)
+    def reservations(paths: dict[str, list[Cell]], blocked: Iterable[Cell] = ()) -> Reservations:
+        return Reservations(paths, at_goal=at_goal, clearance=clearance, kinds=kinds,
+                            blocked=blocked)
+
     paths, repaired, strategy = dict(before), list[str](), "independent"
-    conflicts = first
-    while conflicts:
+    left = _targeted(first, paths, repaired, reservations(paths), replan)
+    if repaired:
         strategy = "targeted"
-        count = Counter(name for c in conflicts for name in c.robots)
-        for name in sorted(count, key=lambda n: (-count[n], n)):
-            try:
-                paths[name] = replan(name, {n: p for n, p in paths.items() if n != name})
-            except NoPathError:
-                continue
-            repaired.append(name)
-            break
-        else:
-            break  # no conflicting robot can be replanned around the others
-        conflicts = conflicts_of(paths)
-    if conflicts:
+    if left:
         in_conflict = sorted({name for c in first for name in c.robots})
         fixed = {n: p for n, p in before.items() if n not in in_conflict}
         for fallback, group, keep in (
             ("prioritised-conflicting", in_conflict, fixed),
             ("prioritised-all", sorted(by_name), {}),
         ):
-            planned = _prioritised(group, keep, by_name, replan)
+            planned = _prioritised(group, reservations(keep, [by_name[n].start for n in group]),
+                                   by_name, replan)
             if planned is not None:
                 paths, repaired, strategy = {**keep, **planned}, list(group), fallback
                 break
@@ -267,27 +272,75 @@ def _repair(
                 f"no conflict-free plan for robots {', '.join(map(repr, in_conflict))}: "
                 "prioritised planning failed in every order tried"
             )
-    left = conflicts_of(paths)
-    if left:
-        raise RuntimeError(f"internal error: the repaired plan still has conflicts: {left[0]}")
+    remaining = conflicts_of(paths)
+    if remaining:
+        raise RuntimeError(f"internal error: the repaired plan still has conflicts: {remaining[0]}")
     return FleetPlan(paths, at_goal, before, expansions, first, tuple(repaired), strategy, lost,
                      work[0])
 
 
+def _targeted(
+    conflicts: list[Conflict],
+    paths: dict[str, list[Cell]],
+    repaired: list[str],
+    res: Reservations,
+    replan: Callable[[str, Reservations], list[Cell]],
+) -> int:
+    """Replan the robot in the most conflicts (ties: the smaller name) around all the others,
+    until no conflict is left or no conflicting robot can be replanned; returns the number of
+    conflicts left. ``paths`` and ``repaired`` are updated in place, ``res`` holds ``paths``.
+
+    A replanned path conflicts with no other path (the reservations hold them all), so the
+    conflicts left are exactly the old ones without the replanned robot: they are dropped by
+    robot, and `find_conflicts` is not run again (which would make the loop quadratic).
+    """
+    count = Counter(name for c in conflicts for name in c.robots)
+    of_robot: dict[str, list[int]] = {}
+    for i, c in enumerate(conflicts):
+        for name in c.robots:
+            of_robot.setdefault(name, []).append(i)
+    alive = [True] * len(conflicts)
+    left = len(conflicts)
+    while left:
+        for name in sorted(count, key=lambda n: (-count[n], n)):
+            old = res.remove(name)
+            try:
+                paths[name] = replan(name, res)
+            except NoPathError:
+                res.add(name, old)
+                continue
+            res.add(name, paths[name])
+            repaired.append(name)
+            break
+        else:
+            break  # no conflicting robot can be replanned around the others
+        for i in of_robot[name]:
+            if alive[i]:
+                alive[i] = False
+                left -= 1
+                for other in conflicts[i].robots:
+                    count[other] -= 1
+                    if not count[other]:
+                        del count[other]
+    return left
+
+
 def _prioritised(
     group: list[str],
-    keep: dict[str, list[Cell]],
+    res: Reservations,
     by_name: dict[str, Robot],
-    replan: Callable[[str, dict[str, list[Cell]], Iterable[Cell]], list[Cell]],
+    replan: Callable[[str, Reservations], list[Cell]],
 ) -> dict[str, list[Cell]] | None:
-    """Plan ``group`` in order around ``keep`` and the starts of the robots not planned yet."""
+    """Plan ``group`` in order around what ``res`` holds (the robots kept, and the starts of
+    ``group``, blocked): each robot releases its own start, is planned, and is reserved."""
     planned: dict[str, list[Cell]] = {}
-    for k, name in enumerate(group):
-        later = [by_name[n].start for n in group[k + 1:]]
+    for name in group:
+        res.unblock(by_name[name].start)
         try:
-            planned[name] = replan(name, {**keep, **planned}, later)
+            planned[name] = replan(name, res)
         except NoPathError:
             return None
+        res.add(name, planned[name])
     return planned
 
 

@@ -15,19 +15,23 @@ After the last reserved time the reservations no longer change, so states later 
 are merged with it: the search is finite and complete — it fails only when no path exists
 against these reservations (prioritised planning itself stays incomplete: an earlier robot
 may block a later one for good).
+
+Speed (fleets of a thousand robots): the reservations are a compiled hash table that a robot's
+path can be added to and removed from again (`Reservations.add` / `remove`), so repair builds
+it once for the whole fleet; the search is compiled (`robotics._spacetime_kernels`).
 """
 
 from __future__ import annotations
 
-import heapq
 import math
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from robotics import _spacetime_kernels as k
 from robotics.astar import distance_field
-from robotics.conflicts import check_options
+from robotics.conflicts import FleetError, check_options
 from robotics.errors import NoPathError
 from robotics.grid import Cell, GridMap
 
@@ -38,15 +42,17 @@ DIAGONALS = ((-1, -1), (-1, 1), (1, -1), (1, 1))
 class Reservations:
     """What the other robots occupy, per time step, in the terms of the conflict kinds.
 
-    ``paths`` are the other robots' timed paths; ``blocked`` are extra cells held at every
-    time (prioritised planning reserves the starts of robots not planned yet). Vertex
-    conflicts are always avoided (within ``clearance``); ``"swap"`` and ``"following"`` in
-    ``kinds`` add their constraints; ``"edge"`` conflicts imply vertex ones.
+    ``paths`` are the other robots' timed paths (name -> cells or an integer (steps, 2) array);
+    ``blocked`` are extra cells held at every time (prioritised planning reserves the starts
+    of robots not planned yet). Vertex conflicts are always avoided (within ``clearance``);
+    ``"swap"`` and ``"following"`` in ``kinds`` add their constraints; ``"edge"`` conflicts
+    imply vertex ones. `add`, `remove`, `block` and `unblock` change them in place, at the
+    cost of one path, not of the fleet.
     """
 
     def __init__(
         self,
-        paths: Mapping[str, Sequence[Cell]] | None = None,
+        paths: Mapping[str, Sequence[Cell] | np.ndarray] | None = None,
         *,
         at_goal: str = "stay",
         clearance: int = 0,
@@ -55,46 +61,66 @@ class Reservations:
     ) -> None:
         self.kinds = check_options(kinds, clearance, at_goal)
         self.at_goal, self.clearance = at_goal, int(clearance)
-        self.vertex: set[tuple[int, Cell]] = set()  # (t, cell) within clearance of a robot
-        self.exact: set[tuple[int, Cell]] = set()  # (t, cell) a robot is on
-        self.moves: set[tuple[int, Cell, Cell]] = set()  # (t, u, v): a robot moves u -> v
-        self.entered: set[tuple[int, Cell]] = set()  # (t, v): a robot moves into v at t -> t+1
-        self.forever: dict[Cell, int] = {}  # cell held from this time on, for good
-        self.last: dict[Cell, int] = {}  # last time a cell is held, when not forever
-        self.static_from = 0
+        self._swap, self._following = "swap" in self.kinds, "following" in self.kinds
+        self._exact_tag = k.EXACT if self.clearance and self._following else k.VERTEX
+        reach = range(-self.clearance, self.clearance + 1)
+        self._square = [(dr, dc) for dr in reach for dc in reach]
+        self._keys = np.full(1024, k.EMPTY, dtype=np.int64)
+        self._counts = np.zeros(1024, dtype=np.int32)
+        self._taken = 0  # slots in use, zero counts included
+        self._paths: dict[str, np.ndarray] = {}
+        self._forever: dict[Cell, list[int]] = {}  # cell -> the times it is held from, for good
+        self._dense: dict[tuple[int, int], np.ndarray] = {}  # padded `forever` per map shape
         for cell in blocked:
-            self._hold_forever(tuple(cell), 0)  # type: ignore[arg-type]
-        for path in (paths or {}).values():
-            self._add(path)
+            self.block(cell)
+        arrays = {name: _path_array(name, p) for name, p in (paths or {}).items()}
+        for name, arr in arrays.items():
+            self._check_new(name, arr)
+            self._paths[name] = arr
+            if self.at_goal == "stay":
+                self._hold(tuple(arr[-1].tolist()), len(arr) - 1, +1)
+        if arrays:
+            self._table(np.concatenate([self._path_keys(a) for a in arrays.values()]), +1)
 
-    def _near(self, cell: Cell) -> list[Cell]:
-        k = self.clearance
-        r, c = cell
-        return [(r + dr, c + dc) for dr in range(-k, k + 1) for dc in range(-k, k + 1)]
-
-    def _hold_forever(self, cell: Cell, t: int) -> None:
-        for near in self._near(cell):
-            self.forever[near] = min(t, self.forever.get(near, t))
-
-    def _add(self, path: Sequence[Cell]) -> None:
-        cells = [(int(r), int(c)) for r, c in path]
-        self.static_from = max(self.static_from, len(cells))
-        for t, cell in enumerate(cells):
-            self.exact.add((t, cell))
-            for near in self._near(cell):
-                self.vertex.add((t, near))
-                self.last[near] = max(t, self.last.get(near, t))
-        for t, (u, v) in enumerate(zip(cells, cells[1:], strict=False)):
-            if u != v:
-                self.moves.add((t, u, v))
-                self.entered.add((t, v))
+    # --- changing them ---------------------------------------------------------------------------
+    def add(self, name: str, path: Sequence[Cell] | np.ndarray) -> None:
+        """Reserve robot ``name``'s timed ``path`` (a name not reserved yet)."""
+        arr = _path_array(name, path)
+        self._check_new(name, arr)
+        self._paths[name] = arr
+        self._table(self._path_keys(arr), +1)
         if self.at_goal == "stay":
-            self._hold_forever(cells[-1], len(cells) - 1)
+            self._hold(tuple(arr[-1].tolist()), len(arr) - 1, +1)
+
+    def remove(self, name: str) -> np.ndarray:
+        """Release robot ``name``'s path; returns it as an (steps, 2) array."""
+        try:
+            arr = self._paths.pop(name)
+        except KeyError:
+            raise FleetError(f"robot {name!r} has no reserved path") from None
+        self._table(self._path_keys(arr), -1)
+        if self.at_goal == "stay":
+            self._hold(tuple(arr[-1].tolist()), len(arr) - 1, -1)
+        return arr
+
+    def block(self, cell: Cell) -> None:
+        """Hold ``cell`` (and its clearance) at every time."""
+        self._hold((int(cell[0]), int(cell[1])), 0, +1)
+
+    def unblock(self, cell: Cell) -> None:
+        """Undo one `block` of ``cell``."""
+        self._hold((int(cell[0]), int(cell[1])), 0, -1)
+
+    # --- asking them ---------------------------------------------------------------------------
+    @property
+    def static_from(self) -> int:
+        """The time from which nothing but the cells held forever is reserved."""
+        return max((len(a) for a in self._paths.values()), default=0)
 
     def occupied(self, t: int, cell: Cell) -> bool:
         """True when being on ``cell`` at ``t`` is a vertex conflict (within the clearance)."""
-        held = self.forever.get(cell)
-        return (held is not None and t >= held) or (t, cell) in self.vertex
+        held = self._forever.get(cell)
+        return (held is not None and t >= min(held)) or self._count(t, k.VERTEX, cell) > 0
 
     def may_be_at(self, t: int, cell: Cell, *, last: bool = False) -> bool:
         """True when being on ``cell`` at ``t`` conflicts with no reservation: no vertex
@@ -103,21 +129,114 @@ class Reservations:
         if self.occupied(t, cell):
             return False
         gone = last and self.at_goal == "vanish"
-        return gone or "following" not in self.kinds or (t, cell) not in self.entered
+        return gone or not self._following or self._count(t, k.ENTERED, cell) == 0
 
     def step_allowed(self, t: int, u: Cell, v: Cell, *, last: bool = False) -> bool:
         """True when moving (or waiting) from ``u`` at ``t`` to ``v`` at ``t + 1`` conflicts with
         no reservation (``last`` as for `may_be_at`)."""
         if u != v:
-            if "swap" in self.kinds and (t, v, u) in self.moves:
+            dr, dc = u[0] - v[0], u[1] - v[1]
+            if self._swap and max(abs(dr), abs(dc)) == 1 and self._count(
+                    t, k.MOVE0 + (dr + 1) * 3 + dc + 1, v) > 0:
                 return False
-            if "following" in self.kinds and (t, v) in self.exact:
+            if self._following and self._count(t, self._exact_tag, v) > 0:
                 return False
         return self.may_be_at(t + 1, v, last=last)
 
     def can_stay(self, t: int, cell: Cell) -> bool:
         """True when a robot may stay on ``cell`` from ``t`` on, for good, with no conflict."""
-        return cell not in self.forever and self.last.get(cell, -1) < t
+        if cell in self._forever:
+            return False
+        return not _has_code(*cell) or k.last_held(self._keys, self._counts, cell[0], cell[1], self.static_from) < t
+
+    # --- internals -----------------------------------------------------------------------------
+    def _count(self, t: int, tag: int, cell: Cell) -> int:
+        r, c = cell
+        if not (0 <= t < k.MAX_TIME and _has_code(r, c)):
+            return 0
+        return k.table_count(self._keys, self._counts, k._key(t, tag, r, c))
+
+    def _check_new(self, name: str, arr: np.ndarray) -> None:
+        if name in self._paths:
+            raise FleetError(f"robot {name!r} already has a reserved path")
+        k_ = self.clearance
+        if len(arr) >= k.MAX_TIME or arr.min() - k_ < -k.OFF or arr.max() + k_ >= k.OFF:
+            raise FleetError(
+                f"path of robot {name!r} cannot be reserved: allowed are fewer than "
+                f"{k.MAX_TIME} steps on cells within +-{k.OFF - k_ - 1}"
+            )
+
+    def _path_keys(self, arr: np.ndarray) -> np.ndarray:
+        """The table keys of one path: its vertex cells (within the clearance) and moves."""
+        t = np.arange(len(arr), dtype=np.int64)
+        r, c = arr[:, 0], arr[:, 1]
+        parts = [_keys(t, k.VERTEX, r + dr, c + dc) for dr, dc in self._square]
+        if self._exact_tag == k.EXACT:
+            parts.append(_keys(t, k.EXACT, r, c))
+        moved = np.flatnonzero((arr[1:] != arr[:-1]).any(axis=1))
+        if self._swap:
+            d = arr[moved + 1] - arr[moved]
+            unit = np.abs(d).max(axis=1) == 1  # no one-step move can swap with a jump
+            m, d = moved[unit], d[unit]
+            parts.append(_keys(m, k.MOVE0 + (d[:, 0] + 1) * 3 + d[:, 1] + 1, r[m], c[m]))
+        if self._following:
+            parts.append(_keys(moved, k.ENTERED, r[moved + 1], c[moved + 1]))
+        return np.concatenate(parts)
+
+    def _table(self, keys: np.ndarray, delta: int) -> None:
+        if delta > 0 and 2 * (self._taken + len(keys)) > len(self._keys):
+            live = self._keys[(self._keys != k.EMPTY) & (self._counts > 0)]
+            counts = self._counts[(self._keys != k.EMPTY) & (self._counts > 0)]
+            size = 1 << max(10, (4 * (len(live) + len(keys))).bit_length())
+            self._keys = np.full(size, k.EMPTY, dtype=np.int64)
+            self._counts = np.zeros(size, dtype=np.int32)
+            self._taken = 0
+            for count in np.unique(counts):  # re-insert, by count (usually all 1)
+                self._taken += k.table_add(self._keys, self._counts, live[counts == count],
+                                           int(count))
+        self._taken += k.table_add(self._keys, self._counts, keys, delta)
+
+    def _hold(self, cell: Cell, t: int, delta: int) -> None:
+        """Add (``delta`` +1) or take back (-1) a hold of ``cell``'s clearance square from t."""
+        for dr, dc in self._square:
+            near = (cell[0] + dr, cell[1] + dc)
+            times = self._forever.setdefault(near, [])
+            if delta > 0:
+                times.append(t)
+            else:
+                times.remove(t)
+                if not times:
+                    del self._forever[near]
+            for (rows, cols), dense in self._dense.items():
+                if -1 <= near[0] <= rows and -1 <= near[1] <= cols:
+                    dense[(near[0] + 1) * (cols + 2) + near[1] + 1] = min(times, default=k.NEVER)
+
+    def _forever_array(self, grid: GridMap) -> np.ndarray:
+        """`forever` as a padded array over ``grid`` (`robotics._kernels` layout), kept current."""
+        dense = self._dense.get(grid.shape)
+        if dense is None:
+            dense = np.full(grid.padded_free.size, k.NEVER, dtype=np.int64)
+            for (r, c), times in self._forever.items():
+                if -1 <= r <= grid.rows and -1 <= c <= grid.cols:
+                    dense[(r + 1) * grid.padded_width + c + 1] = min(times)
+            self._dense[grid.shape] = dense
+        return dense
+
+
+def _has_code(r: int, c: int) -> bool:
+    return -k.OFF <= r < k.OFF and -k.OFF <= c < k.OFF
+
+
+def _keys(t: np.ndarray, tag: int | np.ndarray, r: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """`robotics._spacetime_kernels` keys of (t, tag, cell) triples, vectorised."""
+    return ((t * k.TAGS + tag) << k.CODE_BITS) | ((r + k.OFF) << 21) | (c + k.OFF)
+
+
+def _path_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:
+    arr = np.asarray(path, dtype=np.int64)
+    if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) == 0:
+        raise FleetError(f"path of robot {name!r} is not a non-empty sequence of (row, col) cells")
+    return arr
 
 
 @dataclass(frozen=True)
@@ -133,18 +252,12 @@ class _Phases:
 
     def __init__(self, waypoints: Sequence[Cell], dwell: int) -> None:
         self.targets: list[Cell | None] = []  # a cell to reach, or None for one forced wait
-        for k, cell in enumerate(waypoints):
+        for i, cell in enumerate(waypoints):
             self.targets.append(cell)
-            if k < len(waypoints) - 1:
+            if i < len(waypoints) - 1:
                 self.targets.extend([None] * dwell)
         self.done = len(self.targets)
         self.goal = waypoints[-1]
-
-    def settle(self, phase: int, cell: Cell) -> int:
-        """The phase after arriving on ``cell``: reached travel targets are passed."""
-        while phase < self.done and self.targets[phase] == cell:
-            phase += 1
-        return phase
 
 
 def spacetime_astar(
@@ -168,92 +281,59 @@ def spacetime_astar(
     start = grid.check_cell(start, "start")
     if not waypoints:
         raise NoPathError("a mission needs at least one waypoint (its goal)")
-    wps = [grid.check_cell(w, f"waypoint {k}") for k, w in enumerate(waypoints)]
+    wps = [grid.check_cell(w, f"waypoint {i}") for i, w in enumerate(waypoints)]
     phases = _Phases(wps, dwell)
-    dist = _distance_maps(grid, set(wps), diagonal)
-    heuristic = _heuristic(phases, dist)
-    steps = WAIT_AND_MOVES + (DIAGONALS if diagonal else ())
-    blocked, rows, cols = grid.blocked, grid.rows, grid.cols
-    stay = res.at_goal == "stay"
-
-    p0 = phases.settle(0, start)
-    nodes: list[tuple[Cell, int, int, int]] = [(start, 0, p0, -1)]  # cell, t, phase, parent
-    h0 = heuristic(p0, start)
-    if not res.may_be_at(0, start, last=p0 == phases.done) or h0 == np.inf:
-        raise NoPathError(f"no conflict-free path from {start} through {wps}: start unusable")
-    heap: list[tuple[float, int, int]] = [(h0, 0, 0)]  # f, -t, node
-    closed: set[tuple[Cell, int, int]] = set()
-    expansions = 0
-    while heap:
-        _, _, node = heapq.heappop(heap)
-        cell, t, phase, _ = nodes[node]
-        key = (cell, min(t, res.static_from), phase)
-        if key in closed:
-            continue
-        closed.add(key)
-        expansions += 1
-        if phase == phases.done and cell == phases.goal and (not stay or res.can_stay(t, cell)):
-            return SpacetimePath(_unwind(nodes, node), expansions)
-        if max_time is not None and t >= max_time:
-            continue
-        forced_wait = phase < phases.done and phases.targets[phase] is None
-        for dr, dc in steps[:1] if forced_wait else steps:
-            r, c = cell[0] + dr, cell[1] + dc
-            if not (0 <= r < rows and 0 <= c < cols) or blocked[r, c]:
-                continue
-            if dr and dc and (blocked[cell[0] + dr, cell[1]] or blocked[cell[0], cell[1] + dc]):
-                continue  # no corner cutting
-            nxt = (r, c)
-            new_phase = phases.settle(phase + 1, nxt) if forced_wait else phases.settle(phase, nxt)
-            if not res.step_allowed(t, cell, nxt, last=new_phase == phases.done):
-                continue
-            if (nxt, min(t + 1, res.static_from), new_phase) in closed:
-                continue
-            h = heuristic(new_phase, nxt)
-            if h == np.inf:
-                continue
-            nodes.append((nxt, t + 1, new_phase, node))
-            heapq.heappush(heap, (t + 1 + h, -(t + 1), len(nodes) - 1))
-    raise NoPathError(
-        f"no conflict-free path from {start} through {wps}"
-        + (f" arriving by t={max_time}" if max_time is not None else "")
-        + " against the reservations"
+    static_from = res.static_from
+    if (static_from + 1) * (phases.done + 1) >= 1 << (63 - k.CODE_BITS):
+        raise NoPathError(
+            f"mission of {phases.done} phases against reservations of {static_from} steps is "
+            "too long to search"
+        )
+    unique = sorted(set(wps))
+    dist = np.stack([_distance(grid, cell, diagonal) for cell in unique])
+    index = {cell: i for i, cell in enumerate(unique)}
+    tr = np.array([-1 if c is None else c[0] for c in phases.targets], dtype=np.int64)
+    tc = np.array([-1 if c is None else c[1] for c in phases.targets], dtype=np.int64)
+    tmap = np.array([-1 if c is None else index[c] for c in phases.targets], dtype=np.int64)
+    n, expansions, rows, cols = k.search(
+        res._keys, res._counts, res._forever_array(grid), grid.padded_free, grid.padded_width,
+        start[0], start[1], tr, tc, tmap, _rest(grid, phases, dist, index), dist, index[phases.goal],
+        res.at_goal == "stay", res._swap, res._following, res._exact_tag, diagonal,
+        static_from, -1 if max_time is None else int(max_time),
     )
+    if n == k.START_UNUSABLE:
+        raise NoPathError(f"no conflict-free path from {start} through {wps}: start unusable")
+    if n < 0:
+        raise NoPathError(
+            f"no conflict-free path from {start} through {wps}"
+            + (f" arriving by t={max_time}" if max_time is not None else "")
+            + " against the reservations"
+        )
+    return SpacetimePath(list(zip(rows.tolist(), cols.tolist(), strict=True)), expansions)
 
 
-def _unwind(nodes: list[tuple[Cell, int, int, int]], node: int) -> list[Cell]:
-    cells: list[Cell] = []
-    while node >= 0:
-        cells.append(nodes[node][0])
-        node = nodes[node][3]
-    return cells[::-1]
-
-
-def _heuristic(phases: _Phases, dist: dict[Cell, np.ndarray]) -> Callable[[int, Cell], float]:
-    """h(phase, cell): steps to the phase's target plus the rest of the mission (admissible)."""
+def _rest(grid: GridMap, phases: _Phases, dist: np.ndarray, index: dict[Cell, int]) -> np.ndarray:
+    """rest[p]: the least cost of phases p.. when phase p starts on the previous target."""
     n, targets = phases.done, phases.targets
-    rest = [0.0] * (n + 1)  # rest[p]: cost of phases p.. when p starts on the previous target
+    rest = np.zeros(n + 1)
     for p in range(n - 1, 0, -1):
         target = targets[p]
         here = next(c for c in reversed(targets[:p]) if c is not None)
-        rest[p] = rest[p + 1] + (1.0 if target is None else float(dist[target][here]))
-
-    def h(phase: int, cell: Cell) -> float:
-        if phase >= n:
-            return float(dist[phases.goal][cell])
-        target = targets[phase]
-        if target is None:
-            return rest[phase]
-        return float(dist[target][cell]) + rest[phase + 1]
-
-    return h
+        step = 1.0 if target is None else dist[index[target], grid.cell_index(here)]
+        rest[p] = rest[p + 1] + step
+    return rest
 
 
-def _distance_maps(grid: GridMap, targets: set[Cell], diagonal: bool) -> dict[Cell, np.ndarray]:
-    """A lower bound on the steps from every cell to each target (inf where unreachable).
+def _distance(grid: GridMap, target: Cell, diagonal: bool) -> np.ndarray:
+    """A lower bound on the steps from every cell to ``target``, padded like `GridMap.padded_free`
+    (inf where unreachable and on the border).
 
-    4-connected: the exact path cost is the number of steps. 8-connected: a diagonal step
-    costs sqrt(2), so cost / sqrt(2) never exceeds the steps (admissible and consistent).
+    4-connected: breadth-first step counts, exact. 8-connected: a diagonal step costs sqrt(2),
+    so the path cost (`distance_field`) / sqrt(2) never exceeds the steps (admissible and
+    consistent).
     """
-    scale = 1 / math.sqrt(2) if diagonal else 1.0
-    return {t: distance_field(grid, t, diagonal=diagonal) * scale for t in sorted(targets)}
+    if not diagonal:
+        return k.bfs(grid.padded_free, grid.padded_width, grid.cell_index(target))
+    dense = np.full((grid.rows + 2, grid.cols + 2), np.inf)
+    dense[1:-1, 1:-1] = distance_field(grid, target, diagonal=True) / math.sqrt(2)
+    return dense.ravel()

@@ -1,0 +1,340 @@
+"""Compiled (numba) parts of `robotics.spacetime`: the reservation hash table and the search.
+
+Reservations are int64 keys in an open-addressing hash table (linear probing, ``EMPTY`` = -1)
+with an int32 count per key, so a robot's path can be added and removed again (repair
+replans one robot at a time against all the others). A key packs a time, a tag and a cell:
+``((t * TAGS + tag) << CODE_BITS) | code(r, c)`` with ``code = (r + OFF) << 21 | (c + OFF)``,
+which needs no grid (reserved cells may lie off the map, e.g. a clearance around a border
+cell). Tags: `VERTEX` (the cell is within the clearance of a robot at t), `EXACT` (a robot is
+on the cell at t; only stored when it differs from `VERTEX`), `ENTERED` (a robot moves into
+the cell in the step t -> t+1) and ``MOVE0 + direction`` (a robot leaves the cell at t in
+that direction, ``direction = (dr + 1) * 3 + (dc + 1)``).
+
+The search works on the padded free mask of `GridMap.padded_free` (cell (r, c) is index
+``(r + 1) * W + c + 1``), like `robotics._kernels`; see `search` for its state and order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+EMPTY = -1
+TAGS = 16
+VERTEX, EXACT, ENTERED, MOVE0 = 0, 1, 2, 3
+CODE_BITS = 42
+OFF = 1 << 20  # cells (r, c) with -OFF <= r, c < OFF have a code
+MAX_TIME = (1 << (63 - CODE_BITS)) // TAGS  # keys hold times 0 <= t < MAX_TIME
+NEVER = np.iinfo(np.int64).max  # a cell that is not held forever
+NO_PATH, START_UNUSABLE = -1, -2
+
+# wait, up, down, left, right, then the diagonals: the documented order of tries
+DR = np.array([0, -1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
+DC = np.array([0, 0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
+
+
+@njit(cache=True)
+def _slot(key: int, mask: int) -> np.int64:
+    h = np.uint64(key) * np.uint64(0x9E3779B97F4A7C15)
+    h ^= h >> np.uint64(29)
+    return np.int64(h & np.uint64(mask))
+
+
+@njit(cache=True)
+def table_add(keys: np.ndarray, counts: np.ndarray, new: np.ndarray, delta: int) -> int:
+    """Add ``delta`` to the count of every key of ``new``; returns how many slots were taken.
+
+    The caller keeps the table at most half full (see `Reservations`)."""
+    mask = keys.size - 1
+    taken = 0
+    for k in new:
+        i = _slot(k, mask)
+        while True:
+            if keys[i] == k:
+                counts[i] += delta
+                break
+            if keys[i] == EMPTY:
+                keys[i] = k
+                counts[i] = delta
+                taken += 1
+                break
+            i = (i + 1) & mask
+    return taken
+
+
+@njit(cache=True)
+def table_count(keys: np.ndarray, counts: np.ndarray, key: int) -> int:
+    """The count of ``key`` (0 when absent)."""
+    mask = keys.size - 1
+    i = _slot(key, mask)
+    while True:
+        k = keys[i]
+        if k == key:
+            return int(counts[i])
+        if k == EMPTY:
+            return 0
+        i = (i + 1) & mask
+
+
+@njit(cache=True)
+def _key(t: int, tag: int, r: int, c: int) -> int:
+    return ((t * TAGS + tag) << CODE_BITS) | ((r + OFF) << 21) | (c + OFF)
+
+
+@njit(cache=True)
+def last_held(keys: np.ndarray, counts: np.ndarray, r: int, c: int, static_from: int) -> int:
+    """The last time < ``static_from`` that cell (r, c) is within the clearance of a robot
+    (-1 if never)."""
+    for t in range(static_from - 1, -1, -1):
+        if table_count(keys, counts, _key(t, VERTEX, r, c)) > 0:
+            return t
+    return -1
+
+
+@njit(cache=True)
+def _settle(phase: int, r: int, c: int, tr: np.ndarray, tc: np.ndarray) -> int:
+    while phase < tr.size and tr[phase] == r and tc[phase] == c:
+        phase += 1
+    return phase
+
+
+@njit(cache=True)
+def _less(f: np.ndarray, t: np.ndarray, a: int, b: int) -> bool:
+    """Heap order of nodes a and b: smaller f, then the later time, then the first made."""
+    if f[a] != f[b]:
+        return f[a] < f[b]
+    if t[a] != t[b]:
+        return t[a] > t[b]
+    return a < b
+
+
+@njit(cache=True)
+def _push(heap: np.ndarray, size: int, node: int, f: np.ndarray, t: np.ndarray) -> np.ndarray:
+    if size == heap.size:
+        grown = np.empty(2 * heap.size, dtype=np.int64)
+        grown[:size] = heap
+        heap = grown
+    i = size
+    while i > 0:
+        parent = (i - 1) >> 1
+        if not _less(f, t, node, heap[parent]):
+            break
+        heap[i] = heap[parent]
+        i = parent
+    heap[i] = node
+    return heap
+
+
+@njit(cache=True)
+def _pop(heap: np.ndarray, size: int, f: np.ndarray, t: np.ndarray) -> int:
+    """Remove and return the top node; ``size`` is the size before the pop."""
+    top = heap[0]
+    size -= 1
+    last = heap[size]
+    i = 0
+    while True:
+        child = 2 * i + 1
+        if child >= size:
+            break
+        if child + 1 < size and _less(f, t, heap[child + 1], heap[child]):
+            child += 1
+        if not _less(f, t, heap[child], last):
+            break
+        heap[i] = heap[child]
+        i = child
+    if size > 0:
+        heap[i] = last
+    return top
+
+
+@njit(cache=True)
+def _closed_add(closed: np.ndarray, used: int, key: int) -> tuple[np.ndarray, bool]:
+    """Insert ``key`` into the hash set ``closed`` (grown when half full); False if present."""
+    if 2 * (used + 1) > closed.size:
+        grown = np.full(2 * closed.size, EMPTY, dtype=np.int64)
+        for k in closed:
+            if k != EMPTY:
+                j = _slot(k, grown.size - 1)
+                while grown[j] != EMPTY:
+                    j = (j + 1) & (grown.size - 1)
+                grown[j] = k
+        closed = grown
+    mask = closed.size - 1
+    i = _slot(key, mask)
+    while closed[i] != EMPTY:
+        if closed[i] == key:
+            return closed, False
+        i = (i + 1) & mask
+    closed[i] = key
+    return closed, True
+
+
+@njit(cache=True)
+def _closed_has(closed: np.ndarray, key: int) -> bool:
+    mask = closed.size - 1
+    i = _slot(key, mask)
+    while closed[i] != EMPTY:
+        if closed[i] == key:
+            return True
+        i = (i + 1) & mask
+    return False
+
+
+@njit(cache=True)
+def _grow(a: np.ndarray) -> np.ndarray:
+    grown = np.empty(2 * a.size, dtype=a.dtype)
+    grown[: a.size] = a
+    return grown
+
+
+@njit(cache=True)
+def search(
+    keys: np.ndarray, counts: np.ndarray, forever: np.ndarray, free: np.ndarray, width: int,
+    sr: int, sc: int, tr: np.ndarray, tc: np.ndarray, tmap: np.ndarray, rest: np.ndarray,
+    dist: np.ndarray, gmap: int, stay: bool, swap: bool, following: bool, exact_tag: int,
+    diagonal: bool, static_from: int, max_time: int,
+) -> tuple[int, int, np.ndarray, np.ndarray]:
+    """Space-time A* from (sr, sc) through the phase targets (tr, tc; -1 is a forced wait).
+
+    States are (cell, t, phase); a state with t >= ``static_from`` is the same state as at
+    ``static_from`` (nothing changes after the last reservation), so the search is finite.
+    h = the distance to the phase's target (``dist[tmap[phase]]``, padded) plus ``rest`` of the
+    mission, and with ``stay`` at least ``ef - t``: the robot may finish on its goal only from
+    ``ef`` on, one step after the last time another robot is near the goal (consistent, so
+    arrival stays optimal, and the search does not fill the space-time cone before ``ef``).
+    Returns (number of cells or `NO_PATH` / `START_UNUSABLE`, expansions, rows, cols).
+    """
+    done = tr.size
+    gr, gc = tr[done - 1], tc[done - 1]
+    gp = (gr + 1) * width + gc + 1
+    empty = np.empty(0, dtype=np.int64)
+    ef = 0
+    if stay:
+        if forever[gp] != NEVER:
+            return NO_PATH, 0, empty, empty  # the goal is held for good: no place to stay
+        ef = last_held(keys, counts, gr, gc, static_from) + 1
+    phase0 = _settle(0, sr, sc, tr, tc)
+    p0 = (sr + 1) * width + sc + 1
+    h0 = dist[gmap, p0] if phase0 >= done else (
+        rest[phase0] if tr[phase0] < 0 else dist[tmap[phase0], p0] + rest[phase0 + 1])
+    usable = forever[p0] > 0 and table_count(keys, counts, _key(0, VERTEX, sr, sc)) == 0
+    if usable and following and not (phase0 == done and not stay):
+        usable = table_count(keys, counts, _key(0, ENTERED, sr, sc)) == 0
+    if not usable or h0 == np.inf:
+        return START_UNUSABLE, 0, empty, empty
+    cap = 1024
+    nr = np.empty(cap, dtype=np.int64)
+    nc = np.empty(cap, dtype=np.int64)
+    nt = np.empty(cap, dtype=np.int64)
+    nph = np.empty(cap, dtype=np.int64)
+    npar = np.empty(cap, dtype=np.int64)
+    nf = np.empty(cap, dtype=np.float64)
+    nr[0], nc[0], nt[0], nph[0], npar[0], nf[0] = sr, sc, 0, phase0, -1, max(h0, float(ef))
+    nodes = 1
+    heap = np.empty(cap, dtype=np.int64)
+    heap[0] = 0
+    size = 1
+    closed = np.full(4096, EMPTY, dtype=np.int64)
+    used = 0
+    span = done + 1
+    expansions = 0
+    steps = 9 if diagonal else 5
+    while size > 0:
+        node = _pop(heap, size, nf, nt)
+        size -= 1
+        r, c, t, phase = nr[node], nc[node], nt[node], nph[node]
+        tk = min(t, static_from)
+        closed, fresh = _closed_add(closed, used, (((tk * span + phase) << CODE_BITS)
+                                                   | ((r + OFF) << 21) | (c + OFF)))
+        if not fresh:
+            continue
+        used += 1
+        expansions += 1
+        if phase == done and r == gr and c == gc and (not stay or t >= ef):
+            n = 0
+            k = node
+            while k >= 0:
+                n += 1
+                k = npar[k]
+            rows = np.empty(n, dtype=np.int64)
+            cols = np.empty(n, dtype=np.int64)
+            k = node
+            for i in range(n - 1, -1, -1):
+                rows[i], cols[i] = nr[k], nc[k]
+                k = npar[k]
+            return n, expansions, rows, cols
+        if max_time >= 0 and t >= max_time:
+            continue
+        p = (r + 1) * width + c + 1
+        forced = phase < done and tr[phase] < 0
+        t1 = t + 1
+        for s in range(1 if forced else steps):
+            dr, dc = DR[s], DC[s]
+            q = p + dr * width + dc
+            if not free[q]:
+                continue
+            if dr != 0 and dc != 0 and (not free[p + dr * width] or not free[p + dc]):
+                continue  # no corner cutting
+            r1, c1 = r + dr, c + dc
+            phase1 = _settle(phase + 1, r1, c1, tr, tc) if forced else _settle(phase, r1, c1,
+                                                                                tr, tc)
+            if t < static_from:
+                if dr != 0 or dc != 0:
+                    if swap and table_count(
+                            keys, counts, _key(t, MOVE0 + (1 - dr) * 3 + (1 - dc), r1, c1)) > 0:
+                        continue  # a robot makes the opposite move
+                    if following and table_count(keys, counts, _key(t, exact_tag, r1, c1)) > 0:
+                        continue  # a robot was on the cell we enter
+                if t1 < static_from:
+                    if table_count(keys, counts, _key(t1, VERTEX, r1, c1)) > 0:
+                        continue
+                    gone = phase1 == done and not stay
+                    if following and not gone and table_count(
+                            keys, counts, _key(t1, ENTERED, r1, c1)) > 0:
+                        continue  # a robot enters our cell right after
+            if forever[q] <= t1:
+                continue
+            tk = min(t1, static_from)
+            if _closed_has(closed, ((tk * span + phase1) << CODE_BITS)
+                           | ((r1 + OFF) << 21) | (c1 + OFF)):
+                continue
+            if phase1 >= done:
+                h = dist[gmap, q]
+            elif tr[phase1] < 0:
+                h = rest[phase1]
+            else:
+                h = dist[tmap[phase1], q] + rest[phase1 + 1]
+            if h == np.inf:
+                continue
+            if nodes == nr.size:
+                nr, nc, nt, nph, npar, nf = (_grow(nr), _grow(nc), _grow(nt), _grow(nph),
+                                             _grow(npar), _grow(nf))
+            nr[nodes], nc[nodes], nt[nodes], nph[nodes], npar[nodes] = r1, c1, t1, phase1, node
+            nf[nodes] = max(t1 + h, float(ef))
+            heap = _push(heap, size, nodes, nf, nt)
+            size += 1
+            nodes += 1
+    return NO_PATH, expansions, empty, empty
+
+
+@njit(cache=True)
+def bfs(free: np.ndarray, width: int, source: int) -> np.ndarray:
+    """4-connected step counts from padded index ``source`` to every padded cell (inf where
+    unreachable): breadth-first, the exact distance for unit steps."""
+    dist = np.full(free.size, np.inf)
+    queue = np.empty(free.size, dtype=np.int64)
+    dist[source] = 0.0
+    queue[0] = source
+    head, tail = 0, 1
+    offsets = (-width, width, -1, 1)
+    while head < tail:
+        u = queue[head]
+        head += 1
+        du = dist[u] + 1.0
+        for o in offsets:
+            v = u + o
+            if free[v] and dist[v] == np.inf:
+                dist[v] = du
+                queue[tail] = v
+                tail += 1
+    return dist
