@@ -17,6 +17,7 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
+from dataclasses import dataclass
 from typing import Any
 
 import approxkit as ak
@@ -30,12 +31,21 @@ Advance = Callable[[], None]
 EXACT = ak.Config({})
 
 
+@dataclass(frozen=True)
+class Cost:
+    """The best window of a planning measurement: seconds and joules (None: time only)."""
+
+    seconds: float
+    joules: float | None
+
+
 def planning_cost(scenarios: Sequence[Scenario], variant: str, config: ak.Config,
                   meter: energy.Meter, *, repair: bool = False, min_window_s: float = 0.02,
-                  repeats: int = 3) -> energy.Measurement:
-    """Time and energy of planning every scenario under ``config`` (optionally repaired).
-    Without repair a fleet whose approximate planner loses a path costs what it cost up to the
-    failure (that fleet then has no plan)."""
+                  repeats: int = 3) -> Cost:
+    """Time and energy of planning every scenario under ``config`` (optionally repaired): the
+    best of ``repeats`` windows, since a window plans a whole family and a single disturbance
+    (another process, a collection) would otherwise decide the number. Without repair a fleet
+    whose approximate planner loses a path costs what it cost up to the failure."""
     def plan_all() -> None:
         with ak.exact():
             for s in scenarios:
@@ -45,8 +55,8 @@ def planning_cost(scenarios: Sequence[Scenario], variant: str, config: ak.Config
                 except NoPathError:
                     continue
 
-    return energy.measure(plan_all, meter=meter, min_window_s=min_window_s, repeats=repeats,
-                          warmup=0)
+    m = energy.measure(plan_all, meter=meter, min_window_s=min_window_s, repeats=repeats, warmup=0)
+    return Cost(m.seconds_spread[0], None if m.joules_spread is None else m.joules_spread[0])
 
 
 def repair_rows(scene: str, scenarios: Sequence[Scenario], variant: str,
@@ -54,7 +64,7 @@ def repair_rows(scene: str, scenarios: Sequence[Scenario], variant: str,
                 repeats: int, advance: Advance = lambda: None) -> list[ControlledRow]:
     """Repair at each level: conflicts before and after, robots replanned, what was saved.
     The exact baselines (independent, and repaired the same way) are measured once."""
-    def cost(config: ak.Config, repair: bool) -> energy.Measurement:
+    def cost(config: ak.Config, repair: bool) -> Cost:
         return planning_cost(scenarios, variant, config, meter, repair=repair,
                              min_window_s=min_window_s, repeats=repeats)
 

@@ -31,7 +31,7 @@ from robotics.scenarios import Family, family, paper_room_case, paper_warehouse_
 
 VARIANTS = ("textbook", "tuned")
 LARGE_FLEETS = (4, 8, 12, 16)  # robots per scenario on the large warehouse
-REPAIR_REPEATS = 2  # each window plans a whole scenario family, so two repeats suffice
+REPAIR_REPEATS = 3  # each window plans a whole scenario family; the best of three is reported
 
 
 @dataclass
