@@ -24,6 +24,7 @@ it once for the whole fleet; the search is compiled (`robotics._spacetime_kernel
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -69,6 +70,8 @@ class Reservations:
         self._counts = np.zeros(1024, dtype=np.int32)
         self._taken = 0  # slots in use, zero counts included
         self._paths: dict[str, np.ndarray] = {}
+        self._lengths: Counter[int] = Counter()  # path lengths, for `static_from`
+        self._longest = 0
         self._forever: dict[Cell, list[int]] = {}  # cell -> the times it is held from, for good
         self._dense: dict[tuple[int, int], np.ndarray] = {}  # padded `forever` per map shape
         for cell in blocked:
@@ -76,7 +79,7 @@ class Reservations:
         arrays = {name: _path_array(name, p) for name, p in (paths or {}).items()}
         for name, arr in arrays.items():
             self._check_new(name, arr)
-            self._paths[name] = arr
+            self._keep(name, arr)
             if self.at_goal == "stay":
                 self._hold(tuple(arr[-1].tolist()), len(arr) - 1, +1)
         if arrays:
@@ -87,7 +90,7 @@ class Reservations:
         """Reserve robot ``name``'s timed ``path`` (a name not reserved yet)."""
         arr = _path_array(name, path)
         self._check_new(name, arr)
-        self._paths[name] = arr
+        self._keep(name, arr)
         self._table(self._path_keys(arr), +1)
         if self.at_goal == "stay":
             self._hold(tuple(arr[-1].tolist()), len(arr) - 1, +1)
@@ -98,6 +101,11 @@ class Reservations:
             arr = self._paths.pop(name)
         except KeyError:
             raise FleetError(f"robot {name!r} has no reserved path") from None
+        self._lengths[len(arr)] -= 1
+        if not self._lengths[len(arr)]:
+            del self._lengths[len(arr)]
+            if len(arr) == self._longest:
+                self._longest = max(self._lengths, default=0)
         self._table(self._path_keys(arr), -1)
         if self.at_goal == "stay":
             self._hold(tuple(arr[-1].tolist()), len(arr) - 1, -1)
@@ -115,7 +123,7 @@ class Reservations:
     @property
     def static_from(self) -> int:
         """The time from which nothing but the cells held forever is reserved."""
-        return max((len(a) for a in self._paths.values()), default=0)
+        return self._longest
 
     def occupied(self, t: int, cell: Cell) -> bool:
         """True when being on ``cell`` at ``t`` is a vertex conflict (within the clearance)."""
@@ -155,6 +163,11 @@ class Reservations:
         if not (0 <= t < k.MAX_TIME and _has_code(r, c)):
             return 0
         return k.table_count(self._keys, self._counts, k._key(t, tag, r, c))
+
+    def _keep(self, name: str, arr: np.ndarray) -> None:
+        self._paths[name] = arr
+        self._lengths[len(arr)] += 1
+        self._longest = max(self._longest, len(arr))
 
     def _check_new(self, name: str, arr: np.ndarray) -> None:
         if name in self._paths:
