@@ -7,8 +7,10 @@ robots=(2, 3, 4, 5, 6))`), run side by side on the same scenarios: in this proce
 in a `ProcessPoolExecutor` and on a Dask `LocalCluster` (worker processes, one thread each)
 with 1 and 2 workers, in shards of ``--shard-size`` scenarios.
 
-Each executor is started and warmed up (one shard per worker: imports, numba's cached
-kernels) before its timed run; start-up and warm-up are reported but not timed. Two rates per
+Every executor is started and warmed up (one shard per worker: imports, numba's cached
+kernels) first; start-up and warm-up are reported but not timed. Then ``--rounds`` rounds each
+time every executor once, in turn, and the table shows each executor's fastest round (other
+work on a shared machine only ever slows a round down). Two rates per
 core: wall-clock scenarios per minute divided by the worker count (each worker has a core when
 the machine is otherwise idle), and scenarios per CPU-minute the workers actually used (read
 from the worker processes with psutil: robust to other load on a shared machine, and it
@@ -30,6 +32,7 @@ import os
 import sys
 import time
 from concurrent.futures import Executor
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -96,28 +99,47 @@ def cpu_seconds(pids: list[int]) -> float:
     return total
 
 
-def timed_run(name: str, spec: str, workers: int, config: ak.Config, scenarios: tuple, variant: str,
-              shard_size: int) -> Run:
+@dataclass
+class Contender:
+    """One open, warmed-up executor and its timed runs."""
+
+    name: str
+    spec: str
+    workers: int
+    executor: Executor | None
+    pids: list[int]
+    startup_s: float
+    runs: list[Run]
+
+
+def start(stack: ExitStack, name: str, spec: str, workers: int, config: ak.Config,
+          scenarios: tuple, variant: str, shard_size: int) -> Contender:
+    """Open ``spec`` (closed with ``stack``) and warm it up: one shard per worker."""
     started = time.perf_counter()
-    with open_executor(spec) as executor:
-        verify(config, scenarios[:shard_size * workers], variant=variant, executor=executor,
-               shard_size=shard_size)  # warm-up: one shard per worker
-        pids = worker_pids(executor)
-        assert len(pids) == workers, f"{spec}: {len(pids)} worker processes"
-        cpu0, client0 = cpu_seconds(pids), time.process_time()
-        ready = time.perf_counter()
-        report = verify(config, scenarios, variant=variant, executor=executor, shard_size=shard_size)
-        seconds = time.perf_counter() - ready
-        client_cpu = time.process_time() - client0
-        worker_cpu = cpu_seconds(pids) - cpu0
-        if executor is None:  # the client is the worker
-            worker_cpu, client_cpu = client_cpu, 0.0
-        where = describe(executor)
-    return Run(name, spec, workers, where, ready - started, seconds, worker_cpu, client_cpu, report)
+    executor = stack.enter_context(open_executor(spec))
+    verify(config, scenarios[:shard_size * workers], variant=variant, executor=executor,
+           shard_size=shard_size)
+    pids = worker_pids(executor)
+    assert len(pids) == workers, f"{spec}: {len(pids)} worker processes"
+    return Contender(name, spec, workers, executor, pids, time.perf_counter() - started, [])
+
+
+def timed_run(c: Contender, config: ak.Config, scenarios: tuple, variant: str,
+              shard_size: int) -> Run:
+    cpu0, client0 = cpu_seconds(c.pids), time.process_time()
+    ready = time.perf_counter()
+    report = verify(config, scenarios, variant=variant, executor=c.executor, shard_size=shard_size)
+    seconds = time.perf_counter() - ready
+    client_cpu = time.process_time() - client0
+    worker_cpu = cpu_seconds(c.pids) - cpu0
+    if c.executor is None:  # the client is the worker
+        worker_cpu, client_cpu = client_cpu, 0.0
+    return Run(c.name, c.spec, c.workers, describe(c.executor), c.startup_s, seconds, worker_cpu,
+               client_cpu, report)
 
 
 def table(runs: list[Run], n: int, variant: str, config: ak.Config, gen_s: float,
-          load: float) -> Table:
+          load: float, rounds: int) -> Table:
     base = runs[0]
     t = Table(title=f"fleet verification of {n:,} warehouse scenarios ({ROBOTS[0]}-{ROBOTS[-1]} "
                     f"robots), {variant} A*, {config}")
@@ -131,7 +153,8 @@ def table(runs: list[Run], n: int, variant: str, config: ak.Config, gen_s: float
                   f"{r.worker_cpu_s / r.seconds:.2f}", f"{r.client_cpu_s:.2f}", f"{base.seconds / r.seconds:.2f}×",
                   "yes" if min(r.per_worker, r.per_cpu_minute) >= TARGET_PER_CORE else "NO")
     t.caption = (f"scenario generation (exact-safety filter, this process): {gen_s:.1f} s; "
-                 f"start-up (with warm-up) is not in 'verify s'; load average before: {load:.2f}")
+                 f"start-up (with warm-up) is not in 'verify s', the fastest of {rounds} interleaved "
+                 f"rounds is; load average before: {load:.2f}")
     return t
 
 
@@ -143,6 +166,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--level", default="modulo:0.5", help="knob of the planner's loop site")
     parser.add_argument("--shard-size", type=int, default=DEFAULT_SHARD,
                         help=f"scenarios per task (default {DEFAULT_SHARD}, the verifier's)")
+    parser.add_argument("--rounds", type=int, default=3,
+                        help="timed runs per executor, interleaved; the fastest is shown (default 3)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="also write the results as JSON")
     args = parser.parse_args(argv)
@@ -152,11 +177,17 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     fam = family("warehouse", args.n, robots=ROBOTS, seed=args.seed)
     gen_s = time.perf_counter() - t0
-    runs = [timed_run(name, spec, workers, config, fam.scenarios, args.variant, args.shard_size)
-            for name, spec, workers in EXECUTORS]
+    with ExitStack() as stack:
+        contenders = [start(stack, name, spec, workers, config, fam.scenarios, args.variant,
+                            args.shard_size) for name, spec, workers in EXECUTORS]
+        for _ in range(args.rounds):  # interleaved, so that changing load hits every executor
+            for c in contenders:
+                c.runs.append(timed_run(c, config, fam.scenarios, args.variant, args.shard_size))
+    runs = [min(c.runs, key=lambda r: r.seconds) for c in contenders]
+    all_runs = [r for c in contenders for r in c.runs]
     reference = runs[0].report.to_dict(None)
-    same = all(r.report.to_dict(None) == reference for r in runs)
-    console.print(table(runs, len(fam.scenarios), args.variant, config, gen_s, load))
+    same = all(r.report.to_dict(None) == reference for r in all_runs)
+    console.print(table(runs, len(fam.scenarios), args.variant, config, gen_s, load, args.rounds))
     report = runs[0].report
     console.print(f"verdict: {report.summary()}")
     console.print(f"collision bound: <= {report.collision_rate_upper95:.4%} per scenario at 95 % "
@@ -167,15 +198,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         args.json.write_text(json.dumps({
             "n": report.n_scenarios, "variant": args.variant, "config": config.to_dict(),
-            "shard_size": args.shard_size, "generation_s": gen_s, "same_report": same,
+            "shard_size": args.shard_size, "rounds": args.rounds, "generation_s": gen_s,
+            "same_report": same,
             "collision_rate_upper95": report.collision_rate_upper95,
             "n_colliding": report.n_colliding, "accepted": report.accepted,
             "load_average_1min_before": load,
             "runs": [{"executor": r.executor, "spec": r.spec, "workers": r.workers, "where": r.where,
                       "startup_s": r.startup_s, "seconds": r.seconds, "per_minute": r.per_minute,
                       "per_worker_per_minute": r.per_worker, "worker_cpu_s": r.worker_cpu_s,
-                      "per_worker_cpu_minute": r.per_cpu_minute, "client_cpu_s": r.client_cpu_s}
-                     for r in runs],
+                      "per_worker_cpu_minute": r.per_cpu_minute, "client_cpu_s": r.client_cpu_s,
+                      "all_seconds": [x.seconds for x in c.runs]}
+                     for r, c in zip(runs, contenders, strict=True)],
         }, indent=2))
     return 0 if same else 1
 

@@ -12,6 +12,7 @@ three" ~3/n, the strongest claim n clean scenarios support.
 
 from __future__ import annotations
 
+import pickle
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
@@ -147,6 +148,18 @@ def verify_shard(config_json: str, scenarios: Sequence[Scenario], kinds: Sequenc
             for s in scenarios]
 
 
+def verify_packed(config_json: str, packed: bytes, kinds: Sequence[str], clearance: int,
+                  variant: str) -> bytes:
+    """`verify_shard` as an executor task: pickled scenarios in, pickled verdicts out.
+
+    Shards travel as bytes because Dask's ``submit`` walks every object of a task's arguments
+    (about 0.1 ms of client CPU per scenario, measured: 25 ms per shard of 256 against 3 ms as
+    bytes); bytes pass through untouched, and a process pool pickles them for free.
+    """
+    verdicts = verify_shard(config_json, pickle.loads(packed), kinds, clearance, variant)
+    return pickle.dumps(verdicts, protocol=pickle.HIGHEST_PROTOCOL)
+
+
 def shards(items: Sequence[Any], size: int) -> Iterator[Sequence[Any]]:
     for start in range(0, len(items), size):
         yield items[start:start + size]
@@ -167,9 +180,11 @@ def verify(config: ak.Config | dict[str, str], scenarios: Iterable[Scenario], *,
     if executor is None:
         verdicts = verify_shard(cfg.to_json(), scenario_list, kinds, clearance, variant)
     else:
-        futures = [executor.submit(verify_shard, cfg.to_json(), shard, kinds, clearance, variant)
+        futures = [executor.submit(verify_packed, cfg.to_json(),
+                                   pickle.dumps(shard, protocol=pickle.HIGHEST_PROTOCOL), kinds,
+                                   clearance, variant)
                    for shard in shards(scenario_list, shard_size)]
-        verdicts = [v for f in futures for v in f.result()]
+        verdicts = [v for f in futures for v in pickle.loads(f.result())]
     return report_of(cfg, verdicts, kinds)
 
 
