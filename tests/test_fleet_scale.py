@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import approxkit as ak
-from robotics import NoPathError, Robot, find_conflicts, maps, plan_fleet
+from robotics import FleetError, NoPathError, Robot, find_conflicts, maps, plan_fleet
 from robotics.grid import GridMap
 from robotics.spacetime import Reservations, spacetime_astar
 from tests.test_fleet import check_mission
@@ -140,3 +140,17 @@ def test_waiting_for_the_goal_does_not_fill_the_space_time_cone():
     assert len(found.cells) - 1 == 150  # the earliest arrival: right after a has left (t=149)
     assert find_conflicts({"a": passer, "b": found.cells}) == []
     assert found.expansions < 2_000
+
+
+def test_reservations_changes_name_the_bad_robot():
+    res = Reservations({"a": [(0, 0), (0, 1)]})
+    with pytest.raises(FleetError, match="robot 'a' already has a reserved path"):
+        res.add("a", [(1, 1)])
+    with pytest.raises(FleetError, match="robot 'zz' has no reserved path"):
+        res.remove("zz")
+    with pytest.raises(FleetError, match="path of robot 'b' is not a non-empty sequence"):
+        res.add("b", [])
+    with pytest.raises(FleetError, match="path of robot 'c' cannot be reserved"):
+        res.add("c", [(0, 1 << 21)])
+    assert res.remove("a").tolist() == [[0, 0], [0, 1]]
+    assert not res.occupied(1, (0, 1)) and res.static_from == 0
