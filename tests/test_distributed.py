@@ -8,6 +8,7 @@ that resumes, and the CLI's ``--executor`` for ``profile`` and ``verify``.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import signal
@@ -179,6 +180,8 @@ def test_shard_ranges_cover_every_item_once_in_order(n: int, workers: int) -> No
     assert all(len(r) == size for r in shards[:-1]) and all(0 < len(r) <= size for r in shards)
     # a few tasks per worker, never one task per item once there are enough items
     assert len(shards) < 2 * TASKS_PER_WORKER * workers
+    if n >= 2 * TASKS_PER_WORKER * workers:
+        assert len(shards) < n
 
 
 class RecordingExecutor(ThreadPoolExecutor):
@@ -223,14 +226,41 @@ def test_fleet_safety_verdict_does_not_depend_on_its_shards(n: int) -> None:
     assert combined == _whole_verdict()
 
 
-_WHOLE: list[ak.Verdict] = []
-
-
+@functools.cache
 def _whole_verdict() -> ak.Verdict:
-    if not _WHOLE:
-        (safety,) = small_fleet.constraints
-        _WHOLE.append(safety(UNSAFE))
-    return _WHOLE[0]
+    (safety,) = small_fleet.constraints
+    return safety(UNSAFE)
+
+
+class HalfBroken:
+    """A `ShardedConstraint` whose second shard raises (and so does its serial check)."""
+
+    __name__ = "half_broken"
+
+    def __call__(self, config: ak.Config) -> ak.Verdict:
+        raise RuntimeError("shard 1 broke")
+
+    def shards(self, n: int) -> list[int]:
+        return [0, 1]
+
+    def check_shard(self, config: ak.Config, shard: int) -> int:
+        if shard:
+            raise RuntimeError("shard 1 broke")
+        return shard
+
+    def combine(self, config: ak.Config, results: list[int]) -> ak.Verdict:
+        return ak.Verdict(True, results)
+
+
+def test_a_raising_shard_rejects_like_a_raising_constraint() -> None:
+    workload = ak.Workload("broken", run=fx.compute, cases=[100], quality=fx.relative_shortfall,
+                           constraints=(HalfBroken(),), sites=[fx.SITE_A])
+    config = ak.Config({fx.SITE_A: "modulo:0.5"})
+    (serial,) = Judge(workload).judge(config, "test", with_constraints=True)[1]
+    with RecordingExecutor(2) as pool:
+        (sharded,) = Judge(workload, executor=pool).judge(config, "test", with_constraints=True)[1]
+    assert sharded == serial
+    assert not sharded.accepted and sharded.evidence == "constraint raised RuntimeError: shard 1 broke"
 
 
 def test_grids_and_scenarios_pickle_for_workers() -> None:
