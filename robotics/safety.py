@@ -22,8 +22,9 @@ from scipy import stats
 
 import approxkit as ak
 from robotics.conflicts import Conflict, has_conflicts
-from robotics.errors import NoPathError
+from robotics.errors import NoPathError, OptionError
 from robotics.fleet import FleetPlan, Scenario, plan_fleet
+from robotics.scenarios import family_range
 
 CONFIDENCE = 0.95
 DEFAULT_SHARD = 256  # scenarios per task: ~50 ms of work, amortising a Dask task (docs/scaling.md)
@@ -185,6 +186,39 @@ def verify(config: ak.Config | dict[str, str], scenarios: Iterable[Scenario], *,
                                    clearance, variant)
                    for shard in shards(scenario_list, shard_size)]
         verdicts = [v for f in futures for v in pickle.loads(f.result())]
+    return report_of(cfg, verdicts, kinds)
+
+
+def verify_range(config_json: str, scene: str, start: int, stop: int, robots: Sequence[int],
+                 seed: int, exact_safe: bool, kinds: Sequence[str], clearance: int,
+                 variant: str) -> bytes:
+    """One task of `verify_family`: draw scenarios ``start..stop-1`` here, then verify them."""
+    drawn = family_range(scene, start, stop, robots=robots, seed=seed, exact_safe=exact_safe)
+    verdicts = verify_shard(config_json, drawn.scenarios, kinds, clearance, variant)
+    return pickle.dumps(verdicts, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def verify_family(config: ak.Config | dict[str, str], scene: str, n: int, *,
+                  robots: Sequence[int] = (2, 3, 4, 5, 6), seed: int = 0, exact_safe: bool = True,
+                  kinds: Sequence[str] = ("vertex", "swap"), clearance: int = 0,
+                  variant: str = "tuned", executor: Executor | None = None,
+                  shard_size: int = DEFAULT_SHARD) -> SafetyReport:
+    """`verify` over ``family(scene, n, ...)`` with each shard of scenarios drawn where it is
+    verified (on the workers), so 10^5-10^6 scenarios cost the client nothing but the results.
+    The report counts the scenarios actually drawn and run (an index whose every draw already
+    conflicts exactly is left out), and is the same however the work is split."""
+    cfg = config if isinstance(config, ak.Config) else ak.Config(config)
+    cfg.validate()
+    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        raise OptionError(f"number of scenarios {n!r} is not allowed; allowed: an integer >= 0")
+    tasks = [(cfg.to_json(), scene, a, min(a + shard_size, n), tuple(robots), seed, exact_safe,
+              tuple(kinds), clearance, variant) for a in range(0, n, shard_size)]
+    if executor is None:
+        results = [verify_range(*task) for task in tasks]
+    else:
+        futures = [executor.submit(verify_range, *task) for task in tasks]
+        results = [f.result() for f in futures]
+    verdicts = [v for packed in results for v in pickle.loads(packed)]
     return report_of(cfg, verdicts, kinds)
 
 

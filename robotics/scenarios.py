@@ -122,14 +122,26 @@ def family(scene: str, n: int, *, robots: Sequence[int] = (2, 4), seed: int = 0,
            exact_safe: bool = True, max_draws_per_scenario: int = 50) -> Family:
     """``n`` seeded scenarios on ``scene`` (one of `SCENES`), robot counts cycling through
     ``robots``. Scenario i is drawn from its own seed ``(seed, i)``, so a family is the same
-    however it is later split into shards."""
-    if scene not in SCENES:
-        raise OptionError(f"scene {scene!r} is unknown; allowed: {', '.join(SCENES)}")
+    however it is later split into shards (see `family_range`)."""
     if n < 0:
         raise OptionError(f"number of scenarios {n!r} is negative; allowed: n >= 0")
+    return family_range(scene, 0, n, robots=robots, seed=seed, exact_safe=exact_safe,
+                        max_draws_per_scenario=max_draws_per_scenario)
+
+
+def family_range(scene: str, start: int, stop: int, *, robots: Sequence[int] = (2, 4),
+                 seed: int = 0, exact_safe: bool = True,
+                 max_draws_per_scenario: int = 50) -> Family:
+    """Scenarios ``start`` to ``stop - 1`` of the family `family` describes: what one worker
+    draws for its shard, so that a family of a million scenarios is never drawn in one place.
+    An index whose draws all conflict exactly (``exact_safe``) is left out, and counted."""
+    if scene not in SCENES:
+        raise OptionError(f"scene {scene!r} is unknown; allowed: {', '.join(SCENES)}")
+    if not robots or any(isinstance(k, bool) or not isinstance(k, int) or k < 1 for k in robots):
+        raise OptionError(f"robots {robots!r} is not allowed; allowed: fleet sizes >= 1, e.g. (2, 4)")
     grid = SCENES[scene]()
     out, drawn = [], 0
-    for i in range(n):
+    for i in range(start, stop):
         rng = np.random.default_rng([seed, i])
         n_robots = robots[i % len(robots)]
         for _ in range(max_draws_per_scenario):

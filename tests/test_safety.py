@@ -140,3 +140,30 @@ def test_fleet_safety_evidence_is_summarised_in_the_study_table(room_family):
     assert verdict.evidence["n_colliding"] > 0
     assert _short(verdict.evidence).startswith("REJECTED: ")
     assert json.loads(json.dumps(verdict.evidence)) == verdict.evidence  # JSON-able for the store
+
+
+def test_families_drawn_on_the_workers_give_the_same_report():
+    from concurrent.futures import ProcessPoolExecutor
+
+    from robotics.safety import verify_family
+
+    here = verify(COLLIDING, family("room", 60, robots=(2, 4), seed=3).scenarios, variant="textbook")
+    serial = verify_family(COLLIDING, "room", 60, robots=(2, 4), seed=3, variant="textbook", shard_size=7)
+    with ProcessPoolExecutor(2) as pool:
+        remote = verify_family(COLLIDING, "room", 60, robots=(2, 4), seed=3, variant="textbook",
+                               executor=pool, shard_size=16)
+    assert here.to_dict(None) == serial.to_dict(None) == remote.to_dict(None)
+    assert remote.n_scenarios == 60 and not remote.accepted
+
+
+def test_verify_cli_on_a_fresh_family(tmp_path):
+    out = tmp_path / "family.json"
+    result = run_cli("verify", "robotics.workloads:fleet", "--config", COLLIDING.to_json(indent=None),
+                     "--scenarios", "80", "--scene", "room", "--robots", "2,4", "--seed", "3",
+                     "--executor", "processes:2", "--json", str(out), cwd=tmp_path)
+    assert result.returncode == 1, result.stderr
+    report = json.loads(out.read_text())["constraints"][0]
+    assert report["n_scenarios"] == 80 and report["n_colliding"] > 0
+    bad = run_cli("verify", "robotics.workloads:fleet", "--config", "{}", "--scenarios", "5",
+                  "--robots", "0", cwd=tmp_path)
+    assert bad.returncode == 2 and "robots" in bad.stderr

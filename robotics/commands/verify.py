@@ -21,6 +21,14 @@ def _configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="PATH", type=Path, help="also write the report as JSON")
     parser.add_argument("--max-listed", type=int, default=20, metavar="N",
                         help="conflicts listed in the table (default 20; the JSON lists all)")
+    parser.add_argument("--scenarios", type=int, metavar="N",
+                        help="verify a fresh seeded family of N scenarios instead of the "
+                             "workload's own set (each shard drawn on the worker that checks it)")
+    parser.add_argument("--scene", default="warehouse", metavar="SCENE",
+                        help="with --scenarios: warehouse (default), room, large-warehouse")
+    parser.add_argument("--robots", default="2,3,4,5,6", metavar="K,..",
+                        help="with --scenarios: fleet sizes to cycle through (default 2,3,4,5,6)")
+    parser.add_argument("--seed", type=int, default=0, help="with --scenarios: the family's seed")
     parser.add_argument("--executor", metavar="SPEC",
                         help="where fleet verification runs, in shards: serial (default), "
                              "processes:N, local (a fresh Dask LocalCluster), local:N, "
@@ -37,7 +45,7 @@ def _run(args: argparse.Namespace) -> int:
     from approxkit.executors import ExecutorSpec, describe, open_executor
     from approxkit.explore.target import load_workload
     from robotics.commands.render import safety_table
-    from robotics.safety import FleetSafety
+    from robotics.safety import FleetSafety, verify_family
 
     spec = ExecutorSpec.parse(args.executor)  # checked first; opened once the input is valid
     workload = load_workload(args.workload)
@@ -53,7 +61,11 @@ def _run(args: argparse.Namespace) -> int:
                   "checked on this machine", file=sys.stderr)
         for constraint in workload.constraints:
             if isinstance(constraint, FleetSafety):
-                report = constraint.report(config, executor=executor)
+                report = (constraint.report(config, executor=executor) if args.scenarios is None
+                          else verify_family(config, args.scene, args.scenarios,
+                                             robots=_fleet_sizes(args.robots), seed=args.seed,
+                                             kinds=constraint.kinds, clearance=constraint.clearance,
+                                             variant=constraint.variant, executor=executor))
                 console.print(safety_table(report, args.max_listed))
                 results.append({"constraint": "FleetSafety", **report.to_dict(max_conflicts=None)})
             else:
@@ -70,6 +82,16 @@ def _run(args: argparse.Namespace) -> int:
                                          "constraints": results}, indent=2))
     console.print(f"[bold]{'accepted' if accepted else 'REJECTED'}[/bold]: {config}")
     return EXIT_OK if accepted else EXIT_REJECTED
+
+
+def _fleet_sizes(text: str) -> tuple[int, ...]:
+    from approxkit.errors import ApproxkitError
+
+    try:
+        sizes = tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise ApproxkitError(f"--robots {text!r} is not a list of fleet sizes; expected e.g. 2,3,4") from None
+    return sizes
 
 
 command = Command("verify", "fleet-safety verdict for one config (exit 0 accepted, 1 rejected)",
