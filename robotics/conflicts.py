@@ -133,15 +133,28 @@ def has_conflicts(
         timed = [pair for p in tracks for pair in enumerate(p)]
         if len(set(timed)) < len(timed):
             return True
-        # ...or, when robots stay at their goals, a robot passing a goal after its owner arrived
-        if at_goal == "stay" and any(
-            a[-1] in b[len(a) - 1:] for i, a in enumerate(tracks) for j, b in enumerate(tracks) if i != j
-        ):
+        # ...or, when robots stay at their goals, a robot on a goal after its owner arrived
+        if at_goal == "stay" and _passes_a_kept_goal(tracks):
             return True
     if "swap" in kinds:  # a move x -> y at t and another robot's move y -> x at the same t
         moves = {(t, x, y) for p in tracks for t, (x, y) in enumerate(zip(p, p[1:], strict=False)) if x != y}
-        if any((t, y, x) in moves for t, x, y in moves):
+        if not moves.isdisjoint({(t, y, x) for t, x, y in moves}):
             return True
+    return False
+
+
+def _passes_a_kept_goal(tracks: list[list[Cell]]) -> bool:
+    """Is any robot on another robot's goal at or after the time that robot arrived there?"""
+    goals: dict[Cell, tuple[int, int]] = {}  # goal cell -> (arrival time, robot)
+    for i, p in enumerate(tracks):
+        if p[-1] in goals:
+            return True  # two robots stay on one cell
+        goals[p[-1]] = (len(p) - 1, i)
+    for j, p in enumerate(tracks):
+        for t, cell in enumerate(p):
+            kept = goals.get(cell)
+            if kept is not None and kept[1] != j and t >= kept[0]:
+                return True
     return False
 
 
