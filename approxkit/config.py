@@ -68,9 +68,6 @@ class Config(Mapping[str, Knob]):
     def with_knob(self, site_id: str, knob: Knob | str) -> Config:
         return Config({**self._knobs, site_id: knob})
 
-    def merged(self, other: Mapping[str, Knob | str]) -> Config:
-        return Config({**self._knobs, **other})
-
     def validate(self) -> Config:
         """Raise `ConfigError` for an unknown site id or a knob that does not fit its site."""
         if self._valid_for == REGISTRY.version:

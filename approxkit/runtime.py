@@ -31,11 +31,6 @@ class SiteStats:
     fallbacks: int = 0
     entries: int = 0
 
-    @property
-    def skip_rate(self) -> float:
-        total = self.executed + self.skipped
-        return self.skipped / total if total else 0.0
-
 
 class Stats(dict[str, SiteStats]):
     """Site id -> `SiteStats`; a site that did nothing reads as all zeros."""
