@@ -126,8 +126,10 @@ def has_conflicts(
     kinds = check_options(kinds, clearance, at_goal)
     if clearance or not set(kinds) <= {"vertex", "swap"} or len(paths) > SMALL_FLEET:
         return bool(find_conflicts(paths, kinds=kinds, clearance=clearance, at_goal=at_goal))
-    tracks = [p if isinstance(p, list) and isinstance(p[0], tuple) else [tuple(c) for c in p]
-              for p in paths.values() if len(p)]
+    tracks: list[list[Cell]] = [
+        p if isinstance(p, list) and isinstance(p[0], tuple) else [(int(c[0]), int(c[1])) for c in p]
+        for p in paths.values() if len(p)
+    ]
     if "vertex" in kinds:
         # two robots on one cell at one time: a repeated (t, cell) across the fleet...
         timed = [pair for p in tracks for pair in enumerate(p)]
