@@ -194,13 +194,7 @@ class GridMap:
     def load_movingai(cls, path: str | PathLike[str]) -> GridMap:
         """Read a MovingAI ``.map`` file (header ``type``, ``height``, ``width``, ``map``; CRLF ok)."""
         p = FilePath(path)
-        try:
-            text = p.read_text(encoding="ascii")
-        except UnicodeDecodeError as exc:
-            raise MapFormatError(str(p), None, f"not an ASCII map file ({exc.reason})") from None
-        except OSError as exc:
-            raise MapFormatError(str(p), None, f"cannot read the file: {exc.strerror}") from None
-        return cls.parse_movingai(text, source=str(p), name=p.stem)
+        return cls.parse_movingai(_read_ascii(p, "map"), source=str(p), name=p.stem)
 
     @classmethod
     def parse_movingai(cls, text: str, source: str = "<text>", name: str = "") -> GridMap:
@@ -277,13 +271,17 @@ def load_scen(path: str | PathLike[str]) -> list[Query]:
     (tab separated, x = column). The stated optimum is the 8-connected octile length.
     """
     p = FilePath(path)
+    return parse_scen(_read_ascii(p, "scenario"), source=str(p))
+
+
+def _read_ascii(p: FilePath, what: str) -> str:
+    """The text of a MovingAI file; unreadable or non-ASCII files are a `MapFormatError`."""
     try:
-        text = p.read_text(encoding="ascii")
+        return p.read_text(encoding="ascii")
     except UnicodeDecodeError as exc:
-        raise MapFormatError(str(p), None, f"not an ASCII scenario file ({exc.reason})") from None
+        raise MapFormatError(str(p), None, f"not an ASCII {what} file ({exc.reason})") from None
     except OSError as exc:
         raise MapFormatError(str(p), None, f"cannot read the file: {exc.strerror}") from None
-    return parse_scen(text, source=str(p))
 
 
 def parse_scen(text: str, source: str = "<text>") -> list[Query]:
