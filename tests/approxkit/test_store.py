@@ -12,7 +12,7 @@ from approxkit.explore.errors import StoreError
 from approxkit.explore.model import Study
 from approxkit.explore.study import ProgressEvent, explore, load_study
 from approxkit.render.jsonfmt import study_to_dict
-from tests import workloads_fixture as fx
+from tests.approxkit import workloads_fixture as fx
 
 FAST: dict[str, Any] = {"repeats": 2, "min_window_s": 1e-4, "levels": fx.LEVELS, "max_error": 0.31}
 

@@ -19,7 +19,7 @@ from robotics import GridMap, InvalidCellError, NoPathError, OptionError, astar,
 from robotics.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, is_valid_path, search
 from robotics.astar import distance_field as field
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared/data/movingai"
+DATA = Path(__file__).resolve().parents[2].parent / "shared/data/movingai"
 SQRT2 = math.sqrt(2)
 VARIANTS = ("tuned", "textbook")
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 FAST = ["--repeat", "2", "--min-window", "0.002", "--no-progress"]
 
 
@@ -70,7 +70,7 @@ def test_profile_then_report_end_to_end(tmp_path: Path) -> None:
 
 def test_profile_with_workers_shows_rejections_with_evidence(tmp_path: Path) -> None:
     db, out = tmp_path / "f.sqlite", tmp_path / "f.json"
-    run = cli("profile", "tests.workloads_fixture:fragile_workload", "--jobs", "2",
+    run = cli("profile", "tests.approxkit.workloads_fixture:fragile_workload", "--jobs", "2",
               "--levels", "modulo:0.2,modulo:0.6", "--meter", "none", "--objective", "time",
               "--db", str(db), "--json", str(out), *FAST)
     assert run.returncode == 0, run.stderr
@@ -120,7 +120,7 @@ def test_corrupt_store_is_exit_2(tmp_path: Path) -> None:
 
 def test_ctrl_c_keeps_what_is_measured_and_a_rerun_resumes(tmp_path: Path) -> None:
     db = tmp_path / "i.sqlite"
-    args = ["profile", "tests.workloads_fixture:slow", "--levels", "modulo:0.2,modulo:0.6",
+    args = ["profile", "tests.approxkit.workloads_fixture:slow", "--levels", "modulo:0.2,modulo:0.6",
             "--db", str(db), "--meter", "model", "--repeat", "2", "--min-window", "0.001"]
     child = subprocess.Popen(
         [sys.executable, "-m", "approxkit", *args], cwd=ROOT, env=_env(),

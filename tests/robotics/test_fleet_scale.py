@@ -13,7 +13,7 @@ import approxkit as ak
 from robotics import FleetError, NoPathError, Robot, find_conflicts, maps, plan_fleet
 from robotics.grid import GridMap
 from robotics.spacetime import Reservations, spacetime_astar
-from tests.test_fleet import check_mission
+from tests.robotics.test_fleet import check_mission
 
 WEIGHT = "robotics.astar.astar:weight"
 

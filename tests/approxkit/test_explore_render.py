@@ -10,7 +10,7 @@ from approxkit.explore.study import explore
 from approxkit.render.jsonfmt import study_to_dict
 from approxkit.render.plots import plot_study
 from approxkit.render.table import recommendation_text, study_table
-from tests import workloads_fixture as fx
+from tests.approxkit import workloads_fixture as fx
 
 FAST = {"repeats": 2, "min_window_s": 1e-4, "meter": fx.CountingMeter()}
 

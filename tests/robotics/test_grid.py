@@ -12,7 +12,7 @@ from approxkit.errors import ApproxkitError
 from robotics import GridMap, InvalidCellError, MapFormatError, load_scen
 from robotics.grid import parse_scen
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared/data/movingai"
+DATA = Path(__file__).resolve().parents[2].parent / "shared/data/movingai"
 
 blocked_arrays = hnp.arrays(bool, hnp.array_shapes(min_dims=2, max_dims=2, max_side=20))
 

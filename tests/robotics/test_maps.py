@@ -116,7 +116,7 @@ def draw_scene(grid, routes) -> str:
 
 
 def test_the_scenes_in_the_docs_are_the_maps_and_their_exact_paths():
-    text = (Path(__file__).resolve().parents[1] / "docs/robotics.md").read_text()
+    text = (Path(__file__).resolve().parents[2] / "docs/robotics.md").read_text()
     pictures = re.findall(r"```text\n(.*?)\n```", text, re.S)
     assert draw_scene(maps.warehouse(), maps.PAPER_WAREHOUSE_ROUTES) in pictures
     assert draw_scene(maps.room(), maps.PAPER_ROOM_ROUTES) in pictures

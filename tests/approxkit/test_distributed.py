@@ -43,10 +43,10 @@ from approxkit.explore.measure import TASKS_PER_WORKER, Judge, outcomes_task, sh
 from robotics.astar import NEIGHBOURS
 from robotics.safety import FleetSafety, verify
 from robotics.workloads import fleet_workload
-from tests import workloads_fixture as fx
+from tests.approxkit import workloads_fixture as fx
 
-ROOT = Path(__file__).resolve().parents[1]
-ME = "tests.test_distributed"
+ROOT = Path(__file__).resolve().parents[2]
+ME = "tests.approxkit.test_distributed"
 FAST: dict[str, Any] = {"meter": "none", "repeats": 1, "min_window_s": 0.0}
 UNSAFE = ak.Config({NEIGHBOURS: "modulo:0.5"})
 
@@ -153,7 +153,7 @@ def test_without_dask_the_cli_exits_2_with_the_install_hint(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     monkeypatch.setitem(sys.modules, "dask.distributed", None)
-    code = main(["profile", "tests.workloads_fixture:counting", "--no-progress", "--executor", "local"])
+    code = main(["profile", "tests.approxkit.workloads_fixture:counting", "--no-progress", "--executor", "local"])
     err = capsys.readouterr().err
     assert code == 2 and INSTALL_HINT in err and len(err.strip().splitlines()) == 1
 
@@ -442,7 +442,7 @@ def _evaluations(db: Path) -> int:
 ])
 def test_cli_bad_executor_is_exit_2(args: list[str], message: str,
                                     capsys: pytest.CaptureFixture[str]) -> None:
-    for command in (["profile", "tests.workloads_fixture:counting", "--no-progress"],
+    for command in (["profile", "tests.approxkit.workloads_fixture:counting", "--no-progress"],
                     ["verify", f"{ME}:small_fleet", "--config", "{}"]):
         if command[0] == "verify" and "--jobs" in args:
             continue  # verify has no --jobs

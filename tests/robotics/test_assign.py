@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from robotics import GridMap, InvalidCellError, assign, maps
-from tests.test_astar import reference_distances
+from tests.robotics.test_astar import reference_distances
 
 
 @st.composite

@@ -15,7 +15,7 @@ from approxkit.explore.space import build_space
 from approxkit.explore.study import explore
 from approxkit.explore.target import load_workload
 from approxkit.workload import Workload
-from tests import workloads_fixture as fx
+from tests.approxkit import workloads_fixture as fx
 
 FAST: dict[str, Any] = {"repeats": 2, "min_window_s": 1e-4}
 
@@ -86,7 +86,7 @@ def test_quality_and_constraints_run_in_worker_processes() -> None:
     levels = ["modulo:0.2", "modulo:0.6"]
     serial = explore(fx.fragile_workload, levels=levels, meter=fx.CountingMeter(), **FAST)
     with ProcessPoolExecutor(max_workers=2) as pool:
-        parallel = explore("tests.workloads_fixture:fragile_workload", levels=levels,
+        parallel = explore("tests.approxkit.workloads_fixture:fragile_workload", levels=levels,
                            meter=fx.CountingMeter(), executor=pool, **FAST)
     for s, p in zip(serial.versions, parallel.versions, strict=True):
         assert s.config == p.config
@@ -111,7 +111,7 @@ def test_space_from_sites_and_levels_is_checked() -> None:
     assert space.sites == (fx.SITE_B,) and [str(k) for k in space.dimensions[0].levels] == ["modulo:0.5"]
     assert build_space(fx.counting, levels=fx.LEVELS).grid_size == 15
     with pytest.raises(ConfigError, match="nope"):
-        build_space(fx.counting, sites=["tests.workloads_fixture.compute:nope"])
+        build_space(fx.counting, sites=["tests.approxkit.workloads_fixture.compute:nope"])
     with pytest.raises(ConfigError, match="bits:8"):
         build_space(fx.counting, sites=[fx.SITE_A], levels=["bits:8"])
     with pytest.raises(ExploreError, match="no site of workload 'counting' takes the levels bits:8"):
@@ -137,9 +137,9 @@ def test_bad_settings_and_targets_raise_typed_errors() -> None:
     with pytest.raises(TargetError, match="cannot import module 'no_such_module'"):
         load_workload("no_such_module:w")
     with pytest.raises(TargetError, match="not an approxkit Workload"):
-        load_workload("tests.workloads_fixture:compute")
+        load_workload("tests.approxkit.workloads_fixture:compute")
     with pytest.raises(TargetError, match="malformed"):
-        load_workload("tests.workloads_fixture")
+        load_workload("tests.approxkit.workloads_fixture")
 
 
 def test_a_workload_whose_exact_run_fails_is_a_user_error() -> None:
