@@ -12,18 +12,19 @@
 from approxkit.approximable import EndorseFailure, approximable, endorse, loop, param
 from approxkit.config import Config
 from approxkit.errors import ApproxkitError, ConfigError, SourceError, TargetError
-from approxkit.knobs import Bits, Exact, Knob, Memo, Modulo, Random, Truncate, Value
+from approxkit.knobs import Bits, Exact, Knob, Memo, Modulo, Random, RateKnob, Truncate, Value
 from approxkit.memo import memoize
 from approxkit.precision import precision, scale
-from approxkit.runtime import Run, SiteStats, active, exact, record, use
-from approxkit.sites import Site, declare, sites
+from approxkit.runtime import Run, SiteStats, active, counted, current_run, exact, record, use
+from approxkit.sites import DEFAULT_LOOP_RATES, Site, declare, sites
 from approxkit.workload import Quality, Verdict, Workload
 
 __all__ = [
     "ApproxkitError", "ConfigError", "SourceError", "TargetError", "EndorseFailure",
-    "Knob", "Exact", "Modulo", "Truncate", "Random", "Memo", "Bits", "Value",
+    "Knob", "Exact", "RateKnob", "Modulo", "Truncate", "Random", "Memo", "Bits", "Value",
     "approximable", "loop", "param", "endorse", "memoize", "precision", "scale",
-    "Config", "use", "exact", "Run", "SiteStats", "active", "record", "declare",
+    "Config", "use", "exact", "Run", "SiteStats", "active", "record", "counted", "current_run",
+    "declare", "DEFAULT_LOOP_RATES",
     "Site", "sites", "Workload", "Quality", "Verdict", "profile", "Study", "load_study",
 ]
 __version__ = "0.1.0"

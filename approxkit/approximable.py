@@ -37,9 +37,15 @@ class EndorseFailure(ApproxkitError):
         self.site_id = site_id
 
 
+#: The namespace of each decorated function whose site ids do not start with its module's name.
+_NAMESPACES: dict[CodeType, str] = {}
+
+
 def _frame_site(label: str, depth: int = 2) -> str:
     frame = sys._getframe(depth)
-    return site_id_for(frame.f_globals.get("__name__", "__main__"), frame.f_code.co_qualname, label)
+    code = frame.f_code
+    namespace = _NAMESPACES.get(code) or frame.f_globals.get("__name__", "__main__")
+    return site_id_for(namespace, code.co_qualname, label)
 
 
 def _passes(check: Callable[[Any], Any] | None, value: Any) -> bool:
@@ -99,31 +105,48 @@ def endorse(value: T, check: Callable[[T], Any] | None = None) -> T:
     return _endorse_at(_frame_site("endorse"), value, check)
 
 
+#: The site functions discovery recognises in a decorated function's source (``ak.loop`` ...).
+_API: dict[str, Callable[..., Any]] = {"loop": loop, "param": param, "endorse": endorse}
+
+
 # -- the decorator ----------------------------------------------------------------------------
 @overload
 def approximable(fn: F, /) -> F: ...
 @overload
-def approximable(*, discover: bool = True) -> Callable[[F], F]: ...
+def approximable(*, discover: bool = True, namespace: str | None = None) -> Callable[[F], F]: ...
 
 
-def approximable(fn: F | None = None, /, *, discover: bool = True) -> F | Callable[[F], F]:
+def approximable(
+    fn: F | None = None, /, *, discover: bool = True, namespace: str | None = None
+) -> F | Callable[[F], F]:
     """Mark a function whose inner sites may be approximated (ACCEPT's APPROX).
 
     Its plain ``for`` loops become sites ``<module>.<qualname>:for_<target>`` (a loop that can
     leave early is listed with its blocker and not perforated); ``ak.loop``/``ak.param``/
     ``ak.endorse`` calls are sites too. With no config active the user's code runs unchanged.
+    ``namespace`` replaces ``<module>`` in the site ids, so that configs naming them stay valid
+    when the function moves to another module (``namespace="robotics.astar"``).
     """
+    if namespace is not None and not (
+        isinstance(namespace, str) and namespace and all(p.isidentifier() for p in namespace.split("."))
+    ):
+        raise ApproxkitError(
+            f"namespace {namespace!r} is not allowed; allowed: a dotted name like 'package.module'"
+        )
     if fn is None:
-        return functools.partial(_decorate, discover=discover)
-    return _decorate(fn, discover=discover)
+        return functools.partial(_decorate, discover=discover, namespace=namespace)
+    return _decorate(fn, discover=discover, namespace=namespace)
 
 
-def _decorate(fn: F, *, discover: bool) -> F:
+def _decorate(fn: F, *, discover: bool, namespace: str | None = None) -> F:
     if not isinstance(fn, FunctionType):
         raise ApproxkitError(f"@ak.approximable needs a plain function, got {fn!r}")
-    function_id = f"{fn.__module__}.{fn.__qualname__}"
+    prefix = namespace or fn.__module__
+    function_id = f"{prefix}.{fn.__qualname__}"
+    if prefix != fn.__module__:
+        _NAMESPACES[fn.__code__] = prefix
     if discover:
-        found = _discover(fn)
+        found = _discover(fn, prefix)
         exact_fn, approx_fn = found.exact, found.approximate
         for site in found.sites:
             REGISTRY.add(site)
@@ -131,7 +154,7 @@ def _decorate(fn: F, *, discover: bool) -> F:
     else:
         exact_fn = approx_fn = fn
         where = where_of(fn.__code__.co_filename, fn.__code__.co_firstlineno)
-        REGISTRY.add(Site(site_id_for(fn.__module__, fn.__qualname__, "endorse"), ENDORSE, where))
+        REGISTRY.add(Site(site_id_for(prefix, fn.__qualname__, "endorse"), ENDORSE, where))
         sites = ()
     get = runtime.CURRENT.get
 
@@ -155,17 +178,15 @@ def _decorate(fn: F, *, discover: bool) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-_CACHE: dict[CodeType, Discovered] = {}
+_CACHE: dict[tuple[CodeType, str], Discovered] = {}
 
 
-def _discover(fn: FunctionType) -> Discovered:
-    """Discovery of a function without a closure is cached per code object (a closure's
-    versions must be built with its own cells each time)."""
-    import approxkit
-
+def _discover(fn: FunctionType, namespace: str) -> Discovered:
+    """Discovery of a function without a closure is cached per code object and namespace (a
+    closure's versions must be built with its own cells each time)."""
     if fn.__code__.co_freevars:
-        return discover(fn, approxkit, _HELPERS)
-    found = _CACHE.get(fn.__code__)
+        return discover(fn, _API, _HELPERS, namespace)
+    found = _CACHE.get((fn.__code__, namespace))
     if found is None:
-        found = _CACHE[fn.__code__] = discover(fn, approxkit, _HELPERS)
+        found = _CACHE[fn.__code__, namespace] = discover(fn, _API, _HELPERS, namespace)
     return found

@@ -12,7 +12,7 @@ from __future__ import annotations
 import ast
 import copy as copy_module
 import linecache
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from types import CellType, CodeType, FunctionType, ModuleType
 from typing import Any
@@ -41,11 +41,12 @@ class _SiteNode:
 class _Analysis:
     """Maps the AST nodes of one function to the sites they are."""
 
-    def __init__(self, node: ast.FunctionDef | ast.AsyncFunctionDef, fn: FunctionType, api: Any) -> None:
+    def __init__(self, node: ast.FunctionDef | ast.AsyncFunctionDef, fn: FunctionType,
+                 api: Mapping[str, Callable[..., Any]], namespace: str) -> None:
         self._fn = fn
         self._api = api
         self._filename = fn.__code__.co_filename
-        self._prefix = (fn.__module__, fn.__qualname__)
+        self._prefix = (namespace, fn.__qualname__)
         self.by_node: dict[int, _SiteNode] = {}
         self.sites: dict[str, Site] = {}
         self._auto: dict[str, int] = {}
@@ -62,12 +63,13 @@ class _Analysis:
         func, env = node.func, self._fn.__globals__
         if isinstance(func, ast.Attribute) and isinstance(func.value, ast.Name):
             module = env.get(func.value.id)
-            if module is self._api and func.attr in API_NAMES:
+            if (isinstance(module, ModuleType) and func.attr in API_NAMES
+                    and getattr(module, func.attr, None) is self._api[func.attr]):
                 return func.attr
         elif isinstance(func, ast.Name):
             obj = env.get(func.id)
             for name in API_NAMES:
-                if obj is getattr(self._api, name):
+                if obj is self._api[name]:
                     return name
         return None
 
@@ -275,14 +277,16 @@ def _parse(text: str, filename: str) -> ast.Module:
     return tree
 
 
-def discover(fn: FunctionType, api: ModuleType, helpers: dict[str, Callable[..., Any]]) -> Discovered:
-    """The sites of ``fn`` and its exact and approximate versions (see the module docstring)."""
+def discover(fn: FunctionType, api: Mapping[str, Callable[..., Any]],
+             helpers: dict[str, Callable[..., Any]], namespace: str) -> Discovered:
+    """The sites of ``fn`` (ids ``<namespace>.<qualname>:<label>``) and its exact and
+    approximate versions (see the module docstring)."""
     node = function_node(fn)
     versions = []
     sites: tuple[Site, ...] = ()
     for approximate in (False, True):
         copy = copy_module.deepcopy(node)
-        analysis = _Analysis(copy, fn, api)
+        analysis = _Analysis(copy, fn, api, namespace)
         sites = tuple(analysis.sites.values())
         _Rewriter(analysis, approximate).generic_visit(copy)  # the root itself is not a nested scope
         versions.append(_compile(fn, copy, helpers if approximate else {}))

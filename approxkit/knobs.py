@@ -94,26 +94,41 @@ class Exact(Knob):
 
 
 @dataclass(frozen=True)
-class Modulo(Knob):
+class RateKnob(Knob):
+    """Base of the loop knobs that drop a fraction ``rate`` of the iterations (Modulo, Truncate,
+    Random): ``0 <= rate < 1``, exact at rate 0, and the rate as an exact `Fraction`."""
+
+    rate: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rate", _check_rate(self.rate, self.kind))
+
+    @property
+    def is_exact(self) -> bool:
+        return self.rate == 0
+
+    @property
+    def fraction(self) -> Fraction:
+        """The rate as the exact decimal it prints as (``0.29`` is ``Fraction(29, 100)``)."""
+        return rate_fraction(self.rate)
+
+
+@dataclass(frozen=True)
+class Modulo(RateKnob):
     """Skip exactly ``floor(m*rate)`` of the first m iterations, spread evenly; the first runs.
 
     ``scope="loop"`` restarts the count at every loop entry; ``scope="global"`` keeps counting
     across entries (for short loops entered often).
     """
 
-    rate: float
     scope: str = "loop"
     kind: ClassVar[str] = "modulo"
     site_kinds: ClassVar[frozenset[str]] = frozenset({LOOP})
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "rate", _check_rate(self.rate, "modulo"))
+        super().__post_init__()
         if self.scope not in ("loop", "global"):
             raise ConfigError(f"modulo scope {self.scope!r} is unknown; allowed: loop, global")
-
-    @property
-    def is_exact(self) -> bool:
-        return self.rate == 0
 
     def __str__(self) -> str:
         tail = ":global" if self.scope == "global" else ""
@@ -121,22 +136,17 @@ class Modulo(Knob):
 
 
 @dataclass(frozen=True)
-class Truncate(Knob):
+class Truncate(RateKnob):
     """Of m iterations run only the first (``keep="start"``) or last (``keep="end"``) ``m - floor(m*rate)``."""
 
-    rate: float
     keep: str = "start"
     kind: ClassVar[str] = "truncate"
     site_kinds: ClassVar[frozenset[str]] = frozenset({LOOP})
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "rate", _check_rate(self.rate, "truncate"))
+        super().__post_init__()
         if self.keep not in ("start", "end"):
             raise ConfigError(f"truncate keep {self.keep!r} is unknown; allowed: start, end")
-
-    @property
-    def is_exact(self) -> bool:
-        return self.rate == 0
 
     def __str__(self) -> str:
         tail = ":end" if self.keep == "end" else ""
@@ -144,22 +154,17 @@ class Truncate(Knob):
 
 
 @dataclass(frozen=True)
-class Random(Knob):
+class Random(RateKnob):
     """Skip each iteration with probability ``rate``, reproducibly for a given ``seed``."""
 
-    rate: float
     seed: int = 0
     kind: ClassVar[str] = "random"
     site_kinds: ClassVar[frozenset[str]] = frozenset({LOOP})
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "rate", _check_rate(self.rate, "random"))
+        super().__post_init__()
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"random seed {self.seed!r} is not allowed; allowed: an integer >= 0")
-
-    @property
-    def is_exact(self) -> bool:
-        return self.rate == 0
 
     def __str__(self) -> str:
         tail = f":seed={self.seed}" if self.seed else ""

@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import itertools
 import zlib
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from functools import lru_cache
 from operator import itemgetter
 from typing import Any
 
 import numpy as np
 
-from approxkit.knobs import Exact, Knob, Modulo, Random, Truncate, rate_fraction
+from approxkit.knobs import Exact, Knob, Modulo, Random, RateKnob, Truncate, rate_fraction
 
 _FIRST = itemgetter(0)
 _RANDOM_CHUNK = 1024
@@ -75,6 +75,7 @@ class LoopPerforation:
 
     def __init__(self, site_id: str, knob: Knob) -> None:
         self.knob = knob
+        self._rate = knob.rate if isinstance(knob, RateKnob) else 0.0
         self.entries = 0
         self._executed = 0
         self._skipped = 0
@@ -99,14 +100,14 @@ class LoopPerforation:
     def executed(self) -> int:
         if self._global:
             seen = self._global_seen + self._seen.value
-            return seen - skipped_of(seen, self.knob.rate)  # type: ignore[attr-defined]
+            return seen - skipped_of(seen, self._rate)
         return self._executed + self._kept.value
 
     @property
     def skipped(self) -> int:
         if self._global:
             seen = self._global_seen + self._seen.value
-            return skipped_of(seen, self.knob.rate)  # type: ignore[attr-defined]
+            return skipped_of(seen, self._rate)
         return self._skipped + self._seen.value - self._kept.value
 
     @property
@@ -117,32 +118,35 @@ class LoopPerforation:
     def apply(self, iterable: Iterable[Any], permit: bool = False) -> Iterable[Any]:
         """The iterations of ``iterable`` that run under this site's knob."""
         fast = self._fast
-        if fast is not None and not permit and hasattr(iterable, "__len__"):
-            m = len(iterable)  # type: ignore[arg-type]
+        size = getattr(iterable, "__len__", None)
+        if fast is not None and not permit and size is not None:
+            m: int = size()
             p, q, pattern = fast
             skipped = (m * p) // q
             self.entries += 1
             self._executed += m - skipped
             self._skipped += skipped
             return itertools.compress(iterable, itertools.cycle(pattern))
-        return self._apply(iterable, permit)
+        return self._apply(iterable, permit, None if permit else size)
 
-    def _apply(self, iterable: Iterable[Any], permit: bool) -> Iterable[Any]:
+    def _apply(self, iterable: Iterable[Any], permit: bool,
+               size: Callable[[], int] | None) -> Iterable[Any]:
+        """`apply` off the fast path; ``size`` is the iterable's ``__len__`` when it is counted
+        by its length (sized and not permitted to leave early)."""
         self.entries += 1
         knob = self.knob
         if isinstance(knob, Truncate):
             return self._truncate(iterable, knob, permit)
-        sized = not permit and hasattr(iterable, "__len__")
         if isinstance(knob, Exact) or knob.is_exact:
-            if sized:
-                self._executed += len(iterable)  # type: ignore[arg-type]
+            if size is not None:
+                self._executed += size()
                 return iterable
             return self._kept.wrap(self._seen.wrap(iterable))
         selectors: Iterator[int] | None
         if isinstance(knob, Modulo):
             selectors = self._shared if self._shared is not None else itertools.cycle(self._pattern)
-            if sized:
-                m = len(iterable)  # type: ignore[arg-type]
+            if size is not None:
+                m = size()
                 if self._global:
                     self._global_seen += m
                 else:
@@ -152,8 +156,8 @@ class LoopPerforation:
                 return itertools.compress(iterable, selectors)
             if self._global:
                 return itertools.compress(self._seen.wrap(iterable), selectors)
-        elif isinstance(knob, Random) and sized:
-            m = len(iterable)  # type: ignore[arg-type]
+        elif isinstance(knob, Random) and size is not None:
+            m = size()
             mask = (self._rng.random(m) >= knob.rate).tobytes()
             kept = mask.count(1)
             self._executed += kept
@@ -167,8 +171,10 @@ class LoopPerforation:
         return self._kept.wrap(itertools.compress(self._seen.wrap(iterable), selectors))
 
     def _truncate(self, iterable: Iterable[Any], knob: Truncate, permit: bool) -> Iterable[Any]:
-        items = iterable if hasattr(iterable, "__len__") and hasattr(iterable, "__getitem__") else list(iterable)
-        m = len(items)  # type: ignore[arg-type]
+        items: Any = (
+            iterable if hasattr(iterable, "__len__") and hasattr(iterable, "__getitem__") else list(iterable)
+        )
+        m = len(items)
         skipped = skipped_of(m, knob.rate)
         self._skipped += skipped
         kept = itertools.islice(items, m - skipped) if knob.keep == "start" else itertools.islice(items, skipped, None)
@@ -178,6 +184,6 @@ class LoopPerforation:
         return kept
 
     def _random_chunks(self) -> Iterator[bytes]:
-        rate = self.knob.rate  # type: ignore[attr-defined]
+        rate = self._rate
         while True:
             yield (self._rng.random(_RANDOM_CHUNK) >= rate).tobytes()

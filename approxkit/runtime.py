@@ -32,6 +32,9 @@ class SiteStats:
     entries: int = 0
 
 
+_NOTHING = SiteStats()
+
+
 class Stats(dict[str, SiteStats]):
     """Site id -> `SiteStats`; a site that did nothing reads as all zeros."""
 
@@ -75,24 +78,27 @@ class Run:
             cache = self._memo[site_id] = OrderedDict()
         return cache
 
+    def counted(self, site_id: str) -> SiteStats:
+        """A snapshot of what ``site_id`` has done so far in this run (zeros before its first use)."""
+        c = self._counts.get(site_id, _NOTHING)
+        loop = self.loops.get(site_id)
+        if loop is None:
+            return SiteStats(c.executed, c.skipped, c.hits, c.misses, c.fallbacks, c.entries)
+        return SiteStats(
+            executed=c.executed + loop.executed,
+            skipped=c.skipped + loop.skipped,
+            hits=c.hits,
+            misses=c.misses,
+            fallbacks=c.fallbacks,
+            entries=c.entries + loop.entries,
+        )
+
     @property
     def stats(self) -> Stats:
         """A snapshot of every site's statistics so far."""
         out = Stats()
         for site_id in sorted(set(self._counts) | set(self.loops)):
-            c = self._counts.get(site_id, SiteStats())
-            loop = self.loops.get(site_id)
-            executed, skipped, entries = (
-                (loop.executed, loop.skipped, loop.entries) if loop is not None else (0, 0, 0)
-            )
-            out[site_id] = SiteStats(
-                executed=c.executed + executed,
-                skipped=c.skipped + skipped,
-                hits=c.hits,
-                misses=c.misses,
-                fallbacks=c.fallbacks,
-                entries=c.entries + entries,
-            )
+            out[site_id] = self.counted(site_id)
         return out
 
 
@@ -136,6 +142,19 @@ def active(site_id: str) -> Knob:
     if run is None:
         return _EXACT
     return run.knobs.get(site_id, _EXACT)
+
+
+def current_run() -> Run | None:
+    """The `Run` in force in this context (its knobs and counts so far), or None when exact."""
+    return CURRENT.get()
+
+
+def counted(site_id: str) -> SiteStats:
+    """What the active run has counted for ``site_id`` so far (a copy; zeros when no config is
+    active). A native site whose count continues across calls (global modulo, random streams)
+    starts from here."""
+    run = CURRENT.get()
+    return SiteStats() if run is None else run.counted(site_id)
 
 
 def record(

@@ -6,6 +6,8 @@
 See docs/profiling.md. Renderers of the result live in `approxkit.render`.
 """
 
+from approxkit.executors import ExecutorError, ExecutorSpec, open_executor
+from approxkit.executors import describe as describe_executor
 from approxkit.explore.errors import ExploreError, StoreError
 from approxkit.explore.model import Goal, Study, VersionResult
 from approxkit.explore.pareto import pareto_front
@@ -13,11 +15,13 @@ from approxkit.explore.records import MeterInfo, VerdictRecord
 from approxkit.explore.space import Dimension, Space, build_space
 from approxkit.explore.store import Store
 from approxkit.explore.strategies import STRATEGIES, Greedy, Grid, Strategy
-from approxkit.explore.study import ProgressEvent, explore, load_study
+from approxkit.explore.study import Progress, ProgressEvent, explore, load_study, machine
 from approxkit.explore.summary import Metrics
+from approxkit.explore.target import load_workload
 
 __all__ = [
     "ExploreError", "StoreError", "Goal", "Study", "VersionResult", "pareto_front", "MeterInfo",
     "VerdictRecord", "Dimension", "Space", "build_space", "Store", "STRATEGIES", "Greedy", "Grid",
-    "Strategy", "ProgressEvent", "explore", "load_study", "Metrics",
+    "Strategy", "Progress", "ProgressEvent", "explore", "load_study", "machine", "Metrics",
+    "load_workload", "ExecutorError", "ExecutorSpec", "open_executor", "describe_executor",
 ]

@@ -1,0 +1,95 @@
+"""The public API native sites and moved modules use: counts so far, rate fractions, namespaces."""
+
+from decimal import Decimal
+from fractions import Fraction
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import approxkit as ak
+
+NATIVE = "tests.native.kernel:inner"
+ak.declare(NATIVE, "loop")
+
+
+@ak.approximable(namespace="pkg.old_home")
+def moved_total(xs):
+    total = 0
+    for x in xs:
+        total += x
+    return ak.endorse(total)
+
+
+@ak.approximable(discover=False, namespace="pkg.old_home")
+def moved_runtime_form(xs):
+    return sum(ak.loop(xs, "items"))
+
+
+def test_namespace_replaces_the_module_in_every_site_id():
+    ids = [s.id for s in ak.sites(moved_total)]
+    assert ids == ["pkg.old_home.moved_total:endorse", "pkg.old_home.moved_total:for_x"]
+    assert not [s for s in ak.sites(__name__) if s.function.endswith(".moved_total")]
+
+
+def test_a_namespaced_site_is_configured_by_its_namespaced_id():
+    xs = list(range(100))
+    with ak.use({"pkg.old_home.moved_total:for_x": "modulo:0.5"}) as run:
+        approx = moved_total(xs)
+    assert approx == sum(xs[0::2])
+    assert run.stats["pkg.old_home.moved_total:for_x"].skipped == 50
+
+
+def test_run_time_sites_of_a_namespaced_function_use_the_namespace():
+    xs = list(range(10))
+    ak.declare("pkg.old_home.moved_runtime_form:items", "loop")
+    with ak.use({"pkg.old_home.moved_runtime_form:items": "modulo:0.5"}) as run:
+        assert moved_runtime_form(xs) == sum(xs[0::2])
+    assert run.stats["pkg.old_home.moved_runtime_form:items"].skipped == 5
+    assert "pkg.old_home.moved_runtime_form:endorse" in [s.id for s in ak.sites(moved_runtime_form)]
+
+
+@pytest.mark.parametrize("bad", ["", "1pkg", "pkg..mod", "pkg mod", 3])
+def test_a_bad_namespace_is_refused_naming_it(bad):
+    with pytest.raises(ak.ApproxkitError, match="namespace"):
+        ak.approximable(namespace=bad)
+
+
+def test_counted_is_what_the_run_has_recorded_so_far():
+    assert ak.counted(NATIVE) == ak.SiteStats()
+    assert ak.current_run() is None
+    with ak.use({NATIVE: "modulo:0.5"}) as run:
+        assert ak.current_run() is run
+        ak.record(NATIVE, executed=3, skipped=2)
+        ak.record(NATIVE, executed=1, skipped=4, entries=2)
+        so_far = ak.counted(NATIVE)
+        assert (so_far.executed, so_far.skipped, so_far.entries) == (4, 6, 3)
+        so_far.executed = 99  # a copy: changing it changes nothing
+        assert ak.counted(NATIVE).executed == 4
+        assert ak.counted(NATIVE) == run.stats[NATIVE]
+    assert ak.current_run() is None and ak.counted(NATIVE) == ak.SiteStats()
+
+
+def test_counted_includes_the_iterations_a_perforated_loop_ran_and_skipped():
+    with ak.use({"pkg.old_home.moved_total:for_x": "modulo:0.75:global"}) as run:
+        moved_total(range(7))
+        moved_total(iter(range(5)))
+        so_far = ak.counted("pkg.old_home.moved_total:for_x")
+    assert so_far.executed + so_far.skipped == 12 and so_far.skipped == 9
+    assert so_far == run.stats["pkg.old_home.moved_total:for_x"]
+
+
+rates = st.decimals(min_value=0, max_value=Decimal("0.9999"), places=4)
+
+
+@given(rates, st.sampled_from([ak.Modulo, ak.Truncate, ak.Random]))
+def test_rate_knobs_share_the_exact_fraction_of_their_decimal(rate, cls):
+    knob = cls(float(rate))
+    assert isinstance(knob, ak.RateKnob)
+    assert knob.fraction == Fraction(rate)
+    assert knob.is_exact == (rate == 0)
+
+
+def test_default_loop_levels_are_the_default_loop_rates():
+    site = ak.declare("tests.native.kernel:defaults", "loop")
+    assert site.levels == tuple(ak.Modulo(r) for r in ak.DEFAULT_LOOP_RATES)
