@@ -1,10 +1,10 @@
 """Fleets of 1,000 robots on a 500 x 500 warehouse: plan, find every conflict, repair.
 
 Each row runs in a fresh Python process (so its peak RSS is its own), on
-``robotics.maps.random_warehouse(size, size, seed)``, after a small warm-up fleet (numba
+``robotics.planning.maps.random_warehouse(size, size, seed)``, after a small warm-up fleet (numba
 kernels loaded from their cache, not timed). Tasks: distinct random free starts and distinct
 random free goals (``random``), or those goals assigned to the robots by the Hungarian method
-on true path costs (``assign``: `robotics.assign`, one Dijkstra per goal). Task generation is
+on true path costs (``assign``: `robotics.fleets.assign`, one Dijkstra per goal). Task generation is
 timed on its own; the one-minute budget is for the rest:
 
 - plan: `robotics.plan_fleet` (independent tuned A* per robot), exact or under ``--config``
@@ -105,7 +105,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--robots", default="100,300,1000", help="fleet sizes, comma-separated")
     parser.add_argument("--assigned", default="1000",
-                        help="fleet sizes also run with goals by robotics.assign ('' for none)")
+                        help="fleet sizes also run with goals by robotics.fleets.assign ('' for none)")
     parser.add_argument("--size", type=int, default=500, help="map side")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--repeat", type=int, default=3, help="runs per timing (median)")

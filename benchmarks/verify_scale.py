@@ -2,7 +2,7 @@
 
 Exact-vs-approximate verification (`robotics.verify`: every scenario planned exactly and under
 the config, planning included, every conflict of both found and compared) of a seeded family
-of two-to-six-robot warehouse scenarios (`robotics.scenarios.family("warehouse", N,
+of two-to-six-robot warehouse scenarios (`robotics.fleets.scenarios.family("warehouse", N,
 robots=(2, 3, 4, 5, 6))`), run side by side on the same scenarios: in this process (serial),
 in a `ProcessPoolExecutor` and on a Dask `LocalCluster` (worker processes, one thread each)
 with 1 and 2 workers, in shards of ``--shard-size`` scenarios.
@@ -42,9 +42,9 @@ from rich.table import Table
 
 import approxkit as ak
 from approxkit.executors import describe, open_executor
-from robotics.astar import NEIGHBOURS, OPEN_SCAN
-from robotics.safety import DEFAULT_SHARD, SafetyReport, verify
-from robotics.scenarios import family
+from robotics.fleets.safety import DEFAULT_SHARD, SafetyReport, verify
+from robotics.fleets.scenarios import family
+from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN
 
 ROBOTS = (2, 3, 4, 5, 6)
 SITE = {"tuned": NEIGHBOURS, "textbook": OPEN_SCAN}

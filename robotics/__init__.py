@@ -1,19 +1,26 @@
-"""robotics: grids, A*, assignment, fleets, conflicts and fleet safety for approxkit."""
+"""robotics: grids, A*, assignment, fleets, conflicts and fleet safety for approxkit.
 
-from robotics import maps
-from robotics.assign import Assignment, assign, cost_matrix
-from robotics.astar import Path, astar, distance_field, is_valid_path
-from robotics.conflicts import Conflict, FleetError, find_conflicts
+`robotics.planning` plans one robot (grids, maps, A*); `robotics.fleets` plans and checks many
+(assignment, conflicts, space-time A*, fleet planning, repair, scenarios, safety). Every name of
+the public contract is importable from here.
+"""
+
 from robotics.errors import (
+    FleetError,
     InvalidCellError,
     MapFormatError,
     NoPathError,
     OptionError,
+    RepairError,
     RoboticsError,
 )
-from robotics.fleet import FleetPlan, RepairError, Robot, Scenario, plan_fleet
-from robotics.grid import Cell, GridMap, Query, load_scen
-from robotics.safety import FleetSafety, SafetyReport, verify
+from robotics.fleets.assign import Assignment, assign, cost_matrix
+from robotics.fleets.conflicts import Conflict, find_conflicts
+from robotics.fleets.fleet import FleetPlan, Robot, Scenario, plan_fleet
+from robotics.fleets.safety import FleetSafety, SafetyReport, verify
+from robotics.planning import maps
+from robotics.planning.astar import Path, astar, distance_field, is_valid_path
+from robotics.planning.grid import Cell, GridMap, Query, load_scen
 
 __all__ = [
     "maps",

@@ -30,3 +30,11 @@ class MapFormatError(RoboticsError, ValueError):
 
 class OptionError(RoboticsError, ValueError):
     """An option of a planner (variant, heuristic weight, ...) has a value that is not allowed."""
+
+
+class FleetError(RoboticsError, ValueError):
+    """A fleet's paths, robots or options are malformed; the message names the bad value."""
+
+
+class RepairError(RoboticsError):
+    """No conflict-free plan was found (e.g. two robots start on, or stay on, the same cell)."""

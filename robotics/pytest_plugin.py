@@ -19,9 +19,9 @@ from typing import Any
 import pytest
 
 import approxkit as ak
-from robotics.fleet import Scenario
-from robotics.grid import Cell
-from robotics.safety import SafetyReport, verify
+from robotics.fleets.fleet import Scenario
+from robotics.fleets.safety import SafetyReport, verify
+from robotics.planning.grid import Cell
 from robotics.testing import assert_fleet_safe
 
 OPTION = "--approx-config"

@@ -19,9 +19,9 @@ from hypothesis import assume
 from hypothesis import strategies as st
 from scipy import ndimage
 
-from robotics.conflicts import find_conflicts
-from robotics.fleet import Robot, Scenario
-from robotics.grid import Cell, GridMap
+from robotics.fleets.conflicts import find_conflicts
+from robotics.fleets.fleet import Robot, Scenario
+from robotics.planning.grid import Cell, GridMap
 
 
 @st.composite

@@ -22,12 +22,12 @@ from functools import cache
 import numpy as np
 
 import approxkit as ak
-from robotics.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, Path, astar
 from robotics.errors import OptionError
-from robotics.fleet import FleetPlan, Scenario, plan_fleet
-from robotics.grid import Cell, GridMap
-from robotics.safety import FleetSafety
-from robotics.scenarios import SCENES, family
+from robotics.fleets.fleet import FleetPlan, Scenario, plan_fleet
+from robotics.fleets.safety import FleetSafety
+from robotics.fleets.scenarios import SCENES, family
+from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, Path, astar
+from robotics.planning.grid import Cell, GridMap
 
 TRAIN_SEED, TEST_SEED, SAFETY_SEED = 101, 202, 303
 SITES = {"textbook": (OPEN_SCAN, WEIGHT), "tuned": (NEIGHBOURS, WEIGHT)}
@@ -35,7 +35,7 @@ SITES = {"textbook": (OPEN_SCAN, WEIGHT), "tuned": (NEIGHBOURS, WEIGHT)}
 
 @dataclass(frozen=True)
 class Query:
-    """One A* query on a scene (see `robotics.scenarios.SCENES`), with the planner that answers it."""
+    """One A* query on a scene (see `robotics.fleets.scenarios.SCENES`), with the planner that answers it."""
 
     start: Cell
     goal: Cell

@@ -6,7 +6,7 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-from robotics.safety import CONFIDENCE, SafetyReport, ScenarioConflict
+from robotics.fleets.safety import CONFIDENCE, SafetyReport, ScenarioConflict
 
 
 def conflict_rows(table: Table, conflicts: tuple[ScenarioConflict, ...], limit: int) -> None:

@@ -45,7 +45,7 @@ def _run(args: argparse.Namespace) -> int:
     from approxkit.executors import ExecutorSpec, describe, open_executor
     from approxkit.explore.target import load_workload
     from robotics.commands.render import safety_table
-    from robotics.safety import FleetSafety, verify_family
+    from robotics.fleets.safety import FleetSafety, verify_family
 
     spec = ExecutorSpec.parse(args.executor)  # checked first; opened once the input is valid
     workload = load_workload(args.workload)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import approxkit as ak
 from robotics.errors import NoPathError
-from robotics.fleet import Scenario, plan_fleet
+from robotics.fleets.fleet import Scenario, plan_fleet
 from robotics.reproduce.results import CaseRun, RobotPath
 from robotics.reproduce.table1 import PERFORATED
 

@@ -23,9 +23,9 @@ from typing import Any
 import approxkit as ak
 import energy
 from robotics.errors import NoPathError
-from robotics.fleet import Scenario, plan_fleet
+from robotics.fleets.fleet import Scenario, plan_fleet
+from robotics.fleets.safety import collision_upper_bound, verify
 from robotics.reproduce.results import ControlledRow, FleetAware
-from robotics.safety import collision_upper_bound, verify
 
 Advance = Callable[[], None]
 EXACT = ak.Config({})

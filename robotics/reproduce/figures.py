@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from robotics.grid import GridMap  # noqa: E402
+from robotics.planning.grid import GridMap  # noqa: E402
 from robotics.reproduce import paper  # noqa: E402
 from robotics.reproduce.results import CaseRun, Table1, Table2Row  # noqa: E402
 

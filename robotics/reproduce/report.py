@@ -5,8 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 
 from robotics.reproduce import paper
-from robotics.reproduce.results import Table1
-from robotics.reproduce.run import Reproduction
+from robotics.reproduce.results import Reproduction, Table1
 
 
 def _x(v: float | None, digits: int = 2) -> str:

@@ -1,9 +1,12 @@
-"""Plain result objects of a reproduction (JSON-able through `asdict`)."""
+"""Plain result objects of a reproduction (JSON-able through `asdict`): the rows each stage
+produces and `Reproduction`, which holds them all."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Any
+
+from robotics.reproduce.settings import Settings
 
 
 @dataclass(frozen=True)
@@ -112,3 +115,24 @@ class FleetAware:
     uniform_test_colliding: int
     upper95: float
     class_savings: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+
+@dataclass
+class Reproduction:
+    """Everything a reproduction measured; `report.markdown` renders it."""
+
+    settings: Settings
+    machine: dict[str, Any]
+    meter: str
+    table1: list[Table1] = field(default_factory=list)
+    table1_large: list[Table1] = field(default_factory=list)
+    table2: list[Table2Row] = field(default_factory=list)
+    cases: list[CaseRun] = field(default_factory=list)
+    controlled: list[ControlledRow] = field(default_factory=list)
+    fleet_aware: list[FleetAware] = field(default_factory=list)
+    families: dict[str, dict[str, int]] = field(default_factory=dict)
+    stage_seconds: dict[str, float] = field(default_factory=dict)
+    figures: dict[str, str] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"schema": 1, **asdict(self)}

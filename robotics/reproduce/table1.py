@@ -19,8 +19,8 @@ import energy
 from approxkit.explore.space import Dimension, Space
 from approxkit.explore.store import Store
 from approxkit.explore.study import Progress, explore
-from robotics.astar import NEIGHBOURS, OPEN_SCAN, astar
 from robotics.errors import NoPathError
+from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN, astar
 from robotics.reproduce.results import Table1, Table1Row
 from robotics.reproduce.settings import Settings
 from robotics.workloads import Query, astar_workload, scene_grid

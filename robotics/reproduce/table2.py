@@ -6,10 +6,10 @@ from collections.abc import Callable, Mapping
 from concurrent.futures import Executor
 
 import approxkit as ak
+from robotics.fleets.safety import verify
+from robotics.fleets.scenarios import Family
 from robotics.reproduce.results import Table2Row
 from robotics.reproduce.table1 import PERFORATED
-from robotics.safety import verify
-from robotics.scenarios import Family
 
 
 def table2(variant: str, families: Mapping[str, Family], rates: tuple[float, ...],

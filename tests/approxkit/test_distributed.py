@@ -40,8 +40,8 @@ from approxkit.executors import (
 )
 from approxkit.explore import explore
 from approxkit.explore.measure import TASKS_PER_WORKER, Judge, outcomes_task, shard_ranges
-from robotics.astar import NEIGHBOURS
-from robotics.safety import FleetSafety, verify
+from robotics.fleets.safety import FleetSafety, verify
+from robotics.planning.astar import NEIGHBOURS
 from robotics.workloads import fleet_workload
 from tests.approxkit import workloads_fixture as fx
 

@@ -16,8 +16,8 @@ from scipy.sparse.csgraph import dijkstra
 import approxkit as ak
 from approxkit.errors import ApproxkitError
 from robotics import GridMap, InvalidCellError, NoPathError, OptionError, astar, load_scen, maps
-from robotics.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, is_valid_path, search
-from robotics.astar import distance_field as field
+from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, is_valid_path, search
+from robotics.planning.astar import distance_field as field
 
 DATA = Path(__file__).resolve().parents[2].parent / "shared/data/movingai"
 SQRT2 = math.sqrt(2)
@@ -229,8 +229,8 @@ def test_the_sites_are_listed_with_their_fixed_ids():
        st.sampled_from([ak.Modulo(0.75), ak.Modulo(0.33, "global"), ak.Modulo(0.88),
                         ak.Truncate(0.5), ak.Truncate(0.3, "end"), ak.Modulo(0.6, "global")]))
 def test_native_perforation_runs_the_same_iterations_as_approxkit_loops(lengths, knob):
-    from robotics import _kernels
-    from robotics.astar import encode_knob
+    from robotics.planning import astar_kernels
+    from robotics.planning.astar import encode_knob
 
     @ak.approximable
     def entries(ms):
@@ -248,7 +248,7 @@ def test_native_perforation_runs_the_same_iterations_as_approxkit_loops(lengths,
         expected[[base + i for i in kept]] = True
         base += m
     mode, p, q, rate = encode_knob(knob, site)
-    got = _kernels.perforation_mask(mode, p, q, rate, 0, np.array(lengths, dtype=np.int64))
+    got = astar_kernels.perforation_mask(mode, p, q, rate, 0, np.array(lengths, dtype=np.int64))
     assert np.array_equal(got, expected)
 
 
@@ -351,7 +351,7 @@ def test_exact_inside_a_config_ignores_it():
 
 
 def test_a_full_heap_grows_and_the_search_is_repeated():
-    from robotics.astar import workspace
+    from robotics.planning.astar import workspace
 
     grid = maps.random_warehouse(40, 40, seed=5)
     start, goal = (0, 0), (39, 39)

@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 import approxkit as ak
 from robotics import FleetError, NoPathError, Robot, find_conflicts, maps, plan_fleet
-from robotics.grid import GridMap
-from robotics.spacetime import Reservations, spacetime_astar
+from robotics.fleets.spacetime import Reservations, spacetime_astar
+from robotics.planning.grid import GridMap
 from tests.robotics.test_fleet import check_mission
 
 WEIGHT = "robotics.astar.astar:weight"

@@ -10,7 +10,7 @@ from hypothesis.extra import numpy as hnp
 
 from approxkit.errors import ApproxkitError
 from robotics import GridMap, InvalidCellError, MapFormatError, load_scen
-from robotics.grid import parse_scen
+from robotics.planning.grid import parse_scen
 
 DATA = Path(__file__).resolve().parents[2].parent / "shared/data/movingai"
 

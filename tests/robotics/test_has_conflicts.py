@@ -3,7 +3,7 @@
 from hypothesis import given
 from hypothesis import strategies as st
 
-from robotics.conflicts import find_conflicts, has_conflicts
+from robotics.fleets.conflicts import find_conflicts, has_conflicts
 
 cells = st.tuples(st.integers(0, 3), st.integers(0, 3))
 

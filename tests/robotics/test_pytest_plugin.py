@@ -6,8 +6,8 @@ pytest_plugins = ["pytester"]
 
 PROJECT_TEST = '''
 import approxkit as ak
-from robotics.astar import OPEN_SCAN
-from robotics.scenarios import family
+from robotics.planning.astar import OPEN_SCAN
+from robotics.fleets.scenarios import family
 
 def test_config_in_force(request):
     expected = request.config.getoption("--approx-config")

@@ -11,10 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import approxkit as ak
-from robotics.astar import NEIGHBOURS, OPEN_SCAN
-from robotics.fleet import plan_fleet
-from robotics.safety import collision_upper_bound, verify, verify_scenario
-from robotics.scenarios import family, paper_room_case, paper_warehouse_case
+from robotics.fleets.fleet import plan_fleet
+from robotics.fleets.safety import collision_upper_bound, verify, verify_scenario
+from robotics.fleets.scenarios import family, paper_room_case, paper_warehouse_case
+from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN
 from robotics.testing import fleets
 
 COLLIDING = ak.Config({OPEN_SCAN: "modulo:0.75"})
@@ -133,7 +133,7 @@ def test_verify_cli_exit_codes_and_json(tmp_path):
 
 def test_fleet_safety_evidence_is_summarised_in_the_study_table(room_family):
     from approxkit.render.table import _short
-    from robotics.safety import FleetSafety
+    from robotics.fleets.safety import FleetSafety
 
     verdict = FleetSafety(room_family.scenarios, variant="textbook")(COLLIDING)
     assert not verdict.accepted
@@ -145,7 +145,7 @@ def test_fleet_safety_evidence_is_summarised_in_the_study_table(room_family):
 def test_families_drawn_on_the_workers_give_the_same_report():
     from concurrent.futures import ProcessPoolExecutor
 
-    from robotics.safety import verify_family
+    from robotics.fleets.safety import verify_family
 
     here = verify(COLLIDING, family("room", 60, robots=(2, 4), seed=3).scenarios, variant="textbook")
     serial = verify_family(COLLIDING, "room", 60, robots=(2, 4), seed=3, variant="textbook", shard_size=7)

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robotics import GridMap, NoPathError, astar, find_conflicts
-from robotics.spacetime import Reservations, spacetime_astar
+from robotics.fleets.spacetime import Reservations, spacetime_astar
 from robotics.testing import fleets
 
 CORRIDOR = GridMap.from_ascii(

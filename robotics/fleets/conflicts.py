@@ -39,15 +39,11 @@ from itertools import chain
 
 import numpy as np
 
-from robotics.errors import OptionError, RoboticsError
-from robotics.grid import Cell
+from robotics.errors import FleetError, OptionError
+from robotics.planning.grid import Cell
 
 KINDS = ("vertex", "swap", "edge", "following")
 AT_GOAL = ("stay", "vanish")
-
-
-class FleetError(RoboticsError, ValueError):
-    """A fleet's paths, robots or options are malformed; the message names the bad value."""
 
 
 @dataclass(frozen=True, slots=True)

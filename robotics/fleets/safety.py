@@ -21,10 +21,10 @@ from typing import Any
 from scipy import stats
 
 import approxkit as ak
-from robotics.conflicts import Conflict, has_conflicts
 from robotics.errors import NoPathError, OptionError
-from robotics.fleet import FleetPlan, Scenario, plan_fleet
-from robotics.scenarios import family_range
+from robotics.fleets.conflicts import Conflict, has_conflicts
+from robotics.fleets.fleet import FleetPlan, Scenario, plan_fleet
+from robotics.fleets.scenarios import family_range
 
 CONFIDENCE = 0.95
 DEFAULT_SHARD = 256  # scenarios per task: ~50 ms of work, amortising a Dask task (docs/scaling.md)

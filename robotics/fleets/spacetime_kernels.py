@@ -1,4 +1,4 @@
-"""Compiled (numba) parts of `robotics.spacetime`: the reservation hash table and the search.
+"""Compiled (numba) parts of `robotics.fleets.spacetime`: the reservation hash table and the search.
 
 Reservations are int64 keys in an open-addressing hash table (linear probing, ``EMPTY`` = -1)
 with an int32 count per key, so a robot's path can be added and removed again (repair
@@ -11,7 +11,7 @@ the cell in the step t -> t+1) and ``MOVE0 + direction`` (a robot leaves the cel
 that direction, ``direction = (dr + 1) * 3 + (dc + 1)``).
 
 The search works on the padded free mask of `GridMap.padded_free` (cell (r, c) is index
-``(r + 1) * W + c + 1``), like `robotics._kernels`; see `search` for its state and order.
+``(r + 1) * W + c + 1``), like `robotics.planning.astar_kernels`; see `search` for its state and order.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Space-time A*: one robot's timed path through its waypoints around other robots' paths.
 
 The robot moves one cell (or waits) per time step. `Reservations` holds what the other robots
-occupy; the search avoids every conflict kind `robotics.conflicts` defines that the
+occupy; the search avoids every conflict kind `robotics.fleets.conflicts` defines that the
 reservations name (vertex always, within the clearance; swap; following), visits the
 waypoints in order and waits ``dwell`` steps at each intermediate one, like the paths
 `robotics.plan_fleet` joins from legs.
@@ -18,7 +18,7 @@ may block a later one for good).
 
 Speed (fleets of a thousand robots): the reservations are a compiled hash table that a robot's
 path can be added to and removed from again (`Reservations.add` / `remove`), so repair builds
-it once for the whole fleet; the search is compiled (`robotics._spacetime_kernels`).
+it once for the whole fleet; the search is compiled (`robotics.fleets.spacetime_kernels`).
 """
 
 from __future__ import annotations
@@ -30,11 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robotics import _spacetime_kernels as k
-from robotics.astar import distance_field
-from robotics.conflicts import FleetError, check_options
-from robotics.errors import NoPathError
-from robotics.grid import Cell, GridMap
+from robotics.errors import FleetError, NoPathError
+from robotics.fleets import spacetime_kernels as k
+from robotics.fleets.conflicts import check_options
+from robotics.planning.astar import distance_field
+from robotics.planning.grid import Cell, GridMap
 
 WAIT_AND_MOVES = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))
 DIAGONALS = ((-1, -1), (-1, 1), (1, -1), (1, 1))
@@ -225,7 +225,7 @@ class Reservations:
                     dense[(near[0] + 1) * (cols + 2) + near[1] + 1] = min(times, default=k.NEVER)
 
     def _forever_array(self, grid: GridMap) -> np.ndarray:
-        """`forever` as a padded array over ``grid`` (`robotics._kernels` layout), kept current."""
+        """`forever` as a padded array over ``grid`` (`robotics.planning.astar_kernels` layout), kept current."""
         dense = self._dense.get(grid.shape)
         if dense is None:
             dense = np.full(grid.padded_free.size, k.NEVER, dtype=np.int64)
@@ -241,7 +241,7 @@ def _has_code(r: int, c: int) -> bool:
 
 
 def _keys(t: np.ndarray, tag: int | np.ndarray, r: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """`robotics._spacetime_kernels` keys of (t, tag, cell) triples, vectorised."""
+    """`robotics.fleets.spacetime_kernels` keys of (t, tag, cell) triples, vectorised."""
     return ((t * k.TAGS + tag) << k.CODE_BITS) | ((r + k.OFF) << 21) | (c + k.OFF)
 
 

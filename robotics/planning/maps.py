@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from robotics.errors import OptionError
-from robotics.grid import Cell, GridMap
+from robotics.planning.grid import Cell, GridMap
 
 WAREHOUSE_ROWS, WAREHOUSE_COLS = 22, 24
 ROOM_ROWS, ROOM_COLS = 22, 28

@@ -12,8 +12,8 @@ from collections.abc import Iterator, Mapping, Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from robotics.astar import distance_field
-from robotics.grid import Cell, GridMap
+from robotics.planning.astar import distance_field
+from robotics.planning.grid import Cell, GridMap
 
 
 class Assignment(Mapping[int, int]):

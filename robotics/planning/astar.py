@@ -1,6 +1,6 @@
 """A* on grid maps: a tuned heap planner and the textbook open-list-scan planner.
 
-Both run as compiled kernels (`robotics._kernels`) and share one interface, one validation
+Both run as compiled kernels (`robotics.planning.astar_kernels`) and share one interface, one validation
 and one set of approximation sites:
 
 - ``robotics.astar.astar:neighbours`` (loop): the loop over a cell's allowed moves;
@@ -35,9 +35,9 @@ import numpy as np
 import approxkit as ak
 from approxkit import runtime
 from approxkit.knobs import Exact, Knob, Modulo, Random, Truncate, rate_fraction
-from robotics import _kernels as k
 from robotics.errors import NoPathError, OptionError
-from robotics.grid import Cell, GridMap
+from robotics.planning import astar_kernels as k
+from robotics.planning.grid import Cell, GridMap
 
 VARIANTS = ("tuned", "textbook")
 NEIGHBOURS = "robotics.astar.astar:neighbours"
@@ -112,7 +112,7 @@ class SearchResult:
 
 
 class _Workspace:
-    """Per-grid, per-thread scratch arrays (layout in `robotics._kernels`), valid for one
+    """Per-grid, per-thread scratch arrays (layout in `robotics.planning.astar_kernels`), valid for one
     query where ``seen == gen``."""
 
     def __init__(self, n: int) -> None:

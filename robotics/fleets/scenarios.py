@@ -17,13 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 
 import approxkit as ak
-from robotics.assign import assign
-from robotics.astar import VARIANTS
-from robotics.conflicts import has_conflicts
 from robotics.errors import OptionError
-from robotics.fleet import Robot, Scenario, plan_fleet
-from robotics.grid import Cell, GridMap
-from robotics.maps import (
+from robotics.fleets.assign import assign
+from robotics.fleets.conflicts import has_conflicts
+from robotics.fleets.fleet import Robot, Scenario, plan_fleet
+from robotics.planning.astar import VARIANTS
+from robotics.planning.grid import Cell, GridMap
+from robotics.planning.maps import (
     PAPER_ROOM_ROUTES,
     PAPER_WAREHOUSE_ROUTES,
     random_warehouse,

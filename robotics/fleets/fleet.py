@@ -1,0 +1,215 @@
+"""Fleets: robots with missions and independent (possibly approximate) planning.
+
+`plan_fleet` plans each robot on its own, like the paper: one `robotics.planning.astar` call
+per leg (start -> waypoint 1 -> ... -> goal), legs joined, ``dwell`` repeated cells at every
+intermediate waypoint (the room scene: meet at the table, wait for the handshake, go on).
+All robots start at t = 0 and move one cell per step. With ``repair=True`` the independent
+plan is then made conflict-free by `robotics.fleets.repair`.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import approxkit as ak
+from robotics.errors import FleetError, NoPathError
+from robotics.fleets.conflicts import Conflict, check_options, find_conflicts
+from robotics.fleets.repair import repair_paths
+from robotics.planning.astar import astar
+from robotics.planning.grid import Cell, GridMap
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A robot named ``name`` at ``start`` that visits ``waypoints`` in order (the last is its
+    goal) and waits ``dwell`` steps at each intermediate waypoint."""
+
+    name: str
+    start: Cell
+    waypoints: tuple[Cell, ...]
+    dwell: int = 0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise FleetError(f"robot name {self.name!r} is not allowed; expected a non-empty str")
+        waypoints = tuple(self.waypoints)
+        if not waypoints:
+            raise FleetError(f"robot {self.name!r} has no waypoints; expected at least its goal")
+        if isinstance(self.dwell, bool) or not isinstance(self.dwell, int) or self.dwell < 0:
+            raise FleetError(f"dwell {self.dwell!r} of robot {self.name!r}: expected an int >= 0")
+        try:
+            object.__setattr__(self, "start", _cell(self.start))
+            object.__setattr__(self, "waypoints", tuple(_cell(w) for w in waypoints))
+        except FleetError as exc:
+            raise FleetError(
+                f"robot {self.name!r}: {exc}; start is a (row, col) cell and waypoints a "
+                "sequence of cells, e.g. [(3, 4)]"
+            ) from None
+
+    @property
+    def goal(self) -> Cell:
+        return self.waypoints[-1]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One fleet problem: a map, its robots (unique names) and a label."""
+
+    grid: GridMap
+    robots: tuple[Robot, ...]
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "robots", tuple(self.robots))
+        _check_names(self.robots)
+
+    def plan(self, **options: object) -> FleetPlan:
+        """`plan_fleet` on this scenario's grid and robots."""
+        return plan_fleet(self.grid, self.robots, **options)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True, kw_only=True)
+class FleetPlan:
+    """Timed paths (robot name -> one cell per step from t = 0) and how they were made.
+
+    ``paths_before`` are the independently planned paths; with ``repair=True``
+    ``conflicts_before`` are their conflicts, ``repaired`` the robots replanned (in order) and
+    ``strategy`` one of ``independent``, ``targeted``, ``prioritised-conflicting``,
+    ``prioritised-all``. ``lost`` names robots whose approximate planner lost a path and were
+    planned exactly instead (repair mode only). ``expansions`` counts A* expansions of the
+    independent planning per robot, ``repair_expansions`` those of space-time A*.
+    """
+
+    paths: dict[str, list[Cell]]
+    at_goal: str
+    paths_before: dict[str, list[Cell]]
+    expansions: dict[str, int]
+    conflicts_before: list[Conflict] | None = None
+    repaired: tuple[str, ...] = ()
+    strategy: str = "independent"
+    lost: tuple[str, ...] = ()
+    repair_expansions: int = 0
+    costs: dict[str, int] = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "costs", {n: len(p) - 1 for n, p in self.paths.items()})
+
+    @property
+    def cost(self) -> int:
+        """Total path steps (moves and waits) over all robots."""
+        return sum(self.costs.values())
+
+    @property
+    def cost_before(self) -> int:
+        """Total path steps of the independent plan."""
+        return sum(len(p) - 1 for p in self.paths_before.values())
+
+    @property
+    def makespan(self) -> int:
+        """Steps until the last robot arrives."""
+        return max(self.costs.values(), default=0)
+
+    def conflicts(
+        self, kinds: Iterable[str] = ("vertex", "swap"), clearance: int = 0
+    ) -> list[Conflict]:
+        """`find_conflicts` of these paths with this plan's ``at_goal``."""
+        return find_conflicts(self.paths, kinds=kinds, clearance=clearance, at_goal=self.at_goal)
+
+
+def plan_fleet(
+    grid: GridMap,
+    robots: Sequence[Robot],
+    *,
+    config: ak.Config | None = None,
+    repair: bool = False,
+    at_goal: str = "stay",
+    diagonal: bool = False,
+    variant: str = "tuned",
+    kinds: Iterable[str] = ("vertex", "swap"),
+    clearance: int = 0,
+) -> FleetPlan:
+    """Plan every robot independently (under ``config`` when given), then optionally repair.
+
+    Each robot is planned under its own ``with ak.use(config):``; with ``config=None`` the
+    config in force applies (exact unless the caller activated one). ``kinds``, ``clearance``
+    and ``at_goal`` say which conflicts repair removes (vertex conflicts are always avoided by
+    replanning). Raises `InvalidCellError` for a start or waypoint off the map or blocked,
+    `NoPathError` when a leg has no path, `RepairError` when repair finds no conflict-free plan.
+    """
+    kinds = check_options(kinds, clearance, at_goal)
+    robots = tuple(robots)
+    _check_names(robots)
+    for robot in robots:
+        grid.check_cell(robot.start, f"start of robot {robot.name!r}")
+        for k, w in enumerate(robot.waypoints):
+            grid.check_cell(w, f"waypoint {k} of robot {robot.name!r}")
+    paths: dict[str, list[Cell]] = {}
+    expansions: dict[str, int] = {}
+    lost: list[str] = []
+    for robot in robots:
+        try:
+            paths[robot.name], expansions[robot.name] = _independent(
+                grid, robot, config, diagonal, variant
+            )
+        except NoPathError as exc:
+            if not (repair and config is not None):
+                raise NoPathError(f"robot {robot.name!r}: {exc}") from exc
+            with ak.exact():
+                paths[robot.name], expansions[robot.name] = _independent(
+                    grid, robot, None, diagonal, variant
+                )
+            lost.append(robot.name)
+    if not repair:
+        return FleetPlan(paths=paths, at_goal=at_goal, paths_before=dict(paths),
+                         expansions=expansions)
+    fixed = repair_paths(grid, robots, paths, kinds=kinds, clearance=clearance, at_goal=at_goal,
+                         diagonal=diagonal)
+    return FleetPlan(paths=fixed.paths, at_goal=at_goal, paths_before=paths,
+                     expansions=expansions, conflicts_before=fixed.conflicts_before,
+                     repaired=fixed.repaired, strategy=fixed.strategy, lost=tuple(lost),
+                     repair_expansions=fixed.expansions)
+
+
+def _independent(
+    grid: GridMap, robot: Robot, config: ak.Config | None, diagonal: bool, variant: str
+) -> tuple[list[Cell], int]:
+    """The robot's legs planned with `astar` and joined, with the dwell at waypoints."""
+    if config is None:
+        return _legs(grid, robot, diagonal, variant)
+    with ak.use(config):
+        return _legs(grid, robot, diagonal, variant)
+
+
+def _legs(grid: GridMap, robot: Robot, diagonal: bool, variant: str) -> tuple[list[Cell], int]:
+    cells, expansions, here = [robot.start], 0, robot.start
+    last = len(robot.waypoints) - 1
+    for k, waypoint in enumerate(robot.waypoints):
+        leg = astar(grid, here, waypoint, diagonal=diagonal, variant=variant)
+        cells.extend(leg.cells[1:])
+        expansions += leg.expansions
+        if k < last:
+            cells.extend([waypoint] * robot.dwell)
+        here = waypoint
+    return cells, expansions
+
+
+def _check_names(robots: Sequence[Robot]) -> None:
+    seen: set[str] = set()
+    for robot in robots:
+        if not isinstance(robot, Robot):
+            raise FleetError(f"{robot!r} is not a robotics.Robot")
+        if robot.name in seen:
+            raise FleetError(f"two robots are named {robot.name!r}; names must be unique")
+        seen.add(robot.name)
+
+
+def _cell(value: object) -> Cell:
+    pair = tuple(value) if isinstance(value, Iterable) else ()
+    try:
+        if len(pair) == 2:
+            return (operator.index(pair[0]), operator.index(pair[1]))
+    except TypeError:
+        pass
+    raise FleetError(f"{value!r} is not a (row, col) cell of integers")

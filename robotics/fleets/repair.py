@@ -1,0 +1,201 @@
+"""Repair: make an independent fleet plan conflict-free with as few changes as possible.
+
+Controlled approximation: find the conflicts, then repeatedly replan the robot in the most
+conflicts (ties by name) with space-time A* (`robotics.fleets.spacetime`) against the current
+paths of all others, until none is left. A replanned robot conflicts with nobody and later
+replanning avoids it, so each robot is replanned at most once and robots that were in no
+conflict keep their paths. When no conflicting robot can be replanned that way, fall back to
+prioritised planning (revised prioritised planning after Cap et al. 2015: each robot avoids
+the paths of the robots before it and the starts of those after it), first of the robots
+that were in conflicts (the others keep their paths), then, if that fails, of every robot.
+The second fallback is complete on well-formed instances (every leg has a path avoiding
+every other robot's start and goal).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from robotics.errors import NoPathError, RepairError
+from robotics.fleets.conflicts import SMALL_FLEET, Conflict, find_conflicts, has_conflicts
+from robotics.fleets.spacetime import Reservations, spacetime_astar
+from robotics.planning.grid import Cell, GridMap
+
+
+class Mission(Protocol):
+    """What repair needs of a robot (`robotics.Robot` is one): where it starts, what it visits."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def start(self) -> Cell: ...
+    @property
+    def waypoints(self) -> tuple[Cell, ...]: ...
+    @property
+    def dwell(self) -> int: ...
+    @property
+    def goal(self) -> Cell: ...
+
+
+@dataclass(frozen=True, kw_only=True)
+class Repair:
+    """A repaired plan: the paths, the conflicts of the plan before, the robots replanned (in
+    order), the strategy that succeeded and the space-time A* expansions it took."""
+
+    paths: dict[str, list[Cell]]
+    conflicts_before: list[Conflict]
+    repaired: tuple[str, ...] = ()
+    strategy: str = "independent"
+    expansions: int = 0
+
+
+def repair_paths(
+    grid: GridMap,
+    robots: Sequence[Mission],
+    before: dict[str, list[Cell]],
+    *,
+    kinds: tuple[str, ...],
+    clearance: int,
+    at_goal: str,
+    diagonal: bool,
+) -> Repair:
+    """Make the timed paths ``before`` of ``robots`` free of the conflicts ``kinds`` (with
+    ``clearance`` and ``at_goal`` as for `find_conflicts`); see the module docstring.
+
+    Raises `RepairError` when no conflict-free plan is found.
+    """
+    def conflicts_of(paths: dict[str, list[Cell]]) -> list[Conflict]:
+        arrays = {n: np.array(p, dtype=np.int64) for n, p in paths.items()}  # the fast path
+        return find_conflicts(arrays, kinds=kinds, clearance=clearance, at_goal=at_goal)
+
+    clean = len(before) <= SMALL_FLEET and not has_conflicts(  # the cheap check first
+        before, kinds=kinds, clearance=clearance, at_goal=at_goal)
+    first = [] if clean else conflicts_of(before)
+    if not first:
+        return Repair(paths=dict(before), conflicts_before=[])
+    _check_repairable(robots, clearance, at_goal)
+    by_name = {r.name: r for r in robots}
+    work = [0]
+
+    def replan(name: str, res: Reservations) -> list[Cell]:
+        robot = by_name[name]
+        found = spacetime_astar(grid, robot.start, robot.waypoints, dwell=robot.dwell,
+                                reservations=res, diagonal=diagonal)
+        work[0] += found.expansions
+        return found.cells
+
+    def reservations(paths: dict[str, list[Cell]], blocked: Iterable[Cell] = ()) -> Reservations:
+        return Reservations(paths, at_goal=at_goal, clearance=clearance, kinds=kinds,
+                            blocked=blocked)
+
+    paths, repaired, strategy = dict(before), list[str](), "independent"
+    left = _targeted(first, paths, repaired, reservations(paths), replan)
+    if repaired:
+        strategy = "targeted"
+    if left:
+        in_conflict = sorted({name for c in first for name in c.robots})
+        fixed = {n: p for n, p in before.items() if n not in in_conflict}
+        for fallback, group, keep in (
+            ("prioritised-conflicting", in_conflict, fixed),
+            ("prioritised-all", sorted(by_name), {}),
+        ):
+            planned = _prioritised(group, reservations(keep, [by_name[n].start for n in group]),
+                                   by_name, replan)
+            if planned is not None:
+                paths, repaired, strategy = {**keep, **planned}, list(group), fallback
+                break
+        else:
+            raise RepairError(
+                f"no conflict-free plan for robots {', '.join(map(repr, in_conflict))}: "
+                "prioritised planning failed in every order tried"
+            )
+    remaining = conflicts_of(paths)
+    if remaining:
+        raise RuntimeError(f"internal error: the repaired plan still has conflicts: {remaining[0]}")
+    return Repair(paths=paths, conflicts_before=first, repaired=tuple(repaired),
+                  strategy=strategy, expansions=work[0])
+
+
+def _targeted(
+    conflicts: list[Conflict],
+    paths: dict[str, list[Cell]],
+    repaired: list[str],
+    res: Reservations,
+    replan: Callable[[str, Reservations], list[Cell]],
+) -> int:
+    """Replan the robot in the most conflicts (ties: the smaller name) around all the others,
+    until no conflict is left or no conflicting robot can be replanned; returns the number of
+    conflicts left. ``paths`` and ``repaired`` are updated in place, ``res`` holds ``paths``.
+
+    A replanned path conflicts with no other path (the reservations hold them all), so the
+    conflicts left are exactly the old ones without the replanned robot: they are dropped by
+    robot, and `find_conflicts` is not run again (which would make the loop quadratic).
+    """
+    count = Counter(name for c in conflicts for name in c.robots)
+    of_robot: dict[str, list[int]] = {}
+    for i, c in enumerate(conflicts):
+        for name in c.robots:
+            of_robot.setdefault(name, []).append(i)
+    alive = [True] * len(conflicts)
+    left = len(conflicts)
+    while left:
+        for name in sorted(count, key=lambda n: (-count[n], n)):
+            old = res.remove(name)
+            try:
+                paths[name] = replan(name, res)
+            except NoPathError:
+                res.add(name, old)
+                continue
+            res.add(name, paths[name])
+            repaired.append(name)
+            break
+        else:
+            break  # no conflicting robot can be replanned around the others
+        for i in of_robot[name]:
+            if alive[i]:
+                alive[i] = False
+                left -= 1
+                for other in conflicts[i].robots:
+                    count[other] -= 1
+                    if not count[other]:
+                        del count[other]
+    return left
+
+
+def _prioritised(
+    group: list[str],
+    res: Reservations,
+    by_name: dict[str, Mission],
+    replan: Callable[[str, Reservations], list[Cell]],
+) -> dict[str, list[Cell]] | None:
+    """Plan ``group`` in order around what ``res`` holds (the robots kept, and the starts of
+    ``group``, blocked): each robot releases its own start, is planned, and is reserved."""
+    planned: dict[str, list[Cell]] = {}
+    for name in group:
+        res.unblock(by_name[name].start)
+        try:
+            planned[name] = replan(name, res)
+        except NoPathError:
+            return None
+        res.add(name, planned[name])
+    return planned
+
+
+def _check_repairable(robots: Sequence[Mission], clearance: int, at_goal: str) -> None:
+    """Conflicts between starts (and, with "stay", between goals) can never be repaired."""
+    starts = find_conflicts({r.name: [r.start] for r in robots}, kinds=("vertex",),
+                            clearance=clearance)
+    goals = find_conflicts({r.name: [r.goal] for r in robots}, kinds=("vertex",),
+                           clearance=clearance) if at_goal == "stay" else []
+    for what, found in (("start", starts), ("stay on their goals", goals)):
+        if found:
+            a, b = found[0].robots
+            raise RepairError(
+                f"robots {a!r} and {b!r} {what} within clearance {clearance} "
+                f"({found[0].cells[0]}, {found[0].cells[1]}); no plan can avoid that conflict"
+            )
