@@ -41,7 +41,7 @@ from rich.console import Console
 from rich.table import Table
 
 import approxkit as ak
-from approxkit.executors import describe, open_executor
+from approxkit.explore import describe_executor, open_executor
 from robotics.fleets.safety import DEFAULT_SHARD, SafetyReport, verify
 from robotics.fleets.scenarios import family
 from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN
@@ -134,7 +134,7 @@ def timed_run(c: Contender, config: ak.Config, scenarios: tuple, variant: str,
     worker_cpu = cpu_seconds(c.pids) - cpu0
     if c.executor is None:  # the client is the worker
         worker_cpu, client_cpu = client_cpu, 0.0
-    return Run(c.name, c.spec, c.workers, describe(c.executor), c.startup_s, seconds, worker_cpu,
+    return Run(c.name, c.spec, c.workers, describe_executor(c.executor), c.startup_s, seconds, worker_cpu,
                client_cpu, report)
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from approxkit.errors import ApproxkitError
+from approxkit import ApproxkitError
 
 
 class RoboticsError(ApproxkitError):

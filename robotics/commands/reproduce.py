@@ -26,7 +26,8 @@ def _run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     import energy
-    from approxkit.executors import describe, open_executor
+    from approxkit.explore import describe_executor as describe
+    from approxkit.explore import open_executor
     from robotics.reproduce.run import reproduce
     from robotics.reproduce.settings import FULL, QUICK
 

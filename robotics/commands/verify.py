@@ -11,6 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
+import approxkit as ak
 from approxkit.cli import EXIT_OK, EXIT_REJECTED, Command
 
 
@@ -40,10 +41,8 @@ def _run(args: argparse.Namespace) -> int:
 
     from rich.console import Console
 
-    import approxkit as ak
-    from approxkit.errors import ApproxkitError
-    from approxkit.executors import ExecutorSpec, describe, open_executor
-    from approxkit.explore.target import load_workload
+    from approxkit.explore import ExecutorSpec, load_workload, open_executor
+    from approxkit.explore import describe_executor as describe
     from robotics.commands.render import safety_table
     from robotics.fleets.safety import FleetSafety, verify_family
 
@@ -51,7 +50,7 @@ def _run(args: argparse.Namespace) -> int:
     workload = load_workload(args.workload)
     config = ak.Config.from_json(args.config).validate()
     if not workload.constraints:
-        raise ApproxkitError(f"workload {args.workload!r} has no constraints to verify; "
+        raise ak.ApproxkitError(f"workload {args.workload!r} has no constraints to verify; "
                              "allowed: a workload with e.g. robotics.FleetSafety among its constraints")
     console = Console()
     results = []
@@ -85,12 +84,10 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _fleet_sizes(text: str) -> tuple[int, ...]:
-    from approxkit.errors import ApproxkitError
-
     try:
         sizes = tuple(int(part) for part in text.split(","))
     except ValueError:
-        raise ApproxkitError(f"--robots {text!r} is not a list of fleet sizes; expected e.g. 2,3,4") from None
+        raise ak.ApproxkitError(f"--robots {text!r} is not a list of fleet sizes; expected e.g. 2,3,4") from None
     return sizes
 
 

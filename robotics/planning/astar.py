@@ -27,14 +27,11 @@ from __future__ import annotations
 import math
 import zlib
 from dataclasses import dataclass
-from fractions import Fraction
 from functools import lru_cache
 
 import numpy as np
 
 import approxkit as ak
-from approxkit import runtime
-from approxkit.knobs import Exact, Knob, Modulo, Random, Truncate, rate_fraction
 from robotics.errors import NoPathError, OptionError
 from robotics.planning import astar_kernels as k
 from robotics.planning.grid import Cell, GridMap
@@ -43,9 +40,10 @@ VARIANTS = ("tuned", "textbook")
 NEIGHBOURS = "robotics.astar.astar:neighbours"
 OPEN_SCAN = "robotics.astar.astar:open_scan"
 WEIGHT = "robotics.astar.astar:weight"
-PAPER_RATES = (0.2, 0.25, 0.33, 0.5, 0.6, 0.75, 0.8, 0.83, 0.85, 0.88)
-LOOP_LEVELS = tuple(Modulo(r) for r in PAPER_RATES)
-EXACT = Exact()
+NAMESPACE = "robotics.astar"  # the site ids' prefix, kept from where the planner used to live
+PAPER_RATES = (0.2, 0.25, 0.33, 0.5, 0.6, 0.75, 0.8, 0.83, 0.85, 0.88)  # the paper's Table 1
+LOOP_LEVELS = tuple(ak.Modulo(r) for r in PAPER_RATES)
+EXACT = ak.Exact()
 _MAX_GEN = 2**31 - 2
 
 ak.declare(NEIGHBOURS, "loop", LOOP_LEVELS)
@@ -146,16 +144,15 @@ def workspace(grid: GridMap) -> _Workspace:
 
 
 @lru_cache(maxsize=256)
-def encode_knob(knob: Knob, site: str) -> tuple[int, int, int, float]:
+def encode_knob(knob: ak.Knob, site: str) -> tuple[int, int, int, float]:
     """A loop knob as the kernels' ``(mode, p, q, rate)``; other knobs are refused."""
     if knob.is_exact:
         return (k.EXACT, 0, 1, 0.0)
-    if isinstance(knob, Modulo | Truncate | Random):
-        frac: Fraction = rate_fraction(knob.rate)
-        p, q = frac.numerator, frac.denominator
-        if isinstance(knob, Modulo):
+    if isinstance(knob, ak.RateKnob):
+        p, q = knob.fraction.numerator, knob.fraction.denominator
+        if isinstance(knob, ak.Modulo):
             return (k.MODULO_GLOBAL if knob.scope == "global" else k.MODULO_LOOP, p, q, knob.rate)
-        if isinstance(knob, Truncate):
+        if isinstance(knob, ak.Truncate):
             return (k.TRUNCATE_END if knob.keep == "end" else k.TRUNCATE_START, p, q, knob.rate)
         return (k.RANDOM, p, q, knob.rate)
     raise OptionError(
@@ -169,17 +166,14 @@ _STATEFUL = frozenset({k.MODULO_GLOBAL, k.RANDOM})
 
 def _so_far(site: str) -> tuple[int, int]:
     """(iterations, loop entries) the active run has recorded for a native site so far."""
-    run = runtime.CURRENT.get()
-    if run is None:
-        return (0, 0)
-    c = run.counts(site)
+    c = ak.counted(site)
     return (c.executed + c.skipped, c.entries)
 
 
-def _call_seed(knobs: tuple[Knob, ...], entries: tuple[int, ...]) -> int:
+def _call_seed(knobs: tuple[ak.Knob, ...], entries: tuple[int, ...]) -> int:
     """The per-call seed of the kernel's random stream: reproducible from the knobs' seeds and
     how far the run has got, so consecutive calls in one run draw different streams."""
-    seeds = tuple(kn.seed if isinstance(kn, Random) else -1 for kn in knobs)
+    seeds = tuple(kn.seed if isinstance(kn, ak.Random) else -1 for kn in knobs)
     return zlib.crc32(repr((seeds, entries)).encode())
 
 
@@ -191,8 +185,8 @@ def search(
     diagonal: bool = False,
     variant: str = "tuned",
     weight: float = 1.0,
-    neighbours: Knob = EXACT,
-    open_scan: Knob = EXACT,
+    neighbours: ak.Knob = EXACT,
+    open_scan: ak.Knob = EXACT,
 ) -> SearchResult:
     """Run one planner kernel with the given loop knobs; validates cells and options.
 
@@ -208,7 +202,7 @@ def search(
 
 
 def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, weight: float,
-          neighbours: Knob, open_scan: Knob) -> tuple[Path | None, int, tuple[int, ...]]:
+          neighbours: ak.Knob, open_scan: ak.Knob) -> tuple[Path | None, int, tuple[int, ...]]:
     """`search` without the result object: (path or None, expansions, (neighbour executed,
     skipped, entries, scan executed, skipped, entries))."""
     s = grid.index_of(start, "start")
@@ -247,7 +241,7 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
             sc_base, seed, ws.next_gen(),
         )
     counts = (ne, ns, expansions - (1 if n else 0), se, ss, scans)
-    if approximate or runtime.CURRENT.get() is not None:
+    if approximate or ak.current_run() is not None:
         ak.record(NEIGHBOURS, executed=ne, skipped=ns, entries=counts[2])
         if not tuned:
             ak.record(OPEN_SCAN, executed=se, skipped=ss, entries=scans)
@@ -269,7 +263,7 @@ def is_valid_path(grid: GridMap, cells: list[Cell] | np.ndarray, start: Cell, go
                                 int(goal[0]), int(goal[1]), bool(diagonal)))
 
 
-@ak.approximable
+@ak.approximable(namespace=NAMESPACE)
 def astar(grid: GridMap, start: Cell, goal: Cell, *, diagonal: bool = False,
           variant: str = "tuned") -> Path:
     """Plan a shortest path from ``start`` to ``goal`` (optimal and deterministic when exact).

@@ -20,9 +20,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 import approxkit as ak
 import energy
-from approxkit.explore.space import Dimension, Space
-from approxkit.explore.store import Store
-from approxkit.explore.study import ProgressEvent, machine
+from approxkit.explore import Dimension, ProgressEvent, Space, Store, machine
 from robotics.fleets.fleet import Scenario
 from robotics.fleets.scenarios import Family, family, paper_room_case, paper_warehouse_case
 from robotics.planning.astar import OPEN_SCAN, WEIGHT

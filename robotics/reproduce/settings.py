@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from approxkit.sites import PAPER_RATES
+from robotics.planning.astar import PAPER_RATES
 
 TABLE2_RATES = (0.6, 0.75, 0.8)
 CASE_RATE = 0.75

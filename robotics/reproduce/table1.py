@@ -16,9 +16,7 @@ from concurrent.futures import Executor
 
 import approxkit as ak
 import energy
-from approxkit.explore.space import Dimension, Space
-from approxkit.explore.store import Store
-from approxkit.explore.study import Progress, explore
+from approxkit.explore import Dimension, Progress, Space, Store, explore
 from robotics.errors import NoPathError
 from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN, astar
 from robotics.reproduce.results import Table1, Table1Row
