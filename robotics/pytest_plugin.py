@@ -1,8 +1,5 @@
-"""A pytest plugin (entry point ``pytest11``) so a project's safety tests run under a config.
-
-- ``pytest --approx-config cfg.json``: every test runs with that approxkit config in force
-  (``ak.use``), so the project's own planners are tested approximated, exactly as deployed.
-- the ``fleet_verifier`` fixture checks fleets against the same config::
+"""A pytest plugin (entry point ``pytest11``): the ``fleet_verifier`` fixture checks fleets under
+the session's approxkit config (``pytest --approx-config cfg.json``, from approxkit's plugin)::
 
       def test_fleet_is_safe(fleet_verifier):
           report = fleet_verifier.verify(my_scenarios)      # exact vs approximate plans
@@ -12,7 +9,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,34 +20,6 @@ from robotics.fleets.fleet import Scenario
 from robotics.fleets.safety import SafetyReport, verify
 from robotics.planning.grid import Cell
 from robotics.testing import assert_fleet_safe
-
-OPTION = "--approx-config"
-
-
-def pytest_addoption(parser: pytest.Parser) -> None:
-    group = parser.getgroup("approxkit")
-    group.addoption(OPTION, metavar="PATH", default=None,
-                    help="run every test under this approxkit config (a JSON file {site: knob})")
-
-
-def _config(pytestconfig: pytest.Config) -> ak.Config | None:
-    path = pytestconfig.getoption(OPTION)
-    return None if path is None else ak.Config.from_json(path)
-
-
-def pytest_report_header(config: pytest.Config) -> str | None:
-    cfg = _config(config)
-    return None if cfg is None else f"approxkit config: {cfg}"
-
-
-@pytest.fixture(autouse=True)
-def _approx_config_in_force(pytestconfig: pytest.Config) -> Iterator[None]:
-    cfg = _config(pytestconfig)
-    if cfg is None:
-        yield
-        return
-    with ak.use(cfg):
-        yield
 
 
 @dataclass(frozen=True)
@@ -69,5 +38,5 @@ class FleetVerifier:
 
 
 @pytest.fixture
-def fleet_verifier(pytestconfig: pytest.Config) -> FleetVerifier:
-    return FleetVerifier(_config(pytestconfig) or ak.Config({}))
+def fleet_verifier(approx_config: ak.Config | None) -> FleetVerifier:
+    return FleetVerifier(approx_config or ak.Config({}))
