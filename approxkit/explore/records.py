@@ -28,7 +28,7 @@ class CaseOutcome:
 
 
 @dataclass(frozen=True)
-class Sample:
+class TimingSample:
     """One measurement window of one case: per-call seconds, CPU seconds and joules."""
 
     case: int
@@ -67,5 +67,5 @@ class Evaluation:
 
     split: str
     outcomes: tuple[CaseOutcome, ...]
-    samples: tuple[Sample, ...]
+    samples: tuple[TimingSample, ...]
     meter: MeterInfo

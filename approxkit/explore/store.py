@@ -15,7 +15,13 @@ from pathlib import Path
 from typing import Any
 
 from approxkit.explore.errors import StoreError
-from approxkit.explore.records import CaseOutcome, Evaluation, MeterInfo, Sample, VerdictRecord
+from approxkit.explore.records import (
+    CaseOutcome,
+    Evaluation,
+    MeterInfo,
+    TimingSample,
+    VerdictRecord,
+)
 
 FORMAT = "approxkit-results"
 SCHEMA_VERSION = 1
@@ -248,7 +254,7 @@ class Store:
                         "FROM outcomes WHERE evaluation_id = ? ORDER BY case_index", (eid,))
                 )
                 samples = tuple(
-                    Sample(*r) for r in db.execute(
+                    TimingSample(*r) for r in db.execute(
                         "SELECT case_index, repeat, role, seconds, cpu_seconds, joules, calls "
                         "FROM measurements WHERE evaluation_id = ? ORDER BY repeat, case_index, role",
                         (eid,))

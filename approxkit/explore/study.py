@@ -19,14 +19,15 @@ from typing import Any
 import energy
 from approxkit.config import Config
 from approxkit.explore.errors import ExploreError
-from approxkit.explore.measure import Judge, constraint_name, time_version
+from approxkit.explore.judging import Judge, constraint_name
 from approxkit.explore.model import OBJECTIVES, Goal, Study, VersionResult, decide
-from approxkit.explore.records import TEST, TRAIN, Evaluation, MeterInfo
+from approxkit.explore.records import TEST, TRAIN, Evaluation, MeterInfo, VerdictRecord
 from approxkit.explore.space import Space, build_space
 from approxkit.explore.store import Store, now
 from approxkit.explore.strategies import Strategy, get_strategy
 from approxkit.explore.summary import summarize
 from approxkit.explore.target import load_workload
+from approxkit.explore.timing import Timer
 from approxkit.knobs import Knob
 from approxkit.workload import Workload
 
@@ -88,90 +89,179 @@ def explore(
     space = space if space is not None else build_space(wl, sites, levels)
     search = get_strategy(strategy)
     goal = Goal(objective, max_error, max_failed)
-    the_meter = resolve_meter(meter)
-    settings = {
-        "goal": goal.to_dict(), "repeats": repeats, "min_window_s": min_window_s,
-        "warmup": warmup, "report_on": report_on, "workload_name": wl.name,
-        "n_train": len(wl.train_cases), "n_test": len(wl.cases),
-        "separate_train": wl.has_separate_train,
-        "constraints": [constraint_name(c) for c in wl.constraints],
-    }
-    header: dict[str, Any] = {
-        "workload": ref or wl.name, "strategy": search.name, "settings": settings,
-        "space": space.to_dict(), "machine": machine(),
-        "meter": {"name": the_meter.name, "description": the_meter.status().reason}, "seed": seed,
-    }
-    key = study_key(header)
+    timer = Timer(resolve_meter(meter), repeats, min_window_s, warmup)
+    header = study_header(wl, ref, search, space, goal, timer, seed, report_on)
     db = Store(store) if isinstance(store, str | Path) else store
-    study_id = db.open_study(key, header) if db is not None else None
-    prior = db.versions(study_id) if db is not None and study_id is not None else []
-    stored = {config_key: evaluations for config_key, _, evaluations in prior}
-    stored_verdicts = {config_key: verdicts for config_key, verdicts, _ in prior}
-    study = Study(
-        workload=header["workload"], strategy=search.name, goal=goal, space=space,
-        settings=settings, machine=header["machine"], meter=MeterInfo(the_meter.name), seed=seed,
-        id=study_id, key=key,
-        created=db.study(study_id).created if db is not None and study_id is not None else now(),
+    explorer = Explorer(
+        wl, search, space, goal, header, Judge(wl, ref, executor), timer, Ledger(db, header),
+        progress,
     )
-    judge = Judge(wl, ref, executor)
-    results: dict[str, VersionResult] = {}
-    per_split = 2 if wl.has_separate_train and report_on == "all" else 1
-    counter = {"done": 0, "total": search.estimate(space) * per_split}
+    study = explorer.run()
+    if db is not None and isinstance(store, str | Path):
+        db.close()
+    return study
 
-    def evaluate(config: Config, split: str = TRAIN) -> VersionResult:
+
+def study_header(
+    workload: Workload, ref: str | None, search: Strategy, space: Space, goal: Goal,
+    timer: Timer, seed: int, report_on: str,
+) -> dict[str, Any]:
+    """Everything that defines a study, as stored with it (`study_key` hashes all but the machine)."""
+    settings = {
+        "goal": goal.to_dict(), "repeats": timer.repeats, "min_window_s": timer.min_window_s,
+        "warmup": timer.warmup, "report_on": report_on, "workload_name": workload.name,
+        "n_train": len(workload.train_cases), "n_test": len(workload.cases),
+        "separate_train": workload.has_separate_train,
+        "constraints": [constraint_name(c) for c in workload.constraints],
+    }
+    return {
+        "workload": ref or workload.name, "strategy": search.name, "settings": settings,
+        "space": space.to_dict(), "machine": machine(),
+        "meter": {"name": timer.meter.name, "description": timer.meter.status().reason}, "seed": seed,
+    }
+
+
+class Ledger:
+    """The store side of a study: what earlier runs measured (to resume) and saving what is new.
+
+    Without a store it remembers nothing and saves nothing."""
+
+    def __init__(self, db: Store | None, header: dict[str, Any]) -> None:
+        self.db = db
+        self.key = study_key(header)
+        self.study_id = db.open_study(self.key, header) if db is not None else None
+        self._evaluations: dict[str, dict[str, Evaluation]] = {}
+        self._verdicts: dict[str, tuple[VerdictRecord, ...]] = {}
+        if db is not None and self.study_id is not None:
+            for config_key, verdicts, evaluations in db.versions(self.study_id):
+                self._evaluations[config_key] = evaluations
+                self._verdicts[config_key] = verdicts
+
+    @property
+    def created(self) -> str:
+        """When the stored study began (now, without a store)."""
+        if self.db is None or self.study_id is None:
+            return now()
+        return self.db.study(self.study_id).created
+
+    def stored(self, config_key: str, split: str) -> Evaluation | None:
+        return self._evaluations.get(config_key, {}).get(split)
+
+    def verdicts(self, config_key: str) -> tuple[VerdictRecord, ...] | None:
+        return self._verdicts.get(config_key)
+
+    def save(self, config_key: str, evaluation: Evaluation,
+             verdicts: tuple[VerdictRecord, ...] | None) -> None:
+        if self.db is not None and self.study_id is not None:
+            self.db.save(self.study_id, config_key, evaluation, verdicts)
+
+    def finish(self) -> str | None:
+        """Mark the study finished; when it was."""
+        if self.db is None or self.study_id is None:
+            return None
+        self.db.finish_study(self.study_id)
+        return self.db.study(self.study_id).finished
+
+
+class Explorer:
+    """One study being run: the strategy proposes versions; each is evaluated once per split
+    (reused from the store when an earlier run measured it, else judged, timed and saved),
+    summarised into the `Study`, and reported to ``progress``."""
+
+    def __init__(
+        self, workload: Workload, search: Strategy, space: Space, goal: Goal,
+        header: dict[str, Any], judge: Judge, timer: Timer, ledger: Ledger,
+        progress: Progress | None = None,
+    ) -> None:
+        self.workload = workload
+        self.search = search
+        self.goal = goal
+        settings = header["settings"]
+        self.report_on: str = settings["report_on"]
+        self.judge = judge
+        self.timer = timer
+        self.ledger = ledger
+        self.progress = progress
+        self.study = Study(
+            workload=header["workload"], strategy=search.name, goal=goal,
+            space=space, settings=settings, machine=header["machine"],
+            meter=MeterInfo(timer.meter.name), seed=header["seed"], id=ledger.study_id,
+            key=ledger.key, created=ledger.created,
+        )
+        self._results: dict[str, VersionResult] = {}
+        per_split = 2 if workload.has_separate_train and self.report_on == "all" else 1
+        self._done = 0
+        self._total = self.search.estimate(self.study.space) * per_split
+
+    def run(self) -> Study:
+        """Search, decide the front, measure the chosen versions on the test cases, finish."""
+        study = self.study
+        self.search.search(study.space, self.evaluate, self.goal)
+        decide(study.versions, self.goal)
+        if self.workload.has_separate_train:
+            chosen = [v for v in study.versions
+                      if self.report_on == "all" or v.on_front or v.recommended]
+            self._total = self._done + len(chosen)
+            for version in chosen:
+                self.evaluate(version.config, TEST)
+        self._report("done", TEST, finished=True, total=self._done)
+        study.finished = self.ledger.finish()
+        return study
+
+    def evaluate(self, config: Config, split: str = TRAIN) -> VersionResult:
+        """The version ``config`` evaluated on ``split`` (measured at most once per study)."""
         config_key = config.to_json(indent=None)
-        known = results.get(config_key)
+        known = self._results.get(config_key)
         if known is not None and (split == TRAIN or known.test is not None):
             return known
         label = str(config)
-        reuse = stored.get(config_key, {}).get(split)
-        verdicts = known.verdicts if known is not None else stored_verdicts.get(config_key)
-        if progress:
-            progress(ProgressEvent(counter["done"], counter["total"], label, split, False, reuse is not None))
+        reuse = self.ledger.stored(config_key, split)
+        verdicts = known.verdicts if known is not None else self.ledger.verdicts(config_key)
+        self._report(label, split, finished=False, reused=reuse is not None)
         if reuse is not None:
             evaluation = reuse
-            study.resumed += 1
+            self.study.resumed += 1
         else:
-            outcomes, new_verdicts = judge.judge(config, split, with_constraints=verdicts is None)
-            timed = [o.index for o in outcomes if o.error is not None]
-            samples, info = time_version(
-                wl, config, split, timed, meter=the_meter, repeats=repeats,
-                min_window_s=min_window_s, warmup=warmup,
-            )
-            evaluation = Evaluation(split, tuple(outcomes), tuple(samples), info)
-            fresh = tuple(new_verdicts) if verdicts is None else None
+            evaluation, fresh = self.measure(config, split, with_constraints=verdicts is None)
+            self.ledger.save(config_key, evaluation, fresh)
             verdicts = verdicts if fresh is None else fresh
-            if db is not None and study_id is not None:
-                db.save(study_id, config_key, evaluation, fresh)
+        known = self._record(config_key, config, evaluation, verdicts or ())
+        self._done += 1
+        self._total = max(self._total, self._done)
+        self._report(label, split, finished=True, reused=reuse is not None)
+        return known
+
+    def measure(self, config: Config, split: str, with_constraints: bool
+                ) -> tuple[Evaluation, tuple[VerdictRecord, ...] | None]:
+        """Judge ``config`` on ``split`` (and its constraints when asked), then time the cases
+        that ran: the evaluation, and the new verdicts (None when not asked)."""
+        outcomes, verdicts = self.judge.judge(config, split, with_constraints=with_constraints)
+        timed = [o.index for o in outcomes if o.error is not None]
+        samples, info = self.timer.time(self.workload, config, split, timed)
+        evaluation = Evaluation(split, tuple(outcomes), tuple(samples), info)
+        return evaluation, tuple(verdicts) if with_constraints else None
+
+    def _record(self, config_key: str, config: Config, evaluation: Evaluation,
+                verdicts: tuple[VerdictRecord, ...]) -> VersionResult:
+        """Summarise an evaluation into the study: a new version, or a version's test metrics."""
+        study = self.study
         if evaluation.meter.source and not study.meter.source:
             study.meter = evaluation.meter
-        metrics = summarize(split, evaluation.outcomes, evaluation.samples, seed)
+        metrics = summarize(evaluation.split, evaluation.outcomes, evaluation.samples, study.seed)
+        known = self._results.get(config_key)
         if known is None:
-            known = results[config_key] = VersionResult(config, metrics, None, verdicts or ())
+            known = self._results[config_key] = VersionResult(config, metrics, None, verdicts)
             study.versions.append(known)
         else:
             known.test = metrics
-        counter["done"] += 1
-        counter["total"] = max(counter["total"], counter["done"])
-        if progress:
-            progress(ProgressEvent(counter["done"], counter["total"], label, split, True, reuse is not None))
         return known
 
-    search.search(space, evaluate, goal)
-    decide(study.versions, goal)
-    if wl.has_separate_train:
-        chosen = [v for v in study.versions if report_on == "all" or v.on_front or v.recommended]
-        counter["total"] = counter["done"] + len(chosen)
-        for version in chosen:
-            evaluate(version.config, TEST)
-    if progress:
-        progress(ProgressEvent(counter["done"], counter["done"], "done", TEST, True))
-    if db is not None and study_id is not None:
-        db.finish_study(study_id)
-        study.finished = db.study(study_id).finished
-        if isinstance(store, str | Path):
-            db.close()
-    return study
+    def _report(self, label: str, split: str, *, finished: bool, reused: bool = False,
+                total: int | None = None) -> None:
+        if self.progress:
+            self.progress(ProgressEvent(
+                self._done, self._total if total is None else total, label, split, finished, reused,
+            ))
 
 
 def load_study(store: Store | str | Path, study_id: int | None = None) -> Study:

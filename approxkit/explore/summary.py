@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from scipy import stats as scipy_stats
 
-from approxkit.explore.records import APPROX, EXACT, CaseOutcome, Sample
+from approxkit.explore.records import APPROX, EXACT, CaseOutcome, TimingSample
 
 CONFIDENCE = 0.95
 N_RESAMPLES = 999
@@ -57,7 +57,7 @@ class Metrics:
 
 
 def summarize(
-    split: str, outcomes: Sequence[CaseOutcome], samples: Sequence[Sample], seed: int = 0
+    split: str, outcomes: Sequence[CaseOutcome], samples: Sequence[TimingSample], seed: int = 0
 ) -> Metrics:
     """The metrics of one evaluation; deterministic for a given ``seed``."""
     n = len(outcomes)
@@ -91,7 +91,7 @@ def summarize(
     )
 
 
-def _paired(samples: Sequence[Sample], field: str) -> tuple[np.ndarray, np.ndarray] | None:
+def _paired(samples: Sequence[TimingSample], field: str) -> tuple[np.ndarray, np.ndarray] | None:
     """Arrays exact[case, repeat] and approx[case, repeat] of ``field`` over the cases that
     have every repeat of both roles with a value; None when there are none."""
     table: dict[tuple[int, str], dict[int, float]] = {}

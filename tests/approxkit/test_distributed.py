@@ -39,7 +39,7 @@ from approxkit.executors import (
     worker_count,
 )
 from approxkit.explore import explore
-from approxkit.explore.measure import TASKS_PER_WORKER, Judge, outcomes_task, shard_ranges
+from approxkit.explore.judging import TASKS_PER_WORKER, Judge, outcomes_task, shard_ranges
 from robotics.fleets.safety import FleetSafety, verify
 from robotics.planning.astar import NEIGHBOURS
 from robotics.workloads import fleet_workload

@@ -1,13 +1,11 @@
-"""Measuring one version: quality of every case (parallel-safe) and time/energy (alone).
+"""Judging versions: the quality of every case and the constraints' verdicts (parallel-safe).
 
 Quality and constraint checks are pure functions of (workload, config, case), so they may run
 in any `concurrent.futures.Executor` (a process pool, a Dask cluster): the `Judge` sends cases
 out in shards, a few per worker, and a `ShardedConstraint` (the fleet verifier) as its shards; a
 worker re-imports the workload from its ``module:attribute`` reference (or unpickles it) and
 keeps its own exact outputs. Tasks store nothing, so a shard retried after a worker died cannot
-duplicate a result; the client stores each evaluation once. Timing and energy always run here,
-in the calling process, after the parallel work is finished, so no measured window overlaps
-other work of the study.
+duplicate a result; the client stores each evaluation once. Timing is `approxkit.explore.timing`.
 """
 
 from __future__ import annotations
@@ -20,18 +18,9 @@ from concurrent.futures import Executor, Future
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
-import energy
 from approxkit.config import Config
 from approxkit.explore.errors import ExploreError
-from approxkit.explore.records import (
-    APPROX,
-    EXACT,
-    TRAIN,
-    CaseOutcome,
-    MeterInfo,
-    Sample,
-    VerdictRecord,
-)
+from approxkit.explore.records import TRAIN, CaseOutcome, VerdictRecord
 from approxkit.runtime import exact, use
 from approxkit.workload import Quality, Verdict, Workload
 
@@ -271,68 +260,3 @@ class Judge:
         except Exception as exc:  # noqa: BLE001 - as in check_constraint
             return VerdictRecord(name, False, f"constraint raised {describe_exception(exc)}")
         return VerdictRecord(name, bool(verdict.accepted), jsonable(verdict.evidence))
-
-
-def time_version(
-    workload: Workload,
-    config: Config,
-    split: str,
-    indices: Sequence[int],
-    *,
-    meter: energy.Meter,
-    repeats: int,
-    min_window_s: float,
-    warmup: bool = True,
-) -> tuple[list[Sample], MeterInfo]:
-    """Time and meter the exact and the approximate run of each case, interleaved.
-
-    Each repeat is one sweep over the cases; within a case the two runs alternate which goes
-    first, so slow drift (thermal, frequency) hits both alike. A case whose run raises here is
-    left untimed (its quality outcome already records the failure).
-    """
-    cases = cases_of(workload, split)
-
-    def exact_call(case: Any) -> Any:
-        with exact():
-            return workload.run(case)
-
-    def approx_call(case: Any) -> Any:
-        with use(config):
-            return workload.run(case)
-
-    timed = list(indices)
-    if warmup:
-        timed = [i for i in timed if _runs(exact_call, cases[i]) and _runs(approx_call, cases[i])]
-    samples: list[Sample] = []
-    info = MeterInfo(meter.name)
-    broken: set[int] = set()
-    calls: dict[tuple[int, str], int] = {}  # calibrated once per case and role, then reused
-    for r in range(repeats):
-        for i in timed:
-            if i in broken:
-                continue
-            order = [(EXACT, exact_call), (APPROX, approx_call)]
-            if (r + i) % 2:
-                order.reverse()
-            for role, fn in order:
-                try:
-                    m = energy.measure(
-                        fn, cases[i], meter=meter, min_window_s=min_window_s, repeats=1, warmup=0,
-                        calls=calls.get((i, role)),
-                    )
-                    calls[i, role] = m.calls_per_window
-                except Exception:  # noqa: BLE001 - nondeterministic failure: leave the case untimed
-                    broken.add(i)
-                    break
-                if not info.source:
-                    info = MeterInfo(m.meter, m.source, m.estimated)
-                samples.append(Sample(i, r, role, m.seconds, m.cpu_seconds, m.joules, m.calls_per_window))
-    return [s for s in samples if s.case not in broken], info
-
-
-def _runs(fn: Callable[[Any], Any], case: Any) -> bool:
-    try:
-        fn(case)
-    except Exception:  # noqa: BLE001 - such a case is left untimed
-        return False
-    return True
