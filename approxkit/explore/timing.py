@@ -63,8 +63,8 @@ class Timer:
                 for role, fn in order:
                     try:
                         m = energy.measure(
-                            fn, cases[i], meter=self.meter, min_window_s=self.min_window_s, repeats=1, warmup=0,
-                            calls=calls.get((i, role)),
+                            fn, cases[i], meter=self.meter, min_window_s=self.min_window_s,
+                            repeats=1, warmup=0, calls=calls.get((i, role)),
                         )
                         calls[i, role] = m.calls_per_window
                     except Exception:  # noqa: BLE001 - nondeterministic failure: leave the case untimed
@@ -72,7 +72,9 @@ class Timer:
                         break
                     if not info.source:
                         info = MeterInfo(m.meter, m.source, m.estimated)
-                    samples.append(TimingSample(i, r, role, m.seconds, m.cpu_seconds, m.joules, m.calls_per_window))
+                    samples.append(TimingSample(
+                        i, r, role, m.seconds, m.cpu_seconds, m.joules, m.calls_per_window,
+                    ))
         return [s for s in samples if s.case not in broken], info
 
 
