@@ -32,7 +32,6 @@ from approxkit.knobs import (
 
 #: The perforation rates a loop site is explored at unless it names its own levels.
 DEFAULT_LOOP_RATES = (0.2, 0.25, 0.33, 0.5, 0.6, 0.75, 0.8, 0.83, 0.85, 0.88)
-PAPER_RATES = DEFAULT_LOOP_RATES  # kept until robotics holds the paper's rates itself
 DEFAULT_LEVELS: dict[str, tuple[Knob, ...]] = {
     LOOP: tuple(Modulo(r) for r in DEFAULT_LOOP_RATES),
     PRECISION: tuple(Bits(n) for n in (4, 8, 12, 16, 23)),

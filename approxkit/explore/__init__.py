@@ -9,13 +9,14 @@ See docs/profiling.md. Renderers of the result live in `approxkit.render`.
 from approxkit.executors import ExecutorError, ExecutorSpec, open_executor
 from approxkit.executors import describe as describe_executor
 from approxkit.explore.errors import ExploreError, StoreError
+from approxkit.explore.explorer import Progress, ProgressEvent
 from approxkit.explore.model import Goal, Study, VersionResult
 from approxkit.explore.pareto import pareto_front
 from approxkit.explore.records import MeterInfo, VerdictRecord
 from approxkit.explore.space import Dimension, Space, build_space
 from approxkit.explore.store import Store
 from approxkit.explore.strategies import STRATEGIES, Greedy, Grid, Strategy
-from approxkit.explore.study import Progress, ProgressEvent, explore, load_study, machine
+from approxkit.explore.study import explore, load_study, machine
 from approxkit.explore.summary import Metrics
 from approxkit.explore.target import load_workload
 

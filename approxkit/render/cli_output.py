@@ -8,8 +8,8 @@ from types import TracebackType
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from approxkit.explore.explorer import ProgressEvent
 from approxkit.explore.model import Study
-from approxkit.explore.study import ProgressEvent
 from approxkit.render.jsonfmt import write_json
 from approxkit.render.plots import plot_study
 from approxkit.render.table import recommendation_text, study_table

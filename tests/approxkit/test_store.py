@@ -8,9 +8,9 @@ from typing import Any
 
 import pytest
 
+from approxkit.explore import ProgressEvent, explore, load_study
 from approxkit.explore.errors import StoreError
 from approxkit.explore.model import Study
-from approxkit.explore.study import ProgressEvent, explore, load_study
 from approxkit.render.jsonfmt import study_to_dict
 from tests.approxkit import workloads_fixture as fx
 
