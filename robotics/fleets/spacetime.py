@@ -27,6 +27,7 @@ import math
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -35,9 +36,6 @@ from robotics.fleets import spacetime_kernels as k
 from robotics.fleets.conflicts import check_options
 from robotics.planning.astar import distance_field
 from robotics.planning.grid import Cell, GridMap
-
-WAIT_AND_MOVES = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))
-DIAGONALS = ((-1, -1), (-1, 1), (1, -1), (1, 1))
 
 
 class Reservations:
@@ -162,7 +160,7 @@ class Reservations:
         r, c = cell
         if not (0 <= t < k.MAX_TIME and _has_code(r, c)):
             return 0
-        return k.table_count(self._keys, self._counts, k._key(t, tag, r, c))
+        return k.table_count(self._keys, self._counts, k.key(t, tag, r, c))
 
     def _keep(self, name: str, arr: np.ndarray) -> None:
         self._paths[name] = arr
@@ -224,6 +222,13 @@ class Reservations:
                 if -1 <= near[0] <= rows and -1 <= near[1] <= cols:
                     dense[(near[0] + 1) * (cols + 2) + near[1] + 1] = min(times, default=k.NEVER)
 
+    def compiled(self, grid: GridMap) -> tuple[Any, ...]:
+        """The reservations as the compiled search takes them, over ``grid``: ``(keys, counts,
+        forever, stay, swap, following, exact_tag, static_from)`` (see
+        `robotics.fleets.spacetime_kernels.search`)."""
+        return (self._keys, self._counts, self._forever_array(grid), self.at_goal == "stay",
+                self._swap, self._following, self._exact_tag, self.static_from)
+
     def _forever_array(self, grid: GridMap) -> np.ndarray:
         """`forever` as a padded array over ``grid`` (`robotics.planning.astar_kernels` layout), kept current."""
         dense = self._dense.get(grid.shape)
@@ -242,7 +247,7 @@ def _has_code(r: int, c: int) -> bool:
 
 def _keys(t: np.ndarray, tag: int | np.ndarray, r: np.ndarray, c: np.ndarray) -> np.ndarray:
     """`robotics.fleets.spacetime_kernels` keys of (t, tag, cell) triples, vectorised."""
-    return ((t * k.TAGS + tag) << k.CODE_BITS) | ((r + k.OFF) << 21) | (c + k.OFF)
+    return ((t * k.TAGS + tag) << k.CODE_BITS) | ((r + k.OFF) << k.COL_BITS) | (c + k.OFF)
 
 
 def _path_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:
@@ -308,11 +313,10 @@ def spacetime_astar(
     tr = np.array([-1 if c is None else c[0] for c in phases.targets], dtype=np.int64)
     tc = np.array([-1 if c is None else c[1] for c in phases.targets], dtype=np.int64)
     tmap = np.array([-1 if c is None else index[c] for c in phases.targets], dtype=np.int64)
+    mission = (tr, tc, tmap, _rest(grid, phases, dist, index), dist, index[phases.goal])
     n, expansions, rows, cols = k.search(
-        res._keys, res._counts, res._forever_array(grid), grid.padded_free, grid.padded_width,
-        start[0], start[1], tr, tc, tmap, _rest(grid, phases, dist, index), dist, index[phases.goal],
-        res.at_goal == "stay", res._swap, res._following, res._exact_tag, diagonal,
-        static_from, -1 if max_time is None else int(max_time),
+        res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0], start[1],
+        diagonal, -1 if max_time is None else int(max_time),
     )
     if n == k.START_UNUSABLE:
         raise NoPathError(f"no conflict-free path from {start} through {wps}: start unusable")

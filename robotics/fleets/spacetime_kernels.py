@@ -3,7 +3,7 @@
 Reservations are int64 keys in an open-addressing hash table (linear probing, ``EMPTY`` = -1)
 with an int32 count per key, so a robot's path can be added and removed again (repair
 replans one robot at a time against all the others). A key packs a time, a tag and a cell:
-``((t * TAGS + tag) << CODE_BITS) | code(r, c)`` with ``code = (r + OFF) << 21 | (c + OFF)``,
+``((t * TAGS + tag) << CODE_BITS) | code(r, c)`` with ``code = (r + OFF) << COL_BITS | (c + OFF)``,
 which needs no grid (reserved cells may lie off the map, e.g. a clearance around a border
 cell). Tags: `VERTEX` (the cell is within the clearance of a robot at t), `EXACT` (a robot is
 on the cell at t; only stored when it differs from `VERTEX`), `ENTERED` (a robot moves into
@@ -12,6 +12,8 @@ that direction, ``direction = (dr + 1) * 3 + (dc + 1)``).
 
 The search works on the padded free mask of `GridMap.padded_free` (cell (r, c) is index
 ``(r + 1) * W + c + 1``), like `robotics.planning.astar_kernels`; see `search` for its state and order.
+It takes the reservations as one record (`Reservations.compiled`: the table, the cells held for
+good and the conflict options) and the mission as another (its phase targets and heuristics).
 """
 
 from __future__ import annotations
@@ -22,8 +24,9 @@ from numba import njit
 EMPTY = -1
 TAGS = 16
 VERTEX, EXACT, ENTERED, MOVE0 = 0, 1, 2, 3
-CODE_BITS = 42
-OFF = 1 << 20  # cells (r, c) with -OFF <= r, c < OFF have a code
+COL_BITS = 21  # bits of a column's part of a cell code
+CODE_BITS = 2 * COL_BITS  # bits of a cell code (row part above the column part)
+OFF = 1 << (COL_BITS - 1)  # cells (r, c) with -OFF <= r, c < OFF have a code
 MAX_TIME = (1 << (63 - CODE_BITS)) // TAGS  # keys hold times 0 <= t < MAX_TIME
 NEVER = np.iinfo(np.int64).max  # a cell that is not held forever
 NO_PATH, START_UNUSABLE = -1, -2
@@ -76,9 +79,15 @@ def table_count(keys: np.ndarray, counts: np.ndarray, key: int) -> int:
         i = (i + 1) & mask
 
 
+@njit(inline="always")
+def _code(r: int, c: int) -> int:
+    """The code of cell (r, c): its row above its column, both offset by `OFF`."""
+    return ((r + OFF) << COL_BITS) | (c + OFF)
+
+
 @njit(cache=True)
-def _key(t: int, tag: int, r: int, c: int) -> int:
-    return ((t * TAGS + tag) << CODE_BITS) | ((r + OFF) << 21) | (c + OFF)
+def key(t: int, tag: int, r: int, c: int) -> int:
+    return ((t * TAGS + tag) << CODE_BITS) | _code(r, c)
 
 
 @njit(cache=True)
@@ -86,7 +95,7 @@ def last_held(keys: np.ndarray, counts: np.ndarray, r: int, c: int, static_from:
     """The last time < ``static_from`` that cell (r, c) is within the clearance of a robot
     (-1 if never)."""
     for t in range(static_from - 1, -1, -1):
-        if table_count(keys, counts, _key(t, VERTEX, r, c)) > 0:
+        if table_count(keys, counts, key(t, VERTEX, r, c)) > 0:
             return t
     return -1
 
@@ -188,13 +197,16 @@ def _grow(a: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def search(
-    keys: np.ndarray, counts: np.ndarray, forever: np.ndarray, free: np.ndarray, width: int,
-    sr: int, sc: int, tr: np.ndarray, tc: np.ndarray, tmap: np.ndarray, rest: np.ndarray,
-    dist: np.ndarray, gmap: int, stay: bool, swap: bool, following: bool, exact_tag: int,
-    diagonal: bool, static_from: int, max_time: int,
-) -> tuple[int, int, np.ndarray, np.ndarray]:
-    """Space-time A* from (sr, sc) through the phase targets (tr, tc; -1 is a forced wait).
+def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diagonal: bool,
+           max_time: int) -> tuple[int, int, np.ndarray, np.ndarray]:
+    """Space-time A* from (sr, sc) through the mission's phase targets on the padded ``free``
+    mask; ``max_time < 0``: no bound on the arrival.
+
+    ``table`` is the reservations' record ``(keys, counts, forever, stay, swap, following,
+    exact_tag, static_from)`` (`Reservations.compiled`), ``mission`` the record ``(tr, tc,
+    tmap, rest, dist, gmap)``: the phase targets (tr, tc; -1 is a forced wait), the row of
+    ``dist`` for each target, the least cost of the phases after each, the padded distances to
+    every target and the goal's row.
 
     States are (cell, t, phase); a state with t >= ``static_from`` is the same state as at
     ``static_from`` (nothing changes after the last reservation), so the search is finite.
@@ -204,6 +216,8 @@ def search(
     arrival stays optimal, and the search does not fill the space-time cone before ``ef``).
     Returns (number of cells or `NO_PATH` / `START_UNUSABLE`, expansions, rows, cols).
     """
+    keys, counts, forever, stay, swap, following, exact_tag, static_from = table
+    tr, tc, tmap, rest, dist, gmap = mission
     done = tr.size
     gr, gc = tr[done - 1], tc[done - 1]
     gp = (gr + 1) * width + gc + 1
@@ -217,9 +231,9 @@ def search(
     p0 = (sr + 1) * width + sc + 1
     h0 = dist[gmap, p0] if phase0 >= done else (
         rest[phase0] if tr[phase0] < 0 else dist[tmap[phase0], p0] + rest[phase0 + 1])
-    usable = forever[p0] > 0 and table_count(keys, counts, _key(0, VERTEX, sr, sc)) == 0
+    usable = forever[p0] > 0 and table_count(keys, counts, key(0, VERTEX, sr, sc)) == 0
     if usable and following and not (phase0 == done and not stay):
-        usable = table_count(keys, counts, _key(0, ENTERED, sr, sc)) == 0
+        usable = table_count(keys, counts, key(0, ENTERED, sr, sc)) == 0
     if not usable or h0 == np.inf:
         return START_UNUSABLE, 0, empty, empty
     cap = 1024
@@ -244,8 +258,7 @@ def search(
         size -= 1
         r, c, t, phase = nr[node], nc[node], nt[node], nph[node]
         tk = min(t, static_from)
-        closed, fresh = _closed_add(closed, used, (((tk * span + phase) << CODE_BITS)
-                                                   | ((r + OFF) << 21) | (c + OFF)))
+        closed, fresh = _closed_add(closed, used, ((tk * span + phase) << CODE_BITS) | _code(r, c))
         if not fresh:
             continue
         used += 1
@@ -281,22 +294,21 @@ def search(
             if t < static_from:
                 if dr != 0 or dc != 0:
                     if swap and table_count(
-                            keys, counts, _key(t, MOVE0 + (1 - dr) * 3 + (1 - dc), r1, c1)) > 0:
+                            keys, counts, key(t, MOVE0 + (1 - dr) * 3 + (1 - dc), r1, c1)) > 0:
                         continue  # a robot makes the opposite move
-                    if following and table_count(keys, counts, _key(t, exact_tag, r1, c1)) > 0:
+                    if following and table_count(keys, counts, key(t, exact_tag, r1, c1)) > 0:
                         continue  # a robot was on the cell we enter
                 if t1 < static_from:
-                    if table_count(keys, counts, _key(t1, VERTEX, r1, c1)) > 0:
+                    if table_count(keys, counts, key(t1, VERTEX, r1, c1)) > 0:
                         continue
                     gone = phase1 == done and not stay
                     if following and not gone and table_count(
-                            keys, counts, _key(t1, ENTERED, r1, c1)) > 0:
+                            keys, counts, key(t1, ENTERED, r1, c1)) > 0:
                         continue  # a robot enters our cell right after
             if forever[q] <= t1:
                 continue
             tk = min(t1, static_from)
-            if _closed_has(closed, ((tk * span + phase1) << CODE_BITS)
-                           | ((r1 + OFF) << 21) | (c1 + OFF)):
+            if _closed_has(closed, ((tk * span + phase1) << CODE_BITS) | _code(r1, c1)):
                 continue
             if phase1 >= done:
                 h = dist[gmap, q]

@@ -144,23 +144,25 @@ def workspace(grid: GridMap) -> _Workspace:
 
 
 @lru_cache(maxsize=256)
-def encode_knob(knob: ak.Knob, site: str) -> tuple[int, int, int, float]:
-    """A loop knob as the kernels' ``(mode, p, q, rate)``; other knobs are refused."""
+def encode_knob(knob: ak.Knob, site: str) -> k.KnobRecord:
+    """A loop knob as the kernels' record ``(mode, p, q, rate, base=0)``; other knobs are
+    refused."""
     if knob.is_exact:
-        return (k.EXACT, 0, 1, 0.0)
+        return k.EXACT_KNOB
     if isinstance(knob, ak.RateKnob):
         p, q = knob.fraction.numerator, knob.fraction.denominator
         if isinstance(knob, ak.Modulo):
-            return (k.MODULO_GLOBAL if knob.scope == "global" else k.MODULO_LOOP, p, q, knob.rate)
-        if isinstance(knob, ak.Truncate):
-            return (k.TRUNCATE_END if knob.keep == "end" else k.TRUNCATE_START, p, q, knob.rate)
-        return (k.RANDOM, p, q, knob.rate)
+            mode = k.MODULO_GLOBAL if knob.scope == "global" else k.MODULO_LOOP
+        elif isinstance(knob, ak.Truncate):
+            mode = k.TRUNCATE_END if knob.keep == "end" else k.TRUNCATE_START
+        else:
+            mode = k.RANDOM
+        return (mode, p, q, knob.rate, 0)
     raise OptionError(
         f"knob {knob} cannot drive the loop site {site}; allowed: exact, modulo, truncate, random"
     )
 
 
-_EXACT_CODE = encode_knob(EXACT, NEIGHBOURS)
 _STATEFUL = frozenset({k.MODULO_GLOBAL, k.RANDOM})
 
 
@@ -213,14 +215,15 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
             isinstance(weight, int | float) and math.isfinite(weight) and weight >= 1)):
         raise OptionError(f"heuristic weight {weight!r} is not allowed; allowed: a number >= 1")
     tuned = variant == "tuned"
-    nb = _EXACT_CODE if neighbours is EXACT else encode_knob(neighbours, NEIGHBOURS)
-    sc = _EXACT_CODE if tuned or open_scan is EXACT else encode_knob(open_scan, OPEN_SCAN)
-    nb_base = sc_base = seed = 0
+    nb = k.EXACT_KNOB if neighbours is EXACT else encode_knob(neighbours, NEIGHBOURS)
+    sc = k.EXACT_KNOB if tuned or open_scan is EXACT else encode_knob(open_scan, OPEN_SCAN)
+    seed = 0
     approximate = nb[0] != k.EXACT or sc[0] != k.EXACT
     if approximate and _STATEFUL.intersection((nb[0], sc[0])):
         # global counts and random streams continue from where the run has got
         nb_base, nb_entries = _so_far(NEIGHBOURS)
         sc_base, sc_entries = _so_far(OPEN_SCAN)
+        nb, sc = (*nb[:4], nb_base), (*sc[:4], sc_base)
         if k.RANDOM in (nb[0], sc[0]):
             seed = _call_seed((neighbours, open_scan), (nb_entries, sc_entries))
     ws = workspace(grid)
@@ -229,7 +232,7 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
         while True:
             n, expansions, ne, ns = k.astar_heap(
                 free, ws.ints, ws.floats, ws.heap_capacity, w, s, t, diagonal, float(weight),
-                *nb, nb_base, seed, ws.next_gen(),
+                nb, seed, ws.next_gen(),
             )
             if n >= 0:
                 break
@@ -237,8 +240,8 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
         se = ss = scans = 0
     else:
         n, expansions, ne, ns, se, ss, scans = k.astar_scan(
-            free, ws.ints, ws.floats, w, s, t, diagonal, float(weight), *nb, nb_base, *sc,
-            sc_base, seed, ws.next_gen(),
+            free, ws.ints, ws.floats, w, s, t, diagonal, float(weight), nb, sc, seed,
+            ws.next_gen(),
         )
     counts = (ne, ns, expansions - (1 if n else 0), se, ss, scans)
     if approximate or ak.current_run() is not None:
@@ -295,7 +298,7 @@ def distance_field(grid: GridMap, source: Cell, *, diagonal: bool = False) -> np
         gen = ws.next_gen()
         n, *_ = k.astar_heap(
             grid.padded_free, ws.ints, ws.floats, ws.heap_capacity, grid.padded_width, s, -1,
-            diagonal, 0.0, *_EXACT_CODE, 0, 0, gen,
+            diagonal, 0.0, k.EXACT_KNOB, 0, gen,
         )
         if n == 0:
             break

@@ -7,7 +7,11 @@ heap node (the textbook planner's open list), path rows, path columns; ``floats`
 heap f (the textbook planner's per-node f), heap g. ``seen[v] == gen`` marks the entries
 that belong to the current query, so nothing of size N is cleared per query.
 
-Perforation modes (``mode, p, q, rate``; rate = p/q exactly, see `approxkit.knobs.rate_fraction`):
+A loop knob reaches a kernel as one record, ``(mode, p, q, rate, base)`` (a plain tuple: numba
+passes it as cheaply as its five fields, a NamedTuple through a slow path, about 1 us a call).
+``rate = p/q`` exactly (`approxkit.RateKnob.fraction`); ``base`` is where a ``GLOBAL`` count
+starts (the iterations its run has already seen), so the count continues across calls like
+approxkit's own global loops. The modes:
 
 - `EXACT`: every iteration runs.
 - `MODULO_LOOP` / `MODULO_GLOBAL`: iteration i of its counting scope runs iff
@@ -17,9 +21,6 @@ Perforation modes (``mode, p, q, rate``; rate = p/q exactly, see `approxkit.knob
 - `TRUNCATE_START` / `TRUNCATE_END`: of m iterations the first / last ``m - m*p // q`` run.
 - `RANDOM`: each iteration is skipped iff the next draw of numba's MT19937 (``np.random``,
   seeded at the start of every call with the ``seed`` argument) is ``< rate``.
-
-``nb_base`` / ``sc_base`` are where a ``GLOBAL`` count starts (the iterations its run has
-already seen), so the count continues across calls like approxkit's own global loops.
 """
 
 from __future__ import annotations
@@ -33,6 +34,9 @@ MODULO_GLOBAL = 2
 TRUNCATE_START = 3
 TRUNCATE_END = 4
 RANDOM = 5
+
+KnobRecord = tuple[int, int, int, float, int]  # (mode, p, q, rate, base), see above
+EXACT_KNOB: KnobRecord = (EXACT, 0, 1, 0.0, 0)
 
 SQRT2 = 1.4142135623730951
 UNSEEN, OPEN, CLOSED = 0, 1, 2
@@ -53,29 +57,29 @@ def _keep(mode: int, p: int, q: int, rate: float, i: int, m: int) -> bool:
 
 
 @njit(inline="always")
-def _runs(mode: int, p: int, q: int, rate: float, base: int, j: int, m: int) -> bool:
-    """Does iteration ``j`` of a loop entry of ``m`` run? ``base`` is the global count before
-    this entry (used by global-scope modulo only)."""
+def _runs(knob, base: int, j: int, m: int) -> bool:
+    """Does iteration ``j`` of a loop entry of ``m`` run? ``base`` is the knob's global count
+    before this entry (used by global-scope modulo only)."""
+    mode, p, q, rate, _ = knob
     if mode == EXACT:
         return True
     return _keep(mode, p, q, rate, base + j if mode == MODULO_GLOBAL else j, m)
 
 
 @njit(cache=True)
-def perforation_mask(mode, p, q, rate, seed, lengths):
+def perforation_mask(knob, seed, lengths):
     """The run (True) / skip (False) mask of consecutive loop entries of ``lengths`` iterations.
 
-    Uses the same `_keep` as the planners, so tests can compare it with approxkit's loops.
+    Uses the same `_runs` as the planners, so tests can compare it with approxkit's loops.
     """
-    if mode == RANDOM:
+    if knob[0] == RANDOM:
         np.random.seed(seed)
     out = np.empty(lengths.sum(), dtype=np.bool_)
     k = 0
-    base = 0
+    base = knob[4]
     for m in lengths:
         for j in range(m):
-            i = base + j if mode == MODULO_GLOBAL else j
-            out[k] = _keep(mode, p, q, rate, i, m)
+            out[k] = _runs(knob, base, j, m)
             k += 1
         base += m
     return out
@@ -208,18 +212,18 @@ def _trace(parent, s, t, w, out_r, out_c):
 
 
 @njit(cache=True)
-def astar_heap(free, ints, floats, cap, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
-               nb_base, seed, gen):
+def astar_heap(free, ints, floats, cap, w, s, t, diagonal, weight, nb, seed, gen):
     """Tuned A*: a binary heap (lazy deletion), ties towards larger g, no re-expansion.
 
-    With ``t < 0`` and ``weight == 0`` it is Dijkstra over the whole component of ``s``,
-    leaving the distances in ``g`` where ``seen == gen``. Returns ``(path_length,
-    expansions, nb_executed, nb_skipped)``; path_length 0 means no path, -1 that the heap
-    (``cap`` entries, at most ``ints.shape[1]``) overflowed: retry with a larger one.
+    ``nb`` is the neighbour loop's knob record. With ``t < 0`` and ``weight == 0`` it is
+    Dijkstra over the whole component of ``s``, leaving the distances in ``g`` where
+    ``seen == gen``. Returns ``(path_length, expansions, nb_executed, nb_skipped)``;
+    path_length 0 means no path, -1 that the heap (``cap`` entries, at most
+    ``ints.shape[1]``) overflowed: retry with a larger one.
     """
     seen, state, parent, hv, out_r, out_c = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
     g, hf, hg = floats[0], floats[1], floats[2]
-    if nb_mode == RANDOM:
+    if nb[0] == RANDOM:
         np.random.seed(seed)
     tr = t // w
     tc = t % w
@@ -233,7 +237,7 @@ def astar_heap(free, ints, floats, cap, w, s, t, diagonal, weight, nb_mode, nb_p
     expansions = 0
     executed = 0
     skipped = 0
-    base = nb_base
+    base = nb[4]
     while size > 0:
         u = hv[0]
         gtop = hg[0]
@@ -247,7 +251,7 @@ def astar_heap(free, ints, floats, cap, w, s, t, diagonal, weight, nb_mode, nb_p
         m = _moves(free, u, w, diagonal, nbr, cost)
         gu = g[u]
         for j in range(m):
-            if not _runs(nb_mode, nb_p, nb_q, nb_rate, base, j, m):
+            if not _runs(nb, base, j, m):
                 skipped += 1
                 continue
             executed += 1
@@ -282,10 +286,11 @@ def _kept_offsets(mode, p, q):
 
 
 @njit(inline="always")
-def _perforated_scan(f, openl, size, mode, p, q, base, offsets):
+def _perforated_scan(f, openl, size, knob, base, offsets):
     """The open-list scan visiting only the entries the knob keeps, so a skipped entry costs
     nothing. Returns (index of the smallest f among the visited, how many were visited).
     The best f is kept in a local so the loop stays simple enough for LLVM to optimise."""
+    mode, p, q, _, _ = knob
     best = -1
     best_f = np.inf
     executed = 0
@@ -316,17 +321,18 @@ def _perforated_scan(f, openl, size, mode, p, q, base, offsets):
 
 
 @njit(cache=True)
-def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_q, nb_rate,
-               nb_base, sc_mode, sc_p, sc_q, sc_rate, sc_base, seed, gen):
+def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb, sc, seed, gen):
     """Textbook A*: an open list in insertion order, scanned for its minimum f every step.
 
-    The scan keeps the first entry with the smallest f (FIFO ties); closed nodes are never
-    reopened. Returns ``(path_length, expansions, nb_executed, nb_skipped, scan_executed,
-    scan_skipped, scans)``; path_length 0 means no path.
+    ``nb`` and ``sc`` are the knob records of the neighbour loop and of the scan. The scan
+    keeps the first entry with the smallest f (FIFO ties); closed nodes are never reopened.
+    Returns ``(path_length, expansions, nb_executed, nb_skipped, scan_executed, scan_skipped,
+    scans)``; path_length 0 means no path.
     """
     seen, state, parent, openl, out_r, out_c = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
     g, f = floats[0], floats[1]
-    if nb_mode == RANDOM or sc_mode == RANDOM:
+    sc_mode, sc_p, sc_q, sc_rate, sc_base = sc
+    if nb[0] == RANDOM or sc_mode == RANDOM:
         np.random.seed(seed)
     tr = t // w
     tc = t % w
@@ -345,6 +351,7 @@ def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_
     sc_exec = 0
     sc_skip = 0
     scans = 0
+    nb_base = nb[4]
     offsets = _kept_offsets(sc_mode, sc_p, sc_q)
     while size > 0:
         scans += 1
@@ -361,7 +368,7 @@ def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_
                     best_f = v
                     best = k
         else:
-            best, executed = _perforated_scan(f, openl, size, sc_mode, sc_p, sc_q, sc_base, offsets)
+            best, executed = _perforated_scan(f, openl, size, sc, sc_base, offsets)
             sc_exec += executed
             sc_skip += size - executed
         sc_base += size
@@ -378,7 +385,7 @@ def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb_mode, nb_p, nb_
         m = _moves(free, u, w, diagonal, nbr, cost)
         gu = g[u]
         for j in range(m):
-            if not _runs(nb_mode, nb_p, nb_q, nb_rate, nb_base, j, m):
+            if not _runs(nb, nb_base, j, m):
                 nb_skip += 1
                 continue
             nb_exec += 1

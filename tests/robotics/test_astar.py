@@ -247,8 +247,8 @@ def test_native_perforation_runs_the_same_iterations_as_approxkit_loops(lengths,
     for m, kept in zip(lengths, ran, strict=True):
         expected[[base + i for i in kept]] = True
         base += m
-    mode, p, q, rate = encode_knob(knob, site)
-    got = astar_kernels.perforation_mask(mode, p, q, rate, 0, np.array(lengths, dtype=np.int64))
+    got = astar_kernels.perforation_mask(encode_knob(knob, site), 0,
+                                         np.array(lengths, dtype=np.int64))
     assert np.array_equal(got, expected)
 
 
