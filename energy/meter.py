@@ -42,6 +42,7 @@ class Sample:
     source: str = ""
     estimated: bool = False
     meter: str = ""
+    started_at: float = 0.0  # when the window opened (Unix time, seconds): the log's timestamp
 
 
 class Meter(ABC):
@@ -73,6 +74,13 @@ class Meter(ABC):
         self.check()
         return Window(self)
 
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._repr_detail()})"
+
+    def _repr_detail(self) -> str:
+        """What this meter is, for `repr` (cheap: no counters are read)."""
+        return self.name
+
     @abstractmethod
     def describe(self) -> str:
         """What this meter measures here (shown when it is available)."""
@@ -103,6 +111,7 @@ class Window:
         self._sample = Sample(meter=meter.name)
 
     def __enter__(self) -> Sample:
+        self._sample.started_at = time.time()
         self._start = self._meter._begin()
         self._c0 = time.process_time()
         self._t0 = time.perf_counter()

@@ -54,6 +54,21 @@ class Measurement:
         """A JSON-ready dict of every field."""
         return asdict(self)
 
+    def __enter__(self) -> None:
+        raise TypeError(MEASURE_IS_NOT_A_BLOCK)
+
+    def __exit__(self, *exc: object) -> None:  # pragma: no cover - __enter__ always raises
+        return None
+
+
+#: What `with energy.measure(work):` (a common slip) is told to write instead.
+MEASURE_IS_NOT_A_BLOCK = (
+    "energy.measure(fn, ...) measures a function and returns a Measurement, it is not a "
+    "context manager; to measure a block use `with energy.auto().measure() as sample:` "
+    "(or `with meter.measure() as sample:`), to measure every call of a function decorate it "
+    "with `@energy.measured`"
+)
+
 
 def _check(min_window_s: float, repeats: int, warmup: int) -> None:
     if not (isinstance(min_window_s, int | float) and math.isfinite(min_window_s)
@@ -115,7 +130,7 @@ def subtract_idle(sample: Sample, idle: Sample) -> None:
 
 
 def measure(
-    fn: Callable[..., object],
+    fn: Callable[..., object] | None = None,
     *args: Any,
     meter: Meter | None = None,
     min_window_s: float = 0.1,
@@ -133,6 +148,8 @@ def measure(
     skips the calibration with a count known from an earlier measurement (its
     ``calls_per_window``): a window still runs until it is long enough.
     """
+    if fn is None:
+        raise TypeError(MEASURE_IS_NOT_A_BLOCK)
     if not callable(fn):
         raise EnergyError(f"measure() needs a callable, got {fn!r}")
     _check(min_window_s, repeats, warmup)

@@ -100,6 +100,9 @@ class ModelMeter(Meter):
             f"{_watts(threads * self.watts_per_thread)} W"
         )
 
+    def _repr_detail(self) -> str:
+        return f"{_watts(self.watts_per_thread)} W per hardware thread, estimated"
+
     def _unavailable_reason(self) -> str | None:
         return None
 

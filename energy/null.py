@@ -15,6 +15,9 @@ class NullMeter(Meter):
     def describe(self) -> str:
         return "time only: wall and CPU seconds, no joules"
 
+    def _repr_detail(self) -> str:
+        return "time only, no joules"
+
     def _unavailable_reason(self) -> str | None:
         return None
 

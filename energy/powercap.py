@@ -235,6 +235,9 @@ class PowercapMeter(Meter):
         text = f"RAPL counters under {self.root}: {domains}; joules = {topo.label}"
         return "; ".join([text, *topo.ignored])
 
+    def _repr_detail(self) -> str:
+        return f"{self.root!r}, measured RAPL"
+
     def _unavailable_reason(self) -> str | None:
         try:
             self._load()

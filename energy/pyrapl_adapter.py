@@ -47,6 +47,9 @@ class PyRAPLMeter(Meter):
     def describe(self) -> str:
         return "pyRAPL: RAPL package and dram counters per socket (no wrap-around correction)"
 
+    def _repr_detail(self) -> str:
+        return "measured RAPL through pyRAPL"
+
     def _unavailable_reason(self) -> str | None:
         return self._probe()
 

@@ -34,6 +34,7 @@ class FleetVerifier:
 
     def assert_safe(self, paths: Mapping[str, Sequence[Cell]], **options: Any) -> None:
         """Fail with every conflict (robots, time, cells, kind) found in ``paths``."""
+        __tracebackhide__ = True
         assert_fleet_safe(paths, **options)
 
 

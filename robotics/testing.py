@@ -108,7 +108,9 @@ def assert_fleet_safe(paths: Mapping[str, Sequence[Cell]], **find_conflicts_kwar
     """Raise `AssertionError` listing every conflict (kind, robots, time, cells) in ``paths``.
 
     Keyword arguments go to `robotics.find_conflicts` (``kinds``, ``clearance``, ``at_goal``).
+    A failure is reported in the calling test's frame (``__tracebackhide__``), not in here.
     """
+    __tracebackhide__ = True
     found = find_conflicts(paths, **find_conflicts_kwargs)  # type: ignore[arg-type]
     if found:
         lines = "\n".join(f"  {c}" for c in found)

@@ -1,16 +1,22 @@
-"""``approxkit energy [--json] [--probe] [--cpu-watts W]``: which meters work here, and why not.
+"""``approxkit energy [--json] [--probe] [--csv PATH] [--cpu-watts W]``: which meters work here.
 
 A table (or JSON) of every energy backend in preference order, available or not and why, and
 the one ``energy.auto()`` picks; ``--probe`` measures a short busy loop with that meter and
-shows joules, watts and the provenance label (``measured: ...`` or ``estimated: ...``).
+shows joules, watts and the provenance label (``measured: ...`` or ``estimated: ...``);
+``--csv PATH`` (implies ``--probe``) appends the probe's windows to a CSV log, one row each,
+with the columns of `energy.write_csv` (``-``: the CSV alone on standard output).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from typing import TYPE_CHECKING
 
 from approxkit.cli import EXIT_OK, Command
+
+if TYPE_CHECKING:
+    import energy
 
 PROBE_LOOP = 20_000  # iterations of the probe's busy loop per call (about a millisecond)
 
@@ -20,6 +26,11 @@ def _configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--probe", action="store_true",
         help="measure a short busy loop with the chosen meter (about a second)",
+    )
+    parser.add_argument(
+        "--csv", metavar="PATH", default=None,
+        help="append the probe's windows to this CSV energy log, one row each (implies --probe; "
+             "'-' prints the CSV instead of the table)",
     )
     parser.add_argument(
         "--cpu-watts", type=float, default=None, metavar="W",
@@ -41,7 +52,11 @@ def _run(args: argparse.Namespace) -> int:
 
     statuses = energy.meters(watts_per_thread=args.cpu_watts)
     meter = energy.auto(watts_per_thread=args.cpu_watts)
-    probe = energy.measure(_busy, meter=meter, repeats=3) if args.probe else None
+    probe = energy.measure(_busy, meter=meter, repeats=3) if args.probe or args.csv else None
+    if args.csv is not None and probe is not None:
+        _log_windows(meter, probe.calls_per_window, probe.repeats, args.csv)
+        if args.csv == "-":
+            return EXIT_OK
     if args.json:
         out = report(statuses, meter.name)
         if probe is not None:
@@ -69,6 +84,21 @@ def _run(args: argparse.Namespace) -> int:
         )
         console.print(f"source: {escape(probe.source)}")
     return EXIT_OK
+
+
+def _log_windows(meter: energy.Meter, calls: int, windows: int, path: str) -> None:
+    """Measure `windows` windows of `calls` busy loops each and append them to the CSV log."""
+    import energy
+
+    @energy.measured(meter=meter)
+    def busy_window() -> None:
+        for _ in range(calls):
+            _busy()
+
+    for _ in range(windows):
+        busy_window()
+    busy_window.samples.name = f"busy loop of {PROBE_LOOP} iterations x {calls}"
+    busy_window.samples.to_csv(path)
 
 
 command = Command("energy", "which energy meters work here, and why not", _configure, _run)

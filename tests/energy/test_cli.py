@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import subprocess
 import sys
@@ -62,3 +63,24 @@ def test_bad_cpu_watts_is_one_line_and_exit_2() -> None:
 def test_non_number_cpu_watts_is_a_usage_error() -> None:
     done = run("--cpu-watts", "lots")
     assert done.returncode == 2 and "lots" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_csv_appends_one_row_per_probe_window(tmp_path: Path) -> None:
+    log = tmp_path / "energy.csv"
+    for _ in range(2):
+        done = run("--csv", str(log), "--cpu-watts", "10")
+        assert done.returncode == 0, done.stderr
+        assert "source:" in done.stdout  # the table and the probe summary are still shown
+    with log.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 6 and log.read_text().count("timestamp,") == 1
+    assert all(r["name"].startswith("busy loop of ") and float(r["seconds"]) > 0 for r in rows)
+    if rows[0]["meter"] == "model":
+        assert all(float(r["joules"]) == pytest.approx(10.0 * float(r["cpu_seconds"])) for r in rows)
+
+
+def test_csv_to_stdout_prints_only_the_log() -> None:
+    done = run("--csv", "-")
+    assert done.returncode == 0, done.stderr
+    header, *rows = done.stdout.strip().splitlines()
+    assert header.split(",") == list(energy.log.COLUMNS) and len(rows) == 3

@@ -3,7 +3,6 @@ on the real MovingAI maps; both planners; 4- and 8-connected; errors; native per
 
 import contextlib
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,8 +17,8 @@ from approxkit.errors import ApproxkitError
 from robotics import GridMap, InvalidCellError, NoPathError, OptionError, astar, load_scen, maps
 from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, is_valid_path, search
 from robotics.planning.astar import distance_field as field
+from tests.robotics.movingai_data import need_data
 
-DATA = Path(__file__).resolve().parents[2].parent / "shared/data/movingai"
 SQRT2 = math.sqrt(2)
 VARIANTS = ("tuned", "textbook")
 
@@ -90,12 +89,6 @@ def grid_and_query(draw, max_side=14):
     i = draw(st.integers(0, len(free) - 1))
     j = draw(st.integers(0, len(free) - 1))
     return GridMap(blocked), tuple(map(int, free[i])), tuple(map(int, free[j]))
-
-
-def need_data() -> Path:
-    if not DATA.is_dir():
-        pytest.skip(f"MovingAI data not found at {DATA} (it lives beside the checkout)")
-    return DATA
 
 
 # -- exact planners against the reference -------------------------------------------------------

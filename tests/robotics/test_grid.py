@@ -1,7 +1,6 @@
 """GridMap: ASCII and MovingAI round trips, the real MovingAI files, and the readers' errors."""
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,8 +10,7 @@ from hypothesis.extra import numpy as hnp
 from approxkit.errors import ApproxkitError
 from robotics import GridMap, InvalidCellError, MapFormatError, load_scen
 from robotics.planning.grid import parse_scen
-
-DATA = Path(__file__).resolve().parents[2].parent / "shared/data/movingai"
+from tests.robotics.movingai_data import need_data
 
 blocked_arrays = hnp.arrays(bool, hnp.array_shapes(min_dims=2, max_dims=2, max_side=20))
 
@@ -21,12 +19,6 @@ def movingai(rows: list[str], height: int | None = None, width: int | None = Non
     h = len(rows) if height is None else height
     w = len(rows[0]) if width is None else width
     return "type octile\nheight {}\nwidth {}\nmap\n{}\n".format(h, w, "\n".join(rows))
-
-
-def need_data() -> Path:
-    if not DATA.is_dir():
-        pytest.skip(f"MovingAI data not found at {DATA} (it lives beside the checkout)")
-    return DATA
 
 
 @given(blocked_arrays)
@@ -165,3 +157,11 @@ def test_real_scenarios_load_with_crlf():
         assert queries[0].start == (int(first[5]), int(first[4]))
         assert queries[0].goal == (int(first[7]), int(first[6]))
         assert all(m.is_free(q.start) and m.is_free(q.goal) for q in queries)
+
+
+def test_without_the_movingai_data_the_skip_says_where_it_comes_from(tmp_path, monkeypatch):
+    from tests.robotics import movingai_data
+
+    monkeypatch.setattr(movingai_data, "DATA", tmp_path / "absent")
+    with pytest.raises(pytest.skip.Exception, match=r"movingai\.com/benchmarks/mapf\.html.*absent/maps"):
+        movingai_data.need_data()

@@ -92,3 +92,25 @@ def test_assert_fleet_safe_passes_a_repaired_plan():
     with pytest.raises(AssertionError):
         assert_fleet_safe(scenario.plan().paths)
     assert_fleet_safe(scenario.plan(repair=True).paths)
+
+
+def test_a_failing_assert_fleet_safe_shows_the_users_frame_not_the_helpers(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / "test_user.py").write_text(
+        "from robotics.testing import assert_fleet_safe\n\n"
+        "def test_my_fleet(fleet_verifier):\n"
+        "    paths = {'a': [(0, 0), (0, 1)], 'b': [(0, 2), (0, 1)]}\n"
+        "    fleet_verifier.assert_safe(paths)  # the user's line\n\n"
+        "def test_direct():\n"
+        "    assert_fleet_safe({'a': [(0, 0), (0, 1)], 'b': [(0, 1), (0, 0)]})  # direct\n")
+    done = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "--tb=long",
+                           str(tmp_path / "test_user.py")], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=300)
+    assert done.returncode == 1, done.stdout
+    assert "2 failed" in done.stdout
+    assert "# the user's line" in done.stdout and "# direct" in done.stdout
+    assert "vertex conflict between 'a' and 'b' at t=1" in done.stdout
+    assert "swap conflict between 'a' and 'b' at t=0" in done.stdout
+    assert "robotics/testing.py" not in done.stdout and "pytest_plugin.py" not in done.stdout
