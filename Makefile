@@ -29,6 +29,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/astar_peers.py
 	$(BIN)/python benchmarks/conflicts.py
 	$(BIN)/python benchmarks/verify_scale.py
+	$(BIN)/python benchmarks/render_docs.py
 
 clean:
 	rm -rf $(VENV) .approxkit results
