@@ -149,12 +149,12 @@ def _decorate(fn: F, *, discover: bool, namespace: str | None = None) -> F:
         found = _discover(fn, prefix)
         exact_fn, approx_fn = found.exact, found.approximate
         for site in found.sites:
-            REGISTRY.add(site)
+            REGISTRY.add(site, fn.__module__)
         sites = tuple(s.id for s in found.sites)
     else:
         exact_fn = approx_fn = fn
         where = where_of(fn.__code__.co_filename, fn.__code__.co_firstlineno)
-        REGISTRY.add(Site(site_id_for(prefix, fn.__qualname__, "endorse"), ENDORSE, where))
+        REGISTRY.add(Site(site_id_for(prefix, fn.__qualname__, "endorse"), ENDORSE, where), fn.__module__)
         sites = ()
     get = runtime.CURRENT.get
 

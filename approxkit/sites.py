@@ -112,14 +112,18 @@ def caller_where(depth: int = 2) -> str:
 
 
 class Registry:
-    """Every known site by id. Re-registering an id (a module reload) replaces it."""
+    """Every known site by id, and the module that registered it. Re-registering an id (a
+    module reload) replaces it."""
 
     def __init__(self) -> None:
         self._sites: dict[str, Site] = {}
+        self._module: dict[str, str] = {}  # site id -> the module that registered it
         self._lock = threading.Lock()
         self.version = 0  # bumped on every change, so validated configs know when to recheck
 
-    def add(self, site: Site) -> Site:
+    def add(self, site: Site, module: str | None = None) -> Site:
+        """Register ``site``; ``module`` is where it is defined when its id does not say so
+        (a declared site, a function with a ``namespace``)."""
         check_site_id(site.id)
         if site.kind not in SITE_KINDS:
             raise ConfigError(f"site kind {site.kind!r} is unknown; allowed: {', '.join(SITE_KINDS)}")
@@ -128,6 +132,10 @@ class Registry:
                 site.check(level)
         with self._lock:
             self._sites[site.id] = site
+            if module is None:
+                self._module.pop(site.id, None)
+            else:
+                self._module[site.id] = module
             self.version += 1
         return site
 
@@ -144,10 +152,15 @@ class Registry:
         return site
 
     def under(self, prefix: str) -> list[Site]:
-        """Sites whose function lies in module/function ``prefix`` or below it."""
+        """Sites whose function lies in module/function ``prefix`` or below it, by their id or
+        by the module that registered them."""
+
+        def below(name: str) -> bool:
+            return name == prefix or name.startswith(prefix + ".")
+
         return sorted(
             (s for s in self._sites.values()
-             if s.function == prefix or s.function.startswith(prefix + ".")),
+             if below(s.function) or below(self._module.get(s.id, ""))),
             key=lambda s: s.id,
         )
 
@@ -161,7 +174,8 @@ REGISTRY = Registry()
 def declare(site_id: str, kind: str, levels: Iterable[Knob | str] = ()) -> Site:
     """Register a native site that compiled code implements itself (see `active`, `record`)."""
     parsed = tuple(Knob.parse(level) for level in levels)
-    return REGISTRY.add(Site(check_site_id(site_id), kind, caller_where(), parsed or DEFAULT_LEVELS.get(kind, ())))
+    site = Site(check_site_id(site_id), kind, caller_where(), parsed or DEFAULT_LEVELS.get(kind, ()))
+    return REGISTRY.add(site, sys._getframe(1).f_globals.get("__name__"))
 
 
 def resolve_target(target: str | ModuleType | Any) -> tuple[str, Any]:

@@ -29,7 +29,13 @@ def moved_runtime_form(xs):
 def test_namespace_replaces_the_module_in_every_site_id():
     ids = [s.id for s in ak.sites(moved_total)]
     assert ids == ["pkg.old_home.moved_total:endorse", "pkg.old_home.moved_total:for_x"]
-    assert not [s for s in ak.sites(__name__) if s.function.endswith(".moved_total")]
+    # listed under the module that defines them too, where a newcomer looks for them
+    listed = [s.id for s in ak.sites(__name__) if s.function.endswith(".moved_total")]
+    assert listed == ids
+
+
+def test_declared_sites_are_listed_under_the_declaring_module_too():
+    assert NATIVE in [s.id for s in ak.sites(__name__)]
 
 
 def test_a_namespaced_site_is_configured_by_its_namespaced_id():
