@@ -1,0 +1,187 @@
+"""Compiled (numba) distance fields: breadth-first for 4-connected grids, two FIFO queues for octile.
+
+The grid is the flat padded free mask of `GridMap.padded_free` (blocked border, width W), so
+every neighbour index is valid. Moves and costs are those of the A* kernels (N, E, S, W at
+cost 1; with ``diagonal`` NE, SE, SW, NW at cost sqrt(2) when both orthogonal cells beside the
+move are free).
+
+Why these are exact and identical to the heap Dijkstra of `robotics.astar.distance_field`:
+
+- 4-connected, unit costs: breadth-first order is distance order, and every distance is a
+  small integer, exact in float64.
+- octile: there are only two edge costs, so Dijkstra needs no heap (Dinitz's "few distinct
+  lengths" queue): entries reached by a cost-1 move go to one FIFO queue, those reached by a
+  sqrt(2) move to another. Nodes are expanded in non-decreasing distance, so each queue's keys
+  are pushed in non-decreasing order and the global minimum is the smaller of the two heads.
+  Every float distance is the smallest ``fl(g[u] + cost)`` over the neighbours u that lie on
+  a shortest path to v, which is what the heap computes too (positive costs: all of them are
+  expanded before v), as long as float rounding stays below the gap between two different
+  exact costs a + b*sqrt(2) (true for paths of up to about 10^5 steps).
+
+Workspace (`_workspace`, one per worker, reused across that worker's searches; after a search
+only the cells it touched are reset, from the queues, so nothing of size N is cleared per
+search): ``g`` float64 [N] (inf = unreached), ``avail`` uint8 [N] (a copy of the free mask;
+0 once a cell is taken), and the queues' nodes (int32) and keys (float64): the BFS uses one
+queue of N, the octile search two of 4N + 1 (at most one push per expansion and orthogonal /
+diagonal move). The kernels allocate it themselves: arrays allocated inside a kernel are
+known not to alias, which makes the inner loops about three times faster than on arrays
+passed in.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+SQRT2 = 1.4142135623730951
+
+
+@njit(inline="always")
+def _bfs(free, avail, w, s, g, qn, mark, want):
+    """4-connected unit-cost distances from ``s`` into ``g``; returns the queue length (all
+    cells touched). Stops once ``want`` distinct marked cells have their distance."""
+    found = 0
+    g[s] = 0.0
+    avail[s] = 0
+    qn[0] = s
+    if mark[s]:
+        found += 1
+    head, tail = 0, 1
+    while head < tail and found != want:
+        u = qn[head]
+        head += 1
+        du = g[u] + 1.0
+        for v in (u - w, u + 1, u + w, u - 1):
+            if avail[v]:
+                avail[v] = 0
+                g[v] = du
+                qn[tail] = v
+                tail += 1
+                if mark[v]:
+                    found += 1
+    return tail
+
+
+@njit(inline="always")
+def _octile(free, avail, w, s, g, on, ok, dn, dk, mark, want):
+    """Octile distances from ``s`` into ``g``: ``on``/``ok`` is the FIFO queue (nodes, keys)
+    of cells reached by orthogonal moves, ``dn``/``dk`` that of diagonal moves. Returns both
+    queues' lengths. Stops once ``want`` distinct marked cells are expanded."""
+    found = 0
+    g[s] = 0.0
+    on[0] = s
+    ok[0] = 0.0
+    h1, t1, h2, t2 = 0, 1, 0, 0
+    while (h1 < t1 or h2 < t2) and found != want:
+        if h2 == t2 or (h1 < t1 and ok[h1] <= dk[h2]):
+            u = on[h1]
+            h1 += 1
+        else:
+            u = dn[h2]
+            h2 += 1
+        if not avail[u]:
+            continue  # expanded already (a second entry for the same cell)
+        avail[u] = 0
+        if mark[u]:
+            found += 1
+        gu = g[u]
+        o = gu + 1.0
+        for v in (u - w, u + 1, u + w, u - 1):
+            if avail[v] and o < g[v]:
+                g[v] = o
+                on[t1] = v
+                ok[t1] = o
+                t1 += 1
+        d = gu + SQRT2
+        up, right, down, left = free[u - w], free[u + 1], free[u + w], free[u - 1]
+        for v, allowed in ((u - w + 1, up and right), (u + w + 1, down and right),
+                           (u + w - 1, down and left), (u - w - 1, up and left)):
+            if allowed and avail[v] and d < g[v]:
+                g[v] = d
+                dn[t2] = v
+                dk[t2] = d
+                t2 += 1
+    return t1, t2
+
+
+@njit(inline="always")
+def _workspace(free, diagonal):
+    """A worker's scratch arrays (see the module docstring)."""
+    n = free.size
+    q = 4 * n + 1 if diagonal else n
+    d = q if diagonal else 1
+    return (free.copy(), np.full(n, np.inf), np.empty(q, dtype=np.int32), np.empty(q),
+            np.empty(d, dtype=np.int32), np.empty(d))
+
+
+@njit(inline="always")
+def _search(free, avail, w, s, diagonal, g, on, ok, dn, dk, mark, want):
+    """One field from ``s``; returns the queue lengths `_reset` needs to undo it."""
+    if diagonal:
+        return _octile(free, avail, w, s, g, on, ok, dn, dk, mark, want)
+    return _bfs(free, avail, w, s, g, on, mark, want), 0
+
+
+@njit(inline="always")
+def _reset(free, avail, g, on, dn, ends):
+    """Undo a search: every cell it touched is in its queue(s)."""
+    for k in range(ends[0]):
+        v = on[k]
+        g[v] = np.inf
+        avail[v] = free[v]
+    for k in range(ends[1]):
+        v = dn[k]
+        g[v] = np.inf
+        avail[v] = free[v]
+
+
+@njit(cache=True)
+def field(free, w, s, diagonal):
+    """The whole field from padded index ``s`` (float64 [N], inf where unreachable or
+    blocked). ``free`` doubles as the (never satisfied, want = -1) target mark."""
+    avail, g, on, ok, dn, dk = _workspace(free, diagonal)
+    _search(free, avail, w, s, diagonal, g, on, ok, dn, dk, free, -1)
+    return g
+
+
+@njit(cache=True, parallel=True)
+def field_matrix(free, w, sources, targets, mark, want, diagonal, workers, out):
+    """``out[i, j]`` = the distance from padded index ``sources[j]`` to ``targets[i]``.
+
+    One search per source, stopped once the ``want`` distinct cells flagged in ``mark`` (the
+    targets) are settled. Worker k of ``workers`` (in parallel, each with its own workspace)
+    takes sources k, k + workers, k + 2 * workers, ...
+    """
+    n = sources.size
+    for k in prange(workers):
+        avail, g, on, ok, dn, dk = _workspace(free, diagonal)
+        for j in range(k, n, workers):
+            ends = _search(free, avail, w, sources[j], diagonal, g, on, ok, dn, dk, mark, want)
+            for i in range(targets.size):
+                out[i, j] = g[targets[i]]
+            _reset(free, avail, g, on, dn, ends)
+
+
+@njit(cache=True, parallel=True)
+def landmark_bounds(at_sources, at_targets, nearest, out):
+    """Raise ``out[i, j]`` to the landmark (ALT) lower bound on the cost from source i to
+    target j: ``max_q |d(L, s_i) - d(L, t_j)|`` over the landmarks ``L = nearest[j, q]``.
+
+    ``at_sources[i, l]`` / ``at_targets[j, l]`` are landmark l's field at source i / target j
+    (inf where l does not reach: then the cell is in another component, and one inf makes
+    the bound inf, two say nothing). Triangle inequality: d(s, t) >= |d(L, s) - d(L, t)|.
+    """
+    for i in prange(out.shape[0]):
+        row = at_sources[i]
+        for j in range(out.shape[1]):
+            best = out[i, j]
+            for q in range(nearest.shape[1]):
+                lm = nearest[j, q]
+                a = row[lm]
+                b = at_targets[j, lm]
+                if a == np.inf and b == np.inf:
+                    continue
+                bound = abs(a - b)
+                if bound > best:
+                    best = bound
+            out[i, j] = best

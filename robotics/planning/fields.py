@@ -1,0 +1,98 @@
+"""Distance fields: exact path costs from one cell to every cell, batches of them, and the
+lower bounds that estimate a cost without a search of its own.
+
+The fastest exact method per move model (`robotics.planning.field_kernels`): breadth-first
+search on 4-connected grids, a two-queue Dijkstra (no heap) on octile grids. Both give the
+same float64 costs as the heap Dijkstra they replace. `field_matrix` runs one search per
+source in a single compiled call, each stopped once every target is settled, with each
+worker's workspace reused and the sources split over ``workers`` threads.
+
+Bounds (for cost estimates): `heuristic_bounds` (Manhattan / octile, inf between components)
+and `landmark_bounds` (ALT: the triangle inequality over landmarks' exact fields).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from scipy import ndimage
+
+from robotics.errors import OptionError
+from robotics.grid import Cell, GridMap
+from robotics.planning import field_kernels as k
+
+
+def default_workers() -> int:
+    """Threads `field_matrix` uses unless told otherwise: numba's thread count."""
+    return int(numba.get_num_threads())
+
+
+def distance_field(grid: GridMap, source: Cell, *, diagonal: bool = False) -> np.ndarray:
+    """Exact path costs from ``source`` to every cell (rows x cols; inf where unreachable).
+
+    Moves are symmetric, so it is also the cost from every cell *to* ``source``. Raises
+    `InvalidCellError` for a source off the map or blocked.
+    """
+    s = grid.index_of(source, "source")
+    out = k.field(grid.padded_free, grid.padded_width, s, bool(diagonal))
+    return np.ascontiguousarray(out.reshape(grid.rows + 2, grid.cols + 2)[1:-1, 1:-1])
+
+
+def field_matrix(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
+                 diagonal: bool = False, workers: int | None = None) -> np.ndarray:
+    """Exact costs ``out[i, j]`` from ``sources[j]`` to ``targets[i]`` (padded indices of free
+    cells, see `GridMap.index_of`); inf where unreachable."""
+    workers = default_workers() if workers is None else workers
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise OptionError(f"workers {workers!r} is not allowed; allowed: an integer >= 1")
+    sources = np.ascontiguousarray(sources, dtype=np.int64)
+    targets = np.ascontiguousarray(targets, dtype=np.int64)
+    out = np.empty((targets.size, sources.size))
+    if sources.size == 0 or targets.size == 0:
+        return out
+    mark = np.zeros(grid.padded_free.size, dtype=np.uint8)
+    mark[targets] = 1
+    want = int(np.count_nonzero(mark))
+    k.field_matrix(grid.padded_free, grid.padded_width, sources, targets, mark, want,
+                   bool(diagonal), min(workers, sources.size), out)
+    return out
+
+
+def landmark_bounds(at_sources: np.ndarray, at_targets: np.ndarray, nearest: np.ndarray,
+                    out: np.ndarray) -> np.ndarray:
+    """Raise ``out[i, j]`` (a lower bound on the cost from source i to target j, e.g. the
+    Manhattan distance) to the landmark (ALT) bound of the landmarks ``nearest[j]``.
+
+    ``at_sources`` (sources x landmarks) and ``at_targets`` (targets x landmarks) hold the
+    landmarks' exact fields at those cells; returns ``out``.
+    """
+    k.landmark_bounds(np.ascontiguousarray(at_sources, dtype=np.float64),
+                      np.ascontiguousarray(at_targets, dtype=np.float64),
+                      np.ascontiguousarray(nearest, dtype=np.int64), out)
+    return out
+
+
+def heuristic_bounds(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
+                     diagonal: bool = False) -> np.ndarray:
+    """Lower bounds that cost no search: ``out[i, j]`` is the Manhattan (octile with
+    ``diagonal``) distance from cell ``sources[i]`` to cell ``targets[j]`` ((n, 2) row and
+    column arrays), inf where they lie in different components (exact reachability: a
+    diagonal move needs both orthogonal cells free, so octile and 4-connected components
+    are the same)."""
+    labels = _components(grid)
+    s = np.asarray(sources, dtype=np.int64).reshape(-1, 2)
+    t = np.asarray(targets, dtype=np.int64).reshape(-1, 2)
+    dr = np.abs(s[:, None, 0] - t[None, :, 0]).astype(np.float64)
+    dc = np.abs(s[:, None, 1] - t[None, :, 1]).astype(np.float64)
+    out = (np.maximum(dr, dc) + (k.SQRT2 - 1.0) * np.minimum(dr, dc)) if diagonal else dr + dc
+    apart = labels[s[:, 0], s[:, 1]][:, None] != labels[t[:, 0], t[:, 1]][None, :]
+    out[apart] = np.inf
+    return out
+
+
+def _components(grid: GridMap) -> np.ndarray:
+    """The 4-connected component label of every cell (0 on blocked cells), cached per map."""
+    labels: np.ndarray | None = getattr(grid._local, "components", None)
+    if labels is None:
+        labels = grid._local.components = ndimage.label(~grid.blocked)[0]
+    return labels

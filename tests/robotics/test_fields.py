@@ -1,0 +1,171 @@
+"""Exact distance fields: identical to independent references (plain BFS, heap Dijkstra)."""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections import deque
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from robotics import GridMap, InvalidCellError, OptionError, maps
+from robotics.planning.fields import (
+    distance_field,
+    field_matrix,
+    heuristic_bounds,
+    landmark_bounds,
+)
+from robotics.testing import grids
+
+SQRT2 = math.sqrt(2)
+
+
+def python_bfs(grid: GridMap, source: tuple[int, int]) -> np.ndarray:
+    """4-connected step counts by a plain breadth-first search (the textbook one)."""
+    dist = np.full(grid.shape, np.inf)
+    dist[source] = 0.0
+    queue = deque([source])
+    while queue:
+        r, c = queue.popleft()
+        for nr, nc in ((r - 1, c), (r, c + 1), (r + 1, c), (r, c - 1)):
+            if grid.is_free((nr, nc)) and dist[nr, nc] == np.inf:
+                dist[nr, nc] = dist[r, c] + 1.0
+                queue.append((nr, nc))
+    return dist
+
+
+def python_dijkstra(grid: GridMap, source: tuple[int, int]) -> np.ndarray:
+    """Octile costs by a heap Dijkstra in float64 (g = g[u] + cost, no corner cutting)."""
+    dist = np.full(grid.shape, np.inf)
+    dist[source] = 0.0
+    heap = [(0.0, source)]
+    done = np.zeros(grid.shape, dtype=bool)
+    while heap:
+        d, (r, c) = heapq.heappop(heap)
+        if done[r, c]:
+            continue
+        done[r, c] = True
+        for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1), (-1, 1), (1, 1), (1, -1), (-1, -1)):
+            v = (r + dr, c + dc)
+            if not grid.is_free(v):
+                continue
+            if dr and dc and not (grid.is_free((r + dr, c)) and grid.is_free((r, c + dc))):
+                continue
+            nd = d + (SQRT2 if dr and dc else 1.0)
+            if nd < dist[v]:
+                dist[v] = nd
+                heapq.heappush(heap, (nd, v))
+    return dist
+
+
+@st.composite
+def grid_and_source(draw: st.DrawFn) -> tuple[GridMap, tuple[int, int]]:
+    grid = draw(grids(max_size=14, density=0.4))
+    return grid, draw(st.sampled_from(grid.free_cells()))
+
+
+@given(grid_and_source())
+def test_4_connected_field_is_the_plain_bfs(case: tuple[GridMap, tuple[int, int]]) -> None:
+    grid, source = case
+    assert np.array_equal(distance_field(grid, source), python_bfs(grid, source))
+
+
+@given(grid_and_source())
+def test_octile_field_is_the_heap_dijkstra_bit_for_bit(
+        case: tuple[GridMap, tuple[int, int]]) -> None:
+    grid, source = case
+    assert np.array_equal(distance_field(grid, source, diagonal=True),
+                          python_dijkstra(grid, source))
+
+
+@pytest.mark.parametrize("diagonal", [False, True])
+def test_warehouse_fields_match_the_references(diagonal: bool) -> None:
+    grid = maps.random_warehouse(60, 80, seed=3, clutter=0.05)
+    reference = python_dijkstra if diagonal else python_bfs
+    for source in grid.free_cells()[::397]:
+        assert np.array_equal(distance_field(grid, source, diagonal=diagonal),
+                              reference(grid, source))
+
+
+@given(grids(max_size=12, density=0.4), st.data(), st.booleans(), st.integers(1, 3))
+def test_field_matrix_is_the_fields_at_the_targets(
+        grid: GridMap, data: st.DataObject, diagonal: bool, workers: int) -> None:
+    free = grid.free_cells()
+    sources = data.draw(st.lists(st.sampled_from(free), min_size=1, max_size=6))
+    targets = data.draw(st.lists(st.sampled_from(free), min_size=1, max_size=6))
+    out = field_matrix(grid, np.array([grid.index_of(s) for s in sources]),
+                       np.array([grid.index_of(t) for t in targets]),
+                       diagonal=diagonal, workers=workers)
+    for j, s in enumerate(sources):
+        field = distance_field(grid, s, diagonal=diagonal)
+        assert np.array_equal(out[:, j], [field[t] for t in targets])
+
+
+def test_a_second_search_starts_clean() -> None:
+    """The workspace is reset between searches: a search from a cell in another component
+    must not see the previous search's costs."""
+    grid = GridMap.from_ascii("""
+        ..#..
+        ..#..
+    """)
+    out = field_matrix(grid, np.array([grid.index_of((0, 0)), grid.index_of((0, 4)),
+                                       grid.index_of((1, 1))]),
+                       np.array([grid.index_of((1, 0)), grid.index_of((1, 4))]), workers=1)
+    assert out.tolist() == [[1.0, np.inf, 1.0], [np.inf, 1.0, np.inf]]
+
+
+def test_unreachable_and_blocked_cells_are_inf() -> None:
+    grid = GridMap.from_ascii("""
+        .#.
+        ##.
+    """)
+    assert distance_field(grid, (0, 2)).tolist() == [[np.inf, np.inf, 0.0],
+                                                     [np.inf, np.inf, 1.0]]
+
+
+def test_bad_source_and_workers_are_typed_errors() -> None:
+    grid = GridMap.from_ascii("..#")
+    with pytest.raises(InvalidCellError, match=r"source \(0, 2\) is blocked"):
+        distance_field(grid, (0, 2))
+    with pytest.raises(OptionError, match="workers 0"):
+        field_matrix(grid, np.array([grid.index_of((0, 0))]), np.array([grid.index_of((0, 1))]),
+                     workers=0)
+
+
+@given(grids(max_size=12, density=0.4), st.data(), st.booleans())
+def test_bounds_lie_between_the_heuristic_and_the_exact_cost(
+        grid: GridMap, data: st.DataObject, diagonal: bool) -> None:
+    free = grid.free_cells()
+    cells = st.lists(st.sampled_from(free), min_size=1, max_size=5)
+    sources, targets, landmarks = data.draw(cells), data.draw(cells), data.draw(cells)
+    s, t = np.array(sources), np.array(targets)
+    exact = np.array([[distance_field(grid, a, diagonal=diagonal)[b] for b in targets]
+                      for a in sources])
+    base = heuristic_bounds(grid, s, t, diagonal=diagonal)
+    assert np.array_equal(np.isinf(base), np.isinf(exact))  # components are exact
+    fields = [distance_field(grid, lm, diagonal=diagonal) for lm in landmarks]
+    at_s = np.array([[f[a] for f in fields] for a in sources])
+    at_t = np.array([[f[b] for f in fields] for b in targets])
+    nearest = np.tile(np.arange(len(landmarks)), (len(targets), 1))
+    bound = landmark_bounds(at_s, at_t, nearest, base.copy())
+    finite = np.isfinite(exact)
+    assert np.all(base[finite] <= exact[finite] + 1e-9)
+    assert np.all(bound >= base)
+    assert np.all(bound[finite] <= exact[finite] + 1e-9)
+    for j, b in enumerate(targets):  # a landmark on the target makes the bound exact
+        if b in landmarks:
+            assert np.allclose(bound[:, j], exact[:, j])
+
+
+def test_heuristic_bounds_are_manhattan_or_octile() -> None:
+    grid = GridMap.from_ascii("""
+        ....
+        .##.
+        ....
+    """)
+    s, t = np.array([(0, 0)]), np.array([(2, 3), (0, 1)])
+    assert heuristic_bounds(grid, s, t).tolist() == [[5.0, 1.0]]
+    assert np.allclose(heuristic_bounds(grid, s, t, diagonal=True), [[1 + 2 * SQRT2, 1.0]])
