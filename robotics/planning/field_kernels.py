@@ -163,25 +163,33 @@ def field_matrix(free, w, sources, targets, mark, want, diagonal, workers, out):
 
 
 @njit(cache=True, parallel=True)
-def landmark_bounds(at_sources, at_targets, nearest, out):
-    """Raise ``out[i, j]`` to the landmark (ALT) lower bound on the cost from source i to
-    target j: ``max_q |d(L, s_i) - d(L, t_j)|`` over the landmarks ``L = nearest[j, q]``.
+def lower_bounds(src, tgt, src_part, tgt_part, at_sources, at_targets, nearest, diagonal, out):
+    """``out[i, j]``: a lower bound on the cost from cell ``src[i]`` to cell ``tgt[j]`` ((n, 2)
+    rows and columns): inf when their components (``*_part``) differ, else the largest of the
+    Manhattan (octile with ``diagonal``) distance and the landmark (ALT) bounds
+    ``|d(L, s) - d(L, t)|`` over the landmarks ``L = nearest[j, q]`` (triangle inequality).
 
-    ``at_sources[i, l]`` / ``at_targets[j, l]`` are landmark l's field at source i / target j
-    (inf where l does not reach: then the cell is in another component, and one inf makes
-    the bound inf, two say nothing). Triangle inequality: d(s, t) >= |d(L, s) - d(L, t)|.
+    ``at_sources[i, l]`` / ``at_targets[j, l]`` are landmark l's exact field at source i /
+    target j (inf where l does not reach: then one cell is in another component than l, and
+    the bound says nothing).
     """
     for i in prange(out.shape[0]):
         row = at_sources[i]
+        sr, sc, part = src[i, 0], src[i, 1], src_part[i]
         for j in range(out.shape[1]):
-            best = out[i, j]
+            if tgt_part[j] != part:
+                out[i, j] = np.inf
+                continue
+            dr = abs(sr - tgt[j, 0])
+            dc = abs(sc - tgt[j, 1])
+            if diagonal:
+                best = max(dr, dc) + (SQRT2 - 1.0) * min(dr, dc)
+            else:
+                best = float(dr + dc)
             for q in range(nearest.shape[1]):
                 lm = nearest[j, q]
                 a = row[lm]
                 b = at_targets[j, lm]
-                if a == np.inf and b == np.inf:
-                    continue
-                bound = abs(a - b)
-                if bound > best:
-                    best = bound
+                if a != np.inf and b != np.inf:
+                    best = max(best, abs(a - b))
             out[i, j] = best

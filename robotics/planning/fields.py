@@ -7,8 +7,8 @@ same float64 costs as the heap Dijkstra they replace. `field_matrix` runs one se
 source in a single compiled call, each stopped once every target is settled, with each
 worker's workspace reused and the sources split over ``workers`` threads.
 
-Bounds (for cost estimates): `heuristic_bounds` (Manhattan / octile, inf between components)
-and `landmark_bounds` (ALT: the triangle inequality over landmarks' exact fields).
+`lower_bounds` estimates costs without searching: the Manhattan / octile distance (inf
+between components), raised by landmark (ALT) bounds from exact fields already computed.
 """
 
 from __future__ import annotations
@@ -58,35 +58,32 @@ def field_matrix(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
     return out
 
 
-def landmark_bounds(at_sources: np.ndarray, at_targets: np.ndarray, nearest: np.ndarray,
-                    out: np.ndarray) -> np.ndarray:
-    """Raise ``out[i, j]`` (a lower bound on the cost from source i to target j, e.g. the
-    Manhattan distance) to the landmark (ALT) bound of the landmarks ``nearest[j]``.
 
-    ``at_sources`` (sources x landmarks) and ``at_targets`` (targets x landmarks) hold the
-    landmarks' exact fields at those cells; returns ``out``.
+def lower_bounds(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
+                 diagonal: bool = False, at_sources: np.ndarray | None = None,
+                 at_targets: np.ndarray | None = None,
+                 nearest: np.ndarray | None = None) -> np.ndarray:
+    """Lower bounds ``out[i, j]`` on the cost from cell ``sources[i]`` to cell ``targets[j]``
+    ((n, 2) row and column arrays), with no search of their own.
+
+    inf where the cells lie in different components (exact: a diagonal move needs both
+    orthogonal cells free, so octile and 4-connected components are the same), else the
+    Manhattan (octile with ``diagonal``) distance, raised by the landmark (ALT) bounds
+    ``|d(L, s) - d(L, t)|`` of the landmarks ``nearest[j]`` when given: ``at_sources``
+    (sources x landmarks) and ``at_targets`` (targets x landmarks) hold the landmarks' exact
+    fields at those cells.
     """
-    k.landmark_bounds(np.ascontiguousarray(at_sources, dtype=np.float64),
-                      np.ascontiguousarray(at_targets, dtype=np.float64),
-                      np.ascontiguousarray(nearest, dtype=np.int64), out)
-    return out
-
-
-def heuristic_bounds(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
-                     diagonal: bool = False) -> np.ndarray:
-    """Lower bounds that cost no search: ``out[i, j]`` is the Manhattan (octile with
-    ``diagonal``) distance from cell ``sources[i]`` to cell ``targets[j]`` ((n, 2) row and
-    column arrays), inf where they lie in different components (exact reachability: a
-    diagonal move needs both orthogonal cells free, so octile and 4-connected components
-    are the same)."""
     labels = _components(grid)
-    s = np.asarray(sources, dtype=np.int64).reshape(-1, 2)
-    t = np.asarray(targets, dtype=np.int64).reshape(-1, 2)
-    dr = np.abs(s[:, None, 0] - t[None, :, 0]).astype(np.float64)
-    dc = np.abs(s[:, None, 1] - t[None, :, 1]).astype(np.float64)
-    out = (np.maximum(dr, dc) + (k.SQRT2 - 1.0) * np.minimum(dr, dc)) if diagonal else dr + dc
-    apart = labels[s[:, 0], s[:, 1]][:, None] != labels[t[:, 0], t[:, 1]][None, :]
-    out[apart] = np.inf
+    s = np.ascontiguousarray(np.asarray(sources, dtype=np.int64).reshape(-1, 2))
+    t = np.ascontiguousarray(np.asarray(targets, dtype=np.int64).reshape(-1, 2))
+    if nearest is None or at_sources is None or at_targets is None:
+        at_sources, at_targets = np.zeros((len(s), 0)), np.zeros((len(t), 0))
+        nearest = np.zeros((len(t), 0), dtype=np.int64)
+    out = np.empty((len(s), len(t)))
+    k.lower_bounds(s, t, labels[s[:, 0], s[:, 1]], labels[t[:, 0], t[:, 1]],
+                   np.ascontiguousarray(at_sources, dtype=np.float64),
+                   np.ascontiguousarray(at_targets, dtype=np.float64),
+                   np.ascontiguousarray(nearest, dtype=np.int64), bool(diagonal), out)
     return out
 
 

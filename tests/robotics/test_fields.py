@@ -15,8 +15,7 @@ from robotics import GridMap, InvalidCellError, OptionError, maps
 from robotics.planning.fields import (
     distance_field,
     field_matrix,
-    heuristic_bounds,
-    landmark_bounds,
+    lower_bounds,
 )
 from robotics.testing import grids
 
@@ -144,28 +143,29 @@ def test_bounds_lie_between_the_heuristic_and_the_exact_cost(
     s, t = np.array(sources), np.array(targets)
     exact = np.array([[distance_field(grid, a, diagonal=diagonal)[b] for b in targets]
                       for a in sources])
-    base = heuristic_bounds(grid, s, t, diagonal=diagonal)
+    base = lower_bounds(grid, s, t, diagonal=diagonal)
     assert np.array_equal(np.isinf(base), np.isinf(exact))  # components are exact
     fields = [distance_field(grid, lm, diagonal=diagonal) for lm in landmarks]
-    at_s = np.array([[f[a] for f in fields] for a in sources])
-    at_t = np.array([[f[b] for f in fields] for b in targets])
     nearest = np.tile(np.arange(len(landmarks)), (len(targets), 1))
-    bound = landmark_bounds(at_s, at_t, nearest, base.copy())
+    bound = lower_bounds(grid, s, t, diagonal=diagonal, nearest=nearest,
+                         at_sources=np.array([[f[a] for f in fields] for a in sources]),
+                         at_targets=np.array([[f[b] for f in fields] for b in targets]))
     finite = np.isfinite(exact)
+    assert np.array_equal(np.isinf(bound), ~finite)
     assert np.all(base[finite] <= exact[finite] + 1e-9)
-    assert np.all(bound >= base)
+    assert np.all(bound[finite] >= base[finite])
     assert np.all(bound[finite] <= exact[finite] + 1e-9)
     for j, b in enumerate(targets):  # a landmark on the target makes the bound exact
         if b in landmarks:
-            assert np.allclose(bound[:, j], exact[:, j])
+            assert np.allclose(bound[finite[:, j], j], exact[finite[:, j], j])
 
 
-def test_heuristic_bounds_are_manhattan_or_octile() -> None:
+def test_bounds_are_manhattan_or_octile_and_inf_across_components() -> None:
     grid = GridMap.from_ascii("""
-        ....
-        .##.
-        ....
+        ....#.
+        .##.#.
+        ....#.
     """)
-    s, t = np.array([(0, 0)]), np.array([(2, 3), (0, 1)])
-    assert heuristic_bounds(grid, s, t).tolist() == [[5.0, 1.0]]
-    assert np.allclose(heuristic_bounds(grid, s, t, diagonal=True), [[1 + 2 * SQRT2, 1.0]])
+    s, t = np.array([(0, 0)]), np.array([(2, 3), (0, 1), (1, 5)])
+    assert lower_bounds(grid, s, t).tolist() == [[5.0, 1.0, np.inf]]
+    assert np.allclose(lower_bounds(grid, s, t, diagonal=True), [[1 + 2 * SQRT2, 1.0, np.inf]])
