@@ -19,7 +19,8 @@ from robotics.fleets.conflicts import Conflict, find_conflicts
 from robotics.fleets.fleet import FleetPlan, Robot, Scenario, plan_fleet
 from robotics.fleets.safety import FleetSafety, SafetyReport, verify
 from robotics.planning import maps
-from robotics.planning.astar import Path, astar, distance_field, is_valid_path
+from robotics.planning.astar import Path, astar, is_valid_path
+from robotics.planning.fields import distance_field
 from robotics.planning.grid import Cell, GridMap, Query, load_scen
 
 __all__ = [

@@ -1,8 +1,10 @@
 """Task assignment: each robot to one goal, minimising the total true path cost.
 
 The Hungarian method (scipy's `linear_sum_assignment`) on a robots x goals matrix of exact
-path costs. One Dijkstra from each goal fills its whole column (moves are symmetric), so the
-matrix costs one search per goal, not one per pair.
+path costs. One search from each goal fills its whole column (moves are symmetric), so the
+matrix costs one search per goal, not one per pair; the searches are the fastest exact ones
+(`robotics.planning.fields.field_matrix`: breadth-first on 4-connected grids, a two-queue
+Dijkstra on octile ones), all in one compiled call.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from collections.abc import Iterator, Mapping, Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from robotics.planning.astar import distance_field
+from robotics.planning.fields import field_matrix
 from robotics.planning.grid import Cell, GridMap
 
 
@@ -53,14 +55,14 @@ def cost_matrix(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
     """Exact path costs, robots x goals (inf where unreachable): one search per goal."""
     rows = [grid.check_cell(s, f"start {i}") for i, s in enumerate(starts)]
     cols = [grid.check_cell(g, f"goal {j}") for j, g in enumerate(goals)]
-    costs = np.full((len(rows), len(cols)), np.inf)
-    if not rows:
-        return costs
-    r = np.array([c[0] for c in rows])
-    c = np.array([c[1] for c in rows])
-    for j, goal in enumerate(cols):
-        costs[:, j] = distance_field(grid, goal, diagonal=diagonal)[r, c]
-    return costs
+    if not rows or not cols:
+        return np.full((len(rows), len(cols)), np.inf)
+    return field_matrix(grid, _indices(grid, cols), _indices(grid, rows), diagonal=diagonal)
+
+
+def _indices(grid: GridMap, cells: list[Cell]) -> np.ndarray:
+    """`GridMap.padded_free` indices of valid cells."""
+    return np.array([grid.cell_index(c) for c in cells], dtype=np.int64)
 
 
 def assign(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,

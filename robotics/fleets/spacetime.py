@@ -34,7 +34,7 @@ import numpy as np
 from robotics.errors import FleetError, NoPathError
 from robotics.fleets import spacetime_kernels as k
 from robotics.fleets.conflicts import check_options
-from robotics.planning.astar import distance_field
+from robotics.planning.fields import padded_field
 from robotics.planning.grid import Cell, GridMap
 
 
@@ -346,11 +346,8 @@ def _distance(grid: GridMap, target: Cell, diagonal: bool) -> np.ndarray:
     (inf where unreachable and on the border).
 
     4-connected: breadth-first step counts, exact. 8-connected: a diagonal step costs sqrt(2),
-    so the path cost (`distance_field`) / sqrt(2) never exceeds the steps (admissible and
+    so the path cost (`padded_field`) / sqrt(2) never exceeds the steps (admissible and
     consistent).
     """
-    if not diagonal:
-        return k.bfs(grid.padded_free, grid.padded_width, grid.cell_index(target))
-    dense = np.full((grid.rows + 2, grid.cols + 2), np.inf)
-    dense[1:-1, 1:-1] = distance_field(grid, target, diagonal=True) / math.sqrt(2)
-    return dense.ravel()
+    field = padded_field(grid, grid.cell_index(target), diagonal=diagonal)
+    return field / math.sqrt(2) if diagonal else field

@@ -328,25 +328,3 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
             nodes += 1
     return NO_PATH, expansions, empty, empty
 
-
-@njit(cache=True)
-def bfs(free: np.ndarray, width: int, source: int) -> np.ndarray:
-    """4-connected step counts from padded index ``source`` to every padded cell (inf where
-    unreachable): breadth-first, the exact distance for unit steps."""
-    dist = np.full(free.size, np.inf)
-    queue = np.empty(free.size, dtype=np.int64)
-    dist[source] = 0.0
-    queue[0] = source
-    head, tail = 0, 1
-    offsets = (-width, width, -1, 1)
-    while head < tail:
-        u = queue[head]
-        head += 1
-        du = dist[u] + 1.0
-        for o in offsets:
-            v = u + o
-            if free[v] and dist[v] == np.inf:
-                dist[v] = du
-                queue[tail] = v
-                tail += 1
-    return dist

@@ -283,28 +283,3 @@ def astar(grid: GridMap, start: Cell, goal: Cell, *, diagonal: bool = False,
     if path is None:
         raise NoPathError(f"no path from {start} to {goal} on {grid!r}")
     return ak.endorse(path, check=lambda p: is_valid_path(grid, p.array, start, goal, diagonal))
-
-
-def distance_field(grid: GridMap, source: Cell, *, diagonal: bool = False) -> np.ndarray:
-    """Exact path costs from ``source`` to every cell (rows x cols; inf where unreachable).
-
-    One Dijkstra over the whole component of ``source`` (the tuned kernel with no goal and
-    heuristic weight 0). Moves are symmetric, so it is also the cost from every cell *to*
-    ``source``.
-    """
-    s = grid.index_of(source, "source")
-    ws = workspace(grid)
-    while True:
-        gen = ws.next_gen()
-        n, *_ = k.astar_heap(
-            grid.padded_free, ws.ints, ws.floats, ws.heap_capacity, grid.padded_width, s, -1,
-            diagonal, 0.0, k.EXACT_KNOB, 0, gen,
-        )
-        if n == 0:
-            break
-        ws.grow(2 * ws.heap_capacity)
-    size = grid.padded_free.size
-    shape = (grid.rows + 2, grid.cols + 2)
-    dist = np.where(ws.ints[0, :size] == gen, ws.floats[0, :size], np.inf)
-    dist = dist.reshape(shape)[1:-1, 1:-1]
-    return np.ascontiguousarray(dist)

@@ -5,7 +5,8 @@ every neighbour index is valid. Moves and costs are those of the A* kernels (N, 
 cost 1; with ``diagonal`` NE, SE, SW, NW at cost sqrt(2) when both orthogonal cells beside the
 move are free).
 
-Why these are exact and identical to the heap Dijkstra of `robotics.astar.distance_field`:
+Why these are exact and identical, bit for bit, to a heap Dijkstra in float64 (what
+`distance_field` ran before; the tests compare with one):
 
 - 4-connected, unit costs: breadth-first order is distance order, and every distance is a
   small integer, exact in float64.
@@ -144,6 +145,19 @@ def field(free, w, s, diagonal):
     return g
 
 
+@njit(cache=True)
+def _share(free, w, sources, first, step, targets, mark, want, diagonal, out):
+    """Columns ``first, first + step, ...`` of `field_matrix`, with one workspace. A function
+    of its own (not inlined into the parallel loop): compiled alone, with its own arrays, its
+    loops run as fast as the single-field kernel's."""
+    avail, g, on, ok, dn, dk = _workspace(free, diagonal)
+    for j in range(first, sources.size, step):
+        ends = _search(free, avail, w, sources[j], diagonal, g, on, ok, dn, dk, mark, want)
+        for i in range(targets.size):
+            out[i, j] = g[targets[i]]
+        _reset(free, avail, g, on, dn, ends)
+
+
 @njit(cache=True, parallel=True)
 def field_matrix(free, w, sources, targets, mark, want, diagonal, workers, out):
     """``out[i, j]`` = the distance from padded index ``sources[j]`` to ``targets[i]``.
@@ -152,14 +166,8 @@ def field_matrix(free, w, sources, targets, mark, want, diagonal, workers, out):
     targets) are settled. Worker k of ``workers`` (in parallel, each with its own workspace)
     takes sources k, k + workers, k + 2 * workers, ...
     """
-    n = sources.size
     for k in prange(workers):
-        avail, g, on, ok, dn, dk = _workspace(free, diagonal)
-        for j in range(k, n, workers):
-            ends = _search(free, avail, w, sources[j], diagonal, g, on, ok, dn, dk, mark, want)
-            for i in range(targets.size):
-                out[i, j] = g[targets[i]]
-            _reset(free, avail, g, on, dn, ends)
+        _share(free, w, sources, k, workers, targets, mark, want, diagonal, out)
 
 
 @njit(cache=True, parallel=True)
@@ -182,10 +190,7 @@ def lower_bounds(src, tgt, src_part, tgt_part, at_sources, at_targets, nearest, 
                 continue
             dr = abs(sr - tgt[j, 0])
             dc = abs(sc - tgt[j, 1])
-            if diagonal:
-                best = max(dr, dc) + (SQRT2 - 1.0) * min(dr, dc)
-            else:
-                best = float(dr + dc)
+            best = max(dr, dc) + (SQRT2 - 1.0) * min(dr, dc) if diagonal else float(dr + dc)
             for q in range(nearest.shape[1]):
                 lm = nearest[j, q]
                 a = row[lm]

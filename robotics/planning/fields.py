@@ -18,8 +18,8 @@ import numpy as np
 from scipy import ndimage
 
 from robotics.errors import OptionError
-from robotics.grid import Cell, GridMap
 from robotics.planning import field_kernels as k
+from robotics.planning.grid import Cell, GridMap
 
 
 def default_workers() -> int:
@@ -33,9 +33,14 @@ def distance_field(grid: GridMap, source: Cell, *, diagonal: bool = False) -> np
     Moves are symmetric, so it is also the cost from every cell *to* ``source``. Raises
     `InvalidCellError` for a source off the map or blocked.
     """
-    s = grid.index_of(source, "source")
-    out = k.field(grid.padded_free, grid.padded_width, s, bool(diagonal))
+    out = padded_field(grid, grid.index_of(source, "source"), diagonal=diagonal)
     return np.ascontiguousarray(out.reshape(grid.rows + 2, grid.cols + 2)[1:-1, 1:-1])
+
+
+def padded_field(grid: GridMap, source: int, *, diagonal: bool = False) -> np.ndarray:
+    """`distance_field` from padded index ``source`` over `GridMap.padded_free`'s layout (flat;
+    inf on blocked cells, the border and where unreachable): what compiled searches use."""
+    return k.field(grid.padded_free, grid.padded_width, source, bool(diagonal))
 
 
 def field_matrix(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,

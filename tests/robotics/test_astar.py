@@ -16,7 +16,7 @@ import approxkit as ak
 from approxkit.errors import ApproxkitError
 from robotics import GridMap, InvalidCellError, NoPathError, OptionError, astar, load_scen, maps
 from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, is_valid_path, search
-from robotics.planning.astar import distance_field as field
+from robotics.planning.fields import distance_field as field
 from tests.robotics.movingai_data import need_data
 
 SQRT2 = math.sqrt(2)

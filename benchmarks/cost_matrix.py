@@ -1,0 +1,95 @@
+"""The assignment's cost matrix: the landed per-goal heap Dijkstra against the fastest exact method.
+
+On ``robotics.maps.random_warehouse(500, 500, seed=0)`` with n robots and n tasks on 2n
+distinct seeded free cells, for 4-connected and octile moves:
+
+- ``heap Dijkstra``: what `robotics.cost_matrix` ran before issue 11 — one heap Dijkstra per
+  goal (the tuned A* kernel with no goal and heuristic weight 0), the column read from the
+  full field;
+- ``field_matrix``: `robotics.cost_matrix` now — breadth-first (4-connected) or two-queue
+  Dijkstra (octile) per goal, all goals in one compiled call, each search stopped once every
+  start is settled, ``--workers`` threads.
+
+The two matrices are compared for identity (``np.array_equal``, float64). Runs interleave
+(each repeat times both, alternating which goes first, after a warm-up); the table shows
+medians and the ratio. The machine may be shared: compare the ratios of one run.
+
+Run: ``.venv/bin/python benchmarks/cost_matrix.py`` (``--robots 200``, ``--repeat 3``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from robotics import GridMap, cost_matrix, maps
+from robotics.planning import astar_kernels
+from robotics.planning.astar import workspace
+from robotics.planning.grid import Cell
+
+
+def heap_dijkstra_matrix(grid: GridMap, starts: list[Cell], goals: list[Cell],
+                         diagonal: bool) -> np.ndarray:
+    """The landed method: one heap Dijkstra per goal over the whole map."""
+    ws = workspace(grid)
+    rows = np.array([grid.cell_index(s) for s in starts])
+    out = np.empty((len(starts), len(goals)))
+    for j, goal in enumerate(goals):
+        while True:
+            gen = ws.next_gen()
+            n, *_ = astar_kernels.astar_heap(
+                grid.padded_free, ws.ints, ws.floats, ws.heap_capacity, grid.padded_width,
+                grid.cell_index(goal), -1, diagonal, 0.0, astar_kernels.EXACT_KNOB, 0, gen)
+            if n == 0:
+                break
+            ws.grow(2 * ws.heap_capacity)
+        out[:, j] = np.where(ws.ints[0, rows] == gen, ws.floats[0, rows], np.inf)
+    return out
+
+
+def timed(fn: Callable[[], np.ndarray]) -> tuple[float, np.ndarray]:
+    t0 = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--robots", type=int, default=200)
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    grid = maps.random_warehouse(500, 500, seed=0)
+    free = np.argwhere(~grid.blocked)
+    cells = [(int(r), int(c)) for r, c in free[np.random.default_rng(1).choice(
+        len(free), 2 * args.robots, replace=False)]]
+    starts, goals = cells[:args.robots], cells[args.robots:]
+    table = Table(title=f"cost matrix, {args.robots} robots x {args.robots} tasks on "
+                        f"{grid.name} (median of {args.repeat} interleaved runs)")
+    for col in ("moves", "heap Dijkstra s", "field_matrix s", "speed-up", "identical"):
+        table.add_column(col, justify="right")
+    for diagonal in (False, True):
+        methods = {"heap": lambda d=diagonal: heap_dijkstra_matrix(grid, starts, goals, d),
+                   "fields": lambda d=diagonal: cost_matrix(grid, starts, goals, diagonal=d)}
+        for fn in methods.values():  # warm-up: compiled kernels loaded
+            fn() if fn is methods["fields"] else heap_dijkstra_matrix(grid, starts[:2], goals[:2],
+                                                                      diagonal)
+        times: dict[str, list[float]] = {name: [] for name in methods}
+        outs: dict[str, np.ndarray] = {}
+        for r in range(args.repeat):
+            for name in (list(methods) if r % 2 == 0 else list(methods)[::-1]):
+                seconds, outs[name] = timed(methods[name])
+                times[name].append(seconds)
+        heap, fields = statistics.median(times["heap"]), statistics.median(times["fields"])
+        table.add_row("octile" if diagonal else "4-connected", f"{heap:.3f}", f"{fields:.3f}",
+                      f"{heap / fields:.1f}x", str(np.array_equal(outs["heap"], outs["fields"])))
+    Console(width=120).print(table)
+
+
+if __name__ == "__main__":
+    main()
