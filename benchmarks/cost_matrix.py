@@ -12,7 +12,8 @@ distinct seeded free cells, for 4-connected and octile moves:
 
 The two matrices are compared for identity (``np.array_equal``, float64). Runs interleave
 (each repeat times both, alternating which goes first, after a warm-up); the table shows
-medians and the ratio. The machine may be shared: compare the ratios of one run.
+medians of wall time and of CPU time (all threads: the energy model's basis, and less
+disturbed by other load than wall time) and their ratios. The machine may be shared: compare the ratios of one run.
 
 Run: ``.venv/bin/python benchmarks/cost_matrix.py`` (``--robots 200``, ``--repeat 3``).
 """
@@ -53,10 +54,11 @@ def heap_dijkstra_matrix(grid: GridMap, starts: list[Cell], goals: list[Cell],
     return out
 
 
-def timed(fn: Callable[[], np.ndarray]) -> tuple[float, np.ndarray]:
-    t0 = time.perf_counter()
+def timed(fn: Callable[[], np.ndarray]) -> tuple[float, float, np.ndarray]:
+    """(wall seconds, CPU seconds of this process, all threads) of one call, and its output."""
+    t0, c0 = time.perf_counter(), time.process_time()
     out = fn()
-    return time.perf_counter() - t0, out
+    return time.perf_counter() - t0, time.process_time() - c0, out
 
 
 def main() -> None:
@@ -71,7 +73,8 @@ def main() -> None:
     starts, goals = cells[:args.robots], cells[args.robots:]
     table = Table(title=f"cost matrix, {args.robots} robots x {args.robots} tasks on "
                         f"{grid.name} (median of {args.repeat} interleaved runs)")
-    for col in ("moves", "heap Dijkstra s", "field_matrix s", "speed-up", "identical"):
+    for col in ("moves", "heap Dijkstra s", "field_matrix s", "speed-up", "heap CPU s",
+                "field_matrix CPU s", "CPU ratio", "identical"):
         table.add_column(col, justify="right")
     for diagonal in (False, True):
         methods = {"heap": lambda d=diagonal: heap_dijkstra_matrix(grid, starts, goals, d),
@@ -80,14 +83,19 @@ def main() -> None:
             fn() if fn is methods["fields"] else heap_dijkstra_matrix(grid, starts[:2], goals[:2],
                                                                       diagonal)
         times: dict[str, list[float]] = {name: [] for name in methods}
+        cpu: dict[str, list[float]] = {name: [] for name in methods}
         outs: dict[str, np.ndarray] = {}
         for r in range(args.repeat):
             for name in (list(methods) if r % 2 == 0 else list(methods)[::-1]):
-                seconds, outs[name] = timed(methods[name])
+                seconds, cpu_seconds, outs[name] = timed(methods[name])
                 times[name].append(seconds)
+                cpu[name].append(cpu_seconds)
         heap, fields = statistics.median(times["heap"]), statistics.median(times["fields"])
+        heap_cpu, fields_cpu = statistics.median(cpu["heap"]), statistics.median(cpu["fields"])
         table.add_row("octile" if diagonal else "4-connected", f"{heap:.3f}", f"{fields:.3f}",
-                      f"{heap / fields:.1f}x", str(np.array_equal(outs["heap"], outs["fields"])))
+                      f"{heap / fields:.1f}x", f"{heap_cpu:.3f}", f"{fields_cpu:.3f}",
+                      f"{heap_cpu / fields_cpu:.1f}x",
+                      str(np.array_equal(outs["heap"], outs["fields"])))
     Console(width=120).print(table)
 
 
