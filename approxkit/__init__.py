@@ -7,17 +7,26 @@
 ...     for x in xs:          # discovered site "<module>.total:for_x"
 ...         s += x
 ...     return s
+
+The names below are imported on first use (`approxkit.lazy`): ``import approxkit`` costs
+almost nothing, so the CLI and the pytest plugin start fast.
 """
 
-from approxkit.approximable import EndorseFailure, approximable, endorse, loop, param
-from approxkit.config import Config
-from approxkit.errors import ApproxkitError, ConfigError, SourceError, TargetError
-from approxkit.knobs import Bits, Exact, Knob, Memo, Modulo, Random, RateKnob, Truncate, Value
-from approxkit.memo import memoize
-from approxkit.precision import precision, scale
-from approxkit.runtime import Run, SiteStats, active, counted, current_run, exact, record, use
-from approxkit.sites import DEFAULT_LOOP_RATES, Site, declare, sites
-from approxkit.workload import Quality, Verdict, Workload
+from approxkit.lazy import lazy_exports
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (mypy knows the idiom)
+if TYPE_CHECKING:
+    from approxkit.approximable import EndorseFailure, approximable, endorse, loop, param
+    from approxkit.config import Config
+    from approxkit.errors import ApproxkitError, ConfigError, SourceError, TargetError
+    from approxkit.explore import Study, load_study
+    from approxkit.explore import explore as profile
+    from approxkit.knobs import Bits, Exact, Knob, Memo, Modulo, Random, RateKnob, Truncate, Value
+    from approxkit.memo import memoize
+    from approxkit.precision import precision, scale
+    from approxkit.runtime import Run, SiteStats, active, counted, current_run, exact, record, use
+    from approxkit.sites import DEFAULT_LOOP_RATES, Site, declare, sites
+    from approxkit.workload import Quality, Verdict, Workload
 
 __all__ = [
     "ApproxkitError", "ConfigError", "SourceError", "TargetError", "EndorseFailure",
@@ -29,13 +38,4 @@ __all__ = [
 ]
 __version__ = "0.1.0"
 
-# The explorer pulls in energy, scipy and matplotlib-free rendering; load it on first use.
-_EXPLORER = {"profile": "explore", "Study": "Study", "load_study": "load_study"}
-
-
-def __getattr__(name: str) -> object:
-    if name in _EXPLORER:
-        from approxkit import explore
-
-        return getattr(explore, _EXPLORER[name])
-    raise AttributeError(f"module 'approxkit' has no attribute {name!r}")
+lazy_exports(__name__, __file__)

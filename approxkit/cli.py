@@ -3,20 +3,28 @@
 Every subcommand is an `approxkit.cli.Command` registered in the entry-point group
 ``approxkit.commands`` (see pyproject.toml); robotics adds its commands the same way, so this
 package never imports robotics. Exit codes: 0 ok / accepted, 1 rejected by a check,
-2 bad usage or input, 3 internal error, 130 interrupted.
+2 bad usage or input, 3 internal error, 130 interrupted (`approxkit.__main__`).
+
+A command's module is imported only when that command runs. ``approxkit --help`` lists the
+commands from their entry-point names and a one-line description each, taken from the dict
+``DESCRIPTIONS`` (command name -> text) of the package holding the command's module, e.g.
+``approxkit/commands/__init__.py`` for ``approxkit.commands.sites:command``. Those registries
+import nothing, so listing the commands costs no more than starting Python.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from typing import NoReturn
 
+from approxkit import __version__
 from approxkit.errors import ApproxkitError
 
 EXIT_OK = 0
@@ -31,11 +39,10 @@ ENTRY_POINT_GROUP = "approxkit.commands"
 class Command:
     """One subcommand: `configure` adds its arguments, `run` does the work and returns the exit code.
 
-    Keep module-level imports of a command light: every command is loaded for ``--help``.
+    Its one-line description lives in ``DESCRIPTIONS`` of the command module's package.
     """
 
     name: str
-    help: str
     configure: Callable[[argparse.ArgumentParser], None]
     run: Callable[[argparse.Namespace], int]
 
@@ -58,53 +65,76 @@ def _user_error_types() -> tuple[type[BaseException], ...]:
     return tuple(types)
 
 
-def load_commands() -> list[Command]:
-    """Every registered subcommand, sorted by name."""
-    commands: dict[str, Command] = {}
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        try:
-            command = ep.load()
-        except Exception as exc:  # noqa: BLE001 - one broken plugin must not take the CLI down
-            command = _broken(ep.name, ep.value, exc)
-        if not isinstance(command, Command):
-            command = _broken(ep.name, ep.value, TypeError("not an approxkit.cli.Command"))
-        commands[command.name] = command
-    return [commands[name] for name in sorted(commands)]
+def registered() -> dict[str, EntryPoint]:
+    """Every registered subcommand's entry point, by command name (not loaded)."""
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
 
 
-def _broken(name: str, value: str, exc: BaseException) -> Command:
+def describe(ep: EntryPoint) -> str:
+    """The one-line description of a command, from its package's ``DESCRIPTIONS``."""
+    package = ep.module.rpartition(".")[0]
+    try:
+        return str(importlib.import_module(package).DESCRIPTIONS[ep.name])
+    except Exception as exc:  # noqa: BLE001 - one broken plugin must not take the listing down
+        return f"(no description in {package}.DESCRIPTIONS: {type(exc).__name__}: {exc})"
+
+
+def load(ep: EntryPoint) -> Command:
+    """The command an entry point names (imports its module), or a stand-in explaining why not."""
+    try:
+        command = ep.load()
+    except Exception as exc:  # noqa: BLE001 - a broken plugin is reported when it is run
+        return _broken(ep, exc)
+    if not isinstance(command, Command):
+        return _broken(ep, TypeError("not an approxkit.cli.Command"))
+    return command
+
+
+def _broken(ep: EntryPoint, exc: BaseException) -> Command:
     """A stand-in for a plugin that cannot be loaded: running it explains why (exit 3)."""
 
     def run(_: argparse.Namespace) -> int:
-        print(f"approxkit: command {name!r} ({value}) cannot be loaded: {exc}", file=sys.stderr)
+        print(f"approxkit: command {ep.name!r} ({ep.value}) cannot be loaded: {exc}",
+              file=sys.stderr)
         return EXIT_INTERNAL
 
-    return Command(name, f"(unavailable: {exc})", lambda parser: None, run)
+    return Command(ep.name, lambda parser: None, run)
 
 
-def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
+def _chosen(argv: Sequence[str]) -> str | None:
+    """The command named on the command line: the first argument not an option (the top level
+    has no options that take a value)."""
+    return next((arg for arg in argv if not arg.startswith("-")), None)
+
+
+def build_parser(commands: dict[str, EntryPoint], chosen: str | None) -> argparse.ArgumentParser:
+    """The parser: every command listed with its description; only ``chosen`` is loaded and
+    gets its arguments."""
     parser = _Parser(prog="approxkit", description="Energy-aware approximate computing.")
+    parser.add_argument("--version", action="version", version=f"approxkit {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for command in commands:
-        child = sub.add_parser(command.name, help=command.help, description=command.help)
-        command.configure(child)
-        child.set_defaults(_run=command.run)
+    for name in sorted(commands):
+        description = describe(commands[name])
+        child = sub.add_parser(name, help=description, description=description)
+        if name == chosen:
+            command = load(commands[name])
+            command.configure(child)
+            child.set_defaults(_run=command.run)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (the console script passes it to `sys.exit`)."""
-    parser = build_parser(load_commands())
+    """Run the CLI; returns the exit code. Ctrl-C raises KeyboardInterrupt, which the console
+    script (`approxkit.__main__.run`) turns into one line and exit 130."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(registered(), _chosen(argv))
     args = parser.parse_args(argv)
     try:
         return int(args._run(args))
     except _user_error_types() as exc:
         print(f"approxkit: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("approxkit: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
     except Exception as exc:  # noqa: BLE001 - the last line of defence: exit 3, not a traceback
         if os.environ.get("APPROXKIT_DEBUG"):
             traceback.print_exc()
@@ -114,7 +144,3 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
-
-
-def run() -> NoReturn:
-    sys.exit(main())

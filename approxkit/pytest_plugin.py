@@ -4,16 +4,21 @@
 the project's own code is tested approximated, exactly as deployed. The ``approx_config``
 fixture gives the session's config (None when the tests run exactly), for fixtures that check
 something else under the same config (e.g. robotics' ``fleet_verifier``).
+
+The plugin is loaded by every pytest session where approxkit is installed, so loading it costs
+nothing: it imports no more of approxkit than this module, and the config machinery only when
+``--approx-config`` is given or the fixture is used.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import TYPE_CHECKING
 
 import pytest
 
-from approxkit.config import Config
-from approxkit.runtime import use
+if TYPE_CHECKING:
+    from approxkit.config import Config
 
 OPTION = "--approx-config"
 
@@ -27,7 +32,16 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 def session_config(pytestconfig: pytest.Config) -> Config | None:
     """The config given with ``--approx-config`` (None when none was given)."""
     path = pytestconfig.getoption(OPTION)
-    return None if path is None else Config.from_json(path)
+    if path is None:
+        return None
+    from approxkit.config import Config
+
+    return Config.from_json(path)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    if config.getoption(OPTION) is not None:
+        config.pluginmanager.register(ConfigInForce(), "approxkit-config-in-force")
 
 
 def pytest_report_header(config: pytest.Config) -> str | None:
@@ -41,11 +55,14 @@ def approx_config(pytestconfig: pytest.Config) -> Config | None:
     return session_config(pytestconfig)
 
 
-@pytest.fixture(autouse=True)
-def _approx_config_in_force(pytestconfig: pytest.Config) -> Iterator[None]:
-    cfg = session_config(pytestconfig)
-    if cfg is None:
-        yield
-        return
-    with use(cfg):
-        yield
+class ConfigInForce:
+    """Registered only with ``--approx-config``: every test runs under the session's config."""
+
+    @pytest.fixture(autouse=True)
+    def _approx_config_in_force(self, pytestconfig: pytest.Config) -> Iterator[None]:
+        from approxkit.runtime import use
+
+        cfg = session_config(pytestconfig)
+        assert cfg is not None  # registered only when the option is given
+        with use(cfg):
+            yield

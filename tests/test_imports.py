@@ -15,8 +15,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("energy", "approxkit", "robotics")
-#: the approxkit modules robotics may import: the toolkit, the explorer, the CLI's command API
-APPROXKIT_PUBLIC = {"approxkit", "approxkit.explore", "approxkit.cli"}
+#: the approxkit modules robotics may import: the toolkit, the explorer, the CLI's command API,
+#: lazy package exports
+APPROXKIT_PUBLIC = {"approxkit", "approxkit.explore", "approxkit.cli", "approxkit.lazy"}
 
 
 def module_files() -> dict[str, Path]:

@@ -1,1 +1,12 @@
-"""Built-in subcommands of the approxkit CLI (each registered as an entry point)."""
+"""Built-in subcommands of the approxkit CLI (each registered as an entry point).
+
+``DESCRIPTIONS`` is what ``approxkit --help`` lists for each of them without importing its
+module; keep this file free of imports.
+"""
+
+DESCRIPTIONS = {
+    "energy": "which energy meters work here, and why not",
+    "profile": "explore approximate versions: time, energy, quality",
+    "report": "re-render a stored study: table, JSON, plots",
+    "sites": "list the approximation sites of a module or function",
+}

@@ -101,4 +101,4 @@ def _log_windows(meter: energy.Meter, calls: int, windows: int, path: str) -> No
     busy_window.samples.to_csv(path)
 
 
-command = Command("energy", "which energy meters work here, and why not", _configure, _run)
+command = Command("energy", _configure, _run)

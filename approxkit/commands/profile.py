@@ -106,4 +106,4 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-command = Command("profile", "explore approximate versions: time, energy, quality", _configure, _run)
+command = Command("profile", _configure, _run)

@@ -30,4 +30,4 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-command = Command("report", "re-render a stored study: table, JSON, plots", _configure, _run)
+command = Command("report", _configure, _run)

@@ -49,4 +49,4 @@ def _levels_text(levels: list[str]) -> str:
     return f"{levels[0]}, {levels[1]}, ..., {levels[-1]} ({len(levels)} levels)"
 
 
-command = Command("sites", "list the approximation sites of a module or function", _configure, _run)
+command = Command("sites", _configure, _run)

@@ -49,5 +49,4 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-command = Command("reproduce", "the paper's experiment end to end: tables, cases, figures, report",
-                  _configure, _run)
+command = Command("reproduce", _configure, _run)

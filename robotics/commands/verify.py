@@ -91,5 +91,4 @@ def _fleet_sizes(text: str) -> tuple[int, ...]:
     return sizes
 
 
-command = Command("verify", "fleet-safety verdict for one config (exit 0 accepted, 1 rejected)",
-                  _configure, _run)
+command = Command("verify", _configure, _run)

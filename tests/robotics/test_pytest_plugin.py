@@ -37,3 +37,19 @@ def test_plugin_runs_a_projects_tests_exactly_and_approximated(pytester):
     # the room family collides under this config: the project's safety test catches it
     approx.assert_outcomes(passed=2, failed=1)
     assert "REJECTED" in approx.stdout.str() and "approxkit config:" in approx.stdout.str()
+
+
+def test_fleet_verifier_loads_the_planners_only_when_a_test_uses_it(pytester):
+    pytester.makeconftest(
+        "import json, sys\n"
+        "def pytest_sessionfinish(session):\n"
+        "    json.dump(sorted(sys.modules), open('modules.json', 'w'))\n")
+    pytester.makepyfile(test_plain="def test_plain(approx_config):\n    assert approx_config is None\n",
+                        test_fleet="def test_fleet(fleet_verifier):\n"
+                                   "    fleet_verifier.assert_safe({'a': [(0, 0)], 'b': [(0, 1)]})\n")
+    pytester.runpytest_subprocess("-p", "no:cacheprovider", "test_plain.py").assert_outcomes(passed=1)
+    plain = json.loads((pytester.path / "modules.json").read_text())
+    assert [m for m in plain if m.startswith("robotics")] == ["robotics", "robotics.pytest_plugin"]
+    pytester.runpytest_subprocess("-p", "no:cacheprovider", "test_fleet.py").assert_outcomes(passed=1)
+    fleet = json.loads((pytester.path / "modules.json").read_text())
+    assert "robotics.testing" in fleet and "approxkit.config" in fleet
