@@ -14,6 +14,8 @@ from pathlib import Path
 import approxkit as ak
 from approxkit.cli import EXIT_OK, EXIT_REJECTED, Command
 
+SERIAL_SHARD = 32  # scenarios per progress step when verifying a drawn family in this process
+
 
 def _configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("workload", metavar="WORKLOAD", help="module:attribute naming an ak.Workload")
@@ -27,8 +29,9 @@ def _configure(parser: argparse.ArgumentParser) -> None:
                              "workload's own set (each shard drawn on the worker that checks it)")
     parser.add_argument("--scene", default="warehouse", metavar="SCENE",
                         help="with --scenarios: warehouse (default), room, large-warehouse")
-    parser.add_argument("--robots", default="2,3,4,5,6", metavar="K,..",
-                        help="with --scenarios: fleet sizes to cycle through (default 2,3,4,5,6)")
+    parser.add_argument("--robots", default=None, metavar="K,..",
+                        help="with --scenarios: fleet sizes to cycle through (default per scene: "
+                             "2,3,4,5,6; room 2,4, its robots meet in pairs)")
     parser.add_argument("--seed", type=int, default=0, help="with --scenarios: the family's seed")
     parser.add_argument("--executor", metavar="SPEC",
                         help="where fleet verification runs, in shards: serial (default), "
@@ -44,7 +47,8 @@ def _run(args: argparse.Namespace) -> int:
     from approxkit.explore import ExecutorSpec, load_workload, open_executor
     from approxkit.explore import describe_executor as describe
     from robotics.commands.render import safety_table
-    from robotics.fleets.safety import FleetSafety, verify_family
+    from robotics.fleets.safety import DEFAULT_SHARD, FleetSafety, verify_family
+    from robotics.progress import counting_bar
 
     spec = ExecutorSpec.parse(args.executor)  # checked first; opened once the input is valid
     workload = load_workload(args.workload)
@@ -60,11 +64,15 @@ def _run(args: argparse.Namespace) -> int:
                   "checked on this machine", file=sys.stderr)
         for constraint in workload.constraints:
             if isinstance(constraint, FleetSafety):
-                report = (constraint.report(config, executor=executor) if args.scenarios is None
-                          else verify_family(config, args.scene, args.scenarios,
-                                             robots=_fleet_sizes(args.robots), seed=args.seed,
-                                             kinds=constraint.kinds, clearance=constraint.clearance,
-                                             variant=constraint.variant, executor=executor))
+                with counting_bar("verifying fleet scenarios") as progress:
+                    report = (constraint.report(config, executor=executor, progress=progress)
+                              if args.scenarios is None else
+                              verify_family(config, args.scene, args.scenarios,
+                                            robots=_fleet_sizes(args.robots), seed=args.seed,
+                                            kinds=constraint.kinds, clearance=constraint.clearance,
+                                            variant=constraint.variant, executor=executor,
+                                            shard_size=DEFAULT_SHARD if executor else SERIAL_SHARD,
+                                            progress=progress))
                 console.print(safety_table(report, args.max_listed))
                 results.append({"constraint": "FleetSafety", **report.to_dict(max_conflicts=None)})
             else:
@@ -83,7 +91,9 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK if accepted else EXIT_REJECTED
 
 
-def _fleet_sizes(text: str) -> tuple[int, ...]:
+def _fleet_sizes(text: str | None) -> tuple[int, ...] | None:
+    if text is None:
+        return None  # the scene's own default
     try:
         sizes = tuple(int(part) for part in text.split(","))
     except ValueError:

@@ -13,9 +13,9 @@ three" ~3/n, the strongest claim n clean scenarios support.
 from __future__ import annotations
 
 import pickle
-from collections.abc import Iterable, Iterator, Sequence
-from concurrent.futures import Executor
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import Executor, as_completed
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from scipy import stats
@@ -24,9 +24,12 @@ import approxkit as ak
 from robotics.errors import NoPathError, OptionError
 from robotics.fleets.conflicts import Conflict, has_conflicts
 from robotics.fleets.fleet import FleetPlan, Scenario, plan_fleet
-from robotics.fleets.scenarios import family_range
+from robotics.fleets.scenarios import FLEET_SIZES, MAX_DRAWS, family_range
+from robotics.wording import plural
 
 CONFIDENCE = 0.95
+#: ``progress(done, total)``: scenarios verified so far, of how many (called as shards finish).
+Progress = Callable[[int, int], None]
 DEFAULT_SHARD = 256  # scenarios per task: ~50 ms of work, amortising a Dask task (docs/scaling.md)
 
 
@@ -70,6 +73,9 @@ class SafetyReport:
     config: str = ""
     kinds: tuple[str, ...] = ("vertex", "swap")
     details: tuple[ScenarioVerdict, ...] = field(default=(), repr=False, compare=False)
+    # for a drawn family (`verify_family`): scenarios asked for, and draws made to keep them
+    requested: int | None = None
+    drawn: int | None = None
 
     @property
     def collision_rate(self) -> float:
@@ -92,17 +98,39 @@ class SafetyReport:
             "baseline_conflicts": [c.to_dict() for c in self.baseline_conflicts[cap]],
             "failures": [{"scenario": s, "error": e} for s, e in self.failures[cap]],
             "kinds": list(self.kinds),
+            "requested": self.requested,
+            "drawn": self.drawn,
+            "drawing": self.drawing(),
         }
+
+    def drawing(self) -> str:
+        """How a drawn family came to have its scenarios ('' for scenarios given as they are)."""
+        if self.requested is None or self.drawn is None:
+            return ""
+        text = f"asked for {plural(self.requested, 'scenario')}"
+        replaced = self.drawn - self.n_scenarios
+        if not replaced:
+            return text + ", all kept: their exact plans are collision-free"
+        text += (f"; drew {self.drawn:,} and kept the {self.n_scenarios:,} whose exact plans are "
+                 f"collision-free: {plural(replaced, 'draw')} already collided when planned "
+                 "exactly, and only collisions the approximation adds are counted")
+        if self.n_scenarios < self.requested:
+            left = self.requested - self.n_scenarios
+            text += (f". {plural(left, 'scenario')} left out, with no collision-free draw in "
+                     f"{MAX_DRAWS} tries (smaller fleets, --robots, keep more)")
+        return text
 
     def summary(self) -> str:
         verdict = "accepted" if self.accepted else "REJECTED"
-        head = (f"{verdict}: {self.n_colliding} of {self.n_scenarios} scenarios collide under the "
-                f"approximation ({len(self.conflicts)} induced conflicts); collision probability "
+        head = (f"{verdict}: {self.n_colliding} of {plural(self.n_scenarios, 'scenario')} "
+                f"{'collides' if self.n_colliding == 1 else 'collide'} under the approximation "
+                f"({plural(len(self.conflicts), 'induced conflict')}); collision probability "
                 f"<= {self.collision_rate_upper95:.3%} at {CONFIDENCE:.0%} confidence")
         if self.failures:
-            head += f"; {len(self.failures)} scenarios could not be planned under it"
+            head += (f"; {plural(len(self.failures), 'scenario')} could not be planned under it")
         if self.baseline_conflicts:
-            head += f"; the exact plans already have {len(self.baseline_conflicts)} conflicts"
+            head += (f"; the exact plans already have "
+                     f"{plural(len(self.baseline_conflicts), 'conflict')}")
         return head
 
 
@@ -168,58 +196,88 @@ def shards(items: Sequence[Any], size: int) -> Iterator[Sequence[Any]]:
 
 def verify(config: ak.Config | dict[str, str], scenarios: Iterable[Scenario], *,
            kinds: Sequence[str] = ("vertex", "swap"), clearance: int = 0, variant: str = "tuned",
-           executor: Executor | None = None, shard_size: int = DEFAULT_SHARD) -> SafetyReport:
+           executor: Executor | None = None, shard_size: int = DEFAULT_SHARD,
+           progress: Progress | None = None) -> SafetyReport:
     """The fleet-safety verdict on ``config`` over ``scenarios`` (see the module docstring).
 
     With an ``executor`` (any `concurrent.futures.Executor`) the scenarios are checked in
     shards of ``shard_size`` in parallel; the verdict does not depend on how they are split.
+    ``progress(done, total)`` is called as scenarios are verified (serially: each one).
     """
     cfg = config if isinstance(config, ak.Config) else ak.Config(config)
     cfg.validate()
     scenario_list = list(scenarios)
     kinds = tuple(kinds)
     if executor is None:
-        verdicts = verify_shard(cfg.to_json(), scenario_list, kinds, clearance, variant)
+        verdicts = []
+        for scenario in scenario_list:
+            verdicts.append(verify_scenario(cfg, scenario, kinds=kinds, clearance=clearance,
+                                            variant=variant))
+            if progress is not None:
+                progress(len(verdicts), len(scenario_list))
     else:
-        futures = [executor.submit(verify_packed, cfg.to_json(),
-                                   pickle.dumps(shard, protocol=pickle.HIGHEST_PROTOCOL), kinds,
-                                   clearance, variant)
-                   for shard in shards(scenario_list, shard_size)]
-        verdicts = [v for f in futures for v in pickle.loads(f.result())]
+        tasks = {executor.submit(verify_packed, cfg.to_json(),
+                                 pickle.dumps(shard, protocol=pickle.HIGHEST_PROTOCOL), kinds,
+                                 clearance, variant): len(shard)
+                 for shard in shards(scenario_list, shard_size)}
+        _report_progress(tasks, len(scenario_list), progress)
+        verdicts = [v for f in tasks for v in pickle.loads(f.result())]
     return report_of(cfg, verdicts, kinds)
+
+
+def _report_progress(tasks: dict[Any, int], total: int, progress: Progress | None) -> None:
+    """Call ``progress`` as the futures (each worth its count of scenarios) complete."""
+    if progress is None:
+        return
+    done = 0
+    for future in as_completed(tasks):
+        done += tasks[future]
+        progress(done, total)
 
 
 def verify_range(config_json: str, scene: str, start: int, stop: int, robots: Sequence[int],
                  seed: int, exact_safe: bool, kinds: Sequence[str], clearance: int,
                  variant: str) -> bytes:
-    """One task of `verify_family`: draw scenarios ``start..stop-1`` here, then verify them."""
+    """One task of `verify_family`: draw scenarios ``start..stop-1`` here, then verify them.
+    Returns the pickled ``(verdicts, draws made)``."""
     drawn = family_range(scene, start, stop, robots=robots, seed=seed, exact_safe=exact_safe)
     verdicts = verify_shard(config_json, drawn.scenarios, kinds, clearance, variant)
-    return pickle.dumps(verdicts, protocol=pickle.HIGHEST_PROTOCOL)
+    return pickle.dumps((verdicts, drawn.drawn), protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def verify_family(config: ak.Config | dict[str, str], scene: str, n: int, *,
-                  robots: Sequence[int] = (2, 3, 4, 5, 6), seed: int = 0, exact_safe: bool = True,
+                  robots: Sequence[int] | None = None, seed: int = 0, exact_safe: bool = True,
                   kinds: Sequence[str] = ("vertex", "swap"), clearance: int = 0,
                   variant: str = "tuned", executor: Executor | None = None,
-                  shard_size: int = DEFAULT_SHARD) -> SafetyReport:
+                  shard_size: int = DEFAULT_SHARD, progress: Progress | None = None) -> SafetyReport:
     """`verify` over ``family(scene, n, ...)`` with each shard of scenarios drawn where it is
     verified (on the workers), so 10^5-10^6 scenarios cost the client nothing but the results.
     The report counts the scenarios actually drawn and run (an index whose every draw already
-    conflicts exactly is left out), and is the same however the work is split."""
+    conflicts exactly is left out; `SafetyReport.drawing` says how many were drawn and kept),
+    and is the same however the work is split. ``progress(done, total)`` counts scenario
+    indices as their shards finish."""
     cfg = config if isinstance(config, ak.Config) else ak.Config(config)
     cfg.validate()
     if isinstance(n, bool) or not isinstance(n, int) or n < 0:
         raise OptionError(f"number of scenarios {n!r} is not allowed; allowed: an integer >= 0")
-    tasks = [(cfg.to_json(), scene, a, min(a + shard_size, n), tuple(robots), seed, exact_safe,
+    sizes = tuple(FLEET_SIZES.get(scene, ()) if robots is None else robots)
+    tasks = [(cfg.to_json(), scene, a, min(a + shard_size, n), sizes, seed, exact_safe,
               tuple(kinds), clearance, variant) for a in range(0, n, shard_size)]
     if executor is None:
-        results = [verify_range(*task) for task in tasks]
+        results = []
+        for task in tasks:
+            results.append(verify_range(*task))
+            if progress is not None:
+                progress(task[3], n)
     else:
-        futures = [executor.submit(verify_range, *task) for task in tasks]
+        futures = {executor.submit(verify_range, *task): task[3] - task[2] for task in tasks}
+        _report_progress(futures, n, progress)
         results = [f.result() for f in futures]
-    verdicts = [v for packed in results for v in pickle.loads(packed)]
-    return report_of(cfg, verdicts, kinds)
+    unpacked = [pickle.loads(packed) for packed in results]
+    report = report_of(cfg, [v for verdicts, _ in unpacked for v in verdicts], kinds)
+    if not exact_safe:
+        return report
+    return replace(report, requested=n, drawn=sum(drawn for _, drawn in unpacked))
 
 
 def report_of(config: ak.Config, verdicts: Sequence[ScenarioVerdict],
@@ -257,9 +315,10 @@ class FleetSafety:
         self.executor = executor
         self.__name__ = "FleetSafety"
 
-    def report(self, config: ak.Config, executor: Executor | None = None) -> SafetyReport:
+    def report(self, config: ak.Config, executor: Executor | None = None,
+               progress: Progress | None = None) -> SafetyReport:
         return verify(config, self.scenarios, kinds=self.kinds, clearance=self.clearance,
-                      variant=self.variant, executor=executor or self.executor)
+                      variant=self.variant, executor=executor or self.executor, progress=progress)
 
     def __call__(self, config: ak.Config) -> ak.Verdict:
         return self._verdict(self.report(config))

@@ -32,6 +32,7 @@ from robotics.planning.maps import (
 )
 
 HANDSHAKE_DWELL = 2
+MAX_DRAWS = 50  # draws per scenario index before a family gives up on an exact-safe one
 
 
 LARGE_WAREHOUSE = (64, 160, 1)  # rows, cols, seed: about the size of MovingAI's warehouse maps
@@ -116,10 +117,12 @@ def _meeting_pairs(grid: GridMap) -> list[tuple[Cell, Cell]]:
 
 
 SCENES = {"warehouse": warehouse, "room": room, "large-warehouse": large_warehouse}
+#: The fleet sizes a verification cycles through by default, per scene (room missions pair up).
+FLEET_SIZES = {"warehouse": (2, 3, 4, 5, 6), "room": (2, 4), "large-warehouse": (2, 3, 4, 5, 6)}
 
 
 def family(scene: str, n: int, *, robots: Sequence[int] = (2, 4), seed: int = 0,
-           exact_safe: bool = True, max_draws_per_scenario: int = 50) -> Family:
+           exact_safe: bool = True, max_draws_per_scenario: int = MAX_DRAWS) -> Family:
     """``n`` seeded scenarios on ``scene`` (one of `SCENES`), robot counts cycling through
     ``robots``. Scenario i is drawn from its own seed ``(seed, i)``, so a family is the same
     however it is later split into shards (see `family_range`)."""
@@ -131,7 +134,7 @@ def family(scene: str, n: int, *, robots: Sequence[int] = (2, 4), seed: int = 0,
 
 def family_range(scene: str, start: int, stop: int, *, robots: Sequence[int] = (2, 4),
                  seed: int = 0, exact_safe: bool = True,
-                 max_draws_per_scenario: int = 50) -> Family:
+                 max_draws_per_scenario: int = MAX_DRAWS) -> Family:
     """Scenarios ``start`` to ``stop - 1`` of the family `family` describes: what one worker
     draws for its shard, so that a family of a million scenarios is never drawn in one place.
     An index whose draws all conflict exactly (``exact_safe``) is left out, and counted."""

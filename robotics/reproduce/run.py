@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import Progress
 
 import approxkit as ak
 import energy
@@ -24,6 +24,7 @@ from approxkit.explore import Dimension, ProgressEvent, Space, Store, machine
 from robotics.fleets.fleet import Scenario
 from robotics.fleets.scenarios import Family, family, paper_room_case, paper_warehouse_case
 from robotics.planning.astar import OPEN_SCAN, WEIGHT
+from robotics.progress import COLUMNS
 from robotics.reproduce import figures
 from robotics.reproduce.cases import run_case
 from robotics.reproduce.controlled import fleet_aware, repair_rows
@@ -36,8 +37,6 @@ from robotics.reproduce.table2 import table2
 VARIANTS = ("textbook", "tuned")
 LARGE_FLEETS = (4, 8, 12, 16)  # robots per scenario on the large warehouse
 REPAIR_REPEATS = 3  # each window plans a whole scenario family; the best of three is reported
-COLUMNS = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-           TimeElapsedColumn(), TextColumn("{task.fields[detail]}"))
 
 
 def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = None,

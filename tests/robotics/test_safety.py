@@ -147,13 +147,18 @@ def test_families_drawn_on_the_workers_give_the_same_report():
 
     from robotics.fleets.safety import verify_family
 
-    here = verify(COLLIDING, family("room", 60, robots=(2, 4), seed=3).scenarios, variant="textbook")
+    drawn = family("room", 60, robots=(2, 4), seed=3)
+    here = verify(COLLIDING, drawn.scenarios, variant="textbook")
     serial = verify_family(COLLIDING, "room", 60, robots=(2, 4), seed=3, variant="textbook", shard_size=7)
     with ProcessPoolExecutor(2) as pool:
         remote = verify_family(COLLIDING, "room", 60, robots=(2, 4), seed=3, variant="textbook",
                                executor=pool, shard_size=16)
-    assert here.to_dict(None) == serial.to_dict(None) == remote.to_dict(None)
+    assert serial.to_dict(None) == remote.to_dict(None)
+    family_only = {"requested", "drawn", "drawing"}
+    assert ({k: v for k, v in here.to_dict(None).items() if k not in family_only}
+            == {k: v for k, v in remote.to_dict(None).items() if k not in family_only})
     assert remote.n_scenarios == 60 and not remote.accepted
+    assert (remote.requested, remote.drawn) == (60, drawn.drawn) and here.drawn is None
 
 
 def test_verify_cli_on_a_fresh_family(tmp_path):
