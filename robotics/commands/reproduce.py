@@ -45,7 +45,12 @@ def _run(args: argparse.Namespace) -> int:
               "results.json); run the same command again to resume Table 1 from the store",
               file=sys.stderr)
         return EXIT_INTERRUPTED
-    console.print(f"report: {args.out / 'report.md'}  (stages: {result.stage_seconds})")
+    from rich.markup import escape
+
+    from robotics.reproduce.summary import terminal_summary
+
+    for line in terminal_summary(result, args.out):
+        console.print(escape(line))
     return EXIT_OK
 
 

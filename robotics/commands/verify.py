@@ -78,7 +78,8 @@ def _run(args: argparse.Namespace) -> int:
             else:
                 verdict = constraint(config)
                 name = getattr(constraint, "__name__", type(constraint).__name__)
-                console.print(f"{name}: {'accepted' if verdict.accepted else 'REJECTED'} {verdict.evidence}")
+                console.print(f"{name}: {'accepted' if verdict.accepted else 'REJECTED'}"
+                              f"{_evidence(verdict.evidence)}", markup=False)
                 results.append({"constraint": name, "accepted": verdict.accepted,
                                 "evidence": verdict.evidence})
     accepted = all(r["accepted"] for r in results)
@@ -89,6 +90,14 @@ def _run(args: argparse.Namespace) -> int:
                                          "constraints": results}, indent=2))
     console.print(f"[bold]{'accepted' if accepted else 'REJECTED'}[/bold]: {config}")
     return EXIT_OK if accepted else EXIT_REJECTED
+
+
+def _evidence(evidence: object) -> str:
+    """A constraint's evidence as words: ``; fleets: 3, induced conflicts: 2`` (no dict repr)."""
+    if isinstance(evidence, dict):
+        items = [f"{k}: {v}" for k, v in evidence.items() if v is not None]
+        return "; " + ", ".join(items) if items else ""
+    return f"; {evidence}" if evidence else ""
 
 
 def _fleet_sizes(text: str | None) -> tuple[int, ...] | None:

@@ -281,5 +281,6 @@ def astar(grid: GridMap, start: Cell, goal: Cell, *, diagonal: bool = False,
     path = _plan(grid, start, goal, diagonal, variant, weight, ak.active(NEIGHBOURS),
                  ak.active(OPEN_SCAN))[0]
     if path is None:
-        raise NoPathError(f"no path from {start} to {goal} on {grid!r}")
+        where = f"map {grid.name!r}" if grid.name else f"{grid.rows}x{grid.cols} map"
+        raise NoPathError(f"no path from {start} to {goal} on the {where}")
     return ak.endorse(path, check=lambda p: is_valid_path(grid, p.array, start, goal, diagonal))

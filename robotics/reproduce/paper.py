@@ -11,5 +11,6 @@ TABLE1 = {
 #: rate -> % collision cases (warehouse scenario)
 TABLE2 = {0.6: 5, 0.75: 20, 0.8: 20}
 #: the two cases at rate 0.75: collision time, and what happened to the path lengths
-WAREHOUSE_CASE = {"t": 17, "note": "robot1's path 2 hops longer, robot2's the same length on another route"}
-ROOM_CASE = {"t": 13, "note": "a head-on collision beside the table"}
+WAREHOUSE_CASE: dict[str, str | int] = {
+    "t": 17, "note": "robot1's path 2 hops longer, robot2's the same length on another route"}
+ROOM_CASE: dict[str, str | int] = {"t": 13, "note": "a head-on collision beside the table"}

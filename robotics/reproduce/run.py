@@ -25,7 +25,7 @@ from robotics.fleets.fleet import Scenario
 from robotics.fleets.scenarios import Family, family, paper_room_case, paper_warehouse_case
 from robotics.planning.astar import OPEN_SCAN, WEIGHT
 from robotics.progress import COLUMNS
-from robotics.reproduce import figures
+from robotics.reproduce import figures, paper, style
 from robotics.reproduce.cases import run_case
 from robotics.reproduce.controlled import fleet_aware, repair_rows
 from robotics.reproduce.report import markdown
@@ -230,15 +230,19 @@ def fleet_aware_stage(run: _Run, families: _Families) -> None:
 
 
 def make_figures(result: Reproduction, out: Path) -> dict[str, str]:
+    """Draw every figure the results so far support; returns figure key -> PNG file name."""
     made = {}
     if result.table1:
-        made["speedup"] = figures.speedup_figure(result.table1, out / "fig_speedup.png").name
-        made["errors"] = figures.error_figure(result.table1, out / "fig_errors.png").name
+        made["speedup"] = style.save(figures.speedup_figure(result.table1), out / "fig_speedup.png").name
+        made["errors"] = style.save(figures.error_figure(result.table1), out / "fig_errors.png").name
     if result.table2:
-        made["collisions"] = figures.collision_figure(result.table2, out / "fig_collisions.png").name
-    for scenario in (paper_warehouse_case(), paper_room_case()):
+        made["collisions"] = style.save(figures.collision_figure(result.table2),
+                                        out / "fig_collisions.png").name
+    for scenario, title, reported in (
+            (paper_warehouse_case(), "The paper's warehouse case", paper.WAREHOUSE_CASE),
+            (paper_room_case(), "The paper's room case", paper.ROOM_CASE)):
         runs = [c for c in result.cases if c.case == scenario.name and c.variant == "textbook"]
         if runs:
-            name = f"fig_case_{scenario.name}.png"
-            made[scenario.name] = figures.case_figure(scenario.grid, runs, out / name).name
+            figure = figures.case_figure(scenario.grid, runs, title, int(reported["t"]))
+            made[scenario.name] = style.save(figure, out / f"fig_case_{scenario.name}.png").name
     return made

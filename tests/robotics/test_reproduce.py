@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import sqlite3
 import subprocess
 import sys
@@ -18,6 +19,7 @@ def reproduction(tmp_path_factory):
                             capture_output=True, text=True, timeout=600,
                             env={**os.environ, "COLUMNS": "120"})
     assert result.returncode == 0, result.stderr[-2000:]
+    (out / "stdout.txt").write_text(result.stdout)
     return out
 
 
@@ -55,3 +57,32 @@ def test_figures_are_pngs_and_the_study_is_stored(reproduction):
         assert data.startswith(PNG) and len(data) > 5000
     with sqlite3.connect(reproduction / "study.sqlite") as db:
         assert db.execute("SELECT COUNT(*) FROM studies").fetchone()[0] >= 4
+
+
+def test_the_run_ends_with_where_everything_is_and_three_headlines(reproduction):
+    lines = (reproduction / "stdout.txt").read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("Reproduction done in"))
+    summary = "\n".join(lines[start:])
+    results = json.loads((reproduction / "results.json").read_text())
+    for name in ("report.md", "results.json", "study.sqlite", *results["figures"].values()):
+        assert str(reproduction / name) in summary.replace("\n", "")
+    heads = [line for line in lines[start:] if line.startswith("  - ")]
+    assert [h.split(":")[0] for h in heads] == ["  - Speed", "  - Safety", "  - Controlled approximation"]
+    for raw in ("{'", "<GridMap", " object at 0x", "stage_seconds"):
+        assert raw not in summary
+
+
+def test_the_report_reads_without_reprs_or_negative_savings(reproduction):
+    report = (reproduction / "report.md").read_text()
+    assert "<GridMap" not in report and "{'" not in report
+    assert report.index("**E_p**") < report.index("| E_p |")  # defined before its first use
+    assert not re.search(r"\| -\d+ %", report)  # a loss reads "none, 1.6× exact"
+    stages = report[report.index("## Stage times"):]
+    results = json.loads((reproduction / "results.json").read_text())
+    assert all(f"| {name} |" in stages for name in results["stage_seconds"])
+    assert "Stage times (s)" not in report
+    for row in results["table2"]:
+        if row["n_failed"] == row["n_scenarios"]:
+            assert (f"| {row['variant']} | {row['scene']} | {row['rate']} |" in report
+                    and "could not plan" in report)
+    assert "## Headline results" in report

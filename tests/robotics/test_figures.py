@@ -1,0 +1,131 @@
+"""The reproduction's figures draw what the results say: bars per measured rate, every series in
+a legend outside the data, markers for starts, goals and collisions, captions for provenance."""
+
+import matplotlib.pyplot as plt
+import pytest
+from matplotlib.container import BarContainer
+
+from robotics.planning.maps import warehouse
+from robotics.reproduce import figures, paper, style
+from robotics.reproduce.results import CaseRun, RobotPath, Table1, Table1Row, Table2Row
+
+SOURCE = "estimated: model, 4.0 W per hardware thread (default)"
+
+
+def row(rate, speedup, longer=0.0, failed=0.0):
+    return Table1Row(level=f"open_scan=modulo:{rate}", rate=rate, speedup=speedup,
+                     speedup_low=speedup * 0.9, speedup_high=speedup * 1.1,
+                     speedup_vs_fastest=speedup / 2, pct_longer=longer, pct_failed=failed,
+                     mean_increase_pct=0.0, energy_saving=None, work_ratio=1.5, fallbacks=0)
+
+
+def table(variant, speedups, **kw):
+    rows = tuple(row(r, s, **kw) for r, s in speedups.items())
+    return Table1(variant, "warehouse", ("site",), rows, 0.02, 2.0, 0.01, 24, 3, SOURCE)
+
+
+@pytest.fixture(autouse=True)
+def _close():
+    yield
+    plt.close("all")
+
+
+def bars(ax):
+    return {c.get_label(): [p.get_height() for p in c.patches] for c in ax.containers
+            if isinstance(c, BarContainer)}
+
+
+def legend_texts(legend):
+    return [t.get_text() for t in legend.get_texts()]
+
+
+def below(legend, ax):
+    """The legend's box lies under the axes' box (so it covers no data)."""
+    fig = ax.figure
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    return legend.get_window_extent(renderer).y1 <= ax.get_window_extent(renderer).y0
+
+
+def test_speedup_bars_sit_at_the_measured_rates_with_every_series_in_a_legend_below():
+    tables = [table("textbook", {0.5: 0.8, 0.75: 0.6}), table("tuned", {0.5: 1.2, 0.75: 0.9})]
+    fig = figures.speedup_figure(tables)
+    (ax,) = fig.axes
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.5", "0.75"]
+    drawn = bars(ax)
+    assert drawn["textbook A*, vs its own exact"] == pytest.approx([0.8, 0.6])
+    assert drawn["textbook A*, vs the fastest exact A*"] == pytest.approx([0.4, 0.3])
+    assert drawn["tuned A*, vs its own exact"] == pytest.approx([1.2, 0.9])
+    assert drawn["paper (its A*)"] == pytest.approx([paper.TABLE1[0.5][0], paper.TABLE1[0.75][0]])
+    assert "tuned A*, vs the fastest exact A*" not in drawn  # the tuned A* is the fastest
+    legend = ax.get_legend()
+    assert set(legend_texts(legend)) == {*drawn, "exact speed (1×)"}
+    assert below(legend, ax)
+    assert "energy" not in ax.get_title() and "estimated" not in ax.get_title()
+    assert any(SOURCE in t.get_text() for t in fig.texts)  # the meter in the caption
+
+
+def test_error_panels_show_longer_paths_and_failures_per_rate():
+    tables = [table("textbook", {0.5: 1, 0.8: 1}, longer=12.5), table("tuned", {0.5: 1, 0.8: 1}, failed=88.0)]
+    fig = figures.error_figure(tables)
+    longer, failed = fig.axes[:2]
+    assert bars(longer)["textbook A*"] == pytest.approx([12.5, 12.5])
+    assert bars(failed)["tuned A*"] == pytest.approx([88.0, 88.0])
+    assert bars(failed)["paper"] == pytest.approx([paper.TABLE1[0.5][2], paper.TABLE1[0.8][2]])
+    assert legend_texts(longer.get_legend()) == ["paper", "textbook A*", "tuned A*"]
+    assert below(longer.get_legend(), longer)
+
+
+def t2(variant, scene, rate, colliding, n=30, failed=0):
+    return Table2Row(variant, scene, rate, n, colliding, 100 * colliding / n, 0.1 + colliding / n,
+                     failed, colliding == 0 and failed == 0)
+
+
+def test_collision_bars_mark_zero_and_unplanned_and_whisker_to_the_bound():
+    rows = [t2("textbook", "room", 0.6, 5), t2("textbook", "room", 0.8, 0),
+            t2("tuned", "warehouse", 0.6, 0, failed=30), t2("tuned", "warehouse", 0.8, 3, failed=10)]
+    fig = figures.collision_figure(rows)
+    (ax,) = fig.axes
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.6", "0.8"]
+    drawn = bars(ax)
+    assert drawn["textbook A*, room"] == pytest.approx([100 * 5 / 30, 0.0])
+    assert drawn["tuned A*, warehouse"] == pytest.approx([0.0, 10.0])
+    assert drawn["paper (warehouse)"] == pytest.approx([paper.TABLE2[0.6], paper.TABLE2[0.8]])
+    words = [t.get_text() for t in ax.texts]
+    assert words.count("no plan") == 1 and words.count("0") == 1
+    assert set(legend_texts(ax.get_legend())) == set(drawn) and below(ax.get_legend(), ax)
+
+
+def case(rate, cell=None, t=None, error=""):
+    paths = () if error else (
+        RobotPath("robot1", ((4, 5), (4, 6), (4, 7)), ((4, 5), (4, 7))),
+        RobotPath("robot2", ((8, 2), (5, 2), (4, 6)), ((8, 2), (5, 2), (4, 6))))
+    return CaseRun("paper-warehouse", "textbook", rate, paths,
+                   {} if error else {"robot1": 2, "robot2": 2}, (), t, cell, error=error)
+
+
+def test_case_panels_mark_starts_goals_stops_and_the_collision_or_its_absence():
+    runs = [case(0.0), case(0.75, cell=(4, 6), t=2), case(0.8, error="no path")]
+    fig = figures.case_figure(warehouse(), runs, "The paper's warehouse case", paper_t=17)
+    exact, colliding, lost = fig.axes[:3]
+    markers = [(line.get_marker(), tuple(line.get_xdata()), tuple(line.get_ydata()))
+               for line in exact.get_lines()]
+    assert ("s", (5,), (4,)) in markers and ("*", (7,), (4,)) in markers  # robot1: start, goal
+    assert ("o", (2,), (5,)) in markers  # robot2's stop on the way
+    assert figures.NO_COLLISION in " ".join(t.get_text() for t in exact.texts)
+    ring = [line for line in colliding.get_lines() if line.get_markersize() >= 18]
+    assert [(tuple(r.get_xdata()), tuple(r.get_ydata())) for r in ring] == [((6,), (4,))]
+    assert any("collision at t=2" in t.get_text() for t in colliding.texts)
+    assert any("could not plan: no path" in t.get_text() for t in lost.texts)
+    labels = legend_texts(fig.legends[0])
+    assert labels == ["robot1", "robot2", "start", "goal", "stop on the way", "first collision"]
+
+
+def test_a_perforated_case_without_collision_cites_the_papers():
+    fig = figures.case_figure(warehouse(), [case(0.75)], "case", paper_t=17)
+    assert "the paper reports one at t=17" in " ".join(t.get_text() for t in fig.axes[0].texts)
+
+
+def test_figures_save_as_pngs(tmp_path):
+    path = style.save(figures.speedup_figure([table("textbook", {0.5: 0.8})]), tmp_path / "f.png")
+    assert path.read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
