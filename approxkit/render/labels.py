@@ -17,14 +17,6 @@ def version_label(study: Study, version: VersionResult) -> str:
     )
 
 
-def single_rate(study: Study, version: VersionResult) -> float | None:
-    """The rate of a one-site version with a rate knob (for a numeric x axis), else None."""
-    if len(study.space.dimensions) != 1 or len(version.config) != 1:
-        return None
-    rate = getattr(next(iter(version.config.values())), "rate", None)
-    return None if rate is None else float(rate)
-
-
 def fmt_speedup(value: float | None, interval: Interval | None) -> str:
     if value is None:
         return "-"

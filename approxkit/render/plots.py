@@ -1,4 +1,4 @@
-"""The study as a PNG: speedup and energy saving vs level, error vs level, the Pareto front."""
+"""The study as a PNG: speedup and energy saving per version, error per version, the Pareto front."""
 
 from __future__ import annotations
 
@@ -6,10 +6,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from approxkit.explore.model import Study
-from approxkit.render.labels import energy_provenance, report_split, single_rate, version_label
+from approxkit.render.labels import energy_provenance, report_split, version_label
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 
 def plot_study(study: Study, path: str | Path) -> Path:
@@ -19,50 +20,65 @@ def plot_study(study: Study, path: str | Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    fig = study_figure(study)
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+def study_figure(study: Study) -> Figure:
+    """The study's three panels: speedup and energy saving per version (bars and points, one
+    category per version, never a line between versions), error per version, and the Pareto
+    front with each point labelled by its version. One legend, below the panels, holds every
+    series; the energy meter's provenance is its title."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     versions = study.versions
-    rates = [single_rate(study, v) for v in versions]
-    numeric = bool(versions) and all(r is not None for r in rates)
-    xs: list[float] = [float(r) if numeric and r is not None else float(i) for i, r in enumerate(rates)]
-    xlabel = "approximation rate" if numeric else "version"
-    fig, (ax_gain, ax_err, ax_front) = plt.subplots(1, 3, figsize=(16, 5), constrained_layout=True)
-    fig.suptitle(f"{study.workload} ({study.strategy} search) — {energy_provenance(study)}", fontsize=10)
+    labels = [version_label(study, v) for v in versions]
+    xs = [float(i) for i in range(len(versions))]
+    fig, (ax_gain, ax_err, ax_front) = plt.subplots(1, 3, figsize=(16, 5.4), layout="constrained")
+    fig.suptitle(f"{study.workload} ({study.strategy} search)", fontsize=11)
 
     speed = [v.speedup for v in versions]
+    ax_gain.bar(*_present(xs, speed), width=0.6, color="tab:blue", label="speedup (bar: 95 % interval)")
     ax_gain.errorbar(*_with_bars(xs, speed, [v.speedup_interval for v in versions]),
-                     fmt="o-", color="tab:blue", capsize=3, label="speedup")
-    ax_gain.axhline(1.0, color="grey", lw=0.8, ls=":")
-    ax_gain.set_xlabel(xlabel)
-    ax_gain.set_ylabel("speedup vs exact (×)", color="tab:blue")
+                     fmt="none", ecolor="#333333", capsize=3)
+    ax_gain.axhline(1.0, color="#333333", lw=0.9, ls="--", label="exact speed (1×)")
+    ax_gain.set_ylabel("speedup vs exact (×)")
     ax_save = ax_gain.twinx()
     saving = [None if v.energy_saving is None else 100 * v.energy_saving for v in versions]
     iv = [None if v.energy_saving_interval is None else
           (100 * v.energy_saving_interval[0], 100 * v.energy_saving_interval[1]) for v in versions]
-    ax_save.errorbar(*_with_bars(xs, saving, iv), fmt="s--", color="tab:green", capsize=3,
-                     label="energy saving")
-    ax_save.set_ylabel("energy saving vs exact (%)", color="tab:green")
-    ax_gain.set_title(f"speedup and energy saving, {report_split(study)} cases (95 % interval)")
+    ax_save.errorbar(*_with_bars(xs, saving, iv), fmt="D", color="tab:green", capsize=3,
+                     label="energy saving (%)")
+    ax_save.set_ylabel("energy saving vs exact (%)")
+    ax_gain.set_title(f"Speedup and energy saving, {report_split(study)} cases")
 
-    errors = [v.mean_error for v in versions]
-    ax_err.plot(*_present(xs, errors), "o-", color="tab:red", label="mean error")
-    ax_err.set_xlabel(xlabel)
+    ax_err.plot(*_present(xs, [v.mean_error for v in versions]), "o", color="tab:red",
+                label="mean error")
     ax_err.set_ylabel("mean error (workload quality)")
     ax_deg = ax_err.twinx()
-    ax_deg.plot(xs, [v.pct_degraded for v in versions], "^:", color="tab:orange", label="% degraded")
-    ax_deg.plot(xs, [v.pct_failed for v in versions], "x:", color="black", label="% failed")
+    ax_deg.plot(xs, [v.pct_degraded for v in versions], "^", color="tab:orange", label="% degraded")
+    ax_deg.plot(xs, [v.pct_failed for v in versions], "x", color="black", label="% failed")
     ax_deg.set_ylabel("% of cases")
-    ax_deg.legend(loc="upper left", fontsize=8)
-    ax_err.set_title(f"error vs level, {report_split(study)} cases")
+    ax_err.set_title(f"Error per version, {report_split(study)} cases")
+    for ax in (ax_gain, ax_err):
+        ax.set_xticks(xs, labels, rotation=45 if len(versions) > 4 else 0,
+                      ha="right" if len(versions) > 4 else "center", fontsize=8)
+        ax.set_xlabel("version")
 
     _front_panel(ax_front, study)
-    if not numeric:
-        for ax in (ax_gain, ax_err):
-            ax.set_xticks(xs, [version_label(study, v) for v in versions], rotation=60,
-                          ha="right", fontsize=7)
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    handles = [h for ax in (ax_gain, ax_save, ax_err, ax_deg, ax_front)
+               for h in ax.get_legend_handles_labels()[0]]
+    fig.legend(handles=handles, loc="outside lower center", ncol=6, fontsize=8, frameon=False,
+               title=f"Energy: {energy_provenance(study).removeprefix('energy: ')}",
+               title_fontsize=8)
+    return fig
 
 
 def _front_panel(ax: Axes, study: Study) -> None:
@@ -76,11 +92,14 @@ def _front_panel(ax: Axes, study: Study) -> None:
         if point is None:
             continue
         groups["rejected" if v.rejected else "front" if v.on_front else "other"].append(point)
+        ax.annotate(version_label(study, v), point, xytext=(4, 4), textcoords="offset points",
+                    fontsize=7, color="#333333")
         if v.recommended:
             best = point
     ax.scatter(*_xy(groups["other"]), color="grey", label="dominated")
     front = sorted(groups["front"] + [(1.0, 0.0)])
     ax.plot(*_xy(front), "o-", color="tab:blue", label="Pareto front (with exact)")
+    ax.annotate("exact", (1.0, 0.0), xytext=(4, 4), textcoords="offset points", fontsize=7)
     if groups["rejected"]:
         ax.scatter(*_xy(groups["rejected"]), marker="x", color="red", s=60,
                    label="rejected by a constraint")
@@ -89,8 +108,7 @@ def _front_panel(ax: Axes, study: Study) -> None:
                    zorder=5, label="recommended")
     ax.set_xlabel(f"{cost_name} relative to exact (lower is better)")
     ax.set_ylabel("mean error (train cases)")
-    ax.set_title("Pareto front (train cases)")
-    ax.legend(fontsize=8)
+    ax.set_title("Pareto front (train cases), points labelled by version")
 
 
 def _point(cost: float | None, error: float | None) -> tuple[float, float] | None:
