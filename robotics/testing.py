@@ -22,6 +22,7 @@ from scipy import ndimage
 from robotics.fleets.conflicts import find_conflicts
 from robotics.fleets.fleet import Robot, Scenario
 from robotics.planning.grid import Cell, GridMap
+from robotics.wording import plural
 
 
 @st.composite
@@ -114,4 +115,4 @@ def assert_fleet_safe(paths: Mapping[str, Sequence[Cell]], **find_conflicts_kwar
     found = find_conflicts(paths, **find_conflicts_kwargs)  # type: ignore[arg-type]
     if found:
         lines = "\n".join(f"  {c}" for c in found)
-        raise AssertionError(f"{len(found)} conflict(s) among {len(paths)} robots:\n{lines}")
+        raise AssertionError(f"{plural(len(found), 'conflict')} among {plural(len(paths), 'robot')}:\n{lines}")

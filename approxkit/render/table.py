@@ -24,7 +24,7 @@ def study_table(study: Study) -> Table:
     split = report_split(study)
     n = study.settings.get("n_test" if split == "test" else "n_train", "?")
     title = (
-        f"{study.workload}: {study.strategy} search, {len(study.versions)} versions, "
+        f"{study.workload}: {study.strategy} search, {len(study.versions)} version{'' if len(study.versions) == 1 else 's'}, "
         f"{split} cases ({n})" + ("" if study.complete else " [yellow](incomplete)[/]")
     )
     table = Table(title=title, caption=escape(caption(study)), caption_justify="left")

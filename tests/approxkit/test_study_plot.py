@@ -39,3 +39,16 @@ def test_versions_are_categories_with_labelled_pareto_points() -> None:
         assert "estimated" not in fig.get_suptitle()
     finally:
         plt.close(fig)
+
+
+def test_a_study_of_one_version_says_so_in_the_singular() -> None:
+    from rich.console import Console
+
+    from approxkit.render.table import study_table
+
+    one = explore(fx.fragile_workload, levels=["modulo:0.5"], **FAST)
+    console = Console(width=200, record=True)
+    console.print(study_table(one))
+    text = console.export_text()
+    assert len(one.versions) == 1
+    assert "1 version," in text and "1 versions" not in text

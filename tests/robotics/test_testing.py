@@ -75,7 +75,7 @@ def test_assert_fleet_safe_names_robots_time_cells_and_kind():
     with pytest.raises(AssertionError) as info:
         assert_fleet_safe(paths)
     text = str(info.value)
-    assert "2 conflict(s) among 3 robots" in text
+    assert "2 conflicts among 3 robots" in text
     assert "swap conflict between 'r1' and 'r2' at t=0, cells (0, 0), (0, 1)" in text
     assert "vertex conflict between 'r1' and 'r3' at t=2, cells (0, 2), (0, 2)" in text
     assert_fleet_safe(paths, kinds=("edge",))  # no edge conflict: passes
