@@ -45,8 +45,8 @@ def test_the_page_shows_the_example_files_verbatim():
 def test_the_example_test_file_passes_exactly_and_catches_the_deployed_config():
     exact = run("-m", "pytest", "-p", "no:cacheprovider", "test_fleet_safety.py")
     assert exact.returncode == 0 and "3 passed" in exact.stdout, exact.stdout[-3000:]
-    deployed = run("-m", "pytest", "-p", "no:cacheprovider", "test_fleet_safety.py",
-                   "--approx-config", "deployed.json")
+    deployed = run("-m", "pytest", "-p", "no:cacheprovider", "-o", "addopts=", "test_fleet_safety.py",
+                   "--approx-config", "deployed.json")  # a project's own settings, not ours (-q)
     assert deployed.returncode == 1 and "1 failed, 2 passed" in deployed.stdout, deployed.stdout[-3000:]
     assert "approxkit config: robotics.astar.astar:open_scan=modulo:0.75" in deployed.stdout
     shown = next(line for line in PAGE.splitlines() if line.startswith("E   AssertionError: REJECTED"))
