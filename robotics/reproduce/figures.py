@@ -144,20 +144,16 @@ def case_figure(grid: GridMap, runs: Sequence[CaseRun], title: str, paper_t: int
             ax.set_title(f"{run.variant} A*, {label}")
             ax.set_xticks([])
             ax.set_yticks([])
-            if run.first_collision_cell is not None:
+            if run.first_collision_cell is not None:  # circled on the map, said under it
                 row, col = run.first_collision_cell
                 ax.plot([col], [row], "o", ms=18, mfc="none", mec=style.COLLISION, mew=2.5)
-                ax.annotate(f"collision at t={run.first_collision_t}, cell {run.first_collision_cell}",
-                            (col, row), xytext=(0.5, 0.93), textcoords="axes fraction", ha="center",
-                            va="bottom", color=style.COLLISION, fontsize=8,
-                            arrowprops={"arrowstyle": "->", "color": style.COLLISION})
-            else:
+                ax.set_xlabel(f"collision at t={run.first_collision_t}, cell "
+                              f"{run.first_collision_cell} (circled)", color=style.COLLISION)
+            else:  # under the map, where it covers no path
                 note = f"could not plan: {run.error}" if run.error else NO_COLLISION
                 if run.rate and paper_t is not None and not run.error:
-                    note += f"\n(the paper reports one at t={paper_t})"
-                ax.text(0.5, 0.02, note, transform=ax.transAxes, ha="center", va="bottom",
-                        fontsize=8, wrap=True,
-                        bbox={"boxstyle": "round", "fc": "white", "ec": "#8c8c8c"})
+                    note += f" (the paper reports one at t={paper_t})"
+                ax.set_xlabel(note)
         handles = [Line2D([], [], color=c, lw=2, label=name) for name, c in robots.items()]
         handles += [Line2D([], [], ls="none", marker="s", color="#666666", mec="black", label="start"),
                     Line2D([], [], ls="none", marker="*", ms=11, color="#666666", mec="black", label="goal"),

@@ -112,18 +112,18 @@ def test_case_panels_mark_starts_goals_stops_and_the_collision_or_its_absence():
                for line in exact.get_lines()]
     assert ("s", (5,), (4,)) in markers and ("*", (7,), (4,)) in markers  # robot1: start, goal
     assert ("o", (2,), (5,)) in markers  # robot2's stop on the way
-    assert figures.NO_COLLISION in " ".join(t.get_text() for t in exact.texts)
+    assert exact.get_xlabel() == figures.NO_COLLISION  # under the map, covering no path
     ring = [line for line in colliding.get_lines() if line.get_markersize() >= 18]
     assert [(tuple(r.get_xdata()), tuple(r.get_ydata())) for r in ring] == [((6,), (4,))]
-    assert any("collision at t=2" in t.get_text() for t in colliding.texts)
-    assert any("could not plan: no path" in t.get_text() for t in lost.texts)
+    assert colliding.get_xlabel().startswith("collision at t=2, cell (4, 6)")
+    assert lost.get_xlabel() == "could not plan: no path"
     labels = legend_texts(fig.legends[0])
     assert labels == ["robot1", "robot2", "start", "goal", "stop on the way", "first collision"]
 
 
 def test_a_perforated_case_without_collision_cites_the_papers():
     fig = figures.case_figure(warehouse(), [case(0.75)], "case", paper_t=17)
-    assert "the paper reports one at t=17" in " ".join(t.get_text() for t in fig.axes[0].texts)
+    assert fig.axes[0].get_xlabel() == f"{figures.NO_COLLISION} (the paper reports one at t=17)"
 
 
 def test_figures_save_as_pngs(tmp_path):
