@@ -24,6 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.font_manager import FontProperties  # noqa: E402
 
 PAPER = "#8c8c8c"
 COLOURS = {"textbook": "#1f77b4", "tuned": "#ff7f0e"}
@@ -125,7 +126,12 @@ def mark(ax: Axes, bar: Any, text: str, y: float = 0.0) -> None:
 
 
 def caption(fig: Figure, text: str) -> None:
-    """Where the numbers came from, in small type under the figure."""
+    """Where the numbers came from, in small type under the figure (with a figure-level legend
+    at the bottom: as that legend's title, so the two never overlap)."""
+    if fig.legends:
+        fig.legends[0].set_title(text, prop=FontProperties(size=7))
+        fig.legends[0].get_title().set_color("#4d4d4d")
+        return
     fig.text(0.01, -0.01, text, fontsize=7, color="#4d4d4d", ha="left", va="top", wrap=True)
 
 

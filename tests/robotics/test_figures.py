@@ -129,3 +129,17 @@ def test_a_perforated_case_without_collision_cites_the_papers():
 def test_figures_save_as_pngs(tmp_path):
     path = style.save(figures.speedup_figure([table("textbook", {0.5: 0.8})]), tmp_path / "f.png")
     assert path.read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
+
+
+def test_a_caption_beside_a_figure_legend_becomes_its_title():
+    with style.styled():
+        fig, axes = style.new_figure(ncols=2)
+        for ax in axes:
+            ax.bar([0, 1], [1, 2], label="stage")
+        style.legend_below(fig, axes[0].get_legend_handles_labels()[0])
+        style.caption(fig, "Energy: estimated")
+    assert fig.legends[0].get_title().get_text() == "Energy: estimated"
+    assert not fig.texts  # no second text at the bottom to collide with the legend
+    (ax,) = style.new_figure()[1]
+    style.caption(ax.figure, "alone")
+    assert [t.get_text() for t in ax.figure.texts] == ["alone"]
