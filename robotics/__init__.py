@@ -19,11 +19,13 @@ if TYPE_CHECKING:
         OptionError,
         RepairError,
         RoboticsError,
+        TaskError,
     )
     from robotics.fleets.assign import Assignment, assign, cost_matrix
     from robotics.fleets.conflicts import Conflict, find_conflicts
     from robotics.fleets.fleet import FleetPlan, Robot, Scenario, plan_fleet
     from robotics.fleets.safety import FleetSafety, SafetyReport, verify
+    from robotics.fleets.tasks import TaskPlan, plan_tasks
     from robotics.planning import maps
     from robotics.planning.astar import Path, astar, is_valid_path
     from robotics.planning.fields import distance_field
@@ -35,7 +37,8 @@ __all__ = [
     "Path", "astar", "distance_field", "is_valid_path",
     "Assignment", "assign", "cost_matrix",
     "Robot", "Scenario", "FleetPlan", "plan_fleet", "Conflict", "find_conflicts",
-    "FleetError", "RepairError",
+    "TaskPlan", "plan_tasks",
+    "FleetError", "RepairError", "TaskError",
     "verify", "SafetyReport", "FleetSafety",
     "InvalidCellError", "MapFormatError", "NoPathError", "OptionError", "RoboticsError",
 ]

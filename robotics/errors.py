@@ -38,3 +38,8 @@ class FleetError(RoboticsError, ValueError):
 
 class RepairError(RoboticsError):
     """No conflict-free plan was found (e.g. two robots start on, or stay on, the same cell)."""
+
+
+class TaskError(RoboticsError, ValueError):
+    """Robots and tasks cannot be planned as given (two robots or two tasks on one cell, more
+    robots than tasks, a robot that can reach no task left); the message names them and the cell."""

@@ -8,6 +8,9 @@
 - ``fleet`` (textbook A*) and ``fleet_tuned``: fleet scenarios on the warehouse (2 and 4 robots,
   tasks by the Hungarian method) and the room (the handshake missions), with
   `robotics.FleetSafety` over a larger seeded scenario family as the constraint.
+- ``warehouse_fleet``: the whole task pipeline (`robotics.plan_tasks`: assignment, planning,
+  repair) on fleets of 50 to 1,000 robots, with the assignment's cost model and solver as
+  sites; see `robotics.task_workload`.
 
 Train and test cases are drawn from different seeds, so a version chosen on the train cases is
 reported on cases it was not tuned on. Each workload is built on first use (``module:attribute``
@@ -28,6 +31,7 @@ from robotics.fleets.safety import FleetSafety
 from robotics.fleets.scenarios import SCENES, family
 from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, Path, astar
 from robotics.planning.grid import Cell, GridMap
+from robotics.task_workload import warehouse_fleet_workload
 
 TRAIN_SEED, TEST_SEED, SAFETY_SEED = 101, 202, 303
 SITES = {"textbook": (OPEN_SCAN, WEIGHT), "tuned": (NEIGHBOURS, WEIGHT)}
@@ -138,6 +142,7 @@ _BUILDERS = {
     "warehouse_astar_tuned": lambda: astar_workload("tuned"),
     "fleet": lambda: fleet_workload("textbook"),
     "fleet_tuned": lambda: fleet_workload("tuned"),
+    "warehouse_fleet": warehouse_fleet_workload,
 }
 _BUILT: dict[str, ak.Workload] = {}
 

@@ -5,6 +5,19 @@ path costs. One search from each goal fills its whole column (moves are symmetri
 matrix costs one search per goal, not one per pair; the searches are the fastest exact ones
 (`robotics.planning.fields.field_matrix`: breadth-first on 4-connected grids, a two-queue
 Dijkstra on octile ones), all in one compiled call.
+
+Where a fleet pipeline's energy goes, the cost model and the solver are approximation sites
+(stable ids, named in configs and docs):
+
+- ``robotics.fleets.assign.cost_matrix:goals`` (loop): the loop of one exact search per goal.
+  A goal the knob skips gets an estimated column: a lower bound, the Manhattan (octile)
+  distance raised by the landmark (ALT) bounds of the `NEAREST` executed goals closest to it
+  (their exact fields are landmarks: d(s, g) >= |d(L, s) - d(L, g)|), and inf exactly where
+  the cells lie in different components, so reachability stays exact.
+- ``robotics.fleets.assign.solve:candidates`` (param ``value:k``): solve on sparse candidate
+  pairs, each robot's k cheapest goals and each goal's k cheapest robots (scipy's
+  `min_weight_full_bipartite_matching`); where those pairs hold no full matching, or some
+  robot reaches no goal, the dense exact solve.
 """
 
 from __future__ import annotations
@@ -13,9 +26,19 @@ from collections.abc import Iterator, Mapping, Sequence
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import min_weight_full_bipartite_matching
 
-from robotics.planning.fields import field_matrix
+import approxkit as ak
+from robotics.errors import OptionError
+from robotics.planning.fields import field_matrix, lower_bounds
 from robotics.planning.grid import Cell, GridMap
+
+GOALS = "robotics.fleets.assign.cost_matrix:goals"
+CANDIDATES = "robotics.fleets.assign.solve:candidates"
+NEAREST = 32  # executed goals whose fields bound each skipped goal's column
+ak.declare(GOALS, "loop", tuple(ak.Modulo(r) for r in (0.75, 0.9, 0.95)))
+ak.declare(CANDIDATES, "param", (ak.Value(20),))
 
 
 class Assignment(Mapping[int, int]):
@@ -52,12 +75,29 @@ class Assignment(Mapping[int, int]):
 
 def cost_matrix(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
                 diagonal: bool = False) -> np.ndarray:
-    """Exact path costs, robots x goals (inf where unreachable): one search per goal."""
+    """Path costs, robots x goals (inf where unreachable): one exact search per goal, or,
+    for the goals the ``:goals`` site skips, lower bounds (see the module docstring)."""
     rows = [grid.check_cell(s, f"start {i}") for i, s in enumerate(starts)]
     cols = [grid.check_cell(g, f"goal {j}") for j, g in enumerate(goals)]
     if not rows or not cols:
         return np.full((len(rows), len(cols)), np.inf)
-    return field_matrix(grid, _indices(grid, cols), _indices(grid, rows), diagonal=diagonal)
+    kept = np.zeros(len(cols), dtype=bool)
+    kept[list(ak.loop(range(len(cols)), "goals"))] = True
+    starts_at, goals_at = _indices(grid, rows), _indices(grid, cols)
+    if kept.all():
+        return field_matrix(grid, goals_at, starts_at, diagonal=diagonal)
+    run, skip = np.flatnonzero(kept), np.flatnonzero(~kept)
+    fields = field_matrix(grid, goals_at[run], np.concatenate([starts_at, goals_at[skip]]),
+                          diagonal=diagonal)
+    at_starts, at_skipped = fields[:len(rows)], fields[len(rows):]
+    near = min(NEAREST, run.size)
+    nearest = (np.argpartition(at_skipped, near - 1, axis=1)[:, :near] if near < run.size
+               else np.broadcast_to(np.arange(run.size), (skip.size, run.size)))
+    costs = np.empty((len(rows), len(cols)))
+    costs[:, run] = at_starts
+    costs[:, skip] = lower_bounds(grid, np.array(rows), np.array(cols)[skip], diagonal=diagonal,
+                                  at_sources=at_starts, at_targets=at_skipped, nearest=nearest)
+    return costs
 
 
 def _indices(grid: GridMap, cells: list[Cell]) -> np.ndarray:
@@ -65,22 +105,68 @@ def _indices(grid: GridMap, cells: list[Cell]) -> np.ndarray:
     return np.array([grid.cell_index(c) for c in cells], dtype=np.int64)
 
 
-def assign(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
-           diagonal: bool = False) -> Assignment:
-    """Assign robots (at ``starts``) to ``goals``, one goal each, minimising total path cost.
+def solve(costs: np.ndarray) -> Assignment:
+    """The assignment of least total cost for a robots x goals ``costs`` matrix (inf where a
+    robot cannot reach a goal), by the Hungarian method; under the ``:candidates`` site on
+    sparse candidate pairs (see the module docstring).
 
     Rectangular problems are fine: with more robots than goals some stay unassigned, with
     more goals some stay unused. Unreachable pairs are never assigned: the assignment first
     maximises the number of robots that get a reachable goal, then minimises the total cost.
-    The same input always gives the same answer (ties are resolved by scipy's solver, which
-    is deterministic). Raises `InvalidCellError` for a start or goal off the map or blocked.
+    Deterministic (scipy's solvers are).
     """
-    costs = cost_matrix(grid, starts, goals, diagonal=diagonal)
     finite = np.isfinite(costs)
     if not finite.any():
         return Assignment({}, costs)
+    knob = ak.active(CANDIDATES)
+    if isinstance(knob, ak.Value):
+        pairs = _sparse(costs, finite, _candidates(knob.x))
+        ak.record(CANDIDATES, executed=int(pairs is not None), skipped=int(pairs is None))
+        if pairs is not None:
+            return Assignment(pairs, costs)
     # a penalty above any feasible total makes the solver prefer one more reachable pair
     penalty = float(costs[finite].sum()) + 1.0
     robots, chosen = linear_sum_assignment(np.where(finite, costs, penalty))
     pairs = {int(i): int(j) for i, j in zip(robots, chosen, strict=True) if finite[i, j]}
     return Assignment(pairs, costs)
+
+
+def _candidates(x: float) -> int:
+    if not (float(x).is_integer() and x >= 1):
+        raise OptionError(f"candidates {x!r} per robot and goal is not allowed; allowed: an "
+                          "integer >= 1")
+    return int(x)
+
+
+def _sparse(costs: np.ndarray, finite: np.ndarray, k: int) -> dict[int, int] | None:
+    """The least-cost full matching of the robots on each robot's and each goal's ``k``
+    cheapest pairs, or None when those pairs hold none (or a robot reaches no goal)."""
+    n, m = costs.shape
+    if n > m or not finite.any(axis=1).all():
+        return None
+    keep = np.zeros_like(finite)
+    if k >= m:
+        keep[:] = True
+    else:
+        keep[np.arange(n)[:, None], np.argpartition(costs, k, axis=1)[:, :k]] = True
+    if k >= n:
+        keep[:] = True
+    else:
+        keep[np.argpartition(costs, k, axis=0)[:k], np.arange(m)[None, :]] = True
+    i, j = np.nonzero(keep & finite)
+    # weights + 1: every candidate is an edge, even one of cost 0
+    graph = csr_matrix((costs[i, j] + 1.0, (i, j)), shape=costs.shape)
+    try:
+        robots, chosen = min_weight_full_bipartite_matching(graph)
+    except ValueError:  # the candidate pairs hold no full matching
+        return None
+    return {int(r): int(c) for r, c in zip(robots, chosen, strict=True)}
+
+
+def assign(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
+           diagonal: bool = False) -> Assignment:
+    """Assign robots (at ``starts``) to ``goals``, one goal each, minimising total path cost
+    (`cost_matrix`, then `solve`). Raises `InvalidCellError` for a start or goal off the map
+    or blocked.
+    """
+    return solve(cost_matrix(grid, starts, goals, diagonal=diagonal))

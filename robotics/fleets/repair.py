@@ -63,9 +63,12 @@ def repair_paths(
     clearance: int,
     at_goal: str,
     diagonal: bool,
+    conflicts: list[Conflict] | None = None,
 ) -> Repair:
     """Make the timed paths ``before`` of ``robots`` free of the conflicts ``kinds`` (with
     ``clearance`` and ``at_goal`` as for `find_conflicts`); see the module docstring.
+    ``conflicts`` are those of ``before`` when the caller has found them already (with the
+    same options): they are not searched for again.
 
     Raises `RepairError` when no conflict-free plan is found.
     """
@@ -73,9 +76,13 @@ def repair_paths(
         arrays = {n: np.array(p, dtype=np.int64) for n, p in paths.items()}  # the fast path
         return find_conflicts(arrays, kinds=kinds, clearance=clearance, at_goal=at_goal)
 
-    clean = len(before) <= SMALL_FLEET and not has_conflicts(  # the cheap check first
-        before, kinds=kinds, clearance=clearance, at_goal=at_goal)
-    first = [] if clean else conflicts_of(before)
+    if conflicts is not None:
+        first = conflicts
+    elif len(before) <= SMALL_FLEET and not has_conflicts(  # the cheap check first
+            before, kinds=kinds, clearance=clearance, at_goal=at_goal):
+        first = []
+    else:
+        first = conflicts_of(before)
     if not first:
         return Repair(paths=dict(before), conflicts_before=[])
     _check_repairable(robots, clearance, at_goal)

@@ -13,7 +13,7 @@ from matplotlib.lines import Line2D
 
 from robotics.planning.grid import GridMap
 from robotics.reproduce import paper, style
-from robotics.reproduce.results import CaseRun, Table1, Table2Row
+from robotics.reproduce.results import CaseRun, PipelineRun, Table1, Table2Row
 from robotics.reproduce.style import Series
 
 NO_COLLISION = "no collision in our layout"
@@ -164,4 +164,24 @@ def case_figure(grid: GridMap, runs: Sequence[CaseRun], title: str, paper_t: int
                                   mec=style.COLLISION, mew=2, label="first collision"))
         style.legend_below(fig, handles, ncol=len(handles))
         fig.suptitle(title)
+    return fig
+
+
+def pipeline_figure(runs: Sequence[PipelineRun]) -> Figure:
+    """Where a fleet's energy goes: energy per stage stacked, the fastest exact pipeline beside
+    the recommended one, one panel per fleet size."""
+    fig, axes = style.new_figure(ncols=len(runs), width=2.9 * len(runs) + 1.6, height=4.4)
+    for ax, run in zip(axes, runs, strict=True):
+        bottom = [0.0, 0.0]
+        for k, s in enumerate(run.stages):
+            height = [s.exact_j, s.approx_j]
+            ax.bar([0, 1], height, bottom=bottom, color=style.colour(s.name, k), width=0.6,
+                   label=s.name)
+            bottom = [b + h for b, h in zip(bottom, height, strict=True)]
+        ax.set_xticks([0, 1], ["fastest\nexact", "recommended"])
+        ax.set_ylabel("energy per run (J)")
+        ax.set_title(f"{run.robots:,} robots: {run.energy_ratio:.1f}x less energy\n"
+                     f"path cost {run.cost_increase:+.2%}, {run.approx_conflicts} collisions")
+    style.legend_below(fig, ncol=len(runs[0].stages))
+    fig.suptitle(f"Where a fleet's energy goes, per stage ({runs[0].energy_source})")
     return fig

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
-from robotics.reproduce import paper
+from robotics.reproduce import paper, pipeline
 from robotics.reproduce.results import CaseRun, Reproduction, Table1, Table2Row
 from robotics.reproduce.summary import FIGURE_TITLES, duration, headlines
 from robotics.wording import plural
@@ -171,6 +171,7 @@ def markdown(r: Reproduction) -> str:
           f"({_level(fa.uniform_level)}): saving {saving(fa.uniform_saving)}, "
           f"{plural(fa.uniform_test_colliding, 'test scenario')} collide."
           for fa in r.fleet_aware],
+        pipeline.markdown(r.pipeline, r.pipeline_safety),
         "## Figures",
         "\n\n".join(f"![{FIGURE_TITLES.get(k, k)}]({v})\n\n*{_sentence(FIGURE_TITLES.get(k, k))}.*"
                      for k, v in r.figures.items()),

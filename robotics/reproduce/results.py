@@ -117,6 +117,70 @@ class FleetAware:
     class_savings: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class StageCost:
+    """One stage of the task pipeline: median seconds and joules, exact and approximate."""
+
+    name: str
+    exact_s: float
+    exact_j: float
+    approx_s: float
+    approx_j: float
+
+
+@dataclass(frozen=True)
+class PipelineRun:
+    """The task pipeline on one fleet, exact beside an approximate config, per stage."""
+
+    fleet: str
+    map: str
+    robots: int
+    seed: int
+    config: str
+    repeats: int
+    stages: tuple[StageCost, ...]
+    exact_cost: int
+    approx_cost: int
+    exact_makespan: int
+    approx_makespan: int
+    exact_conflicts: int  # after repair (0)
+    approx_conflicts: int
+    exact_conflicts_before: int
+    approx_conflicts_before: int
+    energy_source: str
+
+    @property
+    def total(self) -> StageCost:
+        return StageCost("whole pipeline", *(sum(getattr(s, f) for s in self.stages)
+                                             for f in ("exact_s", "exact_j", "approx_s",
+                                                       "approx_j")))
+
+    @property
+    def energy_ratio(self) -> float:
+        t = self.total
+        return t.exact_j / t.approx_j if t.approx_j > 0 else float("nan")
+
+    @property
+    def time_ratio(self) -> float:
+        t = self.total
+        return t.exact_s / t.approx_s if t.approx_s > 0 else float("nan")
+
+    @property
+    def cost_increase(self) -> float:
+        return (self.approx_cost - self.exact_cost) / max(self.exact_cost, 1)
+
+
+@dataclass(frozen=True)
+class PipelineSafety:
+    """A config against the task workload's safety constraint over a seeded family."""
+
+    config: str
+    fleets: int
+    conflicts: int
+    unserved: int
+    accepted: bool
+
+
 @dataclass
 class Reproduction:
     """Everything a reproduction measured; `report.markdown` renders it."""
@@ -130,6 +194,8 @@ class Reproduction:
     cases: list[CaseRun] = field(default_factory=list)
     controlled: list[ControlledRow] = field(default_factory=list)
     fleet_aware: list[FleetAware] = field(default_factory=list)
+    pipeline: list[PipelineRun] = field(default_factory=list)
+    pipeline_safety: PipelineSafety | None = None
     families: dict[str, dict[str, int]] = field(default_factory=dict)
     stage_seconds: dict[str, float] = field(default_factory=dict)
     figures: dict[str, str] = field(default_factory=dict)

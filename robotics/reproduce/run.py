@@ -2,7 +2,8 @@
 
 `reproduce` runs the stages in order, one function each: Table 1 (the paper's warehouse, then
 the large one), the fleet scenario families, Table 2, the paper's two cases, repair and
-fleet-aware levels; then the figures and report.md.
+fleet-aware levels, where a fleet's energy goes (the task pipeline per stage); then the
+figures and report.md.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from robotics.progress import COLUMNS
 from robotics.reproduce import figures, paper, style
 from robotics.reproduce.cases import run_case
 from robotics.reproduce.controlled import fleet_aware, repair_rows
+from robotics.reproduce.pipeline import pipeline_runs, pipeline_safety
 from robotics.reproduce.report import markdown
 from robotics.reproduce.results import Reproduction
 from robotics.reproduce.settings import CASE_RATE, Settings
@@ -58,6 +60,7 @@ def reproduce(out: Path, settings: Settings, *, meter: energy.Meter | None = Non
             cases_stage(run)
             repair_stage(run, families)
             fleet_aware_stage(run, families)
+            pipeline_stage(run)
     finally:
         store.close()
         save(out, result)
@@ -229,6 +232,17 @@ def fleet_aware_stage(run: _Run, families: _Families) -> None:
             executor=run.executor))
 
 
+def pipeline_stage(run: _Run) -> None:
+    """Where a fleet's energy goes: the task pipeline per stage, the fastest exact beside the
+    recommended config, at each fleet size; and the recommended config's safety check."""
+    s = run.settings
+    with run.stage("where a fleet's energy goes", len(s.pipeline_robots) + 1) as bar:
+        run.result.pipeline = pipeline_runs(s.pipeline_robots, s.pipeline_repeats, run.meter,
+                                            bar.advance)
+        run.result.pipeline_safety = pipeline_safety(s.pipeline_safety)
+        bar.advance("safety")
+
+
 def make_figures(result: Reproduction, out: Path) -> dict[str, str]:
     """Draw every figure the results so far support; returns figure key -> PNG file name."""
     made = {}
@@ -238,6 +252,9 @@ def make_figures(result: Reproduction, out: Path) -> dict[str, str]:
     if result.table2:
         made["collisions"] = style.save(figures.collision_figure(result.table2),
                                         out / "fig_collisions.png").name
+    if result.pipeline:
+        made["pipeline"] = style.save(figures.pipeline_figure(result.pipeline),
+                                      out / "fig_pipeline.png").name
     for scenario, title, reported in (
             (paper_warehouse_case(), "The paper's warehouse case", paper.WAREHOUSE_CASE),
             (paper_room_case(), "The paper's room case", paper.ROOM_CASE)):

@@ -20,6 +20,7 @@ FIGURE_TITLES = {
     "collisions": "fleets that collide by rate",
     "paper-warehouse": "the paper's warehouse case, exact and perforated",
     "paper-room": "the paper's room case, exact and perforated",
+    "pipeline": "where a fleet's energy goes, per stage, exact and recommended",
 }
 
 

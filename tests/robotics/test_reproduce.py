@@ -86,3 +86,19 @@ def test_the_report_reads_without_reprs_or_negative_savings(reproduction):
             assert (f"| {row['variant']} | {row['scene']} | {row['rate']} |" in report
                     and "could not plan" in report)
     assert "## Headline results" in report
+
+
+def test_report_says_where_a_fleets_energy_goes(reproduction):
+    report = (reproduction / "report.md").read_text()
+    assert "## Where a fleet's energy goes" in report
+    results = json.loads((reproduction / "results.json").read_text())
+    runs = results["pipeline"]
+    assert [r["robots"] for r in runs] == [50, 200, 1000]
+    stages = ["cost matrix", "assignment solve", "planning", "conflict detection", "repair",
+              "verification"]
+    for run in runs:
+        assert [s["name"] for s in run["stages"]] == stages
+        assert run["exact_conflicts"] == 0 and run["approx_conflicts"] == 0
+        assert f"### {run['robots']:,} robots" in report
+    assert results["pipeline_safety"]["accepted"] and results["pipeline_safety"]["conflicts"] == 0
+    assert "pipeline" in results["figures"]

@@ -1,0 +1,172 @@
+"""The whole fleet pipeline for a set of tasks: assign, plan, detect, repair, verify — per stage.
+
+`plan_tasks` gives each robot one task (a goal cell) minimising the total path cost, plans
+every robot, finds the conflicts, repairs them and verifies the result, and reports the time
+and energy of each stage (`robotics.fleets.stages`):
+
+=====================  =============================================================
+``cost matrix``        `robotics.fleets.assign.cost_matrix`: robots x tasks path costs
+``assignment solve``   `robotics.fleets.assign.solve`: the minimum-cost assignment
+``planning``           `robotics.plan_fleet`: each robot's path on its own (tuned A*)
+``conflict detection`` `robotics.find_conflicts` on the independent paths
+``repair``             `robotics.fleets.repair.repair_paths` (when asked and needed)
+``verification``       `robotics.find_conflicts` on the final paths
+=====================  =============================================================
+
+Under ``config`` every site of the pipeline applies: the assignment's cost model and solver
+(`robotics.fleets.assign`) and the planner's (`robotics.planning.astar`). Whatever the config,
+repair makes the plan conflict-free and verification checks it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from contextlib import nullcontext
+from dataclasses import dataclass
+
+import numpy as np
+
+import approxkit as ak
+import energy
+from robotics.errors import TaskError
+from robotics.fleets.assign import Assignment, cost_matrix, solve
+from robotics.fleets.conflicts import Conflict, find_conflicts
+from robotics.fleets.fleet import FleetPlan, Robot, plan_fleet
+from robotics.fleets.repair import repair_paths
+from robotics.fleets.stages import Stage, StageMeter
+from robotics.planning.grid import Cell, GridMap
+
+STAGES = ("cost matrix", "assignment solve", "planning", "conflict detection", "repair",
+          "verification")
+KINDS = ("vertex", "swap")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TaskPlan:
+    """What `plan_tasks` produced.
+
+    ``assignment`` maps robot index -> task index (its ``costs`` are the cost model's: exact,
+    or estimates where a config approximates them); ``plan`` is the fleet plan (robot names
+    ``robots[i]``); ``cost`` the true total path steps (moves and waits) of the final paths
+    and ``makespan`` the steps until the last robot arrives; ``conflicts`` what verification
+    found in the final paths (empty after repair); ``stages`` the per-stage time and energy.
+    """
+
+    assignment: Assignment
+    plan: FleetPlan
+    robots: tuple[str, ...]
+    conflicts: list[Conflict]
+    stages: tuple[Stage, ...]
+
+    @property
+    def cost(self) -> int:
+        return self.plan.cost
+
+    @property
+    def makespan(self) -> int:
+        return self.plan.makespan
+
+    @property
+    def seconds(self) -> float:
+        """Wall-clock seconds of the whole pipeline (the sum of its stages)."""
+        return sum(s.seconds for s in self.stages)
+
+    @property
+    def joules(self) -> float | None:
+        """Energy of the whole pipeline (None when the meter measures time only)."""
+        parts = [s.joules for s in self.stages]
+        return None if any(j is None for j in parts) else sum(j for j in parts if j is not None)
+
+    def stage(self, name: str) -> Stage:
+        """The stage called ``name`` (one of `STAGES`)."""
+        for s in self.stages:
+            if s.name == name:
+                return s
+        raise KeyError(f"no stage {name!r}; stages: {', '.join(s.name for s in self.stages)}")
+
+
+def plan_tasks(
+    grid: GridMap,
+    starts: Sequence[Cell],
+    goals: Sequence[Cell],
+    *,
+    config: ak.Config | None = None,
+    repair: bool = True,
+    diagonal: bool = False,
+    meter: energy.Meter | None = None,
+) -> TaskPlan:
+    """Assign the robots at ``starts`` to the tasks at ``goals`` (one each), plan, repair.
+
+    There may be more tasks than robots (the cheapest set is served), not fewer. Robots move
+    one cell per step (``diagonal``: also diagonally) and stay on their task's cell. Raises
+    `InvalidCellError` for a start or task off the map or blocked, `TaskError` for two robots
+    on one cell, two tasks on one cell, more robots than tasks, or a robot that can reach no
+    task left, `RepairError` when repair finds no conflict-free plan.
+    """
+    starts = [grid.check_cell(s, f"start of robot {i}") for i, s in enumerate(starts)]
+    goals = [grid.check_cell(g, f"task {j}") for j, g in enumerate(goals)]
+    _check_tasks(starts, goals)
+    stages = StageMeter(meter)
+    with ak.use(config) if config is not None else nullcontext():
+        with stages.stage("cost matrix"):
+            costs = cost_matrix(grid, starts, goals, diagonal=diagonal)
+        with stages.stage("assignment solve"):
+            assignment = solve(costs)
+    _check_served(assignment, starts, goals)
+    width = len(str(len(starts) - 1))
+    names = tuple(f"robot{i:0{width}d}" for i in range(len(starts)))
+    robots = [Robot(names[i], starts[i], (goals[assignment[i]],)) for i in range(len(starts))]
+    with stages.stage("planning"):
+        independent = plan_fleet(grid, robots, config=config, diagonal=diagonal)
+    with stages.stage("conflict detection"):
+        found = find_conflicts(_arrays(independent.paths), kinds=KINDS)
+    with stages.stage("repair"):
+        if repair and found:
+            fixed = repair_paths(grid, robots, independent.paths, conflicts=found, kinds=KINDS,
+                                 clearance=0, at_goal="stay", diagonal=diagonal)
+            plan = FleetPlan(paths=fixed.paths, at_goal="stay", paths_before=independent.paths,
+                             expansions=independent.expansions, conflicts_before=found,
+                             repaired=fixed.repaired, strategy=fixed.strategy,
+                             repair_expansions=fixed.expansions)
+        else:
+            plan = FleetPlan(paths=independent.paths, at_goal="stay",
+                             paths_before=independent.paths, expansions=independent.expansions,
+                             conflicts_before=found)
+    with stages.stage("verification"):
+        left = find_conflicts(_arrays(plan.paths), kinds=KINDS)
+    return TaskPlan(assignment=assignment, plan=plan, robots=names, conflicts=left,
+                    stages=tuple(stages.stages))
+
+
+def _arrays(paths: dict[str, list[Cell]]) -> dict[str, np.ndarray]:
+    """Paths as integer (steps, 2) arrays: `find_conflicts`' fast path."""
+    return {n: np.array(p, dtype=np.int64) for n, p in paths.items()}
+
+
+def _check_tasks(starts: list[Cell], goals: list[Cell]) -> None:
+    """Robots on distinct cells, tasks on distinct cells, no more robots than tasks."""
+    for what, cells in (("robots", starts), ("tasks", goals)):
+        first: dict[Cell, int] = {}
+        for i, cell in enumerate(cells):
+            if cell in first:
+                raise TaskError(f"{what} {first[cell]} and {i} are both at {cell}; allowed: "
+                                f"one per cell")
+            first[cell] = i
+    if not starts:
+        raise TaskError("no robots; allowed: at least one start")
+    if len(starts) > len(goals):
+        raise TaskError(
+            f"{len(starts)} robots but {len(goals)} tasks: robot {len(goals)} at "
+            f"{starts[len(goals)]} and later would get none; allowed: at most as many robots "
+            "as tasks")
+
+
+def _check_served(assignment: Assignment, starts: list[Cell], goals: list[Cell]) -> None:
+    """Every robot got a reachable task (the solve leaves a robot out only when it cannot
+    reach any task that is left)."""
+    if assignment.unassigned:
+        i = assignment.unassigned[0]
+        free = sorted(set(range(len(goals))) - set(assignment.values()))
+        shown = ", ".join(f"task {j} at {goals[j]}" for j in free[:3])
+        raise TaskError(f"robot {i} at {starts[i]} can reach no task left ({shown}"
+                        f"{', ...' if len(free) > 3 else ''} are in another part of the map)")

@@ -1,0 +1,146 @@
+"""Where a fleet's energy goes: the task pipeline per stage, the fastest exact beside the
+recommended approximation (the reproduction's section of that name, and
+``benchmarks/fleet_pipeline.py``).
+
+One fleet of `robotics.task_workload` per size runs through `robotics.plan_tasks` exactly and
+under the recommended config, interleaved (each repeat runs both, alternating which goes first,
+after a warm-up run of each); per stage the median seconds and joules are kept. The
+recommended config is also checked by the workload's `TaskSafety` constraint (zero conflicts
+over a seeded family of fleets).
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Callable
+
+import approxkit as ak
+import energy
+from robotics.fleets.tasks import STAGES, TaskPlan, plan_tasks
+from robotics.reproduce.results import PipelineRun, PipelineSafety, StageCost
+from robotics.task_workload import (
+    RECOMMENDED,
+    SAFETY_SEED,
+    TEST_SEED,
+    WAREHOUSE,
+    TaskFleet,
+    TaskSafety,
+    fleet_map,
+    fleets,
+    outcome,
+)
+
+PAPER_FRAMING = (
+    "The paper approximates A* by loop perforation and finds that each robot's path stays fine "
+    "while the fleet collides. In a warehouse fleet with tasks to assign, A* is a small part of "
+    "the work: the assignment's cost matrix (one search per task) is where the energy goes. So "
+    "we approximate there, keep the planner exact, repair every conflict and verify the result.")
+
+
+def interleaved_plans(fleet: TaskFleet, config: ak.Config, repeats: int,
+                      meter: energy.Meter) -> dict[str, list[TaskPlan]]:
+    """``repeats`` runs of the exact (``"exact"``) and the ``config`` (``"approx"``) pipeline
+    on one fleet, taking turns (the order alternates), after a warm-up run of each."""
+    grid = fleet_map(fleet.map)
+    starts, goals = fleet.tasks()
+    versions: dict[str, ak.Config | None] = {"exact": None, "approx": config}
+    plans: dict[str, list[TaskPlan]] = {name: [] for name in versions}
+    for cfg in versions.values():  # warm-up: compiled kernels loaded, not timed
+        plan_tasks(grid, starts, goals, config=cfg, meter=meter)
+    for r in range(repeats):
+        order = list(versions.items())
+        for name, cfg in (order if r % 2 == 0 else order[::-1]):
+            plans[name].append(plan_tasks(grid, starts, goals, config=cfg, meter=meter))
+    return plans
+
+
+def measure_pipeline(fleet: TaskFleet, config: ak.Config, repeats: int,
+                     meter: energy.Meter) -> PipelineRun:
+    """The exact and the ``config`` pipeline on one fleet, interleaved, per stage (medians)."""
+    return summary(fleet, config, interleaved_plans(fleet, config, repeats, meter))
+
+
+def summary(fleet: TaskFleet, config: ak.Config, plans: dict[str, list[TaskPlan]]) -> PipelineRun:
+    """Per-stage medians and the last runs' outcomes of `interleaved_plans`."""
+
+    def median(name: str, stage: str, what: Callable[[TaskPlan, str], float]) -> float:
+        return statistics.median(what(p, stage) for p in plans[name])
+
+    def seconds(p: TaskPlan, stage: str) -> float:
+        return p.stage(stage).seconds
+
+    def joules(p: TaskPlan, stage: str) -> float:
+        return p.stage(stage).joules or 0.0
+
+    stages = tuple(StageCost(s, median("exact", s, seconds), median("exact", s, joules),
+                             median("approx", s, seconds), median("approx", s, joules))
+                   for s in STAGES)
+    exact, approx = outcome(plans["exact"][-1]), outcome(plans["approx"][-1])
+    return PipelineRun(
+        fleet=str(fleet), map=fleet.map, robots=fleet.robots, seed=fleet.seed,
+        config=config.to_json(indent=None), repeats=len(plans["exact"]), stages=stages,
+        exact_cost=exact.cost, approx_cost=approx.cost, exact_makespan=exact.makespan,
+        approx_makespan=approx.makespan, exact_conflicts=exact.conflicts,
+        approx_conflicts=approx.conflicts,
+        exact_conflicts_before=len(plans["exact"][-1].plan.conflicts_before or []),
+        approx_conflicts_before=len(plans["approx"][-1].plan.conflicts_before or []),
+        energy_source=plans["exact"][-1].stages[0].source)
+
+
+def pipeline_runs(sizes: tuple[int, ...], repeats: int, meter: energy.Meter,
+                  advance: Callable[[str], None]) -> list[PipelineRun]:
+    """`measure_pipeline` of the recommended config on a test fleet of each size."""
+    runs = []
+    for n in sizes:
+        fleet = TaskFleet(WAREHOUSE, n, TEST_SEED + n)
+        runs.append(measure_pipeline(fleet, RECOMMENDED, repeats, meter))
+        advance(str(fleet))
+    return runs
+
+
+def pipeline_safety(per_size: int) -> PipelineSafety:
+    """The recommended config against `TaskSafety` over a seeded family of 50-robot fleets."""
+    family = fleets((50,), SAFETY_SEED, per_size=per_size)
+    verdict = TaskSafety(family)(RECOMMENDED)
+    return PipelineSafety(config=RECOMMENDED.to_json(indent=None), fleets=len(family),
+                          conflicts=verdict.evidence["conflicts"],
+                          unserved=verdict.evidence["unserved"], accepted=verdict.accepted)
+
+
+def _table(run: PipelineRun) -> str:
+    rows = ["| stage | exact s | exact J | recommended s | recommended J | energy ratio |",
+            "|---|---:|---:|---:|---:|---:|"]
+    for s in (*run.stages, run.total):
+        ratio = f"{s.exact_j / s.approx_j:.1f}×" if s.approx_j > 0 else "–"
+        name = f"**{s.name}**" if s is run.total else s.name
+        rows.append(f"| {name} | {s.exact_s:.4f} | {s.exact_j:.3f} | {s.approx_s:.4f} | "
+                    f"{s.approx_j:.3f} | {ratio} |")
+    return "\n".join(rows)
+
+
+def markdown(runs: list[PipelineRun], safety: PipelineSafety | None) -> str:
+    """The section "Where a fleet's energy goes"."""
+    if not runs:
+        return ""
+    parts = ["## Where a fleet's energy goes", PAPER_FRAMING,
+             f"Recommended config (`approxkit profile robotics.workloads:warehouse_fleet "
+             f"--max-error 0.01`, see docs/benchmarks.md): `{runs[0].config}`. Energy: "
+             f"{runs[0].energy_source}. Medians of {runs[0].repeats} interleaved runs per "
+             "version; the machine may be shared, so compare the ratios."]
+    for run in runs:
+        exact = run.total
+        biggest = max(run.stages, key=lambda s: s.exact_j)
+        parts += [f"### {run.robots:,} robots ({run.fleet})", _table(run),
+                  f"Exact: {biggest.name} takes {biggest.exact_j / max(exact.exact_j, 1e-12):.0%}"
+                  f" of the energy. Recommended: {run.energy_ratio:.1f}× less energy and "
+                  f"{run.time_ratio:.1f}× less time for the whole pipeline; total path cost "
+                  f"{run.cost_increase:+.2%} ({run.exact_cost:,} → {run.approx_cost:,}), makespan "
+                  f"{run.exact_makespan} → {run.approx_makespan}; conflicts before repair "
+                  f"{run.exact_conflicts_before} / {run.approx_conflicts_before}, after repair "
+                  f"{run.exact_conflicts} / {run.approx_conflicts} (collisions: "
+                  f"{run.approx_conflicts})."]
+    if safety is not None:
+        parts.append(f"Safety of the recommended config over {safety.fleets} seeded fleets of 50 "
+                     f"robots: {safety.conflicts} conflicts, {safety.unserved} tasks unserved — "
+                     f"{'accepted' if safety.accepted else '**rejected**'}.")
+    return "\n\n".join(parts)

@@ -1,0 +1,163 @@
+"""plan_tasks: the whole pipeline — valid assignments, conflict-free plans, stages, bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linear_sum_assignment
+
+import approxkit as ak
+import energy
+from robotics import (
+    GridMap,
+    InvalidCellError,
+    TaskError,
+    cost_matrix,
+    find_conflicts,
+    maps,
+    plan_tasks,
+)
+from robotics.fleets.assign import CANDIDATES, GOALS, solve
+from robotics.fleets.tasks import STAGES
+
+APPROXIMATE = ak.Config({GOALS: "modulo:0.75", CANDIDATES: "value:2"})
+
+
+def tasks(grid: GridMap, n: int, seed: int) -> tuple[list, list]:
+    free = np.argwhere(~grid.blocked)
+    cells = [tuple(map(int, c)) for c in free[np.random.default_rng(seed).choice(
+        len(free), 2 * n, replace=False)]]
+    return cells[:n], cells[n:]
+
+
+@settings(max_examples=25)
+@given(st.integers(0, 10_000), st.integers(2, 14), st.sampled_from([None, APPROXIMATE]))
+def test_every_robot_gets_its_own_task_and_the_plan_has_no_conflicts(
+        seed: int, n: int, config: ak.Config | None) -> None:
+    grid = maps.random_warehouse(24, 30, seed=seed % 7)
+    starts, goals = tasks(grid, n, seed)
+    result = plan_tasks(grid, starts, goals, config=config)
+    assert sorted(result.assignment) == list(range(n))
+    assert len(set(result.assignment.values())) == n  # a permutation of the tasks
+    for i, name in enumerate(result.robots):
+        path = result.plan.paths[name]
+        assert path[0] == starts[i] and path[-1] == goals[result.assignment[i]]
+    assert result.conflicts == [] and find_conflicts(result.plan.paths) == []
+    exact = cost_matrix(grid, starts, goals)
+    optimum = exact[linear_sum_assignment(exact)].sum()
+    chosen = sum(exact[i, j] for i, j in result.assignment.items())
+    assert result.plan.cost_before == chosen >= optimum  # independent paths are optimal
+    if config is None:
+        assert chosen == optimum
+    assert result.cost >= result.plan.cost_before and result.makespan == max(
+        len(p) - 1 for p in result.plan.paths.values())
+
+
+def test_stages_are_named_timed_and_metered() -> None:
+    grid = maps.random_warehouse(30, 30, seed=1)
+    starts, goals = tasks(grid, 8, 3)
+    result = plan_tasks(grid, starts, goals, meter=energy.ModelMeter(watts_per_thread=5.0))
+    assert tuple(s.name for s in result.stages) == STAGES
+    assert all(s.seconds >= 0 and s.joules is not None and s.joules >= 0 for s in result.stages)
+    assert all(s.estimated and "5.0 W per hardware thread" in s.source for s in result.stages)
+    assert result.seconds == pytest.approx(sum(s.seconds for s in result.stages))
+    assert result.joules == pytest.approx(sum(s.joules or 0 for s in result.stages))
+    assert result.stage("repair").name == "repair"
+    with pytest.raises(KeyError, match="no stage 'plan'"):
+        result.stage("plan")
+
+
+def test_without_repair_the_conflicts_are_reported_not_removed() -> None:
+    grid = GridMap.from_ascii("""
+        #.#
+        ...
+        #.#
+    """)  # whichever task each robot gets, both cross the centre at t = 1
+    result = plan_tasks(grid, [(1, 0), (0, 1)], [(1, 2), (2, 1)], repair=False)
+    assert result.conflicts and result.conflicts == result.plan.conflicts_before
+    repaired = plan_tasks(grid, [(1, 0), (0, 1)], [(1, 2), (2, 1)])
+    assert repaired.conflicts == [] and repaired.plan.repaired and repaired.cost == 5
+
+
+@settings(max_examples=25)
+@given(st.integers(0, 10_000), st.integers(2, 12), st.sampled_from(
+    ["modulo:0.5", "modulo:0.9", "truncate:0.5", "random:0.5:seed=3"]))
+def test_estimated_costs_bound_the_exact_ones_from_below(seed: int, n: int, level: str) -> None:
+    grid = maps.random_warehouse(20, 26, seed=seed % 5, clutter=0.1)
+    starts, goals = tasks(grid, n, seed)
+    exact = cost_matrix(grid, starts, goals)
+    with ak.use(ak.Config({GOALS: level})) as run:
+        estimated = cost_matrix(grid, starts, goals)
+    stats = run.stats[GOALS]
+    assert stats.executed + stats.skipped == n and stats.executed >= 1
+    finite = np.isfinite(exact)
+    assert np.array_equal(np.isfinite(estimated), finite)  # reachability stays exact
+    assert np.all(estimated[finite] <= exact[finite])
+    exact_columns = [j for j in range(n) if np.array_equal(estimated[:, j], exact[:, j])]
+    assert len(exact_columns) >= stats.executed
+
+
+@given(st.integers(0, 10_000), st.integers(1, 6))
+def test_sparse_candidates_give_a_permutation_and_all_candidates_the_optimum(
+        seed: int, k: int) -> None:
+    rng = np.random.default_rng(seed)
+    costs = rng.integers(1, 50, size=(7, 9)).astype(float)
+    optimum = costs[linear_sum_assignment(costs)].sum()
+    with ak.use(ak.Config({CANDIDATES: f"value:{k}"})):
+        sparse = solve(costs)
+    with ak.use(ak.Config({CANDIDATES: "value:9"})):
+        full = solve(costs)
+    assert sorted(sparse) == list(range(7)) and len(set(sparse.values())) == 7
+    assert sparse.cost >= optimum and full.cost == optimum
+
+
+def test_bad_candidate_counts_are_refused() -> None:
+    with ak.use(ak.Config({CANDIDATES: "value:0.5"})), pytest.raises(
+            ak.ApproxkitError, match="candidates 0.5"):
+        solve(np.ones((2, 2)))
+
+
+ROOM = GridMap.from_ascii("""
+    ....#..
+    ....#..
+    ....#..
+""")
+
+
+@pytest.mark.parametrize(("starts", "goals", "error", "message"), [
+    ([(0, 0)], [(0, 4)], InvalidCellError, r"task 0 \(0, 4\) is blocked"),
+    ([(0, 0), (1, 1)], [(2, 2)], TaskError,
+     r"2 robots but 1 tasks: robot 1 at \(1, 1\)"),
+    ([(0, 0), (0, 0)], [(2, 2), (2, 3)], TaskError, r"robots 0 and 1 are both at \(0, 0\)"),
+    ([(0, 0), (1, 0)], [(2, 2), (2, 2)], TaskError, r"tasks 0 and 1 are both at \(2, 2\)"),
+    ([(0, 0), (0, 6)], [(2, 2), (2, 3)], TaskError,
+     r"robot 1 at \(0, 6\) can reach no task left \(task \d at \(2, \d\)"),
+    ([], [(2, 2)], TaskError, "no robots"),
+])
+def test_bad_input_is_a_typed_error_naming_robot_task_and_cell(
+        starts: list, goals: list, error: type, message: str) -> None:
+    with pytest.raises(error, match=message):
+        plan_tasks(ROOM, starts, goals)
+
+
+def test_the_cli_reports_bad_tasks_in_one_line_with_exit_2(tmp_path: Path) -> None:
+    target = tmp_path / "bad_tasks.py"
+    target.write_text(
+        "import approxkit as ak\n"
+        "from robotics import GridMap, plan_tasks\n"
+        "grid = GridMap.from_ascii('....#..')\n"
+        "workload = ak.Workload('bad', lambda case: plan_tasks(grid, [(0, 0), (0, 6)], "
+        "[(0, 1), (0, 2)]), [0], lambda e, a, c: 0.0,\n"
+        "                       sites=['robotics.fleets.assign.cost_matrix:goals'])\n")
+    done = subprocess.run([sys.executable, "-m", "approxkit", "profile", "bad_tasks:workload",
+                           "--db", str(tmp_path / "s.sqlite"), "--no-progress"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "robot 1 at (0, 6) can reach no task left" in lines[0]
