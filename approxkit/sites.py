@@ -195,16 +195,18 @@ def resolve_target(target: str | ModuleType | Any) -> tuple[str, Any]:
     module_name, sep, attr = target.partition(":")
     if not module_name or (sep and not attr):
         raise TargetError(f"target {target!r} is malformed; expected 'module' or 'module:function'")
+    from approxkit.targets import import_target, is_file_target
+
     try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        if not sep and "." in module_name:  # 'package.module.function' written with dots
-            parent, _, leaf = module_name.rpartition(".")
+        module = import_target(module_name, target)
+    except TargetError:
+        if not sep and "." in module_name and not is_file_target(module_name):
+            parent, _, leaf = module_name.rpartition(".")  # 'package.module.function' with dots
             try:
                 return resolve_target(f"{parent}:{leaf}")
             except TargetError:
                 pass
-        raise TargetError(f"cannot import module {module_name!r} of target {target!r}: {exc}") from None
+        raise
     if not sep:
         return module.__name__, module
     obj: Any = module

@@ -1,10 +1,10 @@
-"""Finding the workload a CLI or a worker process names as ``module:attribute``."""
+"""Finding the workload a CLI or a worker process names as ``module:attribute`` (or
+``./file.py:attribute``; see `approxkit.targets`)."""
 
 from __future__ import annotations
 
-import importlib
-
 from approxkit.errors import TargetError
+from approxkit.targets import import_target
 from approxkit.workload import Workload
 
 
@@ -13,10 +13,7 @@ def load_workload(ref: str) -> Workload:
     module_name, sep, attr = ref.partition(":")
     if not sep or not module_name or not attr:
         raise TargetError(f"workload {ref!r} is malformed; expected 'module:attribute'")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise TargetError(f"cannot import module {module_name!r} of workload {ref!r}: {exc}") from None
+    module = import_target(module_name, ref)
     obj: object = module
     for part in attr.split("."):
         if not hasattr(obj, part):
