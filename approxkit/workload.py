@@ -51,6 +51,8 @@ class Workload:
     ``train`` cases drive the search; ``cases`` are the test cases of the final report
     (when ``train`` is None the search uses ``cases`` too). ``sites`` optionally names the site
     ids the explorer should vary (default: the sites of the module that defines ``run``).
+    ``max_error`` is the error bound a recommendation stays within when the profiler is given
+    none (without either, nothing is recommended).
     """
 
     name: str
@@ -60,6 +62,7 @@ class Workload:
     constraints: Sequence[Callable[[Any], Verdict]] = field(default_factory=tuple)
     train: Sequence[Any] | None = None
     sites: Sequence[str] | None = None
+    max_error: float | None = None
 
     def __post_init__(self) -> None:
         if not callable(self.run) or not callable(self.quality):
@@ -68,6 +71,13 @@ class Workload:
             raise ApproxkitError(f"workload {self.name!r} has no cases; allowed: one case or more")
         if self.train is not None and len(self.train) == 0:
             raise ApproxkitError(f"workload {self.name!r} has an empty train set; use None or cases")
+        if self.max_error is not None and (
+                isinstance(self.max_error, bool) or not isinstance(self.max_error, int | float)
+                or not self.max_error >= 0):
+            raise ApproxkitError(
+                f"workload {self.name!r}: max_error {self.max_error!r} is not allowed; allowed: "
+                "None or a number >= 0"
+            )
         if isinstance(self.sites, str):
             raise ApproxkitError(
                 f"workload {self.name!r}: sites must be a sequence of site ids, not the text {self.sites!r}"

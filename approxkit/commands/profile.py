@@ -11,12 +11,25 @@ import argparse
 from approxkit.cli import EXIT_INTERRUPTED, EXIT_OK, Command
 
 DEFAULT_DB = ".approxkit/results.sqlite"
+DEFAULT_BUDGET = "15m"  # = approxkit.explore.plan.DEFAULT_BUDGET (kept here: --help loads no explorer)
+DEFAULT_MIN_SHARE = 0.02  # = approxkit.explore.plan.DEFAULT_MIN_SHARE
 
 
 def _configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("workload", metavar="WORKLOAD", help="module:attribute naming an ak.Workload")
-    parser.add_argument("--strategy", default="grid", choices=("grid", "greedy"),
-                        help="grid: every combination; greedy: ACCEPT's per-site climb, then combine")
+    parser.add_argument("workload", metavar="WORKLOAD",
+                        help="module:attribute (or ./file.py:attribute) naming an ak.Workload")
+    parser.add_argument("--strategy", default="auto", choices=("auto", "grid", "greedy"),
+                        help="grid: every combination; greedy: each site's levels, then hill "
+                             "climbing over combinations; auto (default): grid when it fits "
+                             "--budget, else greedy")
+    parser.add_argument("--budget", default=None, metavar="N|TIME",
+                        help="most versions (e.g. 200) or time (90s, 15m, 2h) the search may "
+                             f"spend (default with --strategy auto: {DEFAULT_BUDGET})")
+    parser.add_argument("--min-share", type=float, default=None, metavar="S",
+                        help="explore only sites taking at least this fraction of the exact "
+                             f"run's time (default {DEFAULT_MIN_SHARE:g}; sites named with "
+                             "--sites are always kept)")
+    parser.add_argument("--csv", metavar="PATH", help="also write one row per version and split as CSV")
     parser.add_argument("--sites", metavar="ID,..", help="site ids to vary (default: the workload's)")
     parser.add_argument("--levels", metavar="KNOB,..",
                         help="levels for every site, e.g. modulo:0.2,modulo:0.5 (default: each site's)")
@@ -72,15 +85,30 @@ def _run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from approxkit.executors import ExecutorSpec, describe, open_executor
+    from approxkit.explore.plan import Budget, check_min_share, plan_study
     from approxkit.explore.space import build_space, parse_list
-    from approxkit.explore.study import explore, resolve_meter
+    from approxkit.explore.study import check_settings, explore, resolve_meter
     from approxkit.explore.target import load_workload
-    from approxkit.render.cli_output import ProgressBar, show_study, stdout_console
+    from approxkit.render.cli_output import ProgressBar, plan_lines, show_study, stdout_console
 
     spec = ExecutorSpec.parse(executor_spec(args.executor, args.jobs))
+    budget = None if args.budget is None else Budget.parse(args.budget)
+    named = parse_list(args.sites)
+    min_share = None if named else check_min_share(
+        DEFAULT_MIN_SHARE if args.min_share is None else args.min_share)
+    check_settings(args.objective, args.max_error, args.max_failed, args.repeat, args.min_window,
+                   args.report_on)
     workload = load_workload(args.workload)
-    space = build_space(workload, parse_list(args.sites), parse_list(args.levels))
+    space = build_space(workload, named, parse_list(args.levels))
     meter = resolve_meter(args.meter)
+    out = stdout_console()
+    out.print(f"approxkit: measuring where an exact run of {workload.name!r} spends its time ...",
+              highlight=False)
+    plan = plan_study(workload, space, meter=meter, strategy=args.strategy, budget=budget,
+                      min_share=min_share, repeats=args.repeat, min_window_s=args.min_window,
+                      report_on=args.report_on)
+    for line in plan_lines(plan, min_share):
+        out.print(line, soft_wrap=True, highlight=False)
     err = Console(stderr=True)
     bar = ProgressBar(err, enabled=not args.no_progress)
     with open_executor(spec) as executor:
@@ -89,11 +117,10 @@ def _run(args: argparse.Namespace) -> int:
         try:
             with bar:
                 study = explore(
-                    args.workload, space=space, strategy=args.strategy, objective=args.objective,
-                    max_error=args.max_error, max_failed=args.max_failed, meter=meter,
-                    repeats=args.repeat,
-                    min_window_s=args.min_window, store=args.db, executor=executor,
-                    progress=bar.update, seed=args.seed, report_on=args.report_on,
+                    args.workload, space=plan.space, strategy=plan.strategy, budget=plan.budget,
+                    objective=args.objective, max_error=args.max_error, max_failed=args.max_failed,
+                    meter=meter, repeats=args.repeat, min_window_s=args.min_window, store=args.db,
+                    executor=executor, progress=bar.update, seed=args.seed, report_on=args.report_on,
                 )
         except KeyboardInterrupt:
             print(
@@ -102,7 +129,7 @@ def _run(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
             return EXIT_INTERRUPTED
-    show_study(study, stdout_console(), json_path=args.json, plot_path=args.plot)
+    show_study(study, out, json_path=args.json, plot_path=args.plot, csv_path=args.csv)
     return EXIT_OK
 
 

@@ -13,6 +13,7 @@ def _configure(parser: argparse.ArgumentParser) -> None:
                         help="which stored study (default: the most recent)")
     parser.add_argument("--json", metavar="PATH", help="also write the study as JSON")
     parser.add_argument("--plot", metavar="PATH", help="also write the plots as PNG")
+    parser.add_argument("--csv", metavar="PATH", help="also write one row per version and split as CSV")
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -24,7 +25,7 @@ def _run(args: argparse.Namespace) -> int:
         others = [row.id for row in store.studies()]
         study = load_study(store, args.study)
     console = stdout_console()
-    show_study(study, console, json_path=args.json, plot_path=args.plot)
+    show_study(study, console, json_path=args.json, plot_path=args.plot, csv_path=args.csv)
     if len(others) > 1:
         console.print(f"(the store holds studies {', '.join(map(str, others))}; pick one with --study ID)")
     return EXIT_OK

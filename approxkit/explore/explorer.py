@@ -8,6 +8,7 @@ one from its arguments.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -15,6 +16,7 @@ from typing import Any
 from approxkit.config import Config
 from approxkit.explore.judging import Judge
 from approxkit.explore.model import Goal, Study, VersionResult, decide
+from approxkit.explore.plan import Budget
 from approxkit.explore.records import TEST, TRAIN, Evaluation, MeterInfo, VerdictRecord
 from approxkit.explore.space import Space
 from approxkit.explore.store import Store, now
@@ -37,6 +39,10 @@ class ProgressEvent:
 
 
 Progress = Callable[[ProgressEvent], None]
+
+
+class BudgetSpent(Exception):
+    """Raised inside a search when its budget (versions or seconds) is spent."""
 
 
 class Ledger:
@@ -89,9 +95,11 @@ class Explorer:
     def __init__(
         self, workload: Workload, search: Strategy, space: Space, goal: Goal,
         header: dict[str, Any], judge: Judge, timer: Timer, ledger: Ledger,
-        progress: Progress | None = None,
+        progress: Progress | None = None, budget: Budget | None = None,
     ) -> None:
         self.workload = workload
+        self.budget = budget
+        self._started = time.perf_counter()
         self.search = search
         self.goal = goal
         settings = header["settings"]
@@ -114,8 +122,12 @@ class Explorer:
     def run(self) -> Study:
         """Search, decide the front, measure the chosen versions on the test cases, finish."""
         study = self.study
-        self.search.search(study.space, self.evaluate, self.goal)
-        decide(study.versions, self.goal)
+        self._started = time.perf_counter()
+        try:
+            self.search.search(study.space, self.evaluate, self.goal)
+        except BudgetSpent as spent:
+            study.stopped = str(spent)
+        decide(study.versions, self.goal, study.space)
         if self.workload.has_separate_train:
             chosen = [v for v in study.versions
                       if self.report_on == "all" or v.on_front or v.recommended]
@@ -132,6 +144,8 @@ class Explorer:
         known = self._results.get(config_key)
         if known is not None and (split == TRAIN or known.test is not None):
             return known
+        if known is None and split == TRAIN:
+            self._check_budget()
         label = str(config)
         reuse = self.ledger.stored(config_key, split)
         verdicts = known.verdicts if known is not None else self.ledger.verdicts(config_key)
@@ -148,6 +162,18 @@ class Explorer:
         self._total = max(self._total, self._done)
         self._report(label, split, finished=True, reused=reuse is not None)
         return known
+
+    def _check_budget(self) -> None:
+        """Raise `BudgetSpent` when the search may not measure another version."""
+        budget = self.budget
+        if budget is None:
+            return
+        if budget.versions is not None and len(self._results) >= budget.versions:
+            raise BudgetSpent(f"the search stopped at its budget of {budget}")
+        if budget.seconds is not None and time.perf_counter() - self._started >= budget.seconds:
+            raise BudgetSpent(
+                f"the search stopped at its budget of {budget} after {len(self._results)} versions"
+            )
 
     def measure(self, config: Config, split: str, with_constraints: bool
                 ) -> tuple[Evaluation, tuple[VerdictRecord, ...] | None]:

@@ -43,6 +43,19 @@ class Goal:
         cost = self.cost(m)
         return None if cost is None or cost <= 0 else 1.0 / cost
 
+    def costlier(self, m: Metrics) -> float | None:
+        """The version's gain (< 1) when it clearly costs more than exact (its whole 95 %
+        interval on the wrong side, or its point without an interval), else None."""
+        if self.objective == "energy" and m.energy_saving is not None:
+            iv = m.energy_saving_interval
+            worse = iv[1] < 0 if iv is not None else m.energy_saving < 0
+        elif m.speedup is not None:
+            iv = m.speedup_interval
+            worse = iv[1] < 1 if iv is not None else m.speedup < 1
+        else:
+            return None
+        return self.gain(m) if worse else None
+
     def within_budget(self, m: Metrics) -> bool:
         if m.pct_failed > 100.0 * self.max_failed + 1e-9:
             return False
@@ -66,6 +79,7 @@ class VersionResult:
     verdicts: tuple[VerdictRecord, ...] = ()
     on_front: bool = False
     recommended: bool = False
+    notes: tuple[str, ...] = ()  # why this version cannot pay (set by `decide`)
 
     @property
     def rejected(self) -> bool:
@@ -131,6 +145,7 @@ class Study:
     created: str = ""
     finished: str | None = None
     resumed: int = 0  # evaluations reused from the store instead of measured
+    stopped: str | None = None  # why the search stopped early (its budget), when it did
 
     @property
     def complete(self) -> bool:
@@ -149,17 +164,27 @@ class Study:
         return next((v for v in self.versions if v.config == cfg), None)
 
 
-def decide(versions: Sequence[VersionResult], goal: Goal) -> None:
-    """Set ``on_front`` and ``recommended`` from the train metrics.
+def decide(versions: Sequence[VersionResult], goal: Goal, space: Space | None = None) -> None:
+    """Set ``notes``, ``on_front`` and ``recommended`` from the train metrics.
 
-    The front is over (cost, mean error) among versions no constraint rejected, with the exact
-    baseline (cost 1, error 0) as a competitor, so a version that is both costlier and worse
-    than exact is not on it. The recommended version is, among versions no constraint rejected
-    and within the goal's budgets, the one with the lowest cost below 1 (ties: lower error).
+    A version's notes say why it cannot pay: a level the space noted before measuring (a
+    loop level that skips nothing at the real trip count, a site that never ran), or a level
+    that, alone, clearly costs more than exact (a memo whose look-ups cost more than the calls
+    they save). The front is over (cost, mean error) among versions no constraint rejected,
+    with the exact baseline (cost 1, error 0) as a competitor, so a version that is both
+    costlier and worse than exact is not on it. The recommended version is, when the goal has
+    an error bound, among versions without notes, not rejected and within the goal's budgets,
+    the one with the lowest cost below 1 (ties: lower error); without a bound there is none.
     """
+    costly = _costlier_levels(versions, goal)
     scored: list[tuple[float, float, VersionResult]] = []
     for v in versions:
         v.on_front = v.recommended = False
+        noted = space.notes_of(v.config) if space is not None else ()
+        v.notes = noted + tuple(
+            f"{site.rpartition(':')[2]}={knob}: {costly[(site, str(knob))]}"
+            for site, knob in v.config.items() if (site, str(knob)) in costly
+        )
         cost = goal.cost(v.train)
         if not v.rejected and cost is not None and v.train.mean_error is not None:
             scored.append((cost, v.train.mean_error, v))
@@ -167,6 +192,25 @@ def decide(versions: Sequence[VersionResult], goal: Goal) -> None:
     for i in pareto_front(points):
         if i > 0:
             scored[i - 1][2].on_front = True
-    saving = [(c, e, v) for c, e, v in scored if c < 1.0 and goal.within_budget(v.train)]
+    if goal.max_error is None:
+        return
+    saving = [(c, e, v) for c, e, v in scored
+              if c < 1.0 and goal.within_budget(v.train) and not v.notes]
     if saving:
         min(saving, key=lambda t: (t[0], t[1]))[2].recommended = True
+
+
+def _costlier_levels(versions: Sequence[VersionResult], goal: Goal) -> dict[tuple[str, str], str]:
+    """(site, level) -> why, for each level whose single-site version clearly costs more."""
+    out = {}
+    for v in versions:
+        if len(v.config) != 1 or v.rejected or v.train.pct_failed > 0:
+            continue  # a failing version costs more for its failures: its verdict says enough
+        gain = goal.costlier(v.train)
+        if gain is None:
+            continue
+        (site, knob), = v.config.items()
+        what = "memo look-ups cost more than the calls they save" if str(knob).startswith("memo") \
+            else "costs more than exact"
+        out[(site, str(knob))] = f"{what} ({gain:.2f}x alone)"
+    return out

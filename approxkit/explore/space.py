@@ -22,13 +22,24 @@ from approxkit.workload import Workload
 
 @dataclass(frozen=True)
 class Dimension:
-    """One site and its non-exact levels, in the order a search climbs them."""
+    """One site and its non-exact levels, in the order a search climbs them. ``notes`` are
+    (level text, reason) pairs for levels known before measuring not to pay (a loop level that
+    skips nothing at the real trip count, a site that never runs): they are measured and shown
+    but not combined with other sites nor recommended."""
 
     site: str
     levels: tuple[Knob, ...]
+    notes: tuple[tuple[str, str], ...] = ()
+
+    def note(self, level: Knob) -> str | None:
+        text = str(level)
+        return next((reason for lv, reason in self.notes if lv == text), None)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"site": self.site, "levels": [str(level) for level in self.levels]}
+        data: dict[str, Any] = {"site": self.site, "levels": [str(level) for level in self.levels]}
+        if self.notes:
+            data["notes"] = {level: reason for level, reason in self.notes}
+        return data
 
 
 @dataclass(frozen=True)
@@ -67,9 +78,20 @@ class Space:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Space:
         return cls(tuple(
-            Dimension(d["site"], tuple(Knob.parse(k) for k in d["levels"]))
+            Dimension(d["site"], tuple(Knob.parse(k) for k in d["levels"]),
+                      tuple(sorted(d.get("notes", {}).items())))
             for d in data["dimensions"]
         ))
+
+    def notes_of(self, config: Config) -> tuple[str, ...]:
+        """The reasons, known before measuring, that ``config`` cannot pay (see `Dimension`)."""
+        out = []
+        for dim in self.dimensions:
+            knob = config.knobs.get(dim.site)
+            reason = None if knob is None else dim.note(knob)
+            if reason is not None:
+                out.append(f"{dim.site.rpartition(':')[2]}={knob}: {reason}")
+        return tuple(out)
 
     @classmethod
     def of(cls, levels: dict[str, Sequence[Knob | str]]) -> Space:

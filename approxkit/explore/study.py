@@ -21,6 +21,7 @@ from approxkit.explore.errors import ExploreError
 from approxkit.explore.explorer import Explorer, Ledger, Progress
 from approxkit.explore.judging import Judge, constraint_name
 from approxkit.explore.model import OBJECTIVES, Goal, Study, VersionResult, decide
+from approxkit.explore.plan import Budget, plan_study
 from approxkit.explore.records import TEST, TRAIN, MeterInfo
 from approxkit.explore.space import Space, build_space
 from approxkit.explore.store import Store
@@ -53,6 +54,8 @@ def explore(
     progress: Progress | None = None,
     seed: int = 0,
     report_on: str = "all",
+    budget: Budget | str | None = None,
+    min_share: float | None = None,
 ) -> Study:
     """Explore the approximate versions of ``workload`` and return the measured `Study`.
 
@@ -64,22 +67,33 @@ def explore(
     with the same arguments resumes. When the workload has separate train cases, the search
     runs on them and the versions (``report_on="all"``, or only the front and the recommended
     one with ``"front"``) are then measured on the test cases for the report.
+    ``strategy="auto"`` first measures the exact run's hotspots, notes the levels that
+    cannot pay and picks grid or greedy to fit ``budget`` (versions, or a time such as
+    ``"15m"``; enforced while searching when given); ``min_share`` also leaves out the sites
+    below that share of the time (see `approxkit.explore.plan`).
     A `KeyboardInterrupt` propagates after the last finished evaluation is stored.
     """
     ref = workload if isinstance(workload, str) else None
     wl = load_workload(workload) if isinstance(workload, str) else workload
     if not isinstance(wl, Workload):
         raise ExploreError(f"workload {wl!r} is not an approxkit Workload")
-    _check_settings(objective, max_error, max_failed, repeats, min_window_s, report_on)
+    check_settings(objective, max_error, max_failed, repeats, min_window_s, report_on)
     space = space if space is not None else build_space(wl, sites, levels)
-    search = get_strategy(strategy)
-    goal = Goal(objective, max_error, max_failed)
     timer = Timer(resolve_meter(meter), repeats, min_window_s, warmup)
+    limit = Budget.parse(budget) if isinstance(budget, str) else budget
+    if strategy == "auto" or min_share is not None:
+        plan = plan_study(wl, space, meter=timer.meter, strategy=strategy, budget=limit,
+                          min_share=min_share, repeats=repeats, min_window_s=min_window_s,
+                          report_on=report_on)
+        space, search, limit = plan.space, plan.strategy, plan.budget
+    else:
+        search = get_strategy(strategy)
+    goal = Goal(objective, wl.max_error if max_error is None else max_error, max_failed)
     header = study_header(wl, ref, search, space, goal, timer, seed, report_on)
     db = Store(store) if isinstance(store, str | Path) else store
     explorer = Explorer(
         wl, search, space, goal, header, Judge(wl, ref, executor), timer, Ledger(db, study_key(header), header),
-        progress,
+        progress, limit,
     )
     study = explorer.run()
     if db is not None and isinstance(store, str | Path):
@@ -132,7 +146,7 @@ def load_study(store: Store | str | Path, study_id: int | None = None) -> Study:
                 None if test is None else summarize(TEST, test.outcomes, test.samples, row.seed),
                 verdicts,
             ))
-        decide(study.versions, goal)
+        decide(study.versions, goal, study.space)
         return study
     finally:
         if not isinstance(store, Store):
@@ -175,7 +189,7 @@ def study_key(header: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(identity, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
-def _check_settings(
+def check_settings(
     objective: str, max_error: float | None, max_failed: float, repeats: int,
     min_window_s: float, report_on: str,
 ) -> None:

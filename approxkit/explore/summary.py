@@ -63,8 +63,8 @@ def summarize(
     n = len(outcomes)
     ok = [o for o in outcomes if not o.failed and o.error is not None]
     errors = [float(o.error) for o in ok if o.error is not None]
-    seconds = _paired(samples, "seconds")
-    joules = _paired(samples, "joules")
+    seconds = paired(samples, "seconds")
+    joules = paired(samples, "joules")
     speedup, speedup_iv = _ratio(seconds, seed, saving=False)
     saving, saving_iv = _ratio(joules, seed, saving=True)
     examples = tuple(dict.fromkeys(o.message for o in outcomes if o.failed and o.message))[:3]
@@ -91,7 +91,7 @@ def summarize(
     )
 
 
-def _paired(samples: Sequence[TimingSample], field: str) -> tuple[np.ndarray, np.ndarray] | None:
+def paired(samples: Sequence[TimingSample], field: str) -> tuple[np.ndarray, np.ndarray] | None:
     """Arrays exact[case, repeat] and approx[case, repeat] of ``field`` over the cases that
     have every repeat of both roles with a value; None when there are none."""
     table: dict[tuple[int, str], dict[int, float]] = {}
@@ -116,7 +116,7 @@ def _total(pair: tuple[np.ndarray, np.ndarray] | None, which: int) -> float | No
     return None if pair is None else float(np.median(pair[which], axis=1).sum())
 
 
-def _statistic(exact: np.ndarray, approx: np.ndarray, saving: bool) -> Callable[..., Any]:
+def ratio_statistic(exact: np.ndarray, approx: np.ndarray, saving: bool) -> Callable[..., Any]:
     def stat(idx: np.ndarray, axis: int = -1) -> np.ndarray:
         idx = np.asarray(idx, dtype=int)
         e = np.median(exact[:, idx], axis=-1).sum(axis=0)
@@ -133,7 +133,7 @@ def _ratio(
     if pair is None:
         return None, None
     exact, approx = pair
-    stat = _statistic(exact, approx, saving)
+    stat = ratio_statistic(exact, approx, saving)
     point = float(stat(np.arange(exact.shape[1])))
     if not np.isfinite(point):
         return None, None

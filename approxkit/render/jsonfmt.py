@@ -33,6 +33,7 @@ def study_to_dict(study: Study) -> dict[str, Any]:
             "meter": study.meter.to_dict(),
             "space": study.space.to_dict(),
         },
+        "stopped": study.stopped,
         "versions": [version_to_dict(v) for v in study.versions],
         "recommended": None if best is None else best.config.to_dict(),
     }
@@ -45,6 +46,7 @@ def version_to_dict(version: VersionResult) -> dict[str, Any]:
         "rejected": version.rejected,
         "on_front": version.on_front,
         "recommended": version.recommended,
+        "notes": list(version.notes),
         "verdicts": [
             {"name": v.name, "accepted": v.accepted, "evidence": v.evidence} for v in version.verdicts
         ],

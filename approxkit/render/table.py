@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from rich.markup import escape
 from rich.table import Table
 
 from approxkit.explore.model import Study, VersionResult
+from approxkit.explore.summary import Metrics
 from approxkit.render.labels import (
     energy_provenance,
     fmt_error,
@@ -20,37 +23,54 @@ EVIDENCE_CHARS = 160
 
 def study_table(study: Study) -> Table:
     """One row per version: speedup and energy saving (95 % interval), mean error, % of cases
-    degraded, % failed, fallbacks, verdict; ★ marks the recommended version, • the front."""
-    split = report_split(study)
-    n = study.settings.get("n_test" if split == "test" else "n_train", "?")
+    degraded, % failed, fallbacks, verdict, notes; ★ marks the recommended version, • the front.
+    With separate train cases every cell shows the train figure (what the search and the ★
+    decided on) over the test figure."""
+    both = any(v.test is not None for v in study.versions)
+    s = study.settings
+    cases = (f"train cases ({s.get('n_train', '?')}) over test cases ({s.get('n_test', '?')})"
+             if both else f"{report_split(study)} cases ({s.get('n_train', '?')})")
     title = (
-        f"{study.workload}: {study.strategy} search, {len(study.versions)} version{'' if len(study.versions) == 1 else 's'}, "
-        f"{split} cases ({n})" + ("" if study.complete else " [yellow](incomplete)[/]")
+        f"{study.workload}: {study.strategy} search, {len(study.versions)} "
+        f"version{'' if len(study.versions) == 1 else 's'}, {cases}"
+        + ("" if study.complete else " [yellow](incomplete)[/]")
     )
     table = Table(title=title, caption=escape(caption(study)), caption_justify="left")
     table.add_column("", no_wrap=True)
     table.add_column("version", no_wrap=True)
+    if both:
+        table.add_column("cases", no_wrap=True)
     table.add_column("speedup\n[95 %]", justify="right", no_wrap=True)
     table.add_column("energy saving\n[95 %]", justify="right", no_wrap=True)
     table.add_column("mean\nerror", justify="right", no_wrap=True)
     table.add_column("%\ndegraded", justify="right")
     table.add_column("%\nfailed", justify="right")
     table.add_column("fall-\nbacks", justify="right")
-    table.add_column("verdict", overflow="fold", min_width=8)
+    table.add_column("verdict", overflow="fold", min_width=40 if any(v.verdicts for v in study.versions) else 8)
+    noted = any(v.notes for v in study.versions)
+    if noted:
+        table.add_column("cannot pay", overflow="fold", max_width=30)
     for v in study.versions:
-        m = v.metrics
-        table.add_row(
+        splits = [m for m in (v.train, v.test) if m is not None] if both else [v.metrics]
+
+        def cell(text: Callable[[Metrics], str], splits: list[Metrics] = splits) -> str:
+            return "\n".join(text(m) for m in splits)
+
+        row = [
             "★" if v.recommended else "•" if v.on_front else "",
             escape(version_label(study, v)),
-            fmt_speedup(m.speedup, m.speedup_interval).replace(" [", "\n["),
-            fmt_saving(m.energy_saving, m.energy_saving_interval).replace(" [", "\n["),
-            fmt_error(m.mean_error),
-            f"{m.pct_degraded:.0f}",
-            f"{m.pct_failed:.0f}",
-            str(m.fallbacks),
+            *(["\n".join(m.split for m in splits)] if both else []),
+            cell(lambda m: fmt_speedup(m.speedup, m.speedup_interval)),
+            cell(lambda m: fmt_saving(m.energy_saving, m.energy_saving_interval)),
+            cell(lambda m: fmt_error(m.mean_error)),
+            cell(lambda m: f"{m.pct_degraded:.0f}"),
+            cell(lambda m: f"{m.pct_failed:.0f}"),
+            cell(lambda m: str(m.fallbacks)),
             verdict_text(v),
-            style="red" if v.rejected else None,
-        )
+            *([escape("; ".join(note.partition(": ")[2] for note in v.notes))] if noted else []),
+        ]
+        style = "red" if v.rejected else "dim" if v.notes else None
+        table.add_row(*row, style=style, end_section=both)
     return table
 
 
@@ -73,27 +93,39 @@ def caption(study: Study) -> str:
         f"★ recommended (objective {study.goal.objective}, max error {study.goal.max_error}, "
         f"max failed {100 * study.goal.max_failed:.0f} %), • Pareto front; both decided on the "
         "train cases",
+        "cannot pay: a level that skips nothing at the loop's real trip count, a site that never "
+        "ran, or a level that alone costs more than exact; such versions are never recommended",
     ]
     return "\n".join(lines)
 
 
 def recommendation_text(study: Study) -> str:
-    """One line naming the recommended version (or why there is none)."""
+    """Why nothing is recommended, or the recommended version with its train and test figures."""
     best = study.recommended
     budget = study.goal.max_error
-    under = "with no error budget" if budget is None else f"under max error {budget:g}"
+    if budget is None:
+        return ("no version is recommended: no error bound was given; give --max-error E "
+                "(or the workload's max_error) to choose one")
+    under = f"under max error {budget:g}"
     if best is None:
-        return f"no version is recommended {under}: none saves within the budgets and constraints"
-    m = best.metrics
+        return (f"no version is recommended {under}: none saves within the budgets and "
+                "constraints (and without a reason it cannot pay)")
+    n_train = study.settings.get("n_train", "?")
     text = (
-        f"recommended {under}: {version_label(study, best)} ({best.config.to_json(indent=None)}) "
-        f"speedup {fmt_speedup(m.speedup, m.speedup_interval)}, "
-        f"energy saving {fmt_saving(m.energy_saving, m.energy_saving_interval)}, "
-        f"mean error {fmt_error(m.mean_error)}"
+        f"recommended {under} (chosen on the {n_train} train cases): {version_label(study, best)} "
+        f"({best.config.to_json(indent=None)}); train: {_figures(best.train)}"
     )
-    if budget is not None and best.test is not None and (best.test.mean_error or 0) > budget:
-        text += f" (note: on the test cases its mean error {best.test.mean_error:.4g} exceeds the budget)"
+    if best.test is not None:
+        text += f"; test ({study.settings.get('n_test', '?')} cases): {_figures(best.test)}"
+        if (best.test.mean_error or 0) > budget:
+            text += f" (note: on the test cases its mean error {best.test.mean_error:.4g} exceeds the budget)"
     return text
+
+
+def _figures(m: Metrics) -> str:
+    return (f"speedup {fmt_speedup(m.speedup, m.speedup_interval)}, "
+            f"energy saving {fmt_saving(m.energy_saving, m.energy_saving_interval)}, "
+            f"mean error {fmt_error(m.mean_error)}")
 
 
 def _short(evidence: object) -> str:

@@ -46,9 +46,15 @@ def test_greedy_climbs_each_site_then_combines_the_best() -> None:
                     max_error=0.31, **FAST)
     explored = [v.config.to_dict() for v in study.versions]
     singles = [{s: lv} for s in (fx.SITE_A, fx.SITE_B) for lv in fx.LEVELS]
-    # every single-site level fits the budget; the combination of both bests (error 0.6) does
-    # not, so the site that gained least (a) is dropped and nothing more is tried
-    assert explored == singles + [{fx.SITE_A: "modulo:0.6", fx.SITE_B: "modulo:0.6"}]
+    # every single-site level fits the budget (error r/2 <= 0.3); b=0.6 saves most alone (0.4).
+    # The climb tries both bests together (error 0.6: over), then the neighbours of b=0.6:
+    # a one rung up (error 0.4: over), b one down (measured already), a up and b down (error
+    # 0.3, saving 1/3 < 0.4): nothing is cheaper, so it stops at b=0.6
+    assert explored == singles + [
+        {fx.SITE_A: "modulo:0.6", fx.SITE_B: "modulo:0.6"},
+        {fx.SITE_A: "modulo:0.2", fx.SITE_B: "modulo:0.6"},
+        {fx.SITE_A: "modulo:0.2", fx.SITE_B: "modulo:0.4"},
+    ]
     assert study.recommended is not None
     assert study.recommended.config == Config({fx.SITE_B: "modulo:0.6"})
 
@@ -67,7 +73,7 @@ def test_greedy_stops_climbing_at_the_first_level_over_budget() -> None:
 
 def test_failures_fallbacks_and_rejections_are_data_not_crashes() -> None:
     study = explore(fx.fragile_workload, levels=["modulo:0.2", "modulo:0.6", "modulo:0.8"],
-                    meter=fx.CountingMeter(), **FAST)
+                    meter=fx.CountingMeter(), max_error=0.5, **FAST)
     by_rate = {rate(v.config, fx.SITE_STEPS): v for v in study.versions}
     ok, fallback, broken = by_rate[0.2], by_rate[0.6], by_rate[0.8]
     assert ok.pct_failed == 0 and ok.mean_error == pytest.approx(0.2) and not ok.rejected

@@ -65,8 +65,8 @@ def test_decide_matches_brute_force(rows: list[tuple[float, float, float, bool]]
         assert not (rejected and v.recommended)
     eligible = [
         (c, e) for c, e, f, rejected in rows
-        if not rejected and c < 1 and f == 0 and (budget is None or e <= budget)
-    ]
+        if not rejected and c < 1 and f == 0 and budget is not None and e <= budget
+    ]  # without an error bound nothing is recommended
     chosen = [v for v in results if v.recommended]
     if not eligible:
         assert chosen == []

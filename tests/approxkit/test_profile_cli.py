@@ -121,7 +121,7 @@ def test_corrupt_store_is_exit_2(tmp_path: Path) -> None:
 def test_ctrl_c_keeps_what_is_measured_and_a_rerun_resumes(tmp_path: Path) -> None:
     db = tmp_path / "i.sqlite"
     args = ["profile", "tests.approxkit.workloads_fixture:slow", "--levels", "modulo:0.2,modulo:0.6",
-            "--db", str(db), "--meter", "model", "--repeat", "2", "--min-window", "0.001"]
+            "--min-share", "0", "--db", str(db), "--meter", "model", "--repeat", "2", "--min-window", "0.001"]
     child = subprocess.Popen(
         [sys.executable, "-m", "approxkit", *args], cwd=ROOT, env=_env(),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

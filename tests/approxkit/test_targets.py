@@ -73,7 +73,7 @@ def test_an_absolute_file_path_works_from_another_folder(folder, tmp_path_factor
     assert [s["id"] for s in json.loads(result.stdout)] == ["sums.total:for_x"]
 
 
-@pytest.mark.parametrize("command", [["sites"], ["profile"], ["verify"]])
+@pytest.mark.parametrize("command", [["sites"], ["profile"], ["hotspots"], ["verify"]])
 @pytest.mark.parametrize(
     ("target", "fragments"),
     [

@@ -1,0 +1,229 @@
+"""Planning a study before measuring: which sites matter, which levels cannot pay, how long
+it will take, and which strategy fits the budget.
+
+All of it comes from one `Hotspots` measurement of the exact run: a site's share of the time
+decides whether it is explored; its real trip counts show a loop level that would skip
+nothing; its never running rules it out; the exact case times estimate a version's cost.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import energy
+from approxkit.explore.errors import ExploreError
+from approxkit.explore.hotspots import Hotspots, hotspots
+from approxkit.explore.space import Dimension, Space
+from approxkit.explore.strategies import Greedy, Grid, Strategy
+from approxkit.knobs import Modulo, Truncate
+from approxkit.workload import Workload
+
+#: Sites below this share of the exact run's time are left out unless named (--min-share).
+DEFAULT_MIN_SHARE = 0.02
+#: The default budget of a search (--budget): above it the default strategy is greedy.
+DEFAULT_BUDGET = "15m"
+_UNITS = {"s": 1.0, "m": 60.0, "h": 3600.0}
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much a search may spend: a number of versions, or seconds (estimated up front,
+    enforced while searching)."""
+
+    versions: int | None = None
+    seconds: float | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> Budget:
+        """``"200"`` (versions), ``"90s"``, ``"15m"``, ``"2h"``; else `ExploreError`."""
+        value = str(text).strip().lower()
+        match = re.fullmatch(r"(\d+(?:\.\d+)?)\s*([smh]?)", value)
+        if match is None:
+            raise ExploreError(
+                f"budget {text!r} is not allowed; allowed: a number of versions (e.g. 200) or a "
+                "time with unit s, m or h (e.g. 90s, 15m, 2h)"
+            )
+        number, unit = float(match.group(1)), match.group(2)
+        if unit:
+            if number <= 0:
+                raise ExploreError(f"budget {text!r} is not allowed; allowed: a time > 0")
+            return cls(seconds=number * _UNITS[unit])
+        if number != int(number) or number < 1:
+            raise ExploreError(f"budget {text!r} is not allowed; allowed: a whole number of versions >= 1")
+        return cls(versions=int(number))
+
+    def fits(self, versions: int, seconds: float | None) -> bool:
+        if self.versions is not None:
+            return versions <= self.versions
+        return seconds is None or self.seconds is None or seconds <= self.seconds
+
+    def __str__(self) -> str:
+        if self.versions is not None:
+            return f"{self.versions} versions"
+        return fmt_duration(self.seconds or 0.0)
+
+
+def fmt_duration(seconds: float) -> str:
+    """``"45 s"``, ``"12 min"``, ``"3 h 20 min"``, ``"2 d 4 h"``."""
+    if seconds < 90:
+        return f"{max(seconds, 0.0):.0f} s"
+    minutes = seconds / 60
+    if minutes < 90:
+        return f"{minutes:.0f} min"
+    hours = int(minutes // 60)
+    if hours < 48:
+        return f"{hours} h {int(minutes % 60)} min"
+    return f"{hours // 24} d {hours % 24} h"
+
+
+def check_min_share(value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value < 1:
+        raise ExploreError(f"min share {value!r} is not allowed; allowed: a fraction 0 <= s < 1 (e.g. 0.02)")
+    return float(value)
+
+
+def select_sites(space: Space, report: Hotspots, min_share: float) -> tuple[Space, list[tuple[str, str]]]:
+    """The space without the sites that never ran or take less than ``min_share`` of the
+    time (sites that are counted, not timed, stay): the kept space and (site, reason) left out."""
+    kept: list[Dimension] = []
+    left: list[tuple[str, str]] = []
+    for dim in space.dimensions:
+        row = report.site(dim.site)
+        if row is not None and not row.ran:
+            left.append((dim.site, "never ran"))
+        elif row is not None and row.share is not None and row.share < min_share:
+            left.append((dim.site, f"{100 * row.share:.1f} % of the time < {100 * min_share:g} %"))
+        else:
+            kept.append(dim)
+    if not kept:
+        raise ExploreError(
+            "no site takes at least "
+            f"{100 * min_share:g} % of the exact run's time ({'; '.join(f'{s}: {r}' for s, r in left)}); "
+            "lower --min-share or name sites with --sites"
+        )
+    return Space(tuple(kept)), left
+
+
+def flag_levels(space: Space, report: Hotspots) -> Space:
+    """The space with its levels that cannot pay noted: every level of a site that never ran,
+    and a loop-scope modulo or truncate level that skips no iteration at the real trip counts
+    (a short loop: the ``:global`` scope counts across entries)."""
+    dims = []
+    for dim in space.dimensions:
+        row = report.site(dim.site)
+        notes: dict[str, str] = dict(dim.notes)
+        for level in dim.levels:
+            if row is None:
+                continue
+            if not row.ran:
+                notes[str(level)] = "site never ran"
+            elif isinstance(level, Modulo | Truncate) and row.skipped_by(level) == 0:
+                trip = _trip_text(row.trips, row.mean_trip)
+                hint = f"; try modulo:{level.rate:g}:global" if isinstance(level, Modulo) else ""
+                notes[str(level)] = f"skips nothing at {trip}{hint}"
+        dims.append(Dimension(dim.site, dim.levels, tuple(sorted(notes.items()))))
+    return Space(tuple(dims))
+
+
+def _trip_text(trips: dict[int, int] | object, mean: float | None) -> str:
+    keys = sorted(trips) if isinstance(trips, dict) and trips else []
+    if keys and len(keys) <= 3:
+        return "trip count " + "/".join(map(str, keys))
+    if keys:
+        return f"trip counts {keys[0]}..{keys[-1]}"
+    return f"about {mean:.1f} iterations per entry" if mean else "its trip count"
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What a search will cost before it starts: versions and seconds (timing and quality;
+    constraint checks are not included)."""
+
+    versions: int
+    seconds_per_version: float
+
+    @property
+    def seconds(self) -> float:
+        return self.versions * self.seconds_per_version
+
+
+def seconds_per_version(
+    report: Hotspots, repeats: int, min_window_s: float, test_cases: int = 0,
+) -> float:
+    """One version's cost from the exact case times: judging (one run per case), warm-up (an
+    exact and an approximate run) and ``repeats`` sweeps of an exact and an approximate window
+    per case (each at least ``min_window_s``); test cases, when they are measured too, at the
+    train cases' mean time. Approximate runs are counted as long as exact ones."""
+    def cost(case_seconds: Sequence[float]) -> float:
+        return sum(3 * t + 2 * repeats * max(t, min_window_s) for t in case_seconds)
+
+    train = cost(report.case_seconds)
+    mean = sum(report.case_seconds) / max(1, len(report.case_seconds))
+    return train + cost([mean] * test_cases)
+
+
+def choose_strategy(
+    requested: str | Strategy, space: Space, budget: Budget, per_version: float,
+) -> tuple[Strategy, Estimate, str | None]:
+    """The strategy to run: ``"auto"`` is grid when the grid fits ``budget`` and greedy when it
+    does not; the estimate, and a message saying why when the default changed."""
+    grid = Grid()
+    if requested != "auto":
+        from approxkit.explore.strategies import get_strategy
+
+        chosen = get_strategy(requested)
+        return chosen, Estimate(chosen.estimate(space), per_version), None
+    grid_estimate = Estimate(grid.estimate(space), per_version)
+    if budget.fits(grid_estimate.versions, grid_estimate.seconds):
+        return grid, grid_estimate, None
+    greedy = Greedy()
+    estimate = Estimate(greedy.estimate(space), per_version)
+    message = (
+        f"the grid has {grid_estimate.versions:,} versions (estimated {fmt_duration(grid_estimate.seconds)}), "
+        f"above the budget of {budget}: searching greedily instead "
+        f"(--strategy grid to insist, --budget to change)"
+    )
+    return greedy, estimate, message
+
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A study planned from one hotspots measurement: the space to explore (sites that
+    matter, levels that cannot pay noted), the strategy, its estimate, the budget to enforce
+    (None: none), the sites left out and why, and why the default strategy changed."""
+
+    space: Space
+    strategy: Strategy
+    estimate: Estimate
+    budget: Budget | None
+    hotspots: Hotspots
+    left_out: tuple[tuple[str, str], ...]
+    switched: str | None
+
+
+def plan_study(
+    workload: Workload, space: Space, *, meter: energy.Meter, strategy: str | Strategy = "auto",
+    budget: Budget | None = None, min_share: float | None = DEFAULT_MIN_SHARE,
+    repeats: int = 5, min_window_s: float = 0.1, report_on: str = "all",
+) -> Plan:
+    """Measure the exact run's hotspots and plan the study of ``space`` from them.
+
+    ``min_share`` None keeps every site (the user named them); else sites below it or never
+    run are left out. ``"auto"`` picks grid when the grid fits ``budget`` (default
+    `DEFAULT_BUDGET`) and greedy otherwise; the budget is enforced when given or when the
+    strategy is ``"auto"``.
+    """
+    report = hotspots(workload, meter=meter, levels={d.site: d.levels for d in space.dimensions})
+    left: list[tuple[str, str]] = []
+    if min_share is not None:
+        space, left = select_sites(space, report, check_min_share(min_share))
+    space = flag_levels(space, report)
+    test_cases = len(workload.cases) if workload.has_separate_train and report_on == "all" else 0
+    per_version = seconds_per_version(report, repeats, min_window_s, test_cases)
+    limit = budget if budget is not None else Budget.parse(DEFAULT_BUDGET)
+    chosen, estimate, switched = choose_strategy(strategy, space, limit, per_version)
+    enforced = limit if budget is not None or strategy == "auto" else None
+    return Plan(space, chosen, estimate, enforced, report, tuple(left), switched)

@@ -1,0 +1,122 @@
+"""Planning and searching: sites that matter, levels that cannot pay, budgets, recommendations."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+import energy
+from approxkit.config import Config
+from approxkit.explore.errors import ExploreError
+from approxkit.explore.hotspots import hotspots
+from approxkit.explore.plan import Budget, choose_strategy, flag_levels, plan_study, select_sites
+from approxkit.explore.space import Space, build_space
+from approxkit.explore.study import explore
+from approxkit.workload import Workload
+from tests.approxkit import search_fixture as sx
+from tests.approxkit import workloads_fixture as fx
+
+FAST: dict[str, Any] = {"repeats": 2, "min_window_s": 1e-4}
+
+
+def test_greedy_climbs_past_a_level_that_gains_nothing() -> None:
+    # modulo:0.2 over 4 iterations skips none of them (gain exactly 1 on the counting meter):
+    # ACCEPT's climb stopped there; this one goes on to modulo:0.5, which halves the work
+    study = explore(sx.short, sites=[sx.SHORT], levels=["modulo:0.2", "modulo:0.5"],
+                    strategy="greedy", meter=fx.CountingMeter(), max_error=0.6, **FAST)
+    labels = [str(v.config[sx.SHORT]) for v in study.versions]
+    assert labels == ["modulo:0.2", "modulo:0.5"]
+    assert study.recommended is not None and str(study.recommended.config[sx.SHORT]) == "modulo:0.5"
+    assert study.recommended.energy_saving == pytest.approx(0.5)
+
+
+def test_auto_notes_a_level_that_skips_nothing_and_a_site_that_never_ran() -> None:
+    space = build_space(sx.short, [sx.SHORT, sx.NEVER], ["modulo:0.2", "modulo:0.5"])
+    study = explore(sx.short, space=space, strategy="auto", meter=fx.CountingMeter(),
+                    max_error=0.6, **FAST)
+    notes = {str(v.config): v.notes for v in study.versions}
+    short_02 = notes[str(Config({sx.SHORT: "modulo:0.2"}))]
+    assert short_02 == ("for__k=modulo:0.2: skips nothing at trip count 4; try modulo:0.2:global",)
+    assert notes[str(Config({sx.NEVER: "modulo:0.5"}))] == ("for_x=modulo:0.5: site never ran",)
+    assert notes[str(Config({sx.SHORT: "modulo:0.5"}))] == ()
+    best = study.recommended
+    assert best is not None and best.config == Config({sx.SHORT: "modulo:0.5"})
+    assert all(not v.recommended for v in study.versions if v.notes)
+
+
+def test_the_global_scope_of_a_short_loop_is_not_noted() -> None:
+    report = hotspots(sx.short, meter=energy.NullMeter())
+    space = flag_levels(build_space(sx.short, [sx.SHORT], ["modulo:0.2", "modulo:0.2:global"]), report)
+    assert dict(space.dimensions[0].notes) == {
+        "modulo:0.2": "skips nothing at trip count 4; try modulo:0.2:global"}
+
+
+def test_sites_below_the_share_or_never_run_are_left_out_and_said_why() -> None:
+    report = hotspots(sx.short, meter=energy.NullMeter())
+    space = build_space(sx.short, [sx.SHORT, sx.NEVER], ["modulo:0.5"])
+    kept, left = select_sites(space, report, 0.02)
+    assert kept.sites == (sx.SHORT,) and left == [(sx.NEVER, "never ran")]
+    with pytest.raises(ExploreError, match="no site takes at least 50 % .*never_called:for_x: never ran"):
+        select_sites(Space(space.dimensions[1:]), report, 0.5)
+
+
+def test_memo_slower_than_exact_is_noted_and_not_recommended() -> None:
+    study = explore(sx.memo_heavy, meter="none", objective="time", **FAST)
+    (version,) = study.versions
+    assert version.speedup is not None and version.speedup < 1
+    assert version.notes and "memo look-ups cost more than the calls they save" in version.notes[0]
+    assert study.recommended is None
+
+
+def test_without_an_error_bound_nothing_is_recommended_and_the_workload_default_counts() -> None:
+    unbounded = explore(fx.counting, levels=fx.LEVELS, meter=fx.CountingMeter(), **FAST)
+    assert unbounded.goal.max_error is None and unbounded.recommended is None
+    assert any(v.on_front for v in unbounded.versions)
+    bounded = Workload("counting", run=fx.compute, cases=[1000, 2000], quality=fx.relative_shortfall,
+                       sites=[fx.SITE_A, fx.SITE_B], max_error=0.31)
+    study = explore(bounded, levels=fx.LEVELS, meter=fx.CountingMeter(), **FAST)
+    assert study.goal.max_error == 0.31
+    assert study.recommended is not None and study.recommended.config == Config({fx.SITE_B: "modulo:0.6"})
+
+
+def test_a_budget_of_versions_stops_the_search_and_says_so() -> None:
+    study = explore(fx.counting, levels=fx.LEVELS, strategy="grid", budget="4",
+                    meter=fx.CountingMeter(), max_error=0.31, **FAST)
+    assert len(study.versions) == 4
+    assert study.stopped == "the search stopped at its budget of 4 versions"
+
+
+@pytest.mark.parametrize(("text", "versions", "seconds"), [
+    ("200", 200, None), ("90s", None, 90.0), ("15m", None, 900.0), ("2h", None, 7200.0),
+    ("1.5m", None, 90.0),
+])
+def test_budget_text(text: str, versions: int | None, seconds: float | None) -> None:
+    assert Budget.parse(text) == Budget(versions, seconds)
+
+
+@pytest.mark.parametrize("text", ["", "abc", "0", "-3", "2.5", "0s", "10d", "5 versions"])
+def test_bad_budgets_name_the_value_and_what_is_allowed(text: str) -> None:
+    with pytest.raises(ExploreError, match="budget .* is not allowed; allowed"):
+        Budget.parse(text)
+
+
+def test_auto_picks_grid_when_it_fits_and_greedy_otherwise() -> None:
+    space = build_space(fx.counting, None, fx.LEVELS)  # 15 grid versions
+    grid, estimate, message = choose_strategy("auto", space, Budget(versions=15), 0.1)
+    assert grid.name == "grid" and estimate.versions == 15 and message is None
+    greedy, estimate, message = choose_strategy("auto", space, Budget(seconds=1.0), 0.1)
+    assert greedy.name == "greedy" and estimate.versions == greedy.estimate(space) <= 15
+    assert message is not None and "15 versions" in message and "above the budget of 1 s" in message
+    chosen, _, message = choose_strategy("grid", space, Budget(versions=1), 0.1)
+    assert chosen.name == "grid" and message is None  # asked for: not switched
+
+
+def test_plan_enforces_the_default_budget_only_for_auto() -> None:
+    space = build_space(fx.counting, None, fx.LEVELS)
+    meter = energy.NullMeter()
+    auto = plan_study(fx.counting, space, meter=meter, strategy="auto", min_share=None)
+    assert auto.budget == Budget(seconds=900.0) and auto.strategy.name == "grid"
+    assert auto.estimate.versions == 15 and auto.estimate.seconds > 0
+    asked = plan_study(fx.counting, space, meter=meter, strategy="grid", min_share=None)
+    assert asked.budget is None
