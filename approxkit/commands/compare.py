@@ -40,4 +40,4 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-command = Command("compare", "two stored studies side by side, matched by config", _configure, _run)
+command = Command("compare", _configure, _run)

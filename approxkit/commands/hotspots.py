@@ -47,4 +47,4 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-command = Command("hotspots", "where an exact run spends time and energy, per site", _configure, _run)
+command = Command("hotspots", _configure, _run)
