@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import energy
 from approxkit.explore.errors import ExploreError
 from approxkit.explore.hotspots import Hotspots, hotspots
-from approxkit.explore.space import Dimension, Space
+from approxkit.explore.space import SAME_AS, Dimension, Space
 from approxkit.explore.strategies import Greedy, Grid, Strategy
 from approxkit.knobs import Modulo, Truncate
 from approxkit.workload import Workload
@@ -108,23 +108,36 @@ def select_sites(space: Space, report: Hotspots, min_share: float) -> tuple[Spac
 
 def flag_levels(space: Space, report: Hotspots) -> Space:
     """The space with its levels that cannot pay noted: every level of a site that never ran,
-    and a loop-scope modulo or truncate level that skips no iteration at the real trip counts
-    (a short loop: the ``:global`` scope counts across entries)."""
+    a loop-scope modulo or truncate level that skips no iteration at the real trip counts (a
+    short loop: the ``:global`` scope counts across entries), and a level that skips exactly
+    the iterations of an earlier level of the site (the same version: modulo:0.2 and 0.25 both
+    skip 1 of 7), which would only repeat a measurement."""
     dims = []
     for dim in space.dimensions:
         row = report.site(dim.site)
         notes: dict[str, str] = dict(dim.notes)
+        seen: dict[tuple[str, int], str] = {}  # (knob kind, iterations skipped) -> first level
         for level in dim.levels:
             if row is None:
                 continue
+            skipped = row.skipped_by(level) if isinstance(level, Modulo | Truncate) else None
+            trip = _trip_text(row.trips, row.mean_trip)
             if not row.ran:
                 notes[str(level)] = "site never ran"
-            elif isinstance(level, Modulo | Truncate) and row.skipped_by(level) == 0:
-                trip = _trip_text(row.trips, row.mean_trip)
+            elif skipped == 0:
                 hint = f"; try modulo:{level.rate:g}:global" if isinstance(level, Modulo) else ""
                 notes[str(level)] = f"skips nothing at {trip}{hint}"
+            elif skipped is not None and isinstance(level, Modulo | Truncate):
+                twin = seen.setdefault((_shape(level), skipped), str(level))
+                if twin != str(level):
+                    notes[str(level)] = f"{SAME_AS} {twin} at {trip}"
         dims.append(Dimension(dim.site, dim.levels, tuple(sorted(notes.items()))))
     return Space(tuple(dims))
+
+
+def _shape(level: Modulo | Truncate) -> str:
+    """What besides the count decides which iterations a level skips (its kind and scope)."""
+    return f"modulo:{level.scope}" if isinstance(level, Modulo) else f"truncate:{level.keep}"
 
 
 def _trip_text(trips: dict[int, int] | object, mean: float | None) -> str:

@@ -19,6 +19,9 @@ from approxkit.knobs import Knob
 from approxkit.sites import REGISTRY, Site
 from approxkit.workload import Workload
 
+#: How a `Dimension` note starts for a level that skips exactly what an earlier level skips.
+SAME_AS = "skips the same iterations as"
+
 
 @dataclass(frozen=True)
 class Dimension:

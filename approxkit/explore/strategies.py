@@ -15,7 +15,7 @@ from typing import Protocol, runtime_checkable
 from approxkit.config import Config
 from approxkit.explore.errors import ExploreError
 from approxkit.explore.model import Goal, VersionResult
-from approxkit.explore.space import Space
+from approxkit.explore.space import SAME_AS, Space
 from approxkit.knobs import Knob
 
 Evaluate = Callable[[Config], VersionResult]
@@ -75,6 +75,8 @@ class Greedy:
         for dim in space.dimensions:
             ladder = ladders[dim.site] = []
             for level in dim.levels:
+                if (dim.note(level) or "").startswith(SAME_AS):
+                    continue  # the same version as a level measured already
                 version = evaluate(Config({dim.site: level}))
                 if not _acceptable(version, goal):
                     break
