@@ -227,22 +227,15 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
         if k.RANDOM in (nb[0], sc[0]):
             seed = _call_seed((neighbours, open_scan), (nb_entries, sc_entries))
     ws = workspace(grid)
-    free, w = grid.padded_free, grid.padded_width
-    if tuned:
-        while True:
-            n, expansions, ne, ns = k.astar_heap(
-                free, ws.ints, ws.floats, ws.heap_capacity, w, s, t, diagonal, float(weight),
-                nb, seed, ws.next_gen(),
-            )
-            if n >= 0:
-                break
-            ws.grow(2 * ws.heap_capacity)  # the lazy-deletion heap overflowed: grow it, search again
-        se = ss = scans = 0
-    else:
-        n, expansions, ne, ns, se, ss, scans = k.astar_scan(
-            free, ws.ints, ws.floats, w, s, t, diagonal, float(weight), nb, sc, seed,
-            ws.next_gen(),
+    kernel = k.astar_heap if tuned else k.astar_scan
+    while True:
+        n, expansions, ne, ns, se, ss, scans = kernel(
+            grid.padded_free, ws.ints, ws.floats, ws.heap_capacity, grid.padded_width, s, t,
+            diagonal, float(weight), nb, sc, seed, ws.next_gen(),
         )
+        if n >= 0:
+            break
+        ws.grow(2 * ws.heap_capacity)  # the lazy-deletion heap overflowed: grow it, search again
     counts = (ne, ns, expansions - (1 if n else 0), se, ss, scans)
     if approximate or ak.current_run() is not None:
         ak.record(NEIGHBOURS, executed=ne, skipped=ns, entries=counts[2])

@@ -1,26 +1,38 @@
 """Compiled (numba) kernels of the planners, with loop perforation implemented natively.
 
 The grid is the flat padded free mask of `GridMap.padded_free` (a blocked border, width W),
-so a neighbour index is always valid. Per-query scratch arrays are reused across queries and passed as two arrays (numba's call
-overhead grows with the number of array arguments): ``ints`` rows are seen, state, parent,
-heap node (the textbook planner's open list), path rows, path columns; ``floats`` rows are g,
-heap f (the textbook planner's per-node f), heap g. ``seen[v] == gen`` marks the entries
-that belong to the current query, so nothing of size N is cleared per query.
+so a neighbour index is always valid. Per-query scratch arrays are reused across queries and
+passed as two arrays (numba's call overhead grows with the number of array arguments): ``ints``
+rows are seen, state, parent, open node (heap entries, or the textbook planner's open list),
+path rows, path columns; ``floats`` rows are g, open f (heap entries, or the textbook planner's
+per-node f), open g (heap entries). ``seen[v] == gen`` marks the entries that belong to the
+current query, so nothing of size N is cleared per query.
+
+Both planners are one search (`_planner`), specialised twice at compile time: the tuned one
+keeps its open list as a binary heap, the textbook one as an insertion-ordered list scanned
+for its minimum. The relaxation of a node's moves is written once, in that search.
 
 A loop knob reaches a kernel as one record, ``(mode, p, q, rate, base)`` (a plain tuple: numba
 passes it as cheaply as its five fields, a NamedTuple through a slow path, about 1 us a call).
-``rate = p/q`` exactly (`approxkit.RateKnob.fraction`); ``base`` is where a ``GLOBAL`` count
-starts (the iterations its run has already seen), so the count continues across calls like
-approxkit's own global loops. The modes:
+``rate = p/q`` exactly (`approxkit.RateKnob.fraction`, ``0 <= p < q < 2**31``); ``base`` is
+where a ``GLOBAL`` count starts (the iterations its run has already seen), so the count
+continues across calls like approxkit's own global loops. The modes:
 
 - `EXACT`: every iteration runs.
 - `MODULO_LOOP` / `MODULO_GLOBAL`: iteration i of its counting scope runs iff
   ``(i+1)*p // q == i*p // q``, so of the first m exactly ``m*p // q`` are skipped and
   iteration 0 runs; ``LOOP`` restarts i at every loop entry, ``GLOBAL`` counts across the
-  entries of one call.
+  entries of one call (and, through ``base``, across calls).
 - `TRUNCATE_START` / `TRUNCATE_END`: of m iterations the first / last ``m - m*p // q`` run.
 - `RANDOM`: each iteration is skipped iff the next draw of numba's MT19937 (``np.random``,
   seeded at the start of every call with the ``seed`` argument) is ``< rate``.
+
+A loop finds its next kept iteration without a division: the k-th kept iteration of a modulo
+pattern is ``floor(k*q / (q-p))``, stepped from one to the next by adding ``q // (q-p)`` and
+carrying the remainder (`_cursor`, `_advance`); the divisions happen once per call (truncation:
+once per loop entry). The open-list scan visits only the kept entries (a skipped one costs
+nothing); the neighbour loop (at most 8 moves) compares each move with the next kept one.
+Products stay below ``q**2`` and ``m*p``, so any ``q < 2**31`` is exact in 64 bits.
 """
 
 from __future__ import annotations
@@ -42,46 +54,77 @@ SQRT2 = 1.4142135623730951
 UNSEEN, OPEN, CLOSED = 0, 1, 2
 
 
+# -- loop perforation: which iterations of a loop entry run -------------------------------------
 @njit(inline="always")
-def _keep(mode: int, p: int, q: int, rate: float, i: int, m: int) -> bool:
-    """Does iteration ``i`` (of ``m`` in this loop entry, or global count) run?"""
-    if mode == EXACT:
-        return True
-    if mode in (MODULO_LOOP, MODULO_GLOBAL):
-        return ((i + 1) * p) // q == (i * p) // q
+def _cursor(mode, p, q, base):
+    """A knob's iteration cursor at the start of a call: ``(step, carry, d, next, e)``.
+
+    For a modulo knob the kept iterations are ``i_k = floor(k*q/d)`` with ``d = q - p``, so
+    ``i_{k+1} = i_k + step (+1 when the remainder e + carry reaches d)``, with ``step = q // d``
+    and ``carry = q % d``. ``next`` is the first kept iteration at or after the call's first
+    (``base``, for a global count), relative to it, and ``e = k*q mod d`` its remainder: the
+    kept iterations before ``base`` number ``k = base - floor(base*p/q)``, computed from
+    ``base mod q`` so no product exceeds q**2. Other modes step by one from 0.
+    """
+    if mode != MODULO_LOOP and mode != MODULO_GLOBAL:
+        return 1, 0, 1, 0, 0
+    d = q - p
+    if mode == MODULO_LOOP:
+        return q // d, q % d, d, 0, 0
+    r = base % q
+    kq = (r - (r * p) // q) * q
+    return q // d, q % d, d, kq // d - r, kq % d
+
+
+@njit(inline="always")
+def _span(mode, p, q, m, nxt):
+    """``(first, stop)``: the positions a loop entry of ``m`` iterations steps through."""
     if mode == TRUNCATE_START:
-        return i < m - (m * p) // q
+        return 0, m - (m * p) // q
     if mode == TRUNCATE_END:
-        return i >= (m * p) // q
-    return np.random.random() >= rate
+        return (m * p) // q, m
+    return nxt, m
 
 
 @njit(inline="always")
-def _runs(knob, base: int, j: int, m: int) -> bool:
-    """Does iteration ``j`` of a loop entry of ``m`` run? ``base`` is the knob's global count
-    before this entry (used by global-scope modulo only)."""
-    mode, p, q, rate, _ = knob
-    if mode == EXACT:
-        return True
-    return _keep(mode, p, q, rate, base + j if mode == MODULO_GLOBAL else j, m)
+def _advance(j, e, step, carry, d):
+    """The kept position after ``j`` (and its remainder): additions only."""
+    j += step
+    e += carry
+    if e >= d:
+        e -= d
+        j += 1
+    return j, e
+
+
+@njit(inline="always")
+def _carry_over(mode, j, e, m):
+    """``(next, e)`` for the next loop entry, after stepping to ``j`` in an entry of ``m``:
+    a global count goes on where it stopped, every other mode starts afresh."""
+    if mode == MODULO_GLOBAL:
+        return j - m, e
+    return 0, 0
 
 
 @njit(cache=True)
 def perforation_mask(knob, seed, lengths):
     """The run (True) / skip (False) mask of consecutive loop entries of ``lengths`` iterations.
 
-    Uses the same `_runs` as the planners, so tests can compare it with approxkit's loops.
+    Steps through them like the planners' loops, so tests can compare it with approxkit's loops.
     """
-    if knob[0] == RANDOM:
+    mode, p, q, rate, base = knob
+    if mode == RANDOM:
         np.random.seed(seed)
-    out = np.empty(lengths.sum(), dtype=np.bool_)
-    k = 0
-    base = knob[4]
+    step, carry, d, nxt, e = _cursor(mode, p, q, base)
+    out = np.zeros(lengths.sum(), dtype=np.bool_)
+    first = 0
     for m in lengths:
-        for j in range(m):
-            out[k] = _runs(knob, base, j, m)
-            k += 1
-        base += m
+        j, stop = _span(mode, p, q, m, nxt)
+        while j < stop:
+            out[first + j] = mode != RANDOM or np.random.random() >= rate
+            j, e = _advance(j, e, step, carry, d)
+        nxt, e = _carry_over(mode, j, e, m)
+        first += m
     return out
 
 
@@ -211,200 +254,143 @@ def _trace(parent, s, t, w, out_r, out_c):
     return n
 
 
-@njit(cache=True)
-def astar_heap(free, ints, floats, cap, w, s, t, diagonal, weight, nb, seed, gen):
-    """Tuned A*: a binary heap (lazy deletion), ties towards larger g, no re-expansion.
+def _planner(name: str, textbook: bool, doc: str):
+    """The A* kernel with the textbook open list (``textbook``) or the tuned heap; the flag is
+    a compile-time constant, so each kernel carries only its own open-list code."""
 
-    ``nb`` is the neighbour loop's knob record. With ``t < 0`` and ``weight == 0`` it is
-    Dijkstra over the whole component of ``s``, leaving the distances in ``g`` where
-    ``seen == gen``. Returns ``(path_length, expansions, nb_executed, nb_skipped)``;
-    path_length 0 means no path, -1 that the heap (``cap`` entries, at most
-    ``ints.shape[1]``) overflowed: retry with a larger one.
-    """
-    seen, state, parent, hv, out_r, out_c = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
-    g, hf, hg = floats[0], floats[1], floats[2]
-    if nb[0] == RANDOM:
-        np.random.seed(seed)
-    tr = t // w
-    tc = t % w
-    nbr = np.empty(8, dtype=np.int64)
-    cost = np.empty(8, dtype=np.float64)
-    seen[s] = gen
-    g[s] = 0.0
-    parent[s] = s
-    state[s] = OPEN
-    size = _push(hf, hg, hv, 0, weight * _heuristic(s, tr, tc, w, diagonal), 0.0, s)
-    expansions = 0
-    executed = 0
-    skipped = 0
-    base = nb[4]
-    while size > 0:
-        u = hv[0]
-        gtop = hg[0]
-        size = _pop(hf, hg, hv, size)
-        if state[u] == CLOSED or gtop > g[u]:
-            continue  # stale: u was expanded already, or reached more cheaply since
-        state[u] = CLOSED
-        expansions += 1
-        if u == t:
-            return _trace(parent, s, t, w, out_r, out_c), expansions, executed, skipped
-        m = _moves(free, u, w, diagonal, nbr, cost)
-        gu = g[u]
-        for j in range(m):
-            if not _runs(nb, base, j, m):
-                skipped += 1
-                continue
-            executed += 1
-            v = nbr[j]
-            ng = gu + cost[j]
-            if seen[v] != gen:
-                seen[v] = gen
-                state[v] = OPEN
-            elif state[v] == CLOSED or ng >= g[v]:
-                continue
-            if size == cap:
-                return -1, expansions, executed, skipped
-            g[v] = ng
-            parent[v] = u
-            size = _push(hf, hg, hv, size, ng + weight * _heuristic(v, tr, tc, w, diagonal), ng, v)
-        base += m
-    return 0, expansions, executed, skipped
-
-
-@njit(cache=True)
-def _kept_offsets(mode, p, q):
-    """The positions 0..q-1 that a modulo pattern with rate p/q runs (one period)."""
-    if mode not in (MODULO_LOOP, MODULO_GLOBAL):
-        return np.zeros(1, dtype=np.int64)
-    out = np.empty(q, dtype=np.int64)
-    n = 0
-    for i in range(q):
-        if ((i + 1) * p) // q == (i * p) // q:
-            out[n] = i
-            n += 1
-    return out[:n]
-
-
-@njit(inline="always")
-def _perforated_scan(f, openl, size, knob, base, offsets):
-    """The open-list scan visiting only the entries the knob keeps, so a skipped entry costs
-    nothing. Returns (index of the smallest f among the visited, how many were visited).
-    The best f is kept in a local so the loop stays simple enough for LLVM to optimise."""
-    mode, p, q, _, _ = knob
-    best = -1
-    best_f = np.inf
-    executed = 0
-    if mode in (TRUNCATE_START, TRUNCATE_END):
-        cut = (size * p) // q
-        lo, hi = (0, size - cut) if mode == TRUNCATE_START else (cut, size)
-        for k in range(lo, hi):
-            v = f[openl[k]]
-            if v < best_f:
-                best_f = v
-                best = k
-        return best, hi - lo
-    n_off = offsets.shape[0]
-    start = -(base % q) if mode == MODULO_GLOBAL else 0  # entry 0 sits at pattern position base
-    for block in range(start, size, q):
-        for o in range(n_off):
-            k = block + offsets[o]
-            if k >= size:
-                break
-            if k < 0:
-                continue
-            executed += 1
-            v = f[openl[k]]
-            if v < best_f:
-                best_f = v
-                best = k
-    return best, executed
-
-
-@njit(cache=True)
-def astar_scan(free, ints, floats, w, s, t, diagonal, weight, nb, sc, seed, gen):
-    """Textbook A*: an open list in insertion order, scanned for its minimum f every step.
-
-    ``nb`` and ``sc`` are the knob records of the neighbour loop and of the scan. The scan
-    keeps the first entry with the smallest f (FIFO ties); closed nodes are never reopened.
-    Returns ``(path_length, expansions, nb_executed, nb_skipped, scan_executed, scan_skipped,
-    scans)``; path_length 0 means no path.
-    """
-    seen, state, parent, openl, out_r, out_c = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
-    g, f = floats[0], floats[1]
-    sc_mode, sc_p, sc_q, sc_rate, sc_base = sc
-    if nb[0] == RANDOM or sc_mode == RANDOM:
-        np.random.seed(seed)
-    tr = t // w
-    tc = t % w
-    nbr = np.empty(8, dtype=np.int64)
-    cost = np.empty(8, dtype=np.float64)
-    seen[s] = gen
-    g[s] = 0.0
-    f[s] = weight * _heuristic(s, tr, tc, w, diagonal)
-    parent[s] = s
-    state[s] = OPEN
-    openl[0] = s
-    size = 1
-    expansions = 0
-    nb_exec = 0
-    nb_skip = 0
-    sc_exec = 0
-    sc_skip = 0
-    scans = 0
-    nb_base = nb[4]
-    offsets = _kept_offsets(sc_mode, sc_p, sc_q)
-    while size > 0:
-        scans += 1
-        if sc_mode in (EXACT, RANDOM):
-            best = -1
-            best_f = np.inf
-            for k in range(size):
-                if sc_mode == RANDOM and np.random.random() < sc_rate:
-                    sc_skip += 1
-                    continue
-                sc_exec += 1
-                v = f[openl[k]]
-                if v < best_f:
-                    best_f = v
-                    best = k
+    def search(free, ints, floats, cap, w, s, t, diagonal, weight, nb, sc, seed, gen):
+        seen, state, parent, open_v, out_r, out_c = (ints[0], ints[1], ints[2], ints[3],
+                                                     ints[4], ints[5])
+        g, open_f, open_g = floats[0], floats[1], floats[2]
+        nb_mode, nb_p, nb_q, nb_rate, nb_base = nb
+        sc_mode, sc_p, sc_q, sc_rate, sc_base = sc
+        if nb_mode == RANDOM or sc_mode == RANDOM:
+            np.random.seed(seed)
+        nb_step, nb_carry, nb_d, nb_next, nb_e = _cursor(nb_mode, nb_p, nb_q, nb_base)
+        sc_step, sc_carry, sc_d, sc_next, sc_e = _cursor(sc_mode, sc_p, sc_q, sc_base)
+        tr = t // w
+        tc = t % w
+        nbr = np.empty(8, dtype=np.int64)
+        cost = np.empty(8, dtype=np.float64)
+        seen[s] = gen
+        g[s] = 0.0
+        parent[s] = s
+        state[s] = OPEN
+        fs = weight * _heuristic(s, tr, tc, w, diagonal)
+        if textbook:
+            open_f[s] = fs
+            open_v[0] = s
+            size = 1
         else:
-            best, executed = _perforated_scan(f, openl, size, sc, sc_base, offsets)
-            sc_exec += executed
-            sc_skip += size - executed
-        sc_base += size
-        if best < 0:  # only a random scan can skip every entry: scan again
-            continue
-        u = openl[best]
-        for k in range(best, size - 1):
-            openl[k] = openl[k + 1]
-        size -= 1
-        state[u] = CLOSED
-        expansions += 1
-        if u == t:
-            return _trace(parent, s, t, w, out_r, out_c), expansions, nb_exec, nb_skip, sc_exec, sc_skip, scans
-        m = _moves(free, u, w, diagonal, nbr, cost)
-        gu = g[u]
-        for j in range(m):
-            if not _runs(nb, nb_base, j, m):
-                nb_skip += 1
-                continue
-            nb_exec += 1
-            v = nbr[j]
-            ng = gu + cost[j]
-            if seen[v] != gen:
-                seen[v] = gen
+            size = _push(open_f, open_g, open_v, 0, fs, 0.0, s)
+        expansions = 0
+        nb_seen = nb_exec = 0
+        sc_seen = sc_exec = scans = 0
+        while size > 0:
+            if textbook:  # scan the kept entries for the first smallest f and take it out
+                scans += 1
+                sc_seen += size
+                best = -1
+                best_f = np.inf
+                k, stop = _span(sc_mode, sc_p, sc_q, size, sc_next)
+                if sc_mode == EXACT:
+                    for i in range(size):
+                        fk = open_f[open_v[i]]
+                        if fk < best_f:
+                            best_f = fk
+                            best = i
+                    sc_exec += size
+                elif sc_carry == 0 and sc_mode != RANDOM:  # a constant stride (1/2, 3/4, ...)
+                    while k < stop:
+                        fk = open_f[open_v[k]]
+                        if fk < best_f:
+                            best_f = fk
+                            best = k
+                        sc_exec += 1
+                        k += sc_step
+                else:
+                    while k < stop:
+                        if sc_mode != RANDOM or np.random.random() >= sc_rate:
+                            fk = open_f[open_v[k]]
+                            if fk < best_f:
+                                best_f = fk
+                                best = k
+                            sc_exec += 1
+                        k, sc_e = _advance(k, sc_e, sc_step, sc_carry, sc_d)
+                sc_next, sc_e = _carry_over(sc_mode, k, sc_e, size)
+                if best < 0:  # only a random scan can skip every entry: scan again
+                    continue
+                u = open_v[best]
+                for i in range(best, size - 1):
+                    open_v[i] = open_v[i + 1]
+                size -= 1
+            else:  # pop the heap's top; a stale entry (expanded already, or reached more
+                u = open_v[0]  # cheaply since) is dropped
+                gtop = open_g[0]
+                size = _pop(open_f, open_g, open_v, size)
+                if state[u] == CLOSED or gtop > g[u]:
+                    continue
+            state[u] = CLOSED
+            expansions += 1
+            if u == t:
+                return (_trace(parent, s, t, w, out_r, out_c), expansions, nb_exec,
+                        nb_seen - nb_exec, sc_exec, sc_seen - sc_exec, scans)
+            m = _moves(free, u, w, diagonal, nbr, cost)
+            nb_seen += m
+            kept, stop = _span(nb_mode, nb_p, nb_q, m, nb_next)
+            gu = g[u]
+            for j in range(m):  # relax the moves the neighbour knob keeps
+                if nb_mode != EXACT:
+                    if j != kept or j >= stop:
+                        continue
+                    kept, nb_e = _advance(kept, nb_e, nb_step, nb_carry, nb_d)
+                    if nb_mode == RANDOM and np.random.random() < nb_rate:
+                        continue
+                nb_exec += 1
+                v = nbr[j]
+                ng = gu + cost[j]
+                new = seen[v] != gen
+                if new:
+                    seen[v] = gen
+                    state[v] = OPEN
+                elif state[v] == CLOSED or ng >= g[v]:
+                    continue
+                if not textbook and size == cap:
+                    return -1, expansions, nb_exec, nb_seen - nb_exec, 0, 0, 0
                 g[v] = ng
-                f[v] = ng + weight * _heuristic(v, tr, tc, w, diagonal)
                 parent[v] = u
-                state[v] = OPEN
-                openl[size] = v
-                size += 1
-            elif state[v] == OPEN and ng < g[v]:
-                g[v] = ng
-                f[v] = ng + weight * _heuristic(v, tr, tc, w, diagonal)
-                parent[v] = u
-        nb_base += m
-    return 0, expansions, nb_exec, nb_skip, sc_exec, sc_skip, scans
+                fv = ng + weight * _heuristic(v, tr, tc, w, diagonal)
+                if textbook:
+                    open_f[v] = fv
+                    if new:
+                        open_v[size] = v
+                        size += 1
+                else:
+                    size = _push(open_f, open_g, open_v, size, fv, ng, v)
+            nb_next, nb_e = _carry_over(nb_mode, kept, nb_e, m)
+        return 0, expansions, nb_exec, nb_seen - nb_exec, sc_exec, sc_seen - sc_exec, scans
+
+    search.__name__ = search.__qualname__ = name
+    search.__doc__ = doc
+    return njit(cache=True)(search)
+
+
+astar_heap = _planner("astar_heap", textbook=False, doc="""Tuned A*: a binary heap (lazy deletion), ties towards larger g, no re-expansion.
+
+``nb`` is the neighbour loop's knob record (``sc`` is unused: pass `EXACT_KNOB`). With
+``t < 0`` and ``weight == 0`` it is Dijkstra over the whole component of ``s``, leaving the
+distances in ``g`` where ``seen == gen``. Returns ``(path_length, expansions, nb_executed,
+nb_skipped, 0, 0, 0)``; path_length 0 means no path, -1 that the heap (``cap`` entries, at
+most ``ints.shape[1]``) overflowed: retry with a larger one.
+""")
+
+astar_scan = _planner("astar_scan", textbook=True, doc="""Textbook A*: an open list in insertion order, scanned for its minimum f every step.
+
+``nb`` and ``sc`` are the knob records of the neighbour loop and of the scan (``cap`` is
+unused: the list holds each node once). The scan keeps the first entry with the smallest f
+(FIFO ties); closed nodes are never reopened. Returns ``(path_length, expansions,
+nb_executed, nb_skipped, scan_executed, scan_skipped, scans)``; path_length 0 means no path.
+""")
 
 
 @njit(cache=True)

@@ -218,10 +218,18 @@ def test_the_sites_are_listed_with_their_fixed_ids():
     assert list(listed[NEIGHBOURS].levels) == paper == list(listed[OPEN_SCAN].levels)
 
 
-@given(st.lists(st.integers(0, 12), max_size=30),
-       st.sampled_from([ak.Modulo(0.75), ak.Modulo(0.33, "global"), ak.Modulo(0.88),
-                        ak.Truncate(0.5), ak.Truncate(0.3, "end"), ak.Modulo(0.6, "global")]))
-def test_native_perforation_runs_the_same_iterations_as_approxkit_loops(lengths, knob):
+# rates with up to three decimals: approxkit builds a keep pattern over the rate's denominator
+RATES = st.integers(1, 999).map(lambda k: k / 1000)
+LOOP_KNOBS = st.one_of(
+    st.builds(ak.Modulo, RATES, st.sampled_from(["loop", "global"])),
+    st.builds(ak.Truncate, RATES, st.sampled_from(["start", "end"])),
+)
+
+
+@given(st.lists(st.integers(0, 12), max_size=30), LOOP_KNOBS, st.integers(0, 3000))
+def test_native_perforation_runs_the_same_iterations_as_approxkit_loops(lengths, knob, before):
+    """Kernel loops keep exactly the iterations approxkit's loops keep, for any rate, after
+    ``before`` iterations a global count has already seen (the record's base)."""
     from robotics.planning import astar_kernels
     from robotics.planning.astar import encode_knob
 
@@ -234,15 +242,91 @@ def test_native_perforation_runs_the_same_iterations_as_approxkit_loops(lengths,
 
     site = f"{__name__}.{entries.__qualname__}:inner"
     with ak.use({site: knob}):
-        ran = entries(lengths)
+        ran = entries([before, *lengths])[1:]
     expected = np.zeros(sum(lengths), dtype=bool)
     base = 0
     for m, kept in zip(lengths, ran, strict=True):
         expected[[base + i for i in kept]] = True
         base += m
-    got = astar_kernels.perforation_mask(encode_knob(knob, site), 0,
-                                         np.array(lengths, dtype=np.int64))
+    record = (*encode_knob(knob, site)[:4], before)
+    got = astar_kernels.perforation_mask(record, 0, np.array(lengths, dtype=np.int64))
     assert np.array_equal(got, expected)
+
+
+@ak.approximable
+def reference_textbook(grid, start, goal, diagonal):
+    """The textbook planner in plain Python with approxkit loop sites (``:scan``,
+    ``:neighbours``): the kernel's moves, order, heuristic and FIFO ties. Returns (cells or
+    None, cost, expansions)."""
+    rows, cols = grid.blocked.shape
+    free = ~grid.blocked
+
+    def h(cell):
+        dr, dc = abs(cell[0] - goal[0]), abs(cell[1] - goal[1])
+        return float(max(dr, dc)) + (SQRT2 - 1.0) * min(dr, dc) if diagonal else float(dr + dc)
+
+    def ok(r, c):
+        return 0 <= r < rows and 0 <= c < cols and free[r, c]
+
+    def moves(r, c):
+        up, right, down, left = ok(r - 1, c), ok(r, c + 1), ok(r + 1, c), ok(r, c - 1)
+        out = [((r + dr, c + dc), 1.0) for dr, dc, on in
+               ((-1, 0, up), (0, 1, right), (1, 0, down), (0, -1, left)) if on]
+        if diagonal:
+            out += [((r + dr, c + dc), SQRT2) for dr, dc, on in
+                    ((-1, 1, up and right), (1, 1, down and right), (1, -1, down and left),
+                     (-1, -1, up and left)) if on and ok(r + dr, c + dc)]
+        return out
+
+    g, f, parent = {start: 0.0}, {start: h(start)}, {start: start}
+    open_list, closed, expansions = [start], set(), 0
+    while open_list:
+        best, best_f = -1, math.inf
+        for k in ak.loop(range(len(open_list)), "scan"):
+            if f[open_list[k]] < best_f:
+                best, best_f = k, f[open_list[k]]
+        u = open_list.pop(best)
+        closed.add(u)
+        expansions += 1
+        if u == goal:
+            path = [u]
+            while path[-1] != start:
+                path.append(parent[path[-1]])
+            return path[::-1], g[u], expansions
+        for v, c in ak.loop(moves(*u), "neighbours"):
+            ng = g[u] + c
+            if v not in g:
+                open_list.append(v)
+            elif v in closed or ng >= g[v]:
+                continue
+            g[v], f[v], parent[v] = ng, ng + h(v), u
+    return None, math.inf, expansions
+
+
+REFERENCE = f"{__name__}.{reference_textbook.__qualname__}"
+
+
+@given(st.lists(grid_and_query(max_side=10), min_size=1, max_size=3), st.booleans(),
+       LOOP_KNOBS | st.just(ak.Exact()), LOOP_KNOBS | st.just(ak.Exact()))
+def test_textbook_kernel_perforates_like_a_python_planner_with_approxkit_loops(
+        cases, diagonal, nb_knob, sc_knob):
+    """Path, cost, expansions and both sites' counts of the compiled textbook planner equal
+    those of a plain-Python planner whose loops approxkit perforates, query after query of
+    one run (so global counts carry over from call to call)."""
+    with ak.use({NEIGHBOURS: nb_knob, OPEN_SCAN: sc_knob}) as run:
+        got = []
+        for grid, start, goal in cases:
+            res = search(grid, start, goal, diagonal=diagonal, variant="textbook",
+                         neighbours=nb_knob, open_scan=sc_knob)
+            got.append((res.path.cells, res.path.cost, res.expansions) if res.path
+                       else (None, math.inf, res.expansions))
+    with ak.use({f"{REFERENCE}:neighbours": nb_knob, f"{REFERENCE}:scan": sc_knob}) as ref:
+        want = [reference_textbook(grid, start, goal, diagonal) for grid, start, goal in cases]
+    assert got == want
+    for site, label in ((NEIGHBOURS, "neighbours"), (OPEN_SCAN, "scan")):
+        mine, theirs = run.stats[site], ref.stats[f"{REFERENCE}:{label}"]
+        assert (mine.executed, mine.skipped, mine.entries) == (
+            theirs.executed, theirs.skipped, theirs.entries)
 
 
 @pytest.mark.parametrize("rate", [0.2, 0.5, 0.75, 0.88])
