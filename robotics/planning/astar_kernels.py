@@ -318,7 +318,7 @@ def _planner(name: str, textbook: bool, doc: str):
                             sc_exec += 1
                         k, sc_e = _advance(k, sc_e, sc_step, sc_carry, sc_d)
                 sc_next, sc_e = _carry_over(sc_mode, k, sc_e, size)
-                if best < 0:  # only a random scan can skip every entry: scan again
+                if best < 0:  # a random or global scan may skip every entry: scan again
                     continue
                 u = open_v[best]
                 for i in range(best, size - 1):

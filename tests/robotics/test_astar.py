@@ -285,6 +285,8 @@ def reference_textbook(grid, start, goal, diagonal):
         for k in ak.loop(range(len(open_list)), "scan"):
             if f[open_list[k]] < best_f:
                 best, best_f = k, f[open_list[k]]
+        if best < 0:  # a global count can skip every entry of a short list: scan again
+            continue
         u = open_list.pop(best)
         closed.add(u)
         expansions += 1
