@@ -84,16 +84,20 @@ def check_min_share(value: float) -> float:
     return float(value)
 
 
-def select_sites(space: Space, report: Hotspots, min_share: float) -> tuple[Space, list[tuple[str, str]]]:
+def select_sites(space: Space, report: Hotspots, min_share: float, named: Sequence[str] = (),
+                 ) -> tuple[Space, list[tuple[str, str]]]:
     """The space without the sites that never ran or take less than ``min_share`` of the
-    time (sites that are counted, not timed, stay): the kept space and (site, reason) left out."""
+    time (sites that are counted, not timed, stay; so do ``named`` sites, the workload's own
+    choice, unless they never ran: a site's own time can be small while approximating it saves
+    work done elsewhere): the kept space and (site, reason) left out."""
     kept: list[Dimension] = []
     left: list[tuple[str, str]] = []
     for dim in space.dimensions:
         row = report.site(dim.site)
         if row is not None and not row.ran:
             left.append((dim.site, "never ran"))
-        elif row is not None and row.share is not None and row.share < min_share:
+        elif (row is not None and row.share is not None and row.share < min_share
+              and dim.site not in named):
             left.append((dim.site, f"{100 * row.share:.1f} % of the time < {100 * min_share:g} %"))
         else:
             kept.append(dim)
@@ -224,15 +228,15 @@ def plan_study(
 ) -> Plan:
     """Measure the exact run's hotspots and plan the study of ``space`` from them.
 
-    ``min_share`` None keeps every site (the user named them); else sites below it or never
-    run are left out. ``"auto"`` picks grid when the grid fits ``budget`` (default
+    ``min_share`` None keeps every site (the user named them); else sites below it (unless the
+    workload names them in ``Workload.sites``) or never run are left out. ``"auto"`` picks grid when the grid fits ``budget`` (default
     `DEFAULT_BUDGET`) and greedy otherwise; the budget is enforced when given or when the
     strategy is ``"auto"``.
     """
     report = hotspots(workload, meter=meter, levels={d.site: d.levels for d in space.dimensions})
     left: list[tuple[str, str]] = []
     if min_share is not None:
-        space, left = select_sites(space, report, check_min_share(min_share))
+        space, left = select_sites(space, report, check_min_share(min_share), workload.sites or ())
     space = flag_levels(space, report)
     test_cases = len(workload.cases) if workload.has_separate_train and report_on == "all" else 0
     per_version = seconds_per_version(report, repeats, min_window_s, test_cases)

@@ -57,6 +57,7 @@ def test_sites_below_the_share_or_never_run_are_left_out_and_said_why() -> None:
     space = build_space(sx.short, [sx.SHORT, sx.NEVER], ["modulo:0.5"])
     kept, left = select_sites(space, report, 0.02)
     assert kept.sites == (sx.SHORT,) and left == [(sx.NEVER, "never ran")]
+    assert select_sites(space, report, 0.999, named=[sx.SHORT])[0].sites == (sx.SHORT,)
     with pytest.raises(ExploreError, match="no site takes at least 50 % .*never_called:for_x: never ran"):
         select_sites(Space(space.dimensions[1:]), report, 0.5)
 
