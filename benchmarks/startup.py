@@ -1,29 +1,32 @@
 """What starting approxkit costs: the CLI's ``--help``, the pytest plugins, a pytest session.
 
-Every measurement is a fresh process, timed from outside (wall clock) unless it says
-in-process; all of them take turns in each of ``--runs`` interleaved rounds (median of 10 by
-default), so load from other work hits them alike.
+Every measurement is a fresh process. All of them take turns in each of ``--runs`` interleaved
+rounds (median of 10 by default), so load from other work hits them alike; each is taken as
+wall time and as CPU time (user + system: what the process itself used, far less disturbed by a
+shared machine than wall time).
 
 - ``approxkit --help`` (target <= 0.3 s) and ``approxkit --version``, beside ``python -c pass``
-  (what starting Python alone costs here).
+  (starting Python alone), timed from outside.
 - Importing both pytest plugins, in-process after ``import pytest`` (target <= 0.1 s).
-- ``pytest`` on one plain test in a scratch folder, where approxkit is installed (its plugins
-  load) and in a venv without approxkit that has every other package of this one (target: within
-  0.1 s; the difference is taken per round).
-- ``import approxkit`` and ``import robotics``, in-process.
-- ``--before REF``: the same measurements with the code of commit REF (a throwaway worktree put
-  first on PYTHONPATH), so the savings are measured in the same rounds.
+- ``pytest`` on one plain test in a scratch folder where approxkit is installed (its plugins
+  load), and the same in a venv with every other package of this one but not approxkit (target:
+  within 0.1 s; the difference is taken per round).
+- In-process: ``import approxkit``, ``import robotics``, ``import approxkit.explore`` (what the
+  ``profile``, ``report`` and ``verify`` commands load first) and ``import robotics.fleets.safety``
+  (what ``robotics.verify`` and ``approxkit verify`` need).
+- ``--before REF``: the same with the code of commit REF (a throwaway worktree first on
+  PYTHONPATH, ahead of the editable install), in the same rounds, so the savings are paired.
 
-Run: ``.venv/bin/python benchmarks/startup.py --before 8c337b4`` (the peer venv is made once, in
-``--peer-venv``, from this venv's ``pip freeze`` without approxkit; ``--quick``: 3 rounds).
+Run: ``.venv/bin/python benchmarks/startup.py --before 8c337b4`` (the venv without approxkit
+is made once, in ``--peer-venv``, from this venv's ``pip freeze``; ``--quick``: 3 rounds).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -39,110 +42,140 @@ PLUGINS = "approxkit.pytest_plugin", "robotics.pytest_plugin"
 IN_PROCESS = """
 import time, sys
 {setup}
-t0 = time.perf_counter()
+w, c = time.perf_counter(), time.process_time()
 {statement}
-sys.stdout.write(repr(time.perf_counter() - t0))
+sys.stdout.write(f"{{time.perf_counter() - w!r}} {{time.process_time() - c!r}}")
 """
 TEST_FILE = "def test_plain():\n    assert 1 + 1 == 2\n"
+PYTEST_GAP = "pytest session: installed - without approxkit"
+TARGETS = {
+    "approxkit --help": "<= 0.3 s",
+    "import both pytest plugins": "<= 0.1 s",
+    PYTEST_GAP: "<= 0.1 s",
+}
 
 
 class Clock:
-    """The seconds measured so far. `interleaved` reads it as its timer and each measurement
-    adds what it measured, so an in-process time counts, not the process around it."""
+    """Wall seconds measured so far. `interleaved` reads it as its timer and each measurement
+    adds what it measured (an in-process time counts, not the process around it); CPU seconds
+    are kept beside, per measurement, in the same order."""
 
     def __init__(self) -> None:
         self.seconds = 0.0
+        self.cpu: dict[str, list[float]] = {}
 
     def __call__(self) -> float:
         return self.seconds
 
+    def add(self, name: str, wall: float, cpu: float) -> None:
+        self.seconds += wall
+        self.cpu.setdefault(name, []).append(cpu)
+
 
 CLOCK = Clock()
+Measurement = Callable[[], None]
 
 
-def wall(argv: list[str], env: dict[str, str], cwd: Path) -> Callable[[], None]:
-    """A fresh process's wall time."""
+def children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def fresh(name: str, argv: list[str], env: dict[str, str], cwd: Path) -> Measurement:
+    """A fresh process, timed from outside."""
     def run() -> None:
-        t0 = time.perf_counter()
+        w, c = time.perf_counter(), children_cpu()
         subprocess.run(argv, env=env, cwd=cwd, check=True, stdout=subprocess.DEVNULL,
                        stderr=subprocess.DEVNULL)
-        CLOCK.seconds += time.perf_counter() - t0
+        CLOCK.add(name, time.perf_counter() - w, children_cpu() - c)
     return run
 
 
-def in_process(python: str, setup: str, statement: str, env: dict[str, str],
-               cwd: Path) -> Callable[[], None]:
-    """The time ``statement`` takes in a fresh process, after ``setup``."""
+def inside(name: str, setup: str, statement: str, env: dict[str, str], cwd: Path) -> Measurement:
+    """``statement`` in a fresh process after ``setup``, timed in that process."""
     code = IN_PROCESS.format(setup=setup, statement=statement)
 
     def run() -> None:
-        out = subprocess.run([python, "-c", code], env=env, cwd=cwd, check=True,
+        out = subprocess.run([sys.executable, "-c", code], env=env, cwd=cwd, check=True,
                              capture_output=True, text=True)
-        CLOCK.seconds += float(out.stdout)
+        wall, cpu = map(float, out.stdout.split())
+        CLOCK.add(name, wall, cpu)
     return run
 
 
 def peer_venv(path: Path) -> Path:
-    """A venv with every package of this one except approxkit (made once, reused)."""
+    """A venv with every package of this one except approxkit (made once, then reused)."""
     python = path / "bin" / "python"
     if python.exists():
         return python
     frozen = subprocess.run([sys.executable, "-m", "pip", "freeze", "--exclude-editable"],
                             check=True, capture_output=True, text=True).stdout
-    requirements = [line for line in frozen.splitlines()
-                    if line and not line.startswith("#") and not line.lower().startswith("approxkit")]
+    requirements = [line for line in frozen.splitlines() if line and not line.startswith("#")
+                    and not line.lower().startswith("approxkit")]
     subprocess.run([sys.executable, "-m", "venv", str(path)], check=True)
     subprocess.run([str(python), "-m", "pip", "install", "--quiet", *requirements], check=True)
     return python
 
 
-def before_checkout(ref: str, scratch: Path) -> Path:
-    """The code of commit ``ref`` in a throwaway worktree."""
-    where = scratch / f"before-{ref}"
-    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(where), ref],
-                   check=True, capture_output=True)
-    return where
+def code_measurements(prefix: str, env: dict[str, str], project: Path,
+                      cli: list[str]) -> dict[str, Measurement]:
+    """What depends on approxkit's code: run against this checkout or an older one."""
+    pytest = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "test_plain.py"]
+    found = {
+        "approxkit --help": ("fresh", [*cli, "--help"]),
+        "import both pytest plugins": ("inside", "import pytest", "import " + ", ".join(PLUGINS)),
+        "import approxkit": ("inside", "", "import approxkit"),
+        "import robotics": ("inside", "", "import robotics"),
+        "import approxkit.explore": ("inside", "", "import approxkit.explore"),
+        "import robotics.fleets.safety": ("inside", "", "import robotics.fleets.safety"),
+        "pytest session, approxkit installed": ("fresh", pytest),
+    }
+    out: dict[str, Measurement] = {}
+    for name, (kind, *spec) in found.items():
+        key = prefix + name
+        out[key] = (fresh(key, spec[0], env, project) if kind == "fresh"
+                    else inside(key, spec[0], spec[1], env, project))
+    return out
 
 
-def measurements(scratch: Path, peer: Path, before: Path | None) -> dict[str, Callable[[], None]]:
-    project = scratch / "project"
-    project.mkdir()
-    (project / "test_plain.py").write_text(TEST_FILE)
+def measurements(project: Path, peer: Path, before: Path | None) -> dict[str, Measurement]:
     env = dict(os.environ)
     env.pop("PYTHONPATH", None)
-    peer_env = dict(env, VIRTUAL_ENV=str(peer.parent.parent))
-    python, approxkit = sys.executable, str(VENV_BIN / "approxkit")
-    pytest = [python, "-m", "pytest", "-q", "-p", "no:cacheprovider", "test_plain.py"]
+    approxkit = str(VENV_BIN / "approxkit")
+    pytest = [str(peer), "-m", "pytest", "-q", "-p", "no:cacheprovider", "test_plain.py"]
     found = {
-        "python -c pass": wall([python, "-c", "pass"], env, project),
-        "approxkit --help": wall([approxkit, "--help"], env, project),
-        "approxkit --version": wall([approxkit, "--version"], env, project),
-        "import both pytest plugins": in_process(python, "import pytest",
-                                                 "import " + ", ".join(PLUGINS), env, project),
-        "import approxkit": in_process(python, "", "import approxkit", env, project),
-        "import robotics": in_process(python, "", "import robotics", env, project),
-        "pytest session, approxkit installed": wall(pytest, env, project),
-        "pytest session, no approxkit": wall([str(peer), *pytest[1:]], peer_env, project),
+        "python -c pass": fresh("python -c pass", [sys.executable, "-c", "pass"], env, project),
+        "approxkit --version": fresh("approxkit --version", [approxkit, "--version"], env, project),
+        **code_measurements("", env, project, [approxkit]),
+        "pytest session, no approxkit": fresh(
+            "pytest session, no approxkit", pytest,
+            dict(env, VIRTUAL_ENV=str(peer.parent.parent)), project),
     }
     if before is not None:
-        old = dict(env, PYTHONPATH=str(before))  # ahead of the editable install's finder
-        cli = "from approxkit.cli import run; run()"
-        found |= {
-            "before: approxkit --help": wall([python, "-c", cli, "--help"], old, project),
-            "before: import both pytest plugins": in_process(
-                python, "import pytest", "import " + ", ".join(PLUGINS), old, project),
-            "before: import approxkit": in_process(python, "", "import approxkit", old, project),
-            "before: import robotics": in_process(python, "", "import robotics", old, project),
-            "before: pytest session, approxkit installed": wall(pytest, old, project),
-        }
+        old = dict(env, PYTHONPATH=str(before))
+        found |= code_measurements("before: ", old, project,
+                                   [sys.executable, "-c", "from approxkit.cli import run; run()"])
     return found
 
 
-TARGETS = {
-    "approxkit --help": "<= 0.3 s",
-    "import both pytest plugins": "<= 0.1 s",
-    "pytest session: installed - without approxkit": "<= 0.1 s",
-}
+def rows(wall: dict[str, list[float]], cpu: dict[str, list[float]]) -> list[dict[str, object]]:
+    """One row per measurement, its before beside it."""
+    for samples in (wall, cpu):
+        samples[PYTEST_GAP] = [a - b for a, b in zip(
+            samples["pytest session, approxkit installed"], samples["pytest session, no approxkit"],
+            strict=True)]
+    out = []
+    for name in wall:
+        if name.startswith("before: "):
+            continue
+        row: dict[str, object] = {"measurement": name, "wall s": spread(wall[name]),
+                                  "CPU s": spread(cpu[name])}
+        old = "before: " + name
+        if old in wall:
+            row |= {"before: wall s": spread(wall[old]), "before: CPU s": spread(cpu[old])}
+        row["target (wall)"] = TARGETS.get(name, "")
+        out.append(row)
+    return out
 
 
 def main() -> None:
@@ -156,33 +189,34 @@ def main() -> None:
     runs = MIN_RUNS if args.quick else args.runs
     peer = peer_venv(args.peer_venv)
     scratch = Path(tempfile.mkdtemp(prefix="approxkit-startup-"))
-    before = before_checkout(args.before, scratch) if args.before else None
+    project = scratch / "project"
+    project.mkdir()
+    (project / "test_plain.py").write_text(TEST_FILE)
+    before = scratch / "before" if args.before else None
+    if before is not None:
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(before),
+                        args.before], check=True, capture_output=True)
     try:
-        fns = measurements(scratch, peer, before)
-        for fn in fns.values():  # warm up: bytecode caches written, files in the page cache
+        fns = measurements(project, peer, before)
+        for fn in fns.values():  # warm up: bytecode and numba caches written, files cached
             fn()
-        samples = interleaved(fns, runs=runs, timer=CLOCK)
+        CLOCK.cpu.clear()
+        wall = interleaved(fns, runs=runs, timer=CLOCK)
     finally:
         if before is not None:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(before)],
                            check=False, capture_output=True)
         shutil.rmtree(scratch, ignore_errors=True)
-    installed, without = (samples["pytest session, approxkit installed"],
-                          samples["pytest session, no approxkit"])
-    samples["pytest session: installed - without approxkit"] = [
-        a - b for a, b in zip(installed, without, strict=True)]
-    rows = [{"measurement": name, "seconds": spread(values), "target": TARGETS.get(name, "")}
-            for name, values in samples.items()]
-    width = max(len(row["measurement"]) for row in rows)
-    print(f"{'measurement':<{width}}  median s  (min - max)      target   [{runs} rounds]")
-    for row in rows:
-        s = row["seconds"]
-        print(f"{row['measurement']:<{width}}  {s['median']:8.3f}  ({s['min']:.3f} - {s['max']:.3f})"
-              f"  {row['target']}")
-    print(f"load average {os.getloadavg()[0]:.1f}; median of python -c pass "
-          f"{statistics.median(samples['python -c pass']):.3f} s")
-    path = record("startup", rows, {"formats": {"seconds": ".3f"}, "before": args.before,
-                                     "rounds": runs})
+    table = rows(wall, dict(CLOCK.cpu))
+    for row in table:
+        cells = [f"{row['measurement']:<46}"]
+        for column in ("wall s", "CPU s", "before: wall s", "before: CPU s"):
+            value = row.get(column)
+            cells.append(f"{column} {value['median']:.3f}" if isinstance(value, dict) else "")
+        print("  ".join(cells), row["target (wall)"])
+    print(f"[{runs} interleaved rounds; load average {os.getloadavg()[0]:.1f}]")
+    formats = {c: ".3f" for c in ("wall s", "CPU s", "before: wall s", "before: CPU s")}
+    path = record("startup", table, {"formats": formats, "before": args.before, "rounds": runs})
     print(f"wrote {path.relative_to(ROOT)}")
 
 

@@ -16,7 +16,6 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from scipy import stats as scipy_stats
 
 from approxkit.explore.records import APPROX, EXACT, CaseOutcome, TimingSample
 
@@ -139,6 +138,8 @@ def _ratio(
         return None, None
     if exact.shape[1] < 2:
         return point, None
+    from scipy import stats as scipy_stats  # ~0.5 s to import: only when a study is summarised
+
     result = scipy_stats.bootstrap(
         (np.arange(exact.shape[1]),), stat, vectorized=True, n_resamples=N_RESAMPLES,
         confidence_level=CONFIDENCE, method="percentile", random_state=np.random.default_rng(seed),

@@ -18,7 +18,7 @@ from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from scipy import stats
+from scipy.special import betaincinv  # beta's quantile; scipy.stats would add ~0.5 s to startup
 
 import approxkit as ak
 from robotics.errors import NoPathError, OptionError
@@ -140,7 +140,7 @@ def collision_upper_bound(k: int, n: int, confidence: float = CONFIDENCE) -> flo
         return 1.0
     if k >= n:
         return 1.0
-    return float(stats.beta.ppf(confidence, k + 1, n - k))
+    return float(betaincinv(k + 1, n - k, confidence))  # = scipy.stats.beta.ppf(confidence, ...)
 
 
 def _key(c: Conflict) -> tuple[Any, ...]:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from scipy import ndimage
 
 from robotics.errors import OptionError
 from robotics.planning import field_kernels as k
@@ -96,5 +95,7 @@ def _components(grid: GridMap) -> np.ndarray:
     """The 4-connected component label of every cell (0 on blocked cells), cached per map."""
     labels: np.ndarray | None = getattr(grid._local, "components", None)
     if labels is None:
+        from scipy import ndimage  # only the lower bounds need it, not the fields
+
         labels = grid._local.components = ndimage.label(~grid.blocked)[0]
     return labels
