@@ -16,6 +16,10 @@ shared machine than wall time).
   (what ``robotics.verify`` and ``approxkit verify`` need).
 - ``--before REF``: the same with the code of commit REF (a throwaway worktree first on
   PYTHONPATH, ahead of the editable install), in the same rounds, so the savings are paired.
+- ``--jit`` instead (result ``startup_jit``): what the first ``robotics.astar`` call costs, in
+  process: importing the planner (numba and the kernels), then the first call with numba's
+  on-disk cache warm (``cache=True``: the kernels are loaded) and cold (an empty
+  ``NUMBA_CACHE_DIR``: they are compiled, as on a fresh clone).
 
 Run: ``.venv/bin/python benchmarks/startup.py --before 8c337b4`` (the venv without approxkit
 is made once, in ``--peer-venv``, from this venv's ``pip freeze``; ``--quick``: 3 rounds).
@@ -158,12 +162,42 @@ def measurements(project: Path, peer: Path, before: Path | None) -> dict[str, Me
     return found
 
 
+ASTAR_SETUP = """
+import robotics
+grid = robotics.maps.warehouse()
+free = [tuple(map(int, c)) for c in zip(*(~grid.blocked).nonzero())]
+"""
+
+
+def jit_measurements(project: Path, scratch: Path) -> dict[str, Measurement]:
+    env = dict(os.environ)
+    env.pop("PYTHONPATH", None)
+    call = "robotics.astar(grid, free[0], free[-1])"
+    warm = inside("first robotics.astar call, numba cache warm",
+                  ASTAR_SETUP + "from robotics.planning import astar", call, env, project)
+
+    def cold() -> None:
+        cache = Path(tempfile.mkdtemp(dir=scratch))
+        inside("first robotics.astar call, numba cache cold", ASTAR_SETUP
+               + "from robotics.planning import astar", call,
+               dict(env, NUMBA_CACHE_DIR=str(cache)), project)()
+        shutil.rmtree(cache)
+    return {
+        "import robotics.planning.astar (numba, kernels)": inside(
+            "import robotics.planning.astar (numba, kernels)", ASTAR_SETUP,
+            "from robotics.planning import astar", env, project),
+        "first robotics.astar call, numba cache warm": warm,
+        "first robotics.astar call, numba cache cold": cold,
+    }
+
+
 def rows(wall: dict[str, list[float]], cpu: dict[str, list[float]]) -> list[dict[str, object]]:
     """One row per measurement, its before beside it."""
     for samples in (wall, cpu):
-        samples[PYTEST_GAP] = [a - b for a, b in zip(
-            samples["pytest session, approxkit installed"], samples["pytest session, no approxkit"],
-            strict=True)]
+        if "pytest session, no approxkit" in samples:
+            samples[PYTEST_GAP] = [a - b for a, b in zip(
+                samples["pytest session, approxkit installed"],
+                samples["pytest session, no approxkit"], strict=True)]
     out = []
     for name in wall:
         if name.startswith("before: "):
@@ -183,11 +217,12 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=10, help="interleaved rounds (default 10)")
     parser.add_argument("--quick", action="store_true", help=f"{MIN_RUNS} rounds")
     parser.add_argument("--before", metavar="REF", help="also measure the code of commit REF")
+    parser.add_argument("--jit", action="store_true",
+                        help="measure the first A* call instead (numba cache warm and cold)")
     parser.add_argument("--peer-venv", type=Path, default=Path("/tmp/approxkit-startup-peer"),
                         help="the venv without approxkit (made once; default %(default)s)")
     args = parser.parse_args()
     runs = MIN_RUNS if args.quick else args.runs
-    peer = peer_venv(args.peer_venv)
     scratch = Path(tempfile.mkdtemp(prefix="approxkit-startup-"))
     project = scratch / "project"
     project.mkdir()
@@ -197,7 +232,8 @@ def main() -> None:
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(before),
                         args.before], check=True, capture_output=True)
     try:
-        fns = measurements(project, peer, before)
+        fns = (jit_measurements(project, scratch) if args.jit
+               else measurements(project, peer_venv(args.peer_venv), before))
         for fn in fns.values():  # warm up: bytecode and numba caches written, files cached
             fn()
         CLOCK.cpu.clear()
@@ -216,7 +252,7 @@ def main() -> None:
         print("  ".join(cells), row["target (wall)"])
     print(f"[{runs} interleaved rounds; load average {os.getloadavg()[0]:.1f}]")
     formats = {c: ".3f" for c in ("wall s", "CPU s", "before: wall s", "before: CPU s")}
-    path = record("startup", table, {"formats": formats, "before": args.before, "rounds": runs})
+    path = record("startup_jit" if args.jit else "startup", table, {"formats": formats, "before": args.before, "rounds": runs})
     print(f"wrote {path.relative_to(ROOT)}")
 
 
