@@ -156,6 +156,29 @@ def test_endorse_falls_back_to_an_exact_rerun_and_counts_it():
     assert run.stats[endorse_site].fallbacks == 0
 
 
+@ak.approximable
+def keep_all(xs):
+    out = []
+    for x in xs:
+        out.append(x)
+    return ak.endorse(out, check=lambda v: v[len(xs) - 1] is not None)  # IndexError when short
+
+
+def test_an_endorse_check_that_raises_rejects_the_value_and_reruns_exactly():
+    loop_site, endorse_site = f"{M}.keep_all:for_x", f"{M}.keep_all:endorse"
+    with ak.use({loop_site: "modulo:0.5"}) as run:
+        assert keep_all([5, 6, 7, 8]) == [5, 6, 7, 8]
+    assert run.stats[endorse_site].fallbacks == 1 and run.stats[loop_site].skipped == 2
+    namespace: dict = {"ak": ak, "__name__": "repl"}
+    exec("def g(xs):\n    return ak.endorse([x for x in ak.loop(xs, 'items')],"
+         " check=lambda v: v[len(xs) - 1])\n", namespace)
+    g = ak.approximable(discover=False)(namespace["g"])
+    ak.declare("repl.g:items", "loop")
+    with ak.use({"repl.g:items": "modulo:0.5"}) as run:
+        assert g([1, 2, 3, 4]) == [1, 2, 3, 4]
+    assert run.stats["repl.g:endorse"].fallbacks == 1
+
+
 def test_endorse_costs_nothing_and_checks_nothing_when_exact():
     calls = []
 
@@ -211,6 +234,7 @@ def test_configs_never_leak_across_threads():
     for t in threads:
         t.join()
     assert all(k == ak.Exact() for k in results["exact"])
+    assert results["approx"] == [list(range(8))] * 50  # each call fell back to the exact sort
     assert results["fallbacks"] == [50]
 
 

@@ -8,6 +8,7 @@ from typing import Any
 
 import pytest
 
+import approxkit as ak
 from approxkit.explore import ProgressEvent, explore, load_study
 from approxkit.explore.errors import StoreError
 from approxkit.explore.model import Study
@@ -113,3 +114,32 @@ def test_reporting_a_missing_or_empty_store_is_a_store_error(tmp_path: Path) -> 
     Store(tmp_path / "empty.sqlite").close()
     with pytest.raises(StoreError, match="holds no study yet"):
         load_study(tmp_path / "empty.sqlite")
+
+
+CHECKS = [0]
+
+
+def counted_at_most_half(config: Any) -> Any:
+    CHECKS[0] += 1
+    return fx.at_most_half(config)
+
+
+guarded = ak.Workload("guarded", run=fx.fragile, cases=[300, 600], quality=fx.relative_shortfall,
+                      constraints=(counted_at_most_half,), sites=[fx.SITE_STEPS])
+
+
+def test_a_resumed_study_keeps_its_safety_verdicts_without_rechecking(tmp_path: Path) -> None:
+    db = tmp_path / "v.sqlite"
+    levels = ["modulo:0.2", "modulo:0.6"]
+    before = CHECKS[0]
+    first = explore(guarded, store=db, meter=fx.CountingMeter(), repeats=2, min_window_s=1e-4,
+                    levels=levels)
+    rejected = {v.label: v.rejected for v in first.versions}
+    assert rejected == {f"{fx.SITE_STEPS}=modulo:0.2": False, f"{fx.SITE_STEPS}=modulo:0.6": True}
+    assert CHECKS[0] == before + 2
+    again = explore(guarded, store=db, meter=fx.CountingMeter(), repeats=2, min_window_s=1e-4,
+                    levels=levels)
+    assert again.resumed > 0 and CHECKS[0] == before + 2  # the verdicts came from the store
+    assert {v.label: v.rejected for v in again.versions} == rejected
+    assert [v.verdicts for v in again.versions] == [v.verdicts for v in first.versions]
+    assert {v.label: v.rejected for v in load_study(db).versions} == rejected

@@ -6,9 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from scipy.ndimage import label
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -91,6 +92,27 @@ def grid_and_query(draw, max_side=14):
     return GridMap(blocked), tuple(map(int, free[i])), tuple(map(int, free[j]))
 
 
+@st.composite
+def open_grid_and_queries(draw, n_queries=6):
+    """A large, mostly open grid and queries whose goal is reachable from the start (drawn from
+    the start's component: with no corner cutting, diagonal moves join no other cells), so no
+    example is spent on an unreachable pair. Long open paths are where an inadmissible
+    heuristic or a missed cost decrease shows."""
+    rows, cols = draw(st.integers(16, 40)), draw(st.integers(16, 40))
+    density = draw(st.sampled_from([0.0, 0.1, 0.2, 0.3]))
+    seed = draw(st.integers(0, 2**32 - 1))
+    blocked = np.random.default_rng(seed).random((rows, cols)) < density
+    components, _ = label(~blocked)
+    free = np.argwhere(~blocked)
+    queries = []
+    for _ in range(n_queries):
+        start = tuple(map(int, free[draw(st.integers(0, len(free) - 1))]))
+        mates = np.argwhere(components == components[start])
+        goal = tuple(map(int, mates[draw(st.integers(0, len(mates) - 1))]))
+        queries.append((start, goal))
+    return GridMap(blocked), queries
+
+
 # -- exact planners against the reference -------------------------------------------------------
 @given(grid_and_query(), st.booleans(), st.sampled_from(VARIANTS))
 def test_exact_astar_is_optimal_valid_and_deterministic(case, diagonal, variant):
@@ -107,6 +129,20 @@ def test_exact_astar_is_optimal_valid_and_deterministic(case, diagonal, variant)
     assert is_valid_path(grid, path.cells, start, goal, diagonal)
     assert 1 <= path.expansions <= int((~grid.blocked).sum())
     assert astar(grid, start, goal, diagonal=diagonal, variant=variant) == path
+
+
+@settings(max_examples=60, deadline=None)
+@given(open_grid_and_queries(), st.booleans(), st.sampled_from(VARIANTS))
+def test_exact_astar_is_optimal_on_large_open_grids(case, diagonal, variant):
+    """Catches an inadmissible heuristic (Manhattan with diagonal moves) and a textbook A* that
+    never lowers the cost of a node already open, without the MovingAI files."""
+    grid, queries = case
+    for start, goal in queries:
+        expected = reference_distances(grid.blocked, start, diagonal)[goal]
+        path = astar(grid, start, goal, diagonal=diagonal, variant=variant)
+        assert path.cost == pytest.approx(expected, abs=1e-9), (start, goal)
+        assert path_cost(path.cells) == pytest.approx(path.cost, abs=1e-9)
+        assert moves_ok(grid, path.cells, start, goal, diagonal)
 
 
 @given(grid_and_query(max_side=12), st.booleans())
