@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: test demo lint bench clean
+.PHONY: test demo lint bench mutate clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 lint: $(STAMP)
-	$(BIN)/ruff check approxkit energy robotics tests benchmarks
+	$(BIN)/ruff check approxkit energy robotics tests benchmarks tools
 	$(BIN)/mypy
 
 test: lint
@@ -31,5 +31,10 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/verify_scale.py
 	$(BIN)/python benchmarks/render_docs.py
 
+# mutation testing (mutmut), suite by suite; about an hour on a shared 2-core machine, so not in CI
+mutate: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[mutate]'
+	$(BIN)/python tools/mutate.py --fresh
+
 clean:
-	rm -rf $(VENV) .approxkit results
+	rm -rf $(VENV) .approxkit results .mutants

@@ -178,8 +178,8 @@ class LoopPerforation:
         skipped = skipped_of(m, knob.rate)
         self._skipped += skipped
         kept = itertools.islice(items, m - skipped) if knob.keep == "start" else itertools.islice(items, skipped, None)
-        if permit:
-            return self._kept.wrap(kept)
+        if permit:  # counted as it runs; `skipped` is what the knob dropped, seen - kept is 0
+            return self._kept.wrap(self._seen.wrap(kept))
         self._executed += m - skipped
         return kept
 

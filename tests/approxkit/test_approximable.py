@@ -169,6 +169,9 @@ def test_an_endorse_check_that_raises_rejects_the_value_and_reruns_exactly():
     with ak.use({loop_site: "modulo:0.5"}) as run:
         assert keep_all([5, 6, 7, 8]) == [5, 6, 7, 8]
     assert run.stats[endorse_site].fallbacks == 1 and run.stats[loop_site].skipped == 2
+
+
+def test_an_endorse_check_that_raises_at_run_time_rejects_too():
     namespace: dict = {"ak": ak, "__name__": "repl"}
     exec("def g(xs):\n    return ak.endorse([x for x in ak.loop(xs, 'items')],"
          " check=lambda v: v[len(xs) - 1])\n", namespace)

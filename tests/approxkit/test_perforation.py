@@ -148,3 +148,69 @@ def worklist():
         if len(items) < 60:
             items += [x + 100, x + 200]
     return seen
+
+
+@ak.approximable
+def collect_until(xs, stop):
+    out = []
+    for x in ak.loop(xs, "until", permit=True):
+        if x == stop:
+            break
+        out.append(x)
+    return out
+
+
+UNTIL = f"{__name__}.collect_until:until"
+
+
+def expected_kept(knob, lengths: list[int]) -> list[list[int]] | None:
+    """What each loop entry keeps under ``knob`` (None for Random: only its counts are known)."""
+    if isinstance(knob, ak.Modulo) and knob.scope == "global":
+        keep, offset, out = set(modulo_reference(sum(lengths), knob.rate)), 0, []
+        for n in lengths:
+            out.append([i - offset for i in range(offset, offset + n) if i in keep])
+            offset += n
+        return out
+    if isinstance(knob, ak.Modulo):
+        return [modulo_reference(n, knob.rate) for n in lengths]
+    if isinstance(knob, ak.Truncate):
+        kept = [n - math.floor(n * Fraction(repr(knob.rate))) for n in lengths]
+        return [list(range(k)) if knob.keep == "start" else list(range(n - k, n))
+                for n, k in zip(lengths, kept, strict=True)]
+    if isinstance(knob, ak.Random):
+        return None
+    return [list(range(n)) for n in lengths]
+
+
+knobs = st.one_of(
+    st.just(ak.Exact()), rates.map(ak.Modulo), rates.map(lambda r: ak.Modulo(r, "global")),
+    st.tuples(rates, st.sampled_from(["start", "end"])).map(lambda a: ak.Truncate(*a)),
+    st.tuples(rates, st.integers(0, 9)).map(lambda a: ak.Random(*a)),
+)
+
+
+@given(knobs, st.lists(st.tuples(st.integers(0, 40), st.booleans()), min_size=1, max_size=6),
+       st.booleans())
+def test_every_entry_keeps_what_its_knob_says_and_the_counts_add_up(knob, entries, permitted):
+    """Several entries of one loop in one run, sized and unsized, with and without permit:
+    each entry's items, and executed/skipped/entries summed over all of them."""
+    site, lengths = (UNTIL if permitted else SITE), [n for n, _ in entries]
+    with ak.use({site: knob}) as run:
+        outs = [collect_until(as_sized_or_not(sized, n), -1) if permitted
+                else collect(as_sized_or_not(sized, n)) for n, sized in entries]
+    expected = expected_kept(knob, lengths)
+    if expected is not None:
+        assert outs == expected
+    assert all(out == sorted(out) and set(out) <= set(range(n)) for out, n in zip(outs, lengths, strict=True))
+    counted = run.stats[site]
+    assert counted.executed == sum(map(len, outs))
+    assert counted.skipped == sum(lengths) - counted.executed
+    assert counted.entries == len(entries)
+
+
+def test_a_permitted_loop_that_leaves_early_counts_only_what_it_reached():
+    with ak.use({UNTIL: "modulo:0.5"}) as run:
+        assert collect_until(list(range(10)), 6) == [0, 2, 4]
+        assert collect_until(iter(range(10)), 4) == [0, 2]
+    counted = run.stats[UNTIL]  # the iterations that broke out ran: 0, 2, 4, 6 and 0, 2, 4
+    assert (counted.executed, counted.skipped, counted.entries) == (4 + 3, 3 + 2, 2)

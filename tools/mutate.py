@@ -1,0 +1,132 @@
+"""Mutation testing (mutmut 3) of the modules where a silent bug costs most: ``make mutate``.
+
+Each suite mutates a few modules and runs only the tests written for them, in a scratch copy
+of the repository (``.mutants/<suite>/``, so the checkout is never touched), and writes its
+score and survivors to ``.mutants/<suite>.json``. mutmut 3 mutates through trampolines, so it
+skips functions under a decorator (other than staticmethod/classmethod): numba kernels and
+``@ak.approximable`` functions are not mutated (docs/testing.md, "Mutation testing").
+
+Run: ``.venv/bin/python tools/mutate.py [SUITE ...] [--jobs N] [--fresh]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+WORK = ROOT / ".mutants"
+MUTMUT = Path(sys.executable).parent / "mutmut"
+COPIED = ("approxkit", "energy", "robotics", "tests", "pyproject.toml")
+
+#: Tests of the run-time site forms, which name their site from the caller's stack frame:
+#: mutmut's trampolines add frames, so these fail under mutmut even with no mutant applied.
+RUN_TIME_FORMS = "not run_time and not discover_false"
+
+#: per-suite pytest arguments beyond the test files
+EXTRA: dict[str, tuple[str, ...]] = {"approximable": ("-k", RUN_TIME_FORMS),
+                                      "runtime": ("-k", RUN_TIME_FORMS)}
+
+#: suite -> (modules to mutate, the tests that exercise them)
+SUITES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "knobs": (("approxkit/knobs.py", "approxkit/perforation.py"),
+              ("tests/approxkit/test_knobs.py", "tests/approxkit/test_perforation.py")),
+    "approximable": (("approxkit/approximable.py",),
+                     ("tests/approxkit/test_approximable.py", "tests/approxkit/test_native_api.py")),
+    "runtime": (("approxkit/runtime.py",),
+                ("tests/approxkit/test_config.py", "tests/approxkit/test_perforation.py",
+                 "tests/approxkit/test_native_api.py", "tests/approxkit/test_memo_precision.py",
+                 "tests/approxkit/test_approximable.py")),
+    "store": (("approxkit/explore/store.py", "approxkit/explore/explorer.py"),
+              ("tests/approxkit/test_store.py",)),
+    "astar": (("robotics/planning/astar.py",), ("tests/robotics/test_astar.py",)),
+    "conflicts": (("robotics/fleets/conflicts.py",),
+                  ("tests/robotics/test_conflicts.py", "tests/robotics/test_has_conflicts.py")),
+    "repair": (("robotics/fleets/repair.py",), ("tests/robotics/test_fleet.py",)),
+    "safety": (("robotics/fleets/safety.py",), ("tests/robotics/test_safety.py",)),
+}
+
+
+def prepare(suite: str, fresh: bool) -> Path:
+    """A scratch copy of the repository with a setup.cfg that scopes mutmut to the suite."""
+    work = WORK / suite
+    if fresh and work.exists():
+        shutil.rmtree(work)
+    if not work.exists():
+        ignore = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc", ".hypothesis")
+        for name in COPIED:
+            src = ROOT / name
+            if src.is_dir():
+                shutil.copytree(src, work / name, ignore=ignore)
+            else:
+                work.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(src, work / name)
+    modules, tests = SUITES[suite]
+    lines = ["[mutmut]", "source_paths =", "    approxkit", "    energy", "    robotics",
+             "only_mutate =", *(f"    {m}" for m in modules),
+             "pytest_add_cli_args_test_selection =", *(f"    {t}" for t in tests),
+             "pytest_add_cli_args =", "    -p", "    no:cacheprovider",
+             *(f"    {a}" for a in EXTRA.get(suite, ())),
+             "also_copy =", "    tests", "    pyproject.toml"]
+    (work / "setup.cfg").write_text("\n".join(lines) + "\n")
+    return work
+
+
+def survivors(work: Path) -> list[str]:
+    out = subprocess.run([str(MUTMUT), "results"], cwd=work, capture_output=True, text=True)
+    return [line.split(":")[0].strip() for line in out.stdout.splitlines()
+            if line.strip().endswith(": survived")]
+
+
+def run(suite: str, jobs: int, fresh: bool) -> dict[str, object]:
+    work = prepare(suite, fresh)
+    env = {**os.environ, "HYPOTHESIS_PROFILE": "mutate"}
+    t0 = time.perf_counter()
+    proc = subprocess.run([str(MUTMUT), "run", "--max-children", str(jobs)], cwd=work, env=env,
+                          capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    (WORK / f"{suite}.log").write_text(proc.stdout + proc.stderr)
+    subprocess.run([str(MUTMUT), "export-cicd-stats"], cwd=work, capture_output=True)
+    stats_file = work / "mutants" / "mutmut-cicd-stats.json"
+    if proc.returncode != 0 or not stats_file.exists():
+        raise SystemExit(f"mutmut failed for {suite} (exit {proc.returncode}); see "
+                         f"{WORK / f'{suite}.log'}")
+    stats = json.loads(stats_file.read_text())
+    tested = stats["killed"] + stats["survived"] + stats.get("timeout", 0)
+    result = {"suite": suite, "modules": SUITES[suite][0], "tests": SUITES[suite][1],
+              "seconds": round(seconds, 1), "jobs": jobs, **stats,
+              "score": round((stats["killed"] + stats.get("timeout", 0)) / tested, 3) if tested else None,
+              "survivors": survivors(work)}
+    (WORK / f"{suite}.json").write_text(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("suites", nargs="*", choices=[*SUITES, []], default=list(SUITES))
+    parser.add_argument("--jobs", type=int, default=2, help="mutants tested at once")
+    parser.add_argument("--fresh", action="store_true", help="forget earlier results")
+    args = parser.parse_args()
+    failed = []
+    for suite in args.suites or SUITES:
+        try:
+            r = run(suite, args.jobs, args.fresh)
+        except SystemExit as exc:  # go on with the other suites; say which failed at the end
+            print(exc, flush=True)
+            failed.append(suite)
+            continue
+        print(f"{suite:13} killed {r['killed']:4}  survived {r['survived']:4}  "
+              f"no tests {r.get('no_tests', 0):3}  timeout {r.get('timeout', 0):3}  "
+              f"score {r['score']}  {r['seconds']:.0f} s", flush=True)
+    if failed:
+        sys.exit(f"mutmut failed for: {', '.join(failed)}")
+
+
+if __name__ == "__main__":
+    main()
