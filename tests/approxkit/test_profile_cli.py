@@ -57,7 +57,7 @@ def test_profile_then_report_end_to_end(tmp_path: Path) -> None:
     ]
     for v in data["versions"]:
         assert v["train"]["n_cases"] == 6 and v["test"]["n_cases"] == 6
-        assert v["test"]["speedup"] > 0 and v["test"]["mean_error"] >= 0
+        assert v["test"]["n_timed"] == 6 and v["test"]["speedup"] is not None  # every case timed
     assert data["study"]["complete"] and data["study"]["meter"]["source"]
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -41,11 +41,12 @@ def test_sleeping_costs_far_less_than_spinning_for_as_long() -> None:
     meter = energy.ModelMeter()
     with meter.measure() as idle:
         time.sleep(0.05)
-    with meter.measure() as spin:
-        deadline = time.perf_counter() + 0.05
-        while time.perf_counter() < deadline:
+    with meter.measure() as spin:  # 50 ms of this process's CPU, however busy the machine is
+        deadline = time.process_time() + 0.05
+        while time.process_time() < deadline:
             pass
     assert idle.joules is not None and spin.joules is not None
+    assert spin.cpu_seconds >= 0.05
     assert idle.joules < spin.joules / 5
 
 

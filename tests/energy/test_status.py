@@ -21,46 +21,58 @@ def test_every_backend_is_listed_in_preference_order() -> None:
     assert statuses[2].available and statuses[3].available
 
 
-def test_auto_here_picks_the_model_and_says_why_powercap_is_unavailable() -> None:
+@pytest.fixture
+def no_counters(monkeypatch: pytest.MonkeyPatch) -> None:
+    """powercap and pyRAPL unavailable, whatever this machine has."""
+    monkeypatch.setattr(energy.PowercapMeter, "_unavailable_reason", lambda self: "no RAPL (test)")
+    monkeypatch.setattr(energy.PyRAPLMeter, "_unavailable_reason", lambda self: "no pyRAPL (test)")
+
+
+def test_powercap_here_says_why_it_is_unavailable() -> None:
     powercap = energy.PowercapMeter().status()
     if powercap.available:
         pytest.skip(f"this machine has readable RAPL counters: {powercap.reason}")
     assert DEFAULT_ROOT in powercap.reason or "root" in powercap.reason
+
+
+def test_without_counters_auto_picks_the_model_with_its_power(no_counters: None) -> None:
     meter = energy.auto()
-    if energy.PyRAPLMeter().status().available:
-        pytest.skip("pyRAPL works here")
     assert isinstance(meter, energy.ModelMeter)
     with meter.measure() as s:
         sum(range(10_000))
     assert s.estimated is True and s.source.startswith("estimated: model")
+    powered = energy.auto(watts_per_thread=9.0)
+    assert isinstance(powered, energy.ModelMeter) and powered.watts_per_thread == 9.0
 
 
-def test_auto_passes_the_model_power_on() -> None:
-    meter = energy.auto(watts_per_thread=9.0)
-    if isinstance(meter, energy.ModelMeter):
-        assert meter.watts_per_thread == 9.0
-
-
-def test_get_meter_by_name() -> None:
+def test_get_meter_by_name(no_counters: None) -> None:
     assert isinstance(energy.get_meter("none"), energy.NullMeter)
     assert isinstance(energy.get_meter("model", watts_per_thread=3.0), energy.ModelMeter)
     with pytest.raises(EnergyError, match="unknown meter 'rapl'; choose from auto, powercap"):
         energy.get_meter("rapl")
-    if not energy.PowercapMeter().status().available:
-        with pytest.raises(MeterUnavailableError, match="powercap"):
-            energy.get_meter("powercap")
+    with pytest.raises(MeterUnavailableError, match="powercap"):
+        energy.get_meter("powercap")
 
 
-def test_pyrapl_status_says_why_it_cannot_measure() -> None:
+def test_pyrapl_status_says_it_is_not_installed(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "pyRAPL", None)  # import pyRAPL raises ImportError
+    assert energy.PyRAPLMeter().status() == energy.MeterStatus(
+        "pyrapl", False, "pyRAPL is not installed (pip install 'approxkit[rapl]')")
+
+
+def test_pyrapl_status_says_why_an_installed_pyrapl_cannot_measure(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    module = types.ModuleType("pyRAPL")
+
+    def setup() -> None:
+        raise PermissionError("/sys/class/powercap/intel-rapl:0/energy_uj")
+
+    module.setup = setup  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "pyRAPL", module)
     status = energy.PyRAPLMeter().status()
-    try:
-        import pyRAPL  # noqa: F401
-    except ImportError:
-        assert status == energy.MeterStatus(
-            "pyrapl", False, "pyRAPL is not installed (pip install 'approxkit[rapl]')")
-    else:
-        if not status.available:
-            assert status.reason.startswith("pyRAPL is installed but cannot read RAPL")
+    assert not status.available
+    assert status.reason == ("pyRAPL is installed but cannot read RAPL: PermissionError: "
+                             "/sys/class/powercap/intel-rapl:0/energy_uj")
 
 
 @dataclass

@@ -73,9 +73,9 @@ def test_random_warehouse_looks_like_a_warehouse_and_seeds_differ():
     assert a != b
     density = a.blocked.mean()
     assert 0.3 < density < 0.6
-    # racks come in bands: every blocked row is blocked in long runs
+    # racks come in bands: a rack row is cut into many racks of at most 12 cells
     runs = np.diff(np.flatnonzero(np.diff(np.r_[0, a.blocked[2], 0])))[::2]
-    assert runs.min() >= 1 and runs.max() <= 12
+    assert len(runs) >= 5 and np.median(runs) >= 3 and runs.max() <= 12
 
 
 def test_clutter_blocks_about_that_fraction_of_the_floor():
