@@ -1,29 +1,28 @@
-"""Conflict detection: vectorised `robotics.find_conflicts` against a brute-force pairwise check.
+"""Conflict detection: vectorised `robotics.find_conflicts`, checked against a pairwise reference.
 
 Fleets are seeded random walks (wait or one 4-connected step per time step) on an open
 256 x 256 floor, every robot starting on a random cell. The reference checks every pair of
 robots, comparing their whole (steps x 2) arrays with numpy at once per pair; both must find
-the same conflicts. Target: 1,000 robots x 1,000 steps checked in <= 0.2 s.
+the same conflicts. The reference is a correctness check, not a peer, so it is not timed.
+Target: 1,000 robots x 1,000 steps checked in <= 0.2 s. Input as arrays and as lists of tuples,
+and the other options, are timed interleaved in each run; ratios are per run.
 
-Run: ``.venv/bin/python benchmarks/conflicts.py`` (``--quick`` skips the 1,000-robot reference).
+Run: ``.venv/bin/python benchmarks/conflicts.py [--runs 5] [--check-1000]``
+(writes benchmarks/results/conflicts_sizes.json and conflicts_options.json).
 """
 
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
-from collections.abc import Callable
 from functools import partial
-from typing import TypeVar
 
 import numpy as np
+from results import interleaved, ratio, record, spread
 from rich.console import Console
 from rich.table import Table
 
 from robotics import find_conflicts
 
-T = TypeVar("T")
 TARGET_S = 0.2
 SIDE = 256
 MOVES = np.array([[0, 0], [0, 1], [0, -1], [1, 0], [-1, 0]])
@@ -55,63 +54,72 @@ def pairwise(paths: dict[str, np.ndarray]) -> set[tuple]:
     return found
 
 
-def timed(fn: Callable[[], T], repeat: int) -> tuple[float, float, T]:
-    """Median and best wall-clock seconds of ``repeat`` runs, and the last result."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), min(times), out
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="skip the slowest reference run")
-    parser.add_argument("--repeat", type=int, default=7, help="runs per vectorised timing")
+    parser.add_argument("--runs", type=int, default=5, help="interleaved runs (at least 3)")
+    parser.add_argument("--check-1000", action="store_true",
+                        help="also check the 1,000-robot fleet against the reference (~40 s)")
     args = parser.parse_args()
     console = Console(width=150)
 
-    table = Table(title="Conflict detection, vertex + swap (median seconds; best in brackets)")
-    for col in ("robots x steps", "conflicts", "vectorised, arrays", "vectorised, lists",
-                "pairwise reference", "reference / vectorised", "median vs 0.2 s target"):
-        table.add_column(col, justify="right")
-    sizes = [(100, 1000), (300, 1000), (1000, 1000)]
+    sizes, rows = [(100, 1000), (300, 1000), (1000, 1000)], []
     for robots, steps in sizes:
         arrays = random_walks(robots, steps)
         lists = {n: [tuple(c) for c in p.tolist()] for n, p in arrays.items()}
-        t_arr, best_arr, got = timed(partial(find_conflicts, arrays), args.repeat)
-        t_list, best_list, _ = timed(partial(find_conflicts, lists), args.repeat)
-        found = {(c.kind, c.robots, c.t) for c in got}
-        if args.quick and robots >= 1000:
-            ref_cell, ratio = "skipped (--quick)", "-"
+        found = {(c.kind, c.robots, c.t) for c in find_conflicts(arrays)}
+        if robots < 1000 or args.check_1000:
+            if pairwise(arrays) != found:  # a correctness check, not a peer: it is not timed
+                raise SystemExit(f"mismatch with the pairwise reference at {robots} x {steps}")
+            checked = "same conflicts"
         else:
-            t_ref, _, ref = timed(partial(pairwise, arrays), 1)
-            if ref != found:
-                raise SystemExit(f"mismatch at {robots} x {steps}: {len(ref ^ found)} differ")
-            ref_cell, ratio = f"{t_ref:.2f}", f"{t_ref / t_arr:.0f}x"
-        target = f"{t_arr / TARGET_S:.2f} of it" if robots == 1000 else "-"
-        table.add_row(f"{robots:,} x {steps:,}", f"{len(found):,}",
-                      f"{t_arr:.3f} ({best_arr:.3f})", f"{t_list:.3f} ({best_list:.3f})",
-                      ref_cell, ratio, target)
-    console.print(table)
+            checked = "not run (--check-1000)"
+        t = interleaved({"arrays": partial(find_conflicts, arrays),
+                         "lists": partial(find_conflicts, lists)}, args.runs)
+        rows.append({"robots × steps": f"{robots:,} × {steps:,}", "conflicts": len(found),
+                     "arrays s": spread(t["arrays"]), "lists of tuples s": spread(t["lists"]),
+                     "lists / arrays": ratio(t["lists"], t["arrays"]),
+                     "pairwise reference": checked,
+                     "arrays vs 0.2 s target": spread([x / TARGET_S for x in t["arrays"]])
+                     if robots == 1000 else None})
+    show(console, "Conflict detection, vertex + swap", rows)
+    print(record("conflicts_sizes", rows, {
+        "runs": args.runs, "formats": {"arrays s": ".3f", "lists of tuples s": ".3f",
+                                       "lists / arrays": ".1f", "arrays vs 0.2 s target": ".2f"},
+        "units": {"lists / arrays": "×"}}))
 
-    more = Table(title="1,000 robots x 1,000 steps, other options (arrays; median, best)")
-    for col in ("kinds", "clearance", "at_goal", "conflicts", "seconds", "median vs 0.2 s"):
-        more.add_column(col, justify="right")
     arrays = random_walks(1000, 1000)
-    for kinds, clearance, at_goal in (
-        (("vertex", "swap"), 0, "vanish"),
-        (("vertex", "swap", "edge", "following"), 0, "stay"),
-        (("vertex", "swap"), 1, "stay"),
-    ):
-        t, best, got = timed(
-            partial(find_conflicts, arrays, kinds=kinds, clearance=clearance, at_goal=at_goal),
-            args.repeat,
-        )
-        more.add_row(", ".join(kinds), str(clearance), at_goal, f"{len(got):,}",
-                     f"{t:.3f} ({best:.3f})", f"{t / TARGET_S:.2f} of it")
-    console.print(more)
+    options = {
+        "vertex, swap | 0 | stay": dict(kinds=("vertex", "swap"), clearance=0, at_goal="stay"),
+        "vertex, swap | 0 | vanish": dict(kinds=("vertex", "swap"), clearance=0, at_goal="vanish"),
+        "vertex, swap, edge, following | 0 | stay": dict(
+            kinds=("vertex", "swap", "edge", "following"), clearance=0, at_goal="stay"),
+        "vertex, swap | 1 | stay": dict(kinds=("vertex", "swap"), clearance=1, at_goal="stay"),
+    }
+    t = interleaved({k: partial(find_conflicts, arrays, **kw) for k, kw in options.items()},
+                    args.runs)
+    base = "vertex, swap | 0 | stay"
+    rows = []
+    for key, kw in options.items():
+        kinds, clearance, at_goal = key.split(" | ")
+        rows.append({"kinds": kinds, "clearance": int(clearance), "at_goal": at_goal,
+                     "conflicts": len(find_conflicts(arrays, **kw)), "seconds": spread(t[key]),
+                     "vs default options": ratio(t[key], t[base]),
+                     "vs 0.2 s target": spread([x / TARGET_S for x in t[key]])})
+    show(console, "1,000 robots x 1,000 steps, other options (arrays)", rows)
+    print(record("conflicts_options", rows, {
+        "runs": args.runs, "formats": {"seconds": ".3f", "vs default options": ".2f",
+                                       "vs 0.2 s target": ".2f"},
+        "units": {"vs default options": "×"}}))
+
+
+def show(console: Console, title: str, rows: list[dict]) -> None:
+    table = Table(title=f"{title} (median, min-max over interleaved runs)")
+    for col in rows[0]:
+        table.add_column(col, justify="right")
+    for row in rows:
+        table.add_row(*[f"{v['median']:.3f} ({v['min']:.3f}-{v['max']:.3f})"
+                        if isinstance(v, dict) else str(v) for v in row.values()])
+    console.print(table)
 
 
 if __name__ == "__main__":

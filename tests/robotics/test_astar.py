@@ -78,7 +78,7 @@ def path_cost(cells) -> float:
 
 # -- strategies --------------------------------------------------------------------------------
 @st.composite
-def grid_and_query(draw, max_side=14):
+def grid_and_query(draw, max_side=14, reachable=False):
     rows, cols = draw(st.integers(1, max_side)), draw(st.integers(1, max_side))
     density = draw(st.sampled_from([0.0, 0.15, 0.3, 0.45]))
     noise = draw(hnp.arrays(np.float64, (rows, cols), elements=st.floats(0, 1)))
@@ -87,9 +87,11 @@ def grid_and_query(draw, max_side=14):
     if len(free) == 0:
         blocked[0, 0] = False
         free = np.argwhere(~blocked)
-    i = draw(st.integers(0, len(free) - 1))
-    j = draw(st.integers(0, len(free) - 1))
-    return GridMap(blocked), tuple(map(int, free[i])), tuple(map(int, free[j]))
+    start = tuple(map(int, free[draw(st.integers(0, len(free) - 1))]))
+    if reachable:  # the goal from the start's component (diagonal moves join no other cells)
+        components, _ = label(~blocked)
+        free = np.argwhere(components == components[start])
+    return GridMap(blocked), start, tuple(map(int, free[draw(st.integers(0, len(free) - 1))]))
 
 
 @st.composite
@@ -424,13 +426,11 @@ def test_perforated_open_scan_makes_some_warehouse_paths_longer():
     assert 0 < longer < len(queries)
 
 
-@given(grid_and_query(), st.sampled_from([1.0, 1.5, 2.0, 3.0]), st.sampled_from(VARIANTS),
-       st.booleans())
+@given(grid_and_query(reachable=True), st.sampled_from([1.0, 1.5, 2.0, 3.0]),
+       st.sampled_from(VARIANTS), st.booleans())
 def test_weighted_astar_cost_is_within_w_times_optimal(case, w, variant, diagonal):
     grid, start, goal = case
     expected = reference_distances(grid.blocked, start, diagonal)[goal]
-    if math.isinf(expected):
-        return
     with ak.use({WEIGHT: ak.Value(w)}):
         path = astar(grid, start, goal, variant=variant, diagonal=diagonal)
     assert expected - 1e-9 <= path.cost <= w * expected + 1e-9

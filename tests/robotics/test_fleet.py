@@ -110,8 +110,9 @@ def test_repair_is_conflict_free_or_says_why(scenario, clearance, at_goal):
     try:
         plan = plan_fleet(scenario.grid, scenario.robots, repair=True, clearance=clearance,
                           at_goal=at_goal)
-    except RepairError as exc:
-        assert "robots" in str(exc)
+    except RepairError as exc:  # 15 of 100 examples: robots that start or park too close
+        named = [r.name for r in scenario.robots if repr(r.name) in str(exc)]
+        assert named and ("no plan can avoid" in str(exc) or "failed in every order" in str(exc))
         return
     repaired_is_safe(scenario, plan, ("vertex", "swap"), clearance, at_goal)
 

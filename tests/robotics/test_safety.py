@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import approxkit as ak
@@ -40,8 +40,7 @@ def brute_force_vertex_swap(paths):
 def test_verifier_finds_every_conflict_brute_force_finds(scenario, rate):
     config = ak.Config({OPEN_SCAN: ak.Modulo(rate)})
     verdict = verify_scenario(config, scenario, variant="textbook")
-    if verdict.failed:
-        return
+    assume(not verdict.failed)  # a lost path has no conflicts to compare (0 of 100 examples)
     approx = plan_fleet(scenario.grid, scenario.robots, config=config, variant="textbook").paths
     exact = plan_fleet(scenario.grid, scenario.robots, variant="textbook").paths
     truth_approx, truth_exact = brute_force_vertex_swap(approx), brute_force_vertex_swap(exact)
