@@ -5,7 +5,8 @@ Fleets are seeded random walks (wait or one 4-connected step per time step) on a
 robots, comparing their whole (steps x 2) arrays with numpy at once per pair; both must find
 the same conflicts. The reference is a correctness check, not a peer, so it is not timed.
 Target: 1,000 robots x 1,000 steps checked in <= 0.2 s. Input as arrays and as lists of tuples,
-and the other options, are timed interleaved in each run; ratios are per run.
+and the other options, are timed interleaved in each run (CPU time of this process, since the
+machine is shared); ratios are per run.
 
 Run: ``.venv/bin/python benchmarks/conflicts.py [--runs 5] [--check-1000]``
 (writes benchmarks/results/conflicts_sizes.json and conflicts_options.json).
@@ -14,6 +15,7 @@ Run: ``.venv/bin/python benchmarks/conflicts.py [--runs 5] [--check-1000]``
 from __future__ import annotations
 
 import argparse
+import time
 from functools import partial
 
 import numpy as np
@@ -24,6 +26,8 @@ from rich.table import Table
 from robotics import find_conflicts
 
 TARGET_S = 0.2
+#: CPU seconds of this process: on a machine shared with other work, wall time measures the others
+CLOCK = time.process_time
 SIDE = 256
 MOVES = np.array([[0, 0], [0, 1], [0, -1], [1, 0], [-1, 0]])
 
@@ -74,7 +78,7 @@ def main() -> None:
         else:
             checked = "not run (--check-1000)"
         t = interleaved({"arrays": partial(find_conflicts, arrays),
-                         "lists": partial(find_conflicts, lists)}, args.runs)
+                         "lists": partial(find_conflicts, lists)}, args.runs, CLOCK)
         rows.append({"robots × steps": f"{robots:,} × {steps:,}", "conflicts": len(found),
                      "arrays s": spread(t["arrays"]), "lists of tuples s": spread(t["lists"]),
                      "lists / arrays": ratio(t["lists"], t["arrays"]),
@@ -83,7 +87,7 @@ def main() -> None:
                      if robots == 1000 else None})
     show(console, "Conflict detection, vertex + swap", rows)
     print(record("conflicts_sizes", rows, {
-        "runs": args.runs, "formats": {"arrays s": ".3f", "lists of tuples s": ".3f",
+        "runs": args.runs, "clock": "CPU seconds of the process", "formats": {"arrays s": ".3f", "lists of tuples s": ".3f",
                                        "lists / arrays": ".1f", "arrays vs 0.2 s target": ".2f"},
         "units": {"lists / arrays": "×"}}))
 
@@ -96,7 +100,7 @@ def main() -> None:
         "vertex, swap | 1 | stay": dict(kinds=("vertex", "swap"), clearance=1, at_goal="stay"),
     }
     t = interleaved({k: partial(find_conflicts, arrays, **kw) for k, kw in options.items()},
-                    args.runs)
+                    args.runs, CLOCK)
     base = "vertex, swap | 0 | stay"
     rows = []
     for key, kw in options.items():
@@ -107,7 +111,7 @@ def main() -> None:
                      "vs 0.2 s target": spread([x / TARGET_S for x in t[key]])})
     show(console, "1,000 robots x 1,000 steps, other options (arrays)", rows)
     print(record("conflicts_options", rows, {
-        "runs": args.runs, "formats": {"seconds": ".3f", "vs default options": ".2f",
+        "runs": args.runs, "clock": "CPU seconds of the process", "formats": {"seconds": ".3f", "vs default options": ".2f",
                                        "vs 0.2 s target": ".2f"},
         "units": {"vs default options": "×"}}))
 

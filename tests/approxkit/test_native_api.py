@@ -76,6 +76,30 @@ def test_counted_is_what_the_run_has_recorded_so_far():
     assert ak.current_run() is None and ak.counted(NATIVE) == ak.SiteStats()
 
 
+def test_record_adds_only_what_it_is_given_and_counted_copies_every_count():
+    with ak.use({NATIVE: "modulo:0.5"}):
+        assert ak.active(NATIVE) == ak.Modulo(0.5) and ak.active("pkg.nowhere:x") == ak.Exact()
+        ak.record(NATIVE, executed=2)
+        assert ak.counted(NATIVE) == ak.SiteStats(executed=2, entries=1)
+        ak.record(NATIVE, hits=3, misses=1, entries=0)
+        ak.record(NATIVE, hits=2, misses=5, entries=0)
+        assert ak.counted(NATIVE) == ak.SiteStats(executed=2, hits=5, misses=6, entries=1)
+        fallback = f"{__name__}.falls_back:endorse"
+        assert falls_back([1, 2, 3, 4]) == 10
+        assert ak.counted(fallback).fallbacks == 0
+    with ak.use({f"{__name__}.falls_back:for_x": "modulo:0.5"}):
+        assert falls_back([1, 2, 3, 4]) == 10
+        assert ak.counted(fallback).fallbacks == 1
+
+
+@ak.approximable
+def falls_back(xs):
+    total = 0
+    for x in xs:
+        total += x
+    return ak.endorse(total, check=lambda t: t == sum(xs))
+
+
 def test_counted_includes_the_iterations_a_perforated_loop_ran_and_skipped():
     with ak.use({"pkg.old_home.moved_total:for_x": "modulo:0.75:global"}) as run:
         moved_total(range(7))
