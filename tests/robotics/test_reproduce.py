@@ -38,6 +38,20 @@ def test_report_holds_both_tables_and_the_cases(reproduction):
     for row in results["table2"]:  # the verdict follows from the evidence
         assert row["accepted"] == (row["n_colliding"] == 0 and row["n_failed"] == 0)
     assert all(row["conflicts_after"] == 0 for row in results["controlled"])
+    # the quick run's scenarios are seeded: its verdicts and counts are the same every time
+    verdicts = {(r["variant"], r["scene"], r["rate"]): (r["n_scenarios"], r["n_colliding"], r["n_failed"])
+                for r in results["table2"]}
+    assert verdicts == {
+        ("textbook", "warehouse", 0.6): (120, 0, 0), ("textbook", "warehouse", 0.75): (120, 0, 0),
+        ("textbook", "warehouse", 0.8): (120, 0, 0), ("textbook", "room", 0.6): (30, 5, 0),
+        ("textbook", "room", 0.75): (30, 7, 0), ("textbook", "room", 0.8): (30, 8, 0),
+        ("tuned", "warehouse", 0.6): (120, 6, 90), ("tuned", "warehouse", 0.75): (120, 0, 120),
+        ("tuned", "warehouse", 0.8): (120, 0, 120), ("tuned", "room", 0.6): (30, 6, 24),
+        ("tuned", "room", 0.75): (30, 0, 30), ("tuned", "room", 0.8): (30, 0, 30),
+    }
+    assert [(r["scene"], r["n_scenarios"], r["conflicts_before"]) for r in results["controlled"]] == [
+        ("paper scenes", 150, 7), ("paper scenes", 150, 9), ("paper scenes", 150, 11),
+        ("large warehouse", 50, 4), ("large warehouse", 50, 4), ("large warehouse", 50, 4)]
     cases = {(c["case"], c["variant"], c["rate"]) for c in results["cases"]}
     assert ("paper-warehouse", "textbook", 0.75) in cases and ("paper-room", "textbook", 0.0) in cases
 
