@@ -112,7 +112,8 @@ class LoopPerforation:
 
     @property
     def _global(self) -> bool:
-        return isinstance(self.knob, Modulo) and self.knob.scope == "global"
+        # an exact global modulo (rate 0) is applied and counted like any exact knob
+        return isinstance(self.knob, Modulo) and self.knob.scope == "global" and not self.knob.is_exact
 
     # -- application --------------------------------------------------------------------------
     def apply(self, iterable: Iterable[Any], permit: bool = False) -> Iterable[Any]:

@@ -107,12 +107,34 @@ def run(suite: str, jobs: int, fresh: bool) -> dict[str, object]:
     return result
 
 
+def table() -> str:
+    """The markdown table of every suite's last result (for docs/testing.md)."""
+    lines = ["| suite | modules | mutants | killed | survived | timeout | no tests | score | minutes |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for suite in SUITES:
+        path = WORK / f"{suite}.json"
+        if not path.exists():
+            lines.append(f"| {suite} | {', '.join(f'`{m}`' for m in SUITES[suite][0])} | not run |"
+                         " | | | | | |")
+            continue
+        r = json.loads(path.read_text())
+        score = "–" if r["score"] is None else f"{r['score']:.1%}".replace("%", " %")
+        lines.append(f"| {suite} | {', '.join(f'`{m}`' for m in r['modules'])} | {r['total']} | "
+                     f"{r['killed']} | {r['survived']} | {r.get('timeout', 0)} | "
+                     f"{r.get('no_tests', 0)} | {score} | {r['seconds'] / 60:.1f} |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("suites", nargs="*", choices=[*SUITES, []], default=list(SUITES))
+    parser.add_argument("suites", nargs="*", choices=[*SUITES, []], default=[])
     parser.add_argument("--jobs", type=int, default=2, help="mutants tested at once")
     parser.add_argument("--fresh", action="store_true", help="forget earlier results")
+    parser.add_argument("--table", action="store_true", help="print the last results as markdown")
     args = parser.parse_args()
+    if args.table:
+        print(table())
+        return
     failed = []
     for suite in args.suites or SUITES:
         try:

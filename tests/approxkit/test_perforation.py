@@ -214,3 +214,10 @@ def test_a_permitted_loop_that_leaves_early_counts_only_what_it_reached():
         assert collect_until(iter(range(10)), 4) == [0, 2]
     counted = run.stats[UNTIL]  # the iterations that broke out ran: 0, 2, 4, 6 and 0, 2, 4
     assert (counted.executed, counted.skipped, counted.entries) == (4 + 3, 3 + 2, 2)
+
+
+@pytest.mark.parametrize("sized", [True, False])
+def test_an_exact_global_modulo_counts_what_ran(sized):
+    with ak.use({SITE: ak.Modulo(0.0, "global")}) as run:
+        assert collect(as_sized_or_not(sized, 3)) == [0, 1, 2]
+    assert (run.stats[SITE].executed, run.stats[SITE].skipped) == (3, 0)
