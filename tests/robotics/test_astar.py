@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
-from scipy.ndimage import label
+from scipy.ndimage import label as label_components
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -89,7 +89,7 @@ def grid_and_query(draw, max_side=14, reachable=False):
         free = np.argwhere(~blocked)
     start = tuple(map(int, free[draw(st.integers(0, len(free) - 1))]))
     if reachable:  # the goal from the start's component (diagonal moves join no other cells)
-        components, _ = label(~blocked)
+        components, _ = label_components(~blocked)
         free = np.argwhere(components == components[start])
     return GridMap(blocked), start, tuple(map(int, free[draw(st.integers(0, len(free) - 1))]))
 
@@ -104,7 +104,7 @@ def open_grid_and_queries(draw, n_queries=6):
     density = draw(st.sampled_from([0.0, 0.1, 0.2, 0.3]))
     seed = draw(st.integers(0, 2**32 - 1))
     blocked = np.random.default_rng(seed).random((rows, cols)) < density
-    components, _ = label(~blocked)
+    components, _ = label_components(~blocked)
     free = np.argwhere(~blocked)
     queries = []
     for _ in range(n_queries):
