@@ -15,6 +15,7 @@ from robotics.planning.grid import GridMap
 from robotics.reproduce import paper, style
 from robotics.reproduce.results import CaseRun, PipelineRun, Table1, Table2Row
 from robotics.reproduce.style import Series
+from robotics.wording import plural
 
 NO_COLLISION = "no collision in our layout"
 
@@ -169,19 +170,23 @@ def case_figure(grid: GridMap, runs: Sequence[CaseRun], title: str, paper_t: int
 
 def pipeline_figure(runs: Sequence[PipelineRun]) -> Figure:
     """Where a fleet's energy goes: energy per stage stacked, the fastest exact pipeline beside
-    the recommended one, one panel per fleet size."""
-    fig, axes = style.new_figure(ncols=len(runs), width=2.9 * len(runs) + 1.6, height=4.4)
-    for ax, run in zip(axes, runs, strict=True):
-        bottom = [0.0, 0.0]
-        for k, s in enumerate(run.stages):
-            height = [s.exact_j, s.approx_j]
-            ax.bar([0, 1], height, bottom=bottom, color=style.colour(s.name, k), width=0.6,
-                   label=s.name)
-            bottom = [b + h for b, h in zip(bottom, height, strict=True)]
-        ax.set_xticks([0, 1], ["fastest\nexact", "recommended"])
-        ax.set_ylabel("energy per run (J)")
-        ax.set_title(f"{run.robots:,} robots: {run.energy_ratio:.1f}x less energy\n"
-                     f"path cost {run.cost_increase:+.2%}, {run.approx_conflicts} collisions")
-    style.legend_below(fig, ncol=len(runs[0].stages))
-    fig.suptitle(f"Where a fleet's energy goes, per stage ({runs[0].energy_source})")
+    the recommended one, one panel per fleet size (each panel its own scale)."""
+    with style.styled():
+        fig, axes = style.new_figure(ncols=len(runs), width=2.6 * len(runs) + 1.2, height=4.4)
+        for ax, run in zip(axes, runs, strict=True):
+            bottom = [0.0, 0.0]
+            for k, s in enumerate(run.stages):
+                height = [s.exact_j, s.approx_j]
+                ax.bar([0, 1], height, bottom=bottom, color=style.OTHERS[k % len(style.OTHERS)],
+                       width=0.6, edgecolor="white", linewidth=0.5, label=s.name)
+                bottom = [b + h for b, h in zip(bottom, height, strict=True)]
+            ax.set_xticks([0, 1], ["fastest exact", "recommended"])
+            ax.set_title(f"{run.robots:,} robots: {run.energy_ratio:.1f}× less energy\n"
+                         f"path cost {run.cost_increase:+.2%}, "
+                         f"{plural(run.approx_conflicts, 'collision')}")
+        axes[0].set_ylabel("energy per run (J)")
+        style.legend_below(fig, ncol=min(len(runs[0].stages), 6))
+        fig.suptitle("Where a fleet's energy goes, per stage of the task pipeline")
+        style.caption(fig, f"Energy: {runs[0].energy_source}; medians of "
+                           f"{runs[0].repeats} interleaved runs per version.")
     return fig

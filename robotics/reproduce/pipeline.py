@@ -29,6 +29,7 @@ from robotics.task_workload import (
     fleets,
     outcome,
 )
+from robotics.wording import plural
 
 PAPER_FRAMING = (
     "The paper approximates A* by loop perforation and finds that each robot's path stays fine "
@@ -108,13 +109,16 @@ def pipeline_safety(per_size: int) -> PipelineSafety:
 
 
 def _table(run: PipelineRun) -> str:
-    rows = ["| stage | exact s | exact J | recommended s | recommended J | energy ratio |",
+    rows = ["| stage | exact s | exact J | recommended s | recommended J | energy, exact / recommended |",
             "|---|---:|---:|---:|---:|---:|"]
-    for s in (*run.stages, run.total):
+    total = run.total
+    for s in (*run.stages, total):
         ratio = f"{s.exact_j / s.approx_j:.1f}×" if s.approx_j > 0 else "–"
-        name = f"**{s.name}**" if s is run.total else s.name
-        rows.append(f"| {name} | {s.exact_s:.4f} | {s.exact_j:.3f} | {s.approx_s:.4f} | "
-                    f"{s.approx_j:.3f} | {ratio} |")
+        cells = [s.name, f"{s.exact_s:.4f}", f"{s.exact_j:.3f}", f"{s.approx_s:.4f}",
+                 f"{s.approx_j:.3f}", ratio]
+        if s is total:
+            cells = [f"**{c}**" for c in cells]
+        rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
 
@@ -131,14 +135,14 @@ def markdown(runs: list[PipelineRun], safety: PipelineSafety | None) -> str:
         exact = run.total
         biggest = max(run.stages, key=lambda s: s.exact_j)
         parts += [f"### {run.robots:,} robots ({run.fleet})", _table(run),
-                  f"Exact: {biggest.name} takes {biggest.exact_j / max(exact.exact_j, 1e-12):.0%}"
+                  f"Exact: the {biggest.name} takes {biggest.exact_j / max(exact.exact_j, 1e-12):.0%}"
                   f" of the energy. Recommended: {run.energy_ratio:.1f}× less energy and "
                   f"{run.time_ratio:.1f}× less time for the whole pipeline; total path cost "
                   f"{run.cost_increase:+.2%} ({run.exact_cost:,} → {run.approx_cost:,}), makespan "
-                  f"{run.exact_makespan} → {run.approx_makespan}; conflicts before repair "
-                  f"{run.exact_conflicts_before} / {run.approx_conflicts_before}, after repair "
-                  f"{run.exact_conflicts} / {run.approx_conflicts} (collisions: "
-                  f"{run.approx_conflicts})."]
+                  f"{run.exact_makespan} → {run.approx_makespan}. Conflicts before repair: "
+                  f"{run.exact_conflicts_before} exact, {run.approx_conflicts_before} recommended; "
+                  f"after repair {run.exact_conflicts} and {run.approx_conflicts}, so "
+                  f"{plural(run.approx_conflicts, 'collision')}."]
     if safety is not None:
         parts.append(f"Safety of the recommended config over {safety.fleets} seeded fleets of 50 "
                      f"robots: {safety.conflicts} conflicts, {safety.unserved} tasks unserved — "

@@ -69,16 +69,34 @@ def _control(r: Reproduction) -> str | None:
                  f"{plural(sum(c.n_scenarios for c in r.controlled), 'repaired fleet plan')}")
     for fa in r.fleet_aware:
         saving = (f"saved {100 * fa.saving:.0f} % of planning time" if fa.saving >= 0 else
-                  f"took {1 - fa.saving:.1f}× the exact planning time")
+                  f"took {100 * -fa.saving:.0f} % more planning time than exact")
         text += (f"{';' if r.controlled else ''} fleet-aware levels on the large warehouse "
                  f"{saving} with {fa.test_colliding} of {fa.test_scenarios} test fleets colliding")
     return text + "."
 
 
+def _fleet_energy(r: Reproduction) -> str | None:
+    if not r.pipeline:
+        return None
+    shares = [max(s.exact_j for s in run.stages) / run.total.exact_j for run in r.pipeline]
+    biggest = {max(run.stages, key=lambda s: s.exact_j).name for run in r.pipeline}
+    sizes = ", ".join(f"{run.robots:,}" for run in r.pipeline)
+    collisions = sum(run.approx_conflicts for run in r.pipeline)
+    rise = [100 * run.cost_increase for run in r.pipeline]
+    cost = (f"total path cost {span(rise, '.1f')} % higher" if min(rise) >= 0 else
+            f"total path cost changed by {span(rise, '+.1f')} %")
+    return (f"Fleet energy: in warehouse fleets of {sizes} robots the "
+            f"{' / '.join(sorted(biggest))} took {span([100 * x for x in shares], '.0f')} % of "
+            f"the exact task pipeline's energy; approximating it used "
+            f"{span([run.energy_ratio for run in r.pipeline], '.1f')}× less energy for the whole "
+            f"pipeline, {cost}, "
+            f"{plural(collisions, 'collision')} after repair.")
+
+
 def headlines(r: Reproduction) -> list[str]:
-    """The three results a reader should take away, one sentence each (those measured so far)."""
+    """The results a reader should take away, one sentence each (those measured so far)."""
     speed = next((_speed(t) for t in r.table1 if t.variant == "textbook"), None)
-    return [line for line in (speed, _safety(r), _control(r)) if line]
+    return [line for line in (speed, _safety(r), _control(r), _fleet_energy(r)) if line]
 
 
 def duration(seconds: float) -> str:

@@ -7,7 +7,15 @@ from matplotlib.container import BarContainer
 
 from robotics.planning.maps import warehouse
 from robotics.reproduce import figures, paper, style
-from robotics.reproduce.results import CaseRun, RobotPath, Table1, Table1Row, Table2Row
+from robotics.reproduce.results import (
+    CaseRun,
+    PipelineRun,
+    RobotPath,
+    StageCost,
+    Table1,
+    Table1Row,
+    Table2Row,
+)
 
 SOURCE = "estimated: model, 4.0 W per hardware thread (default)"
 
@@ -143,3 +151,31 @@ def test_a_caption_beside_a_figure_legend_becomes_its_title():
     (ax,) = style.new_figure()[1]
     style.caption(ax.figure, "alone")
     assert [t.get_text() for t in ax.figure.texts] == ["alone"]
+
+
+def pipeline_run(robots, stages, conflicts=0):
+    return PipelineRun(fleet=f"warehouse-{robots}", map="warehouse", robots=robots, seed=1,
+                       config="{}", repeats=3, stages=tuple(StageCost(*s) for s in stages),
+                       exact_cost=1000, approx_cost=1012, exact_makespan=90, approx_makespan=91,
+                       exact_conflicts=0, approx_conflicts=conflicts, exact_conflicts_before=2,
+                       approx_conflicts_before=3, energy_source=SOURCE)
+
+
+def test_pipeline_bars_stack_each_stage_exact_beside_recommended_with_the_meter_below():
+    small = pipeline_run(50, [("cost matrix", 0.1, 0.8, 0.02, 0.2), ("planning", 0.05, 0.2, 0.05, 0.2)])
+    big = pipeline_run(1000, [("cost matrix", 1.0, 8.0, 0.2, 2.0), ("planning", 0.5, 2.0, 0.5, 2.0)],
+                       conflicts=1)
+    fig = figures.pipeline_figure([small, big])
+    first, second = fig.axes
+    assert [t.get_text() for t in first.get_xticklabels()] == ["fastest exact", "recommended"]
+    drawn = bars(second)
+    assert drawn["cost matrix"] == pytest.approx([8.0, 2.0])
+    assert drawn["planning"] == pytest.approx([2.0, 2.0])
+    planning = next(c for c in second.containers if c.get_label() == "planning")
+    assert [p.get_y() for p in planning.patches] == pytest.approx([8.0, 2.0])  # stacked on the matrix
+    assert first.get_title() == "50 robots: 2.5× less energy\npath cost +1.20%, 0 collisions"
+    assert second.get_title().startswith("1,000 robots: 2.5× less energy") and "1 collision" in second.get_title()
+    (legend,) = fig.legends
+    assert legend_texts(legend) == ["cost matrix", "planning"]
+    assert SOURCE in legend.get_title().get_text()  # the meter, under the panels
+    assert below(legend, first)

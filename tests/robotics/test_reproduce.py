@@ -73,7 +73,7 @@ def test_figures_are_pngs_and_the_study_is_stored(reproduction):
         assert db.execute("SELECT COUNT(*) FROM studies").fetchone()[0] >= 4
 
 
-def test_the_run_ends_with_where_everything_is_and_three_headlines(reproduction):
+def test_the_run_ends_with_where_everything_is_and_the_headlines(reproduction):
     lines = (reproduction / "stdout.txt").read_text().splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("Reproduction done in"))
     summary = "\n".join(lines[start:])
@@ -81,7 +81,8 @@ def test_the_run_ends_with_where_everything_is_and_three_headlines(reproduction)
     for name in ("report.md", "results.json", "study.sqlite", *results["figures"].values()):
         assert str(reproduction / name) in summary.replace("\n", "")
     heads = [line for line in lines[start:] if line.startswith("  - ")]
-    assert [h.split(":")[0] for h in heads] == ["  - Speed", "  - Safety", "  - Controlled approximation"]
+    assert [h.split(":")[0] for h in heads] == ["  - Speed", "  - Safety", "  - Controlled approximation",
+                                                  "  - Fleet energy"]
     for raw in ("{'", "<GridMap", " object at 0x", "stage_seconds"):
         assert raw not in summary
 
