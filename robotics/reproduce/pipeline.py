@@ -135,8 +135,9 @@ def markdown(runs: list[PipelineRun], safety: PipelineSafety | None) -> str:
         exact = run.total
         biggest = max(run.stages, key=lambda s: s.exact_j)
         parts += [f"### {run.robots:,} robots ({run.fleet})", _table(run),
-                  f"Exact: the {biggest.name} takes {biggest.exact_j / max(exact.exact_j, 1e-12):.0%}"
-                  f" of the energy. Recommended: {run.energy_ratio:.1f}× less energy and "
+                  f"Exact: the {biggest.name} takes "
+                  f"{100 * biggest.exact_j / max(exact.exact_j, 1e-12):.0f} % of the energy. "
+                  f"Recommended: {run.energy_ratio:.1f}× less energy and "
                   f"{run.time_ratio:.1f}× less time for the whole pipeline; total path cost "
                   f"{run.cost_increase:+.2%} ({run.exact_cost:,} → {run.approx_cost:,}), makespan "
                   f"{run.exact_makespan} → {run.approx_makespan}. Conflicts before repair: "

@@ -51,7 +51,7 @@ def _safety(r: Reproduction) -> str | None:
     parts = []
     for scene in dict.fromkeys(t.scene for t in rows):
         pcts = [t.pct_colliding for t in rows if t.scene == scene]
-        parts.append(f"{span(pcts, '.0f')} % of {scene} fleets")
+        parts.append(f"{span(pcts, '.1f')} % of {scene} fleets")
     rates = [t.rate for t in rows]
     rejected = sum(1 for t in r.table2 if not t.accepted)
     return (f"Safety: textbook A* perforated at {span(rates, 'g')} made "
