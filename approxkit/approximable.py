@@ -10,14 +10,15 @@ the calling function.
 from __future__ import annotations
 
 import functools
+import inspect
 import sys
 from collections.abc import Callable, Iterable
 from types import CodeType, FunctionType
 from typing import Any, TypeVar, overload
 
 from approxkit import runtime
-from approxkit.discovery import Discovered, discover
-from approxkit.errors import ApproxkitError
+from approxkit.discovery import Discovered, discover, explicit_sites
+from approxkit.errors import ApproxkitError, SourceError
 from approxkit.knobs import ENDORSE, Value
 from approxkit.sites import REGISTRY, Site, site_id_for, where_of
 
@@ -58,8 +59,11 @@ def _passes(check: Callable[[Any], Any] | None, value: Any) -> bool:
 
 
 # -- the helpers compiled into approximate versions (site ids are constants there) ------------
+_get = runtime.CURRENT.get
+
+
 def _param_at(site_id: str, default: T) -> T:
-    run = runtime.CURRENT.get()
+    run = _get()
     if run is not None:
         knob = run.knobs.get(site_id)
         if isinstance(knob, Value):
@@ -68,7 +72,8 @@ def _param_at(site_id: str, default: T) -> T:
 
 
 def _endorse_at(site_id: str, value: T, check: Callable[[T], Any] | None) -> T:
-    if runtime.CURRENT.get() is not None and not _passes(check, value):
+    run = _get()
+    if run is not None and not run.exact and not _passes(check, value):
         raise EndorseFailure(site_id)
     return value
 
@@ -147,35 +152,88 @@ def _decorate(fn: F, *, discover: bool, namespace: str | None = None) -> F:
         _NAMESPACES[fn.__code__] = prefix
     if discover:
         found = _discover(fn, prefix)
-        exact_fn, approx_fn = found.exact, found.approximate
-        for site in found.sites:
-            REGISTRY.add(site, fn.__module__)
-        sites = tuple(s.id for s in found.sites)
+        exact_fn, approx_fn, counting_fn = found.exact, found.approximate, found.counting
+        found_sites = found.sites
     else:
-        exact_fn = approx_fn = fn
+        exact_fn = approx_fn = counting_fn = fn
+        found_sites = _explicit_sites(fn, prefix)
+    _refuse_generators_that_endorse(fn, found_sites)
+    if not discover and not any(s.kind == ENDORSE for s in found_sites):
+        # a run-time ak.endorse may sit in code whose source cannot be read
         where = where_of(fn.__code__.co_filename, fn.__code__.co_firstlineno)
-        REGISTRY.add(Site(site_id_for(prefix, fn.__qualname__, "endorse"), ENDORSE, where), fn.__module__)
-        sites = ()
+        found_sites += (Site(site_id_for(prefix, fn.__qualname__, "endorse"), ENDORSE, where),)
+    for site in found_sites:
+        REGISTRY.add(site, fn.__module__)
+    sites = tuple(s.id for s in found_sites)
     get = runtime.CURRENT.get
 
-    @functools.wraps(fn)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        run = get()
-        if run is None:
-            return exact_fn(*args, **kwargs)
-        try:
-            return approx_fn(*args, **kwargs)
-        except EndorseFailure as failure:
-            run.counts(failure.site_id).fallbacks += 1
-            token = runtime.CURRENT.set(None)
+    if inspect.iscoroutinefunction(fn):
+        @functools.wraps(fn)
+        async def coroutine_wrapper(*args: Any, **kwargs: Any) -> Any:
+            run = get()
+            if run is None:
+                return await exact_fn(*args, **kwargs)
+            if run.exact:
+                return await counting_fn(*args, **kwargs)
             try:
-                return exact_fn(*args, **kwargs)
-            finally:
-                runtime.CURRENT.reset(token)
+                return await approx_fn(*args, **kwargs)
+            except EndorseFailure as failure:
+                run.counts(failure.site_id).fallbacks += 1
+                token = runtime.CURRENT.set(None)
+                try:
+                    return await exact_fn(*args, **kwargs)
+                finally:
+                    runtime.CURRENT.reset(token)
 
-    wrapper.__approxkit_function__ = function_id  # type: ignore[attr-defined]
-    wrapper.__approxkit_sites__ = sites  # type: ignore[attr-defined]
-    return wrapper  # type: ignore[return-value]
+        wrapped: Callable[..., Any] = coroutine_wrapper
+    else:
+        @functools.wraps(fn)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            run = get()
+            if run is None:
+                return exact_fn(*args, **kwargs)
+            if run.exact:
+                return counting_fn(*args, **kwargs)
+            try:
+                return approx_fn(*args, **kwargs)
+            except EndorseFailure as failure:
+                run.counts(failure.site_id).fallbacks += 1
+                token = runtime.CURRENT.set(None)
+                try:
+                    return exact_fn(*args, **kwargs)
+                finally:
+                    runtime.CURRENT.reset(token)
+
+        wrapped = wrapper
+
+    wrapped.__approxkit_function__ = function_id  # type: ignore[attr-defined]
+    wrapped.__approxkit_sites__ = sites  # type: ignore[attr-defined]
+    return wrapped  # type: ignore[return-value]
+
+
+def _explicit_sites(fn: FunctionType, prefix: str) -> tuple[Site, ...]:
+    """``discover=False``: the explicit site calls of the source where it can be read, so
+    configs can name them before the first call (the sites of a function without readable
+    source are made known by `ak.declare`)."""
+    try:
+        return explicit_sites(fn, _API, prefix)
+    except SourceError:
+        return ()
+
+
+def _refuse_generators_that_endorse(fn: FunctionType, sites: tuple[Site, ...]) -> None:
+    """A generator has handed out values by the time its endorse check fails, so it cannot be
+    re-run exactly: refuse it at decoration rather than fail later."""
+    if not (inspect.isgeneratorfunction(fn) or inspect.isasyncgenfunction(fn)):
+        return
+    endorsed = [s.id for s in sites if s.kind == ENDORSE]
+    if endorsed:
+        kind = "an async generator" if inspect.isasyncgenfunction(fn) else "a generator"
+        raise ApproxkitError(
+            f"@ak.approximable cannot re-run {kind} exactly: {fn.__qualname__} yields values "
+            f"before its endorse check ({endorsed[0]}) could fail; endorse the values where "
+            "they are consumed instead (allowed: ak.endorse in plain and async def functions)"
+        )
 
 
 _CACHE: dict[tuple[CodeType, str], Discovered] = {}

@@ -20,7 +20,7 @@ class Config(Mapping[str, Knob]):
     against the registered sites (done by `ak.use`).
     """
 
-    __slots__ = ("_knobs", "_hash", "_valid_for")
+    __slots__ = ("_knobs", "_hash", "_valid_for", "_exact")
 
     def __init__(self, knobs: Mapping[str, Knob | str] | None = None) -> None:
         if knobs is not None and not isinstance(knobs, Mapping):
@@ -29,6 +29,7 @@ class Config(Mapping[str, Knob]):
         self._knobs: dict[str, Knob] = dict(sorted(items.items()))
         self._hash: int | None = None
         self._valid_for = -1  # the registry version this config was last validated against
+        self._exact = all(knob.is_exact for knob in self._knobs.values())
 
     def __getitem__(self, site_id: str) -> Knob:
         return self._knobs[site_id]
@@ -63,7 +64,7 @@ class Config(Mapping[str, Knob]):
     @property
     def is_exact(self) -> bool:
         """True when every knob is exact (the config changes nothing)."""
-        return all(knob.is_exact for knob in self._knobs.values())
+        return self._exact
 
     def with_knob(self, site_id: str, knob: Knob | str) -> Config:
         return Config({**self._knobs, site_id: knob})

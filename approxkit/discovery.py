@@ -27,7 +27,8 @@ HELPERS = {"loop": "_ak_perforate_", "param": "_ak_param_", "endorse": "_ak_endo
 _SCOPES = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)
 _NO_SOURCE_HINT = (
     "so its for-loops cannot be discovered; define it in a file, or decorate with "
-    "@ak.approximable(discover=False) and mark loops explicitly with ak.loop(iterable, 'label')"
+    "@ak.approximable(discover=False), mark loops explicitly with ak.loop(iterable, 'label') "
+    "and declare each with ak.declare('<module>.<function>:label', 'loop')"
 )
 
 
@@ -42,8 +43,10 @@ class _Analysis:
     """Maps the AST nodes of one function to the sites they are."""
 
     def __init__(self, node: ast.FunctionDef | ast.AsyncFunctionDef, fn: FunctionType,
-                 api: Mapping[str, Callable[..., Any]], namespace: str) -> None:
+                 api: Mapping[str, Callable[..., Any]], namespace: str,
+                 plain_loops: bool = True) -> None:
         self._fn = fn
+        self._plain_loops = plain_loops
         self._api = api
         self._filename = fn.__code__.co_filename
         self._prefix = (namespace, fn.__qualname__)
@@ -90,6 +93,8 @@ class _Analysis:
             label, permit = self._loop_args(call)
             blockers = () if permit else _blockers(node)
             self._add(call, label, LOOP, blockers=blockers, permit=permit)
+            return
+        if not self._plain_loops:
             return
         base = "for_" + _target_name(node.target)
         count = self._auto[base] = self._auto.get(base, 0) + 1
@@ -179,12 +184,18 @@ def _target_name(target: ast.expr) -> str:
     return "".join(ch if ch.isalnum() else "_" for ch in ast.unparse(target)).strip("_")
 
 
-class _Rewriter(ast.NodeTransformer):
-    """Builds one version: ``approximate=False`` strips the sites, True routes them."""
+EXACT: frozenset[str] = frozenset()
+COUNTING = frozenset({"loop"})
+APPROXIMATE = frozenset(API_NAMES)
 
-    def __init__(self, analysis: _Analysis, approximate: bool) -> None:
+
+class _Rewriter(ast.NodeTransformer):
+    """Builds one version: the site calls named in ``routes`` go through the runtime, the
+    others are stripped (`EXACT` strips all, `COUNTING` routes loops only, `APPROXIMATE` all)."""
+
+    def __init__(self, analysis: _Analysis, routes: frozenset[str]) -> None:
         self.analysis = analysis
-        self.approximate = approximate
+        self.routes = routes
 
     def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST:
         return node  # nested scopes are left alone (they may be decorated themselves)
@@ -196,7 +207,7 @@ class _Rewriter(ast.NodeTransformer):
     def visit_For(self, node: ast.For) -> ast.AST:
         info = self.analysis.by_node.get(id(node))
         self.generic_visit(node)
-        if info is not None and self.approximate and info.perforate:
+        if info is not None and "loop" in self.routes and info.perforate:
             node.iter = _helper_call("loop", info.site.id, node.iter, ast.Constant(False))
         return node
 
@@ -209,10 +220,10 @@ class _Rewriter(ast.NodeTransformer):
         first = node.args[0] if node.args else _keyword(node, "iterable" if name == "loop" else "value")
         if name == "param":
             default = node.args[1] if len(node.args) > 1 else _keyword(node, "default")
-            if not self.approximate:
+            if name not in self.routes:
                 return default
             return _helper_call("param", info.site.id, default)
-        if not self.approximate or (name == "loop" and not info.perforate):
+        if name not in self.routes or (name == "loop" and not info.perforate):
             return first
         if name == "loop":
             return _helper_call("loop", info.site.id, first, ast.Constant(info.permit))
@@ -239,9 +250,13 @@ def _helper_call(name: str, site_id: str, *args: ast.expr) -> ast.Call:
 
 @dataclass(frozen=True)
 class Discovered:
+    """A function's sites and its versions; ``counting`` runs under a config whose knobs are
+    all exact: loops are counted, params take their defaults and endorse checks are skipped."""
+
     sites: tuple[Site, ...]
     exact: FunctionType
     approximate: FunctionType
+    counting: FunctionType
 
 
 def function_node(fn: FunctionType) -> ast.FunctionDef | ast.AsyncFunctionDef:
@@ -277,20 +292,36 @@ def _parse(text: str, filename: str) -> ast.Module:
     return tree
 
 
+def explicit_sites(fn: FunctionType, api: Mapping[str, Callable[..., Any]],
+                   namespace: str) -> tuple[Site, ...]:
+    """The sites of the ``ak.loop``/``ak.param``/``ak.endorse`` calls in ``fn``'s source, for
+    ``@ak.approximable(discover=False)`` (plain for-loops are not sites there); `SourceError`
+    when the source cannot be read."""
+    return tuple(_Analysis(function_node(fn), fn, api, namespace, plain_loops=False).sites.values())
+
+
 def discover(fn: FunctionType, api: Mapping[str, Callable[..., Any]],
              helpers: dict[str, Callable[..., Any]], namespace: str) -> Discovered:
-    """The sites of ``fn`` (ids ``<namespace>.<qualname>:<label>``) and its exact and
-    approximate versions (see the module docstring)."""
+    """The sites of ``fn`` (ids ``<namespace>.<qualname>:<label>``) and its versions (see the
+    module docstring and `Discovered`)."""
     node = function_node(fn)
-    versions = []
-    sites: tuple[Site, ...] = ()
-    for approximate in (False, True):
+    sites = tuple(_Analysis(node, fn, api, namespace).sites.values())
+
+    def version(routes: frozenset[str]) -> FunctionType:
         copy = copy_module.deepcopy(node)
-        analysis = _Analysis(copy, fn, api, namespace)
-        sites = tuple(analysis.sites.values())
-        _Rewriter(analysis, approximate).generic_visit(copy)  # the root itself is not a nested scope
-        versions.append(_compile(fn, copy, helpers if approximate else {}))
-    return Discovered(sites, versions[0], versions[1])
+        # the root itself is not a nested scope
+        _Rewriter(_Analysis(copy, fn, api, namespace), routes).generic_visit(copy)
+        return _compile(fn, copy, helpers if routes else {})
+
+    exact, approximate = version(EXACT), version(APPROXIMATE)
+    kinds = {site.kind for site in sites}
+    if LOOP not in kinds:
+        counting = exact
+    elif kinds <= {LOOP}:
+        counting = approximate
+    else:
+        counting = version(COUNTING)
+    return Discovered(sites, exact, approximate, counting)
 
 
 def _owner_class(qualname: str) -> str:

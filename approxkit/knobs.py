@@ -3,8 +3,10 @@
 Text forms: ``exact``, ``modulo:0.75``, ``modulo:0.75:global``, ``truncate:0.3:end``,
 ``random:0.2:seed=1``, ``memo:0.01``, ``bits:10``, ``value:1.5``. ``Knob.parse(str(k)) == k``.
 
-Rates are read as the decimal they print as (``0.29`` is exactly 29/100), so
-``floor(m * rate)`` is exact integer arithmetic, never a float rounding accident.
+A rate is read as a fraction p/q (`rate_fraction`): the nearest to it with q <= 10**6, so
+every rate with up to six decimals is its decimal exactly (``0.29`` is 29/100), ``1/3`` is 1/3
+and ``0.1 + 0.2`` is 3/10. ``floor(m * p / q)`` is then exact integer arithmetic, and a keep
+pattern repeats within at most a million iterations, whatever float the rate was computed as.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
+from functools import lru_cache
 from typing import ClassVar
 
 from approxkit.errors import ConfigError
@@ -21,6 +24,7 @@ TEXT_FORMS = (
     "memo:TOLERANCE, bits:N, value:X"
 )
 MAX_MANTISSA_BITS = 52
+MAX_DENOMINATOR = 10**6  # the largest denominator of the fraction a rate is read as
 
 
 def _check_rate(rate: object, kind: str) -> float:
@@ -31,9 +35,13 @@ def _check_rate(rate: object, kind: str) -> float:
     return float(rate)
 
 
+@lru_cache(maxsize=1024)
 def rate_fraction(rate: float) -> Fraction:
-    """The rate as the exact decimal it prints as: ``rate_fraction(0.29) == Fraction(29, 100)``."""
-    return Fraction(repr(float(rate)))
+    """The fraction p/q a rate is read as: the nearest to ``rate`` with q <= `MAX_DENOMINATOR`
+    (``0.29`` is 29/100, ``1/3`` is 1/3, ``0.1 + 0.2`` is 3/10), kept below 1 so that the first
+    iteration always runs (a rate within 1e-6 of 1 is 999999/1000000)."""
+    frac = Fraction(float(rate)).limit_denominator(MAX_DENOMINATOR)
+    return frac if frac < 1 else Fraction(MAX_DENOMINATOR - 1, MAX_DENOMINATOR)
 
 
 def _fmt(x: float) -> str:
@@ -80,10 +88,17 @@ SITE_KINDS = (LOOP, MEMO, PRECISION, PARAM, ENDORSE)
 
 @dataclass(frozen=True)
 class Exact(Knob):
-    """Run the site exactly (the default for every site)."""
+    """Run the site exactly (the default for every site). There is one instance, so native
+    sites can test ``knob is EXACT`` cheaply."""
 
     kind: ClassVar[str] = "exact"
     site_kinds: ClassVar[frozenset[str]] = frozenset(SITE_KINDS)
+    _instance: ClassVar[Exact | None] = None
+
+    def __new__(cls) -> Exact:
+        if cls._instance is None:
+            cls._instance = super().__new__(cls)
+        return cls._instance
 
     @property
     def is_exact(self) -> bool:
@@ -109,7 +124,8 @@ class RateKnob(Knob):
 
     @property
     def fraction(self) -> Fraction:
-        """The rate as the exact decimal it prints as (``0.29`` is ``Fraction(29, 100)``)."""
+        """The rate as the fraction approxkit and native sites apply (see `rate_fraction`):
+        ``0.29`` is ``Fraction(29, 100)``, ``1/3`` is ``Fraction(1, 3)``."""
         return rate_fraction(self.rate)
 
 

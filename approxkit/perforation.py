@@ -28,21 +28,63 @@ def _fraction(rate: float) -> tuple[int, int]:
     return frac.numerator, frac.denominator
 
 
-@lru_cache(maxsize=256)
+@lru_cache(maxsize=64)
 def modulo_pattern(rate: float) -> bytes:
     """One period of Modulo's keep pattern: iteration i runs iff floor((i+1)r) == floor(i r).
 
     Every prefix of m iterations then skips exactly floor(m r), spread evenly, and iteration 0
-    always runs. With r = p/q in lowest terms the pattern repeats every q iterations.
+    always runs. With r = p/q in lowest terms (q <= 10**6, see `rate_fraction`) the pattern
+    repeats every q iterations.
     """
     p, q = _fraction(rate)
-    return bytes(1 if ((i + 1) * p) // q == (i * p) // q else 0 for i in range(q))
+    i = np.arange(q, dtype=np.int64)
+    return (((i + 1) * p) // q == (i * p) // q).astype(np.uint8).tobytes()
+
+
+@lru_cache(maxsize=256)
+def _kept_offsets(rate: float) -> tuple[int, ...] | None:
+    """The iterations of one period that run (``(0,)`` for rate 0.75, ``(0, 8, 16)`` for
+    0.88 = 22/25), or None when a period keeps more than `MAX_SLICES` (q - p of them)."""
+    p, q = _fraction(rate)
+    if q - p > MAX_SLICES:
+        return None
+    return tuple(np.flatnonzero(np.frombuffer(modulo_pattern(rate), dtype=np.uint8)).tolist())
 
 
 def skipped_of(m: int, rate: float) -> int:
     """floor(m * rate), exactly."""
     p, q = _fraction(rate)
     return (m * p) // q
+
+
+#: Modulo over a list, tuple or range selects by slicing when a period keeps at most this many
+#: iterations (one slice per kept offset, interleaved by extended-slice assignment); otherwise
+#: by ``compress``, whose cost per skipped item matters less when most items run.
+MAX_SLICES = 8
+_IMMUTABLE = (tuple, range)
+
+
+@lru_cache(maxsize=256)
+def _modulo_plan(rate: float) -> tuple[int, int, bytes, tuple[int, ...] | None]:
+    """(p, q, keep pattern, kept offsets of a period or None): what a Modulo loop needs."""
+    p, q = _fraction(rate)
+    return p, q, modulo_pattern(rate), _kept_offsets(rate)
+
+
+def _sliced(seq: list[Any] | tuple[Any, ...] | range, q: int, offsets: tuple[int, ...],
+            pattern: bytes) -> Iterable[Any]:
+    """The kept items of ``seq`` in C, at a cost per kept item only (a stepped range is not
+    even materialised): a slice when a period of ``q`` keeps one iteration, else one slice per
+    kept offset, interleaved by extended-slice assignment, and the last partial period."""
+    if len(offsets) == 1:
+        return seq[::q]
+    k = len(offsets)
+    full = len(seq) // q * q
+    kept: list[Any] = [None] * (full // q * k)
+    for j, offset in enumerate(offsets):
+        kept[j::k] = seq[offset:full:q]
+    kept.extend(itertools.compress(seq[full:], pattern))
+    return kept
 
 
 class _Tally:
@@ -70,50 +112,57 @@ class LoopPerforation:
 
     ``executed`` counts iterations that ran, ``skipped`` the iterations the knob dropped.
     A loop that may leave early (``permit=True``) or an unsized iterable is counted exactly
-    by C-level tallies; a sized one by arithmetic on its length.
+    by C-level tallies (made on first need); a sized one by arithmetic on its length. Made
+    once per site and run, so construction is kept cheap: what a knob needs is cached per rate.
     """
+
+    __slots__ = ("knob", "entries", "_rate", "_executed", "_skipped", "_global_seen",
+                 "_global", "_tallies", "_pattern", "_shared", "_fast", "_rng")
 
     def __init__(self, site_id: str, knob: Knob) -> None:
         self.knob = knob
         self._rate = knob.rate if isinstance(knob, RateKnob) else 0.0
-        self.entries = 0
-        self._executed = 0
-        self._skipped = 0
-        self._seen = _Tally()
-        self._kept = _Tally()
-        self._global_seen = 0
+        self.entries = self._executed = self._skipped = self._global_seen = 0
+        self._global = False
+        self._tallies: tuple[_Tally, _Tally] | None = None
         self._shared: Iterator[int] | None = None
         # the common case (modulo, loop scope, a sized iterable) has a fast path in `apply`
-        self._fast: tuple[int, int, bytes] | None = None
+        self._fast: tuple[int, int, bytes, tuple[int, ...] | None] | None = None
         if isinstance(knob, Modulo):
-            self._pattern = modulo_pattern(knob.rate)
-            if knob.scope == "global":
+            plan = _modulo_plan(knob.rate)
+            self._pattern = plan[2]
+            if knob.scope == "global" and knob.rate:
+                # an exact global modulo (rate 0) is applied and counted like any exact knob
+                self._global = True
                 self._shared = itertools.cycle(self._pattern)
-            elif not knob.is_exact:
-                self._fast = (*_fraction(knob.rate), self._pattern)
-        if isinstance(knob, Random):
+            elif knob.rate:
+                self._fast = plan
+        elif isinstance(knob, Random):
             self._rng = np.random.default_rng([knob.seed, zlib.crc32(site_id.encode())])
             self._shared = itertools.chain.from_iterable(self._random_chunks())
 
     # -- statistics ---------------------------------------------------------------------------
+    def _tally(self) -> tuple[_Tally, _Tally]:
+        """The (seen, kept) tallies of the loop entries counted as they run."""
+        if self._tallies is None:
+            self._tallies = (_Tally(), _Tally())
+        return self._tallies
+
     @property
     def executed(self) -> int:
         if self._global:
-            seen = self._global_seen + self._seen.value
+            seen = self._global_seen + self._tally()[0].value
             return seen - skipped_of(seen, self._rate)
-        return self._executed + self._kept.value
+        return self._executed + (self._tallies[1].value if self._tallies else 0)
 
     @property
     def skipped(self) -> int:
         if self._global:
-            seen = self._global_seen + self._seen.value
+            seen = self._global_seen + self._tally()[0].value
             return skipped_of(seen, self._rate)
-        return self._skipped + self._seen.value - self._kept.value
-
-    @property
-    def _global(self) -> bool:
-        # an exact global modulo (rate 0) is applied and counted like any exact knob
-        return isinstance(self.knob, Modulo) and self.knob.scope == "global" and not self.knob.is_exact
+        if self._tallies is None:
+            return self._skipped
+        return self._skipped + self._tallies[0].value - self._tallies[1].value
 
     # -- application --------------------------------------------------------------------------
     def apply(self, iterable: Iterable[Any], permit: bool = False) -> Iterable[Any]:
@@ -122,13 +171,30 @@ class LoopPerforation:
         size = getattr(iterable, "__len__", None)
         if fast is not None and not permit and size is not None:
             m: int = size()
-            p, q, pattern = fast
+            p, q, pattern, offsets = fast
             skipped = (m * p) // q
             self.entries += 1
             self._executed += m - skipped
             self._skipped += skipped
+            if offsets is not None:
+                if type(iterable) in _IMMUTABLE:
+                    return _sliced(iterable, q, offsets, pattern)  # type: ignore[arg-type]
+                if type(iterable) is list:
+                    return itertools.chain(_sliced(iterable, q, offsets, pattern),
+                                           self._grown(iterable, m))
             return itertools.compress(iterable, itertools.cycle(pattern))
         return self._apply(iterable, permit, None if permit else size)
+
+    def _grown(self, items: list[Any], m: int) -> Iterator[Any]:
+        """What a list gained while its first ``m`` items ran sliced (a worklist appended to
+        in the loop), perforated on from iteration m and counted as it runs."""
+        if len(items) > m:
+            assert self._fast is not None
+            _, q, pattern, _ = self._fast
+            seen, kept = self._tally()
+            selectors = itertools.islice(itertools.cycle(pattern), m % q, None)
+            yield from kept.wrap(itertools.compress(seen.wrap(itertools.islice(items, m, None)),
+                                                    selectors))
 
     def _apply(self, iterable: Iterable[Any], permit: bool,
                size: Callable[[], int] | None) -> Iterable[Any]:
@@ -142,7 +208,8 @@ class LoopPerforation:
             if size is not None:
                 self._executed += size()
                 return iterable
-            return self._kept.wrap(self._seen.wrap(iterable))
+            seen, kept = self._tally()
+            return kept.wrap(seen.wrap(iterable))
         selectors: Iterator[int] | None
         if isinstance(knob, Modulo):
             selectors = self._shared if self._shared is not None else itertools.cycle(self._pattern)
@@ -156,20 +223,21 @@ class LoopPerforation:
                     self._skipped += skipped
                 return itertools.compress(iterable, selectors)
             if self._global:
-                return itertools.compress(self._seen.wrap(iterable), selectors)
+                return itertools.compress(self._tally()[0].wrap(iterable), selectors)
         elif isinstance(knob, Random) and size is not None:
             m = size()
             mask = (self._rng.random(m) >= knob.rate).tobytes()
-            kept = mask.count(1)
-            self._executed += kept
-            self._skipped += m - kept
+            kept_count = mask.count(1)
+            self._executed += kept_count
+            self._skipped += m - kept_count
             assert self._shared is not None
             # the shared stream continues the selection if a list grows while it is iterated
             return itertools.compress(iterable, itertools.chain(mask, self._shared))
         else:
             selectors = self._shared  # Random over an unsized iterable
         assert selectors is not None
-        return self._kept.wrap(itertools.compress(self._seen.wrap(iterable), selectors))
+        seen, kept = self._tally()
+        return kept.wrap(itertools.compress(seen.wrap(iterable), selectors))
 
     def _truncate(self, iterable: Iterable[Any], knob: Truncate, permit: bool) -> Iterable[Any]:
         items: Any = (
@@ -180,7 +248,8 @@ class LoopPerforation:
         self._skipped += skipped
         kept = itertools.islice(items, m - skipped) if knob.keep == "start" else itertools.islice(items, skipped, None)
         if permit:  # counted as it runs; `skipped` is what the knob dropped, seen - kept is 0
-            return self._kept.wrap(self._seen.wrap(kept))
+            seen, counted = self._tally()
+            return counted.wrap(seen.wrap(kept))
         self._executed += m - skipped
         return kept
 

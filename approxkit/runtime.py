@@ -45,13 +45,16 @@ class Stats(dict[str, SiteStats]):
 class Run:
     """One activation of a config: its knobs, per-site state (perforation, memo caches), counts.
 
-    Per-site state is made on first use, so activating a config costs little."""
+    Per-site state is made on first use, so activating a config costs little. ``exact`` is
+    True when every knob is exact: such a run still counts, but endorse checks are skipped
+    (an exact value needs no check)."""
 
-    __slots__ = ("config", "knobs", "loops", "_counts", "_memo")
+    __slots__ = ("config", "knobs", "exact", "loops", "_counts", "_memo")
 
     def __init__(self, config: Config) -> None:
         self.config = config
         self.knobs: Mapping[str, Knob] = config.knobs
+        self.exact = config.is_exact
         self.loops: dict[str, LoopPerforation] = {}
         self._counts: dict[str, SiteStats] = {}
         self._memo: dict[str, OrderedDict[Any, Any]] = {}
@@ -103,6 +106,7 @@ class Run:
 
 
 CURRENT: ContextVar[Run | None] = ContextVar("approxkit_run", default=None)
+_get = CURRENT.get  # bound once: the native-site API below runs on every call of a kernel
 
 
 class use:  # noqa: N801 - a context manager used like a function: ``with ak.use(cfg) as run``
@@ -138,7 +142,7 @@ def exact() -> Iterator[None]:
 
 def active(site_id: str) -> Knob:
     """The knob in force for ``site_id`` in this context (``Exact()`` when none)."""
-    run = CURRENT.get()
+    run = _get()
     if run is None:
         return _EXACT
     return run.knobs.get(site_id, _EXACT)
@@ -167,10 +171,10 @@ def record(
     entries: int = 1,
 ) -> None:
     """Add to a site's statistics; native sites call this. A no-op when no config is active."""
-    run = CURRENT.get()
+    run = _get()
     if run is None:
         return
-    c = run.counts(site_id)
+    c = run._counts.get(site_id) or run.counts(site_id)
     c.executed += executed
     c.skipped += skipped
     c.hits += hits
@@ -180,7 +184,7 @@ def record(
 
 def perforate(iterable: Iterable[Any], site_id: str, permit: bool = False) -> Iterable[Any]:
     """The iterations of a loop site that run under the active config."""
-    run = CURRENT.get()
+    run = _get()
     if run is None:
         return iterable
     loop = run.loops.get(site_id)

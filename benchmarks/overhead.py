@@ -1,12 +1,18 @@
-"""What approxkit costs, and what perforation saves, measured side by side in one run.
+"""What approxkit's mechanism costs, and what perforation saves, measured side by side in one run.
 
 1. Exact mode: a pure-Python A* undecorated vs the same function under ``@ak.approximable``
    with no config active (target: within 3 %).
-2. Perforation: a loop whose body dominates, exact vs ``modulo:RATE`` through approxkit, beside
-   two hand-written skips (a counter with ``continue``, and a slice), over a list and over a
-   generator (target: at least 90 % of the ideal speedup 1/(1 - rate)).
+2. An active config whose knobs are all exact, on ``robotics.astar`` queries of about 10 µs
+   (target: at most 1 µs added per call).
+3. Perforation of a loop whose body is cheap (about 50 ns) over a list and over a range, with
+   the config in force around 10 calls (target: at least 80 % of the ideal speedup
+   1/(1 - rate) at 0.5, 0.75 and 0.88); activating a config is timed on its own.
+4. Perforation of a loop whose body dominates (a few µs), over a list and a generator, beside
+   two hand-written skips (target: at least 90 % of the ideal speedup).
 
-Run: ``.venv/bin/python benchmarks/overhead.py`` (``--quick`` for fewer repeats).
+Every peer is timed in every run, interleaved (``results.interleaved``), in CPU time of this
+process; each table is written to ``benchmarks/results/overhead_*.json`` for docs/benchmarks.md.
+Run: ``.venv/bin/python benchmarks/overhead.py`` (``--quick`` for fewer runs).
 """
 
 from __future__ import annotations
@@ -14,17 +20,41 @@ from __future__ import annotations
 import argparse
 import heapq
 import math
+import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
+from results import interleaved, ratio, record, spread
 from rich.console import Console
 from rich.table import Table
 
 import approxkit as ak
 
+RATES = (0.5, 0.75, 0.88)
+SAMPLE_SECONDS = 0.02
 
-# -- 1. exact-mode overhead on A* -------------------------------------------------------------
+
+# -- timing -----------------------------------------------------------------------------------
+def calls_for(fn: Callable[[], object], seconds: float = SAMPLE_SECONDS) -> int:
+    """How many calls make one sample at least ``seconds`` of CPU time long (also a warm-up)."""
+    t0 = time.process_time()
+    fn()
+    once = max(time.process_time() - t0, 1e-6)
+    return max(1, math.ceil(seconds / once))
+
+
+def timed(fns: dict[str, Callable[[], object]], runs: int) -> dict[str, list[float]]:
+    """CPU seconds per call of each function in each of ``runs`` interleaved runs."""
+    number = {name: calls_for(fn) for name, fn in fns.items()}
+    return interleaved(fns, runs=runs, timer=time.process_time, number=number)
+
+
+def scaled(values: Sequence[float], factor: float) -> list[float]:
+    return [v * factor for v in values]
+
+
+# -- 1. exact-mode overhead on a pure-Python A* -------------------------------------------------
 def astar_grid(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> int:
     """A textbook 4-connected A* on a numpy grid; returns the path cost (no decorator here)."""
     rows, cols = blocked.shape
@@ -62,32 +92,131 @@ def queries(seed: int = 1, size: int = 64, n: int = 40):
     return blocked, [(tuple(map(int, free[a])), tuple(map(int, free[b]))) for a, b in picks]
 
 
-def time_call(fn: Callable[[], object], number: int = 1) -> float:
-    """CPU seconds of this process per call: other processes on the machine do not count."""
-    t0 = time.process_time()
-    for _ in range(number):
-        fn()
-    return (time.process_time() - t0) / number
+def exact_mode_rows(runs: int) -> list[dict]:
+    blocked, qs = queries()
+
+    def run_all(fn: Callable[..., int]) -> Callable[[], list[int]]:
+        return lambda: [fn(blocked, s, g) for s, g in qs]
+
+    assert run_all(astar_grid)() == run_all(astar_decorated)()
+    t = timed({"plain": run_all(astar_grid), "decorated": run_all(astar_decorated)}, runs)
+    decorated = ratio(t["decorated"], t["plain"])
+    return [
+        {"version": "undecorated", "ms per 40 queries": spread(scaled(t["plain"], 1e3)),
+         "ratio to undecorated": 1.0, "target": ""},
+        {"version": "`@ak.approximable`, no config",
+         "ms per 40 queries": spread(scaled(t["decorated"], 1e3)),
+         "ratio to undecorated": decorated,
+         "target": "≤ 1.03 " + ("ok" if decorated["median"] <= 1.03 else "MISSED")},
+    ]
 
 
-def calls_for(fn: Callable[[], object], min_seconds: float = 0.02) -> int:
-    """How many calls make one sample at least ``min_seconds`` long."""
-    return max(1, math.ceil(min_seconds / max(time_call(fn), 1e-6)))
+# -- 2. an active all-exact config on robotics.astar -------------------------------------------
+def exact_config_rows(runs: int, n_queries: int = 200) -> list[dict]:
+    from robotics import astar, maps
+    from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT
+
+    grid = maps.warehouse()
+    free = grid.free_cells()
+    rng = np.random.default_rng(7)
+    picks = rng.choice(len(free), size=(n_queries, 2))
+    qs = [(free[a], free[b]) for a, b in picks if a != b]
+    config = ak.Config({NEIGHBOURS: "exact", OPEN_SCAN: "exact", WEIGHT: "exact",
+                        "robotics.astar.astar:endorse": "exact"}).validate()
+
+    def plain() -> None:
+        for s, g in qs:
+            astar(grid, s, g)
+
+    def under() -> None:
+        with ak.use(config):
+            for s, g in qs:
+                astar(grid, s, g)
+
+    def activate() -> None:
+        with ak.use(config):
+            pass
+
+    t = timed({"no config": plain, "all exact": under, "activate": activate}, runs)
+    per_call = 1e6 / len(qs)
+    added = [(u - p) * per_call for u, p in zip(t["all exact"], t["no config"], strict=True)]
+    median_added = statistics.median(added)
+    return [
+        {"version": "no config active", "µs per query": spread(scaled(t["no config"], per_call)),
+         "added µs per call": None, "target": ""},
+        {"version": "config of 4 exact knobs active",
+         "µs per query": spread(scaled(t["all exact"], per_call)),
+         "added µs per call": spread(added),
+         "target": "≤ 1 µs " + ("ok" if median_added <= 1.0 else "MISSED")},
+        {"version": "activating it: `with ak.use(config): pass`", "µs per query": None,
+         "added µs per call": spread(scaled(t["activate"], 1e6)),
+         "target": "once per activation"},
+    ]
 
 
-def interleaved(fns: dict[str, Callable[[], object]], repeats: int) -> dict[str, float]:
-    """Lowest CPU seconds of each function over ``repeats`` rounds, the functions alternating
-    within each round so that drift hits all of them alike (the minimum is the estimate least
-    disturbed by interrupts and frequency changes)."""
-    samples: dict[str, list[float]] = {name: [] for name in fns}
-    numbers = {name: calls_for(fn) for name, fn in fns.items()}  # also the warm-up
-    for _ in range(repeats):
-        for name, fn in fns.items():
-            samples[name].append(time_call(fn, numbers[name]))
-    return {name: min(s) for name, s in samples.items()}
+# -- 3. perforation of a cheap loop body --------------------------------------------------------
+@ak.approximable
+def cheap(xs) -> int:
+    total = 0
+    for x in xs:
+        total += (x * x) % 7 + x
+    return total
 
 
-# -- 2. perforation ---------------------------------------------------------------------------
+def hand_slice_cheap(xs: Sequence[int], n: int) -> int:
+    total = 0
+    for x in xs[::n]:
+        total += (x * x) % 7 + x
+    return total
+
+
+CHEAP = f"{__name__}.cheap:for_x"
+CALLS = 10  # calls per activation of the config in the cheap-body table
+
+
+def cheap_rows(m: int, runs: int) -> list[dict]:
+    data = list(range(m))
+    rows = []
+    for rate in RATES:
+        config = ak.Config({CHEAP: ak.Modulo(rate)}).validate()
+        ideal = 1 / (1 - rate)
+        n = round(ideal)
+
+        def under(source: Callable[[], Sequence[int]],
+                  config: ak.Config = config) -> Callable[[], object]:
+            def calls() -> object:  # the config is in force around the calls, as deployed
+                with ak.use(config):
+                    return [cheap(source()) for _ in range(CALLS)]
+            return calls
+
+        def exact(source: Callable[[], Sequence[int]]) -> Callable[[], object]:
+            return lambda: [cheap(source()) for _ in range(CALLS)]
+
+        t = timed({
+            "exact list": exact(lambda: data),
+            "exact range": exact(lambda: range(m)),
+            "ak list": under(lambda: data),
+            "ak range": under(lambda: range(m)),
+            "slice": lambda n=n: [hand_slice_cheap(data, n) for _ in range(CALLS)],
+        }, runs)
+        body_ns = statistics.median(t["exact list"]) / (m * CALLS) * 1e9
+        for source in ("list", "range"):
+            speedup = ratio(t[f"exact {source}"], t[f"ak {source}"])
+            of_ideal = spread([v / ideal for v in
+                               (a / b for a, b in zip(t[f"exact {source}"], t[f"ak {source}"],
+                                                      strict=True))])
+            rows.append({
+                "iterations": m, "rate": rate, "over": source,
+                "ns per exact iteration": round(body_ns),
+                "ideal": ideal, "approxkit": speedup, "of ideal": of_ideal,
+                "target ≥ 80 %": "ok" if of_ideal["median"] >= 0.8 else "MISSED",
+                "hand-written slice 1/n, list": ratio(t["exact list"], t["slice"])
+                if source == "list" else None,
+            })
+    return rows
+
+
+# -- 4. perforation of a loop whose body dominates ----------------------------------------------
 def work(x: int) -> float:
     """A loop body of a few microseconds (so that the body dominates)."""
     s = 0.0
@@ -120,22 +249,22 @@ def hand_slice(xs: list[int], n: int) -> float:
     return total
 
 
-SITE = f"{__name__}.perforated:for_x"
+HEAVY = f"{__name__}.perforated:for_x"
 
 
-def perforation_rows(m: int, repeats: int) -> list[tuple[str, ...]]:
+def heavy_rows(m: int, runs: int) -> list[dict]:
     data = list(range(m))
     rows = []
-    for rate in (0.5, 0.75, 0.8, 0.88):
+    for rate in RATES:
         n = round(1 / (1 - rate))  # the hand-written skips keep 1 of n (0.88 -> 8: 0.875)
-        cfg = ak.Config({SITE: ak.Modulo(rate)})
+        config = ak.Config({HEAVY: ak.Modulo(rate)}).validate()
         ideal = 1 / (1 - rate)
 
-        def under(source: Callable[[], object], config: ak.Config = cfg) -> float:
+        def under(source: Callable[[], object], config: ak.Config = config) -> float:
             with ak.use(config):
                 return perforated(source())
 
-        t = interleaved({
+        t = timed({
             "exact": lambda: perforated(data),
             "exact_gen": lambda: perforated(x for x in data),
             "drain_gen": lambda: sum(1 for _ in (x for x in data)),
@@ -143,52 +272,71 @@ def perforation_rows(m: int, repeats: int) -> list[tuple[str, ...]]:
             "ak_gen": lambda: under(lambda: (x for x in data)),
             "continue": lambda n=n: hand_continue(data, n),
             "slice": lambda n=n: hand_slice(data, n),
-        }, repeats)
-        ak_list, ak_gen = t["exact"] / t["ak_list"], t["exact_gen"] / t["ak_gen"]
+        }, runs)
+        ak_list = ratio(t["exact"], t["ak_list"])
+        ak_gen = ratio(t["exact_gen"], t["ak_gen"])
         # a generator still produces every item in Python: that part cannot be skipped
-        attainable_gen = t["exact_gen"] / ((t["exact_gen"] - t["drain_gen"]) / ideal + t["drain_gen"])
-        rows.append((
-            f"{rate}", f"{ideal:.2f}x",
-            f"{ak_list:.2f}x", f"{ak_list / ideal:.0%}",
-            f"{ak_gen:.2f}x", f"{ak_gen / ideal:.0%}", f"{ak_gen / attainable_gen:.0%}",
-            f"{t['exact'] / t['continue']:.2f}x (1/{n})", f"{t['exact'] / t['slice']:.2f}x (1/{n})",
-        ))
+        attainable = [e / ((e - d) / ideal + d) for e, d in
+                      zip(t["exact_gen"], t["drain_gen"], strict=True)]
+        rows.append({
+            "rate": rate, "ideal": ideal, "approxkit, list": ak_list,
+            "of ideal": ak_list["median"] / ideal,
+            "approxkit, generator": ak_gen, "generator of attainable":
+                ak_gen["median"] / statistics.median(attainable),
+            "hand-written `continue` 1/n": ratio(t["exact"], t["continue"]),
+            "hand-written slice 1/n": ratio(t["exact"], t["slice"]),
+        })
     return rows
+
+
+# -- output -------------------------------------------------------------------------------------
+FORMATS = {"ratio to undecorated": ".3f", "ms per 40 queries": ".2f", "µs per query": ".2f",
+           "added µs per call": ".2f", "ideal": ".2f", "approxkit": ".2f", "of ideal": ".0%",
+           "hand-written slice 1/n, list": ".2f", "approxkit, list": ".2f",
+           "approxkit, generator": ".2f", "generator of attainable": ".0%",
+           "hand-written `continue` 1/n": ".2f", "hand-written slice 1/n": ".2f"}
+UNITS = {"ideal": "×", "approxkit": "×", "hand-written slice 1/n, list": "×",
+         "approxkit, list": "×", "approxkit, generator": "×",
+         "hand-written `continue` 1/n": "×", "hand-written slice 1/n": "×"}
+
+
+def show(console: Console, title: str, rows: list[dict]) -> None:
+    table = Table(title=title)
+    for col in rows[0]:
+        table.add_column(col)
+    for row in rows:
+        cells = []
+        for col, value in row.items():
+            if isinstance(value, dict):
+                value = value["median"]
+            spec = FORMATS.get(col)
+            text = "–" if value is None else format(value, spec) if spec and not isinstance(
+                value, str) else str(value)
+            cells.append(text + (UNITS.get(col, "") if value is not None else ""))
+        table.add_row(*cells)
+    console.print(table)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--quick", action="store_true", help="5 runs instead of 15")
     args = parser.parse_args()
-    repeats = 5 if args.quick else 15
+    runs = 5 if args.quick else 15
     console = Console()
-
-    blocked, qs = queries()
-
-    def run_all(fn: Callable[..., int]) -> Callable[[], list[int]]:
-        return lambda: [fn(blocked, s, g) for s, g in qs]
-
-    assert run_all(astar_grid)() == run_all(astar_decorated)()
-    t = interleaved({"plain": run_all(astar_grid), "decorated": run_all(astar_decorated)}, repeats)
-    table = Table(title="exact mode: pure-Python A*, 40 queries on a 64x64 grid (best of "
-                        f"{repeats}, interleaved, CPU time)")
-    for col in ("version", "best ms", "ratio to undecorated", "target"):
-        table.add_column(col)
-    table.add_row("undecorated", f"{t['plain'] * 1e3:.2f}", "1.000", "")
-    ratio = t["decorated"] / t["plain"]
-    table.add_row("@ak.approximable, no config", f"{t['decorated'] * 1e3:.2f}", f"{ratio:.3f}",
-                  "<= 1.03 " + ("ok" if ratio <= 1.03 else "MISSED"))
-    console.print(table)
-
-    table = Table(title=f"perforation of a loop whose body dominates (2000 iterations, best of {repeats}, CPU time)")
-    for col in ("rate", "ideal", "approxkit list", "of ideal", "approxkit generator", "of ideal",
-                "of attainable", "hand-written continue", "hand-written slice"):
-        table.add_column(col)
-    for row in perforation_rows(2000, repeats):
-        table.add_row(*row)
-    console.print(table)
-    console.print("target: approxkit reaches >= 90% of the ideal speedup 1/(1-rate). For a generator, "
-                  "'attainable' deducts the generator's own cost of producing the skipped items.")
+    tables = {
+        "overhead_exact_mode": ("exact mode: pure-Python A*, 40 queries on a 64x64 grid",
+                                exact_mode_rows(runs)),
+        "overhead_exact_config": ("an active all-exact config: robotics.astar, ~200 warehouse "
+                                  "queries", exact_config_rows(runs)),
+        "overhead_perforation_cheap": ("perforation of a loop with a cheap body",
+                                       cheap_rows(2000, runs) + cheap_rows(10_000, runs)),
+        "overhead_perforation_heavy": ("perforation of a 2,000-iteration loop whose body "
+                                       "dominates", heavy_rows(2000, runs)),
+    }
+    for name, (title, rows) in tables.items():
+        show(console, title, rows)
+        record(name, rows, {"formats": FORMATS, "units": UNITS, "runs": runs,
+                            "timer": "CPU time of this process"})
 
 
 if __name__ == "__main__":

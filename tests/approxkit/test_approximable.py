@@ -190,9 +190,12 @@ def test_endorse_costs_nothing_and_checks_nothing_when_exact():
         return ak.endorse(x, check=lambda v: calls.append(v) or True)
 
     assert f(3) == 3 and calls == []
-    with ak.use({}):
+    with ak.use({}), ak.use({f"{M}.sort_some:for_x": "exact"}):  # all exact: nothing to check
         f(4)
-    assert calls == [4]
+    assert calls == []
+    with ak.use({f"{M}.sort_some:for_x": "modulo:0.5"}):  # approximate somewhere: checked
+        f(5)
+    assert calls == [5]
 
 
 def test_lambdas_and_sourceless_functions_say_so_and_point_to_ak_loop():
@@ -268,3 +271,75 @@ def test_native_sites_are_configured_listed_and_counted():
     assert (run.stats[site].executed, run.stats[site].skipped) == (5, 5)
     listed = {s.id: s for s in ak.sites(M)}
     assert listed[site].kind == "loop" and listed[site].levels == (ak.Modulo(0.5),)
+
+
+def test_discover_false_sites_are_known_at_decoration_listed_and_configurable():
+    from tests.approxkit import explicit_sites_module as mod
+
+    prefix = "tests.approxkit.explicit_sites_module.explicit"
+    listed = {s.id: s.kind for s in ak.sites(mod.explicit)}
+    assert listed == {f"{prefix}:items": "loop", f"{prefix}:scale": "param",
+                      f"{prefix}:endorse": "endorse"}
+    # configurable before the first call
+    with ak.use({f"{prefix}:items": "modulo:0.5", f"{prefix}:scale": "value:10"}) as run:
+        assert mod.explicit([1, 2, 3, 4]) == (1 + 3) * 10
+    assert run.stats[f"{prefix}:items"].skipped == 2
+    assert mod.explicit([1, 2, 3, 4]) == 10
+
+
+def test_approxkit_sites_lists_discover_false_sites(tmp_path):
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "approxkit", "sites", "tests.approxkit.explicit_sites_module", "--json"],
+        capture_output=True, text=True, check=True, cwd=Path(__file__).parents[2],
+    ).stdout
+    assert "tests.approxkit.explicit_sites_module.explicit:items" in out
+
+
+def test_async_def_endorse_failure_reruns_exactly():
+    import asyncio
+
+    @ak.approximable
+    async def total(xs):
+        s = 0
+        for x in xs:
+            s += x
+            await asyncio.sleep(0)
+        return ak.endorse(s, check=lambda v: v == sum(xs))
+
+    assert asyncio.run(total([1, 2, 3])) == 6
+    site = f"{M}.test_async_def_endorse_failure_reruns_exactly.<locals>.total"
+    with ak.use({f"{site}:for_x": "modulo:0.5"}) as run:
+        assert asyncio.run(total([1, 2, 3, 4])) == 10  # the approximate 1 + 3 failed its check
+    assert run.stats[f"{site}:endorse"].fallbacks == 1
+    assert run.stats[f"{site}:for_x"].skipped == 2
+
+
+def test_generators_that_endorse_are_refused_at_decoration():
+    def gen(xs):
+        for x in xs:
+            yield ak.endorse(x, check=bool)
+
+    async def agen(xs):
+        for x in xs:
+            yield ak.endorse(x, check=bool)
+
+    for fn, kind in ((gen, "a generator"), (agen, "an async generator")):
+        with pytest.raises(ak.ApproxkitError, match=f"cannot re-run {kind} exactly.*endorse"):
+            ak.approximable(fn)
+
+
+def test_an_all_exact_config_counts_loops_but_skips_checks():
+    checked = []
+
+    @ak.approximable
+    def f(xs):
+        out = [x for x in ak.loop(xs, "items")]
+        return ak.endorse(out, check=lambda v: checked.append(v) or True)
+
+    site = f"{M}.test_an_all_exact_config_counts_loops_but_skips_checks.<locals>.f"
+    with ak.use({f"{site}:items": "exact"}) as run:
+        assert f([1, 2, 3]) == [1, 2, 3]
+    assert run.stats[f"{site}:items"].executed == 3 and checked == []

@@ -9,8 +9,17 @@ from hypothesis import strategies as st
 from scipy import stats
 
 import approxkit as ak
+from approxkit import perforation
 
 rates = st.floats(min_value=0, max_value=0.9999).map(lambda r: round(r, 4))
+any_rates = st.floats(min_value=0, max_value=1, exclude_max=True)
+
+
+def read_as(rate: float) -> Fraction:
+    """The documented reading of a rate: the nearest fraction with denominator <= 10**6, kept
+    below 1 (docs/guide.md, "Knobs")."""
+    frac = Fraction(rate).limit_denominator(10**6)
+    return frac if frac < 1 else Fraction(10**6 - 1, 10**6)
 
 
 @ak.approximable
@@ -35,8 +44,8 @@ SITE = f"{__name__}.collect:for_x"
 
 
 def modulo_reference(m: int, rate: float) -> list[int]:
-    """Iteration i runs iff floor((i+1) r) == floor(i r), with r the decimal rate."""
-    r = Fraction(repr(rate))
+    """Iteration i runs iff floor((i+1) r) == floor(i r), with r the rate as read."""
+    r = read_as(rate)
     return [i for i in range(m) if math.floor((i + 1) * r) == math.floor(i * r)]
 
 
@@ -44,16 +53,33 @@ def as_sized_or_not(draw_sized: bool, m: int):
     return list(range(m)) if draw_sized else iter(range(m))
 
 
-@given(st.integers(0, 400), rates, st.booleans())
-def test_modulo_skips_exactly_floor_m_rate_and_keeps_the_first(m, rate, sized):
+SOURCES = {"list": lambda m: list(range(m)), "tuple": lambda m: tuple(range(m)), "range": range,
+           "iterator": lambda m: iter(range(m))}
+
+
+@given(st.integers(0, 400), any_rates | rates, st.sampled_from(sorted(SOURCES)))
+def test_modulo_skips_exactly_floor_m_rate_and_keeps_the_first(m, rate, source):
     with ak.use({SITE: ak.Modulo(rate)}) as run:
-        out = collect(as_sized_or_not(sized, m))
+        out = collect(SOURCES[source](m))
     assert out == modulo_reference(m, rate)
-    assert len(out) == m - math.floor(m * Fraction(repr(rate)))
+    assert len(out) == m - math.floor(m * read_as(rate))
     if m:
         assert out[0] == 0
     assert run.stats[SITE].executed == len(out)
     assert run.stats[SITE].skipped == m - len(out)
+
+
+@pytest.mark.parametrize(("rate", "fraction"), [(1 / 3, Fraction(1, 3)), (0.1 + 0.2, Fraction(3, 10)),
+                                               (2 / 7, Fraction(2, 7)), (0.29, Fraction(29, 100)),
+                                               (1 - 1e-9, Fraction(999_999, 10**6))])
+def test_computed_float_rates_are_read_as_small_fractions_in_bounded_memory(rate, fraction):
+    knob = ak.Modulo(rate)
+    assert knob.fraction == fraction
+    assert len(perforation.modulo_pattern(rate)) == fraction.denominator <= 10**6
+    with ak.use({SITE: knob}) as run:
+        out = collect(range(3000))
+    assert len(out) == 3000 - 3000 * fraction.numerator // fraction.denominator
+    assert run.stats[SITE].skipped == 3000 * fraction.numerator // fraction.denominator
 
 
 def test_modulo_075_runs_every_fourth_iteration():
@@ -72,14 +98,14 @@ def test_global_scope_counts_across_loop_entries(lengths, rate, sized):
         expected.append([i - offset for i in range(offset, offset + n) if i in keep])
         offset += n
     assert outs == expected
-    assert run.stats[SITE].skipped == math.floor(total * Fraction(repr(rate)))
+    assert run.stats[SITE].skipped == math.floor(total * read_as(rate))
 
 
 @given(st.integers(0, 300), rates, st.sampled_from(["start", "end"]), st.booleans())
 def test_truncate_keeps_a_contiguous_block(m, rate, keep, sized):
     with ak.use({SITE: ak.Truncate(rate, keep)}) as run:
         out = collect(as_sized_or_not(sized, m))
-    n = m - math.floor(m * Fraction(repr(rate)))
+    n = m - math.floor(m * read_as(rate))
     assert out == (list(range(n)) if keep == "start" else list(range(m - n, m)))
     assert run.stats[SITE].executed == n
 
@@ -125,7 +151,7 @@ def test_exact_and_unconfigured_sites_change_nothing():
 def test_iterable_growing_during_iteration_is_followed():
     # a worklist appended to while it is iterated: the pattern must go on past its first length
     site = f"{__name__}.worklist:for_x"
-    with ak.use({site: ak.Modulo(0.5)}):
+    with ak.use({site: ak.Modulo(0.5)}) as run:
         seen = worklist()
     items, reference = list(range(10)), []
     i = 0
@@ -137,6 +163,8 @@ def test_iterable_growing_during_iteration_is_followed():
         i += 1
     assert seen == reference
     assert max(seen) >= 100
+    assert run.stats[site].executed == len(seen)
+    assert run.stats[site].executed + run.stats[site].skipped == len(items)
 
 
 @ak.approximable
