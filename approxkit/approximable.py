@@ -94,9 +94,12 @@ def loop(iterable: Iterable[T], label: str, *, permit: bool = False) -> Iterable
     return runtime.perforate(iterable, _frame_site(label), permit)
 
 
-def param(name: str, default: T, *, levels: Iterable[float] = ()) -> T:
+def param(name: str, default: T, *, levels: Iterable[float] = (),
+          bounds: tuple[float | None, float | None] = (None, None)) -> T:
     """A value knob (PowerDial-style): ``default`` when exact, ``x`` under ``ak.Value(x)``.
-    ``levels`` are the values the explorer tries (a literal tuple)."""
+    ``levels`` are the values the explorer tries (a literal tuple); ``bounds`` the values a
+    config may give it, ``(low, high)`` inclusive, None for no limit (checked by
+    `Config.validate`)."""
     if runtime.CURRENT.get() is None:
         return default
     return _param_at(_frame_site(name), default)

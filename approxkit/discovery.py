@@ -76,13 +76,26 @@ class _Analysis:
                     return name
         return None
 
+    def _bounds(self, node: ast.expr, label: str, lineno: int) -> tuple[float | None, float | None]:
+        try:
+            lo, hi = ast.literal_eval(node)
+            if not all(v is None or isinstance(v, int | float) for v in (lo, hi)):
+                raise ValueError
+        except (ValueError, TypeError, SyntaxError):
+            raise SourceError(
+                f"ak.param({label!r}, bounds=...) must be a literal (low, high) pair of numbers "
+                f"or None ({where_of(self._filename, lineno)})"
+            ) from None
+        return lo, hi
+
     def _add(self, node: ast.AST, label: str, kind: str, *, levels: tuple[Knob, ...] = (),
-             blockers: tuple[str, ...] = (), permit: bool = False) -> None:
+             blockers: tuple[str, ...] = (), permit: bool = False,
+             bounds: tuple[float | None, float | None] = (None, None)) -> None:
         site_id = site_id_for(*self._prefix, label)
         where = where_of(self._filename, getattr(node, "lineno", 0))
         if site_id in self.sites and kind != ENDORSE:
             raise SourceError(f"site label {label!r} is used twice in {self._fn.__qualname__} ({where})")
-        site = Site(site_id, kind, where, levels or DEFAULT_LEVELS[kind], blockers)
+        site = Site(site_id, kind, where, levels or DEFAULT_LEVELS[kind], blockers, bounds)
         self.sites.setdefault(site_id, site)
         self.by_node[id(node)] = _SiteNode(site, permit, perforate=kind == LOOP and not blockers)
 
@@ -109,7 +122,10 @@ class _Analysis:
         elif name == "param":
             label = self._literal_label(node, "param")
             levels: tuple[Knob, ...] = ()
+            bounds: tuple[float | None, float | None] = (None, None)
             for kw in node.keywords:
+                if kw.arg == "bounds":
+                    bounds = self._bounds(kw.value, label, node.lineno)
                 if kw.arg == "levels":
                     try:
                         levels = tuple(Value(x) for x in ast.literal_eval(kw.value))
@@ -118,7 +134,7 @@ class _Analysis:
                             f"ak.param({label!r}, levels=...) must be a literal tuple of numbers "
                             f"({where_of(self._filename, node.lineno)})"
                         ) from None
-            self._add(node, label, PARAM, levels=levels)
+            self._add(node, label, PARAM, levels=levels, bounds=bounds)
         elif name == "endorse":
             self._add(node, "endorse", ENDORSE)
 

@@ -28,6 +28,7 @@ from approxkit.knobs import (
     Bits,
     Knob,
     Modulo,
+    Value,
 )
 
 #: The perforation rates a loop site is explored at unless it names its own levels.
@@ -58,6 +59,7 @@ class Site:
     where: str
     levels: tuple[Knob, ...] = ()
     blockers: tuple[str, ...] = ()
+    bounds: tuple[float | None, float | None] = (None, None)  # a param site's allowed values
 
     @property
     def function(self) -> str:
@@ -73,6 +75,14 @@ class Site:
             raise ConfigError(
                 f"knob {str(knob)!r} cannot be applied to {self.kind} site {self.id!r}; "
                 f"{self.kind} sites take: {KNOBS_FOR_KIND[self.kind]}"
+            )
+        lo, hi = self.bounds
+        if isinstance(knob, Value) and ((lo is not None and knob.x < lo)
+                                        or (hi is not None and knob.x > hi)):
+            allowed = " and ".join(f"{op} {v:g}" for op, v in ((">=", lo), ("<=", hi)) if v is not None)
+            raise ConfigError(
+                f"knob {str(knob)!r} is outside what param site {self.id!r} allows; allowed: "
+                f"values {allowed}"
             )
         if self.blockers and not knob.is_exact:
             raise ConfigError(

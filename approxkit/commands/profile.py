@@ -90,16 +90,19 @@ def _run(args: argparse.Namespace) -> int:
     from approxkit.explore.study import check_settings, explore, resolve_meter
     from approxkit.explore.target import load_workload
     from approxkit.render.cli_output import ProgressBar, plan_lines, show_study, stdout_console
+    from approxkit.sites import check_site_id
 
     spec = ExecutorSpec.parse(executor_spec(args.executor, args.jobs))
     budget = None if args.budget is None else Budget.parse(args.budget)
-    named = parse_list(args.sites)
+    named = parse_list(args.sites, "--sites")
+    for site_id in named or ():
+        check_site_id(site_id)
     min_share = None if named else check_min_share(
         DEFAULT_MIN_SHARE if args.min_share is None else args.min_share)
     check_settings(args.objective, args.max_error, args.max_failed, args.repeat, args.min_window,
                    args.report_on)
     workload = load_workload(args.workload)
-    space = build_space(workload, named, parse_list(args.levels))
+    space = build_space(workload, named, parse_list(args.levels, "--levels"))
     meter = resolve_meter(args.meter)
     out = stdout_console()
     out.print(f"approxkit: measuring where an exact run of {workload.name!r} spends its time ...",

@@ -191,9 +191,13 @@ def build_space(
     return Space(tuple(fitting))
 
 
-def parse_list(text: str | None) -> list[str] | None:
-    """``"a,b"`` -> ``["a", "b"]`` (for --sites/--levels); None or blank -> None."""
+def parse_list(text: str | None, option: str = "list") -> list[str] | None:
+    """``"a,b"`` -> ``["a", "b"]`` (for --sites/--levels); None -> None. Text that names
+    nothing (``""``, ``","``) is a `ConfigError`, not the default."""
     if text is None:
         return None
     items = [t.strip() for t in text.split(",") if t.strip()]
-    return items or None
+    if not items:
+        raise ConfigError(f"{option} {text!r} names nothing; allowed: one or more items "
+                          "separated by commas (leave the option out for the default)")
+    return items

@@ -78,18 +78,25 @@ class StudyRow:
 
 
 class Store:
-    """One results file. ``Store(path, create=False)`` refuses to make a new file."""
+    """One results file. ``Store(path, create=False)`` refuses to make a new file and opens an
+    existing one read-only (``report`` never writes the file it was asked to read)."""
 
     def __init__(self, path: str | Path = DEFAULT_PATH, *, create: bool = True) -> None:
         self.path = Path(path)
+        self._read_only = not create
         if not self.path.exists():
             if not create:
                 raise StoreError(f"results store {str(self.path)!r} does not exist")
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise StoreError(f"results store {str(self.path)!r} cannot be created: "
+                                 f"{exc.strerror}; pass another --db PATH") from None
         elif self.path.is_dir():
             raise StoreError(f"results store {str(self.path)!r} is a directory, not a file")
         try:
-            self._db = sqlite3.connect(self.path)
+            self._db = (sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True)
+                        if self._read_only else sqlite3.connect(self.path))
             self._check_or_init()
         except sqlite3.DatabaseError as exc:
             raise StoreError(
@@ -102,6 +109,8 @@ class Store:
         db.execute("PRAGMA foreign_keys = ON")
         tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         if not tables:
+            if self._read_only:
+                raise StoreError(f"results store {str(self.path)!r} holds no study yet")
             with db:
                 db.executescript(_SCHEMA)
                 db.executemany(

@@ -51,6 +51,7 @@ def _run(args: argparse.Namespace) -> int:
     from robotics.progress import counting_bar
 
     spec = ExecutorSpec.parse(args.executor)  # checked first; opened once the input is valid
+    _check_counts(args)
     workload = load_workload(args.workload)
     config = ak.Config.from_json(args.config).validate()
     if not workload.constraints:
@@ -100,6 +101,25 @@ def _evidence(evidence: object) -> str:
     return f"; {evidence}" if evidence else ""
 
 
+def _check_counts(args: argparse.Namespace) -> None:
+    """A verdict needs evidence: at least one scenario; fleets the scene can hold."""
+    if args.max_listed < 0:
+        raise ak.ApproxkitError(f"--max-listed {args.max_listed} is not allowed; allowed: 0 or more")
+    if args.scenarios is None:
+        return
+    if args.scenarios < 1:
+        raise ak.ApproxkitError(f"--scenarios {args.scenarios} is not allowed; allowed: 1 or more "
+                                "(a safety verdict needs at least one scenario)")
+    from robotics.fleets.scenarios import SCENES
+
+    if args.scene in SCENES:
+        room = len(SCENES[args.scene]().free_cells()) // 2  # a start and a goal per robot
+        too_many = [k for k in _fleet_sizes(args.robots) or () if k > room]
+        if too_many:
+            raise ak.ApproxkitError(f"--robots {too_many[0]} is more than the {args.scene} scene "
+                                    f"holds; allowed: 1 to {room}")
+
+
 def _fleet_sizes(text: str | None) -> tuple[int, ...] | None:
     if text is None:
         return None  # the scene's own default
@@ -107,6 +127,8 @@ def _fleet_sizes(text: str | None) -> tuple[int, ...] | None:
         sizes = tuple(int(part) for part in text.split(","))
     except ValueError:
         raise ak.ApproxkitError(f"--robots {text!r} is not a list of fleet sizes; expected e.g. 2,3,4") from None
+    if any(k < 1 for k in sizes):
+        raise ak.ApproxkitError(f"--robots {text!r} is not allowed; allowed: fleet sizes of 1 or more")
     return sizes
 
 

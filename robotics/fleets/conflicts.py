@@ -87,12 +87,10 @@ def find_conflicts(
     tuples, or integer arrays of shape ``(steps, 2)`` (the fast path: no conversion).
     """
     kinds = check_options(kinds, clearance, at_goal)
-    names = sorted(paths)
+    names, arrays = check_paths(paths)
     if len(names) < 2 or not kinds:
-        for name in names:
-            _as_array(name, paths[name])
         return []
-    fleet = _Fleet([_as_array(n, paths[n]) for n in names], at_goal == "stay", int(clearance))
+    fleet = _Fleet(arrays, at_goal == "stay", int(clearance))
     found: list[Conflict] = []
     if "vertex" in kinds:
         found += _vertex(fleet, names)
@@ -122,9 +120,9 @@ def has_conflicts(
     kinds = check_options(kinds, clearance, at_goal)
     if clearance or not set(kinds) <= {"vertex", "swap"} or len(paths) > SMALL_FLEET:
         return bool(find_conflicts(paths, kinds=kinds, clearance=clearance, at_goal=at_goal))
+    _, arrays = check_paths(paths)  # the same validation as find_conflicts
     tracks: list[list[Cell]] = [
-        p if isinstance(p, list) and isinstance(p[0], tuple) else [(int(c[0]), int(c[1])) for c in p]
-        for p in paths.values() if len(p)
+        list(zip(a[:, 0].tolist(), a[:, 1].tolist(), strict=True)) for a in arrays
     ]
     if "vertex" in kinds:
         # two robots on one cell at one time: a repeated (t, cell) across the fleet...
@@ -154,6 +152,19 @@ def _passes_a_kept_goal(tracks: list[list[Cell]]) -> bool:
             if kept is not None and kept[1] != j and t >= kept[0]:
                 return True
     return False
+
+
+def check_paths(paths: Mapping[str, Sequence[Cell] | np.ndarray]) -> tuple[list[str], list[np.ndarray]]:
+    """The robot names, sorted, and their paths as int64 arrays of shape (steps, 2); a
+    `FleetError` names the robot whose name or path is not allowed. The one validation of
+    `find_conflicts` and `has_conflicts`."""
+    if not isinstance(paths, Mapping):
+        raise FleetError(f"paths {paths!r} are not a mapping of robot name to cells")
+    for name in paths:
+        if not isinstance(name, str):
+            raise FleetError(f"robot name {name!r} is not allowed; allowed: a string")
+    names = sorted(paths)
+    return names, [_as_array(name, paths[name]) for name in names]
 
 
 def _as_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:

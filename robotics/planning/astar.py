@@ -209,6 +209,8 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
     skipped, entries, scan executed, skipped, entries))."""
     s = grid.index_of(start, "start")
     t = grid.index_of(goal, "goal")
+    if diagonal is not False and diagonal is not True and type(diagonal) is not np.bool_:
+        raise OptionError(f"diagonal {diagonal!r} is not allowed; allowed: True or False")
     if variant != "tuned" and variant != "textbook":  # noqa: PLR1714 - the fast test first
         raise OptionError(f"variant {variant!r} is unknown; allowed: {', '.join(VARIANTS)}")
     if weight != 1.0 and (isinstance(weight, bool) or not (
@@ -270,7 +272,7 @@ def astar(grid: GridMap, start: Cell, goal: Cell, *, diagonal: bool = False,
     `InvalidCellError` for a start or goal off the map or blocked, `NoPathError` when no
     path is found (an approximate planner may lose one), `OptionError` for a bad variant.
     """
-    weight = ak.param("weight", 1.0, levels=(1.1, 1.25, 1.5, 2.0, 3.0))
+    weight = ak.param("weight", 1.0, levels=(1.1, 1.25, 1.5, 2.0, 3.0), bounds=(1.0, None))
     path = _plan(grid, start, goal, diagonal, variant, weight, ak.active(NEIGHBOURS),
                  ak.active(OPEN_SCAN))[0]
     if path is None:

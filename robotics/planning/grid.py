@@ -6,6 +6,7 @@ x = column, y = row, (0, 0) top left; the readers convert, so ``grid.blocked[row
 
 from __future__ import annotations
 
+import math
 import textwrap
 import threading
 from collections.abc import Iterable, Mapping
@@ -42,7 +43,7 @@ class GridMap:
     """
 
     def __init__(self, blocked: np.ndarray | Iterable[Iterable[bool]], name: str = "") -> None:
-        arr = np.array(blocked, dtype=bool, copy=True)
+        arr = _as_blocked(blocked)
         if arr.ndim != 2 or arr.shape[0] == 0 or arr.shape[1] == 0:
             raise InvalidCellError(
                 f"a grid needs a non-empty 2-D array of booleans, got shape {arr.shape}"
@@ -247,6 +248,25 @@ class GridMap:
         return f"<GridMap{label} {self.rows}x{self.cols}, {int(self.blocked.sum())} blocked>"
 
 
+def _as_blocked(blocked: object) -> np.ndarray:
+    """``blocked`` as a new bool array, or `InvalidCellError` for values that are not
+    booleans or 0/1 (text such as ``"a"`` would otherwise read as blocked)."""
+    try:
+        raw = np.asarray(blocked)
+    except ValueError:  # ragged rows
+        raise InvalidCellError(
+            "a grid needs rows of equal length; got rows of different lengths"
+        ) from None
+    if raw.dtype.kind not in "biuf" or (raw.dtype.kind != "b" and raw.size and not bool(
+            np.isin(raw, (0, 1)).all())):
+        bad = next((v for v in raw.ravel().tolist() if not (
+            isinstance(v, bool | int | float) and v in (0, 1))), raw.dtype)
+        raise InvalidCellError(
+            f"grid cell value {bad!r} is not allowed; allowed: booleans (True = blocked) or 0/1"
+        )
+    return np.array(raw, dtype=bool, copy=True)
+
+
 def _is_int(v: object) -> bool:
     return isinstance(v, int | np.integer) and not isinstance(v, bool)
 
@@ -264,14 +284,16 @@ def _header_int(lines: list[str], i: int, key: str, source: str) -> int:
     return int(parts[1])
 
 
-def load_scen(path: str | PathLike[str]) -> list[Query]:
+def load_scen(path: str | PathLike[str], grid: GridMap | None = None) -> list[Query]:
     """Read a MovingAI ``.scen`` file into `Query` tuples of ``(row, col)`` cells.
 
     Lines are ``bucket map width height start_x start_y goal_x goal_y optimal_length``
     (tab separated, x = column). The stated optimum is the 8-connected octile length.
+    With ``grid`` (the scenario's map) every line is checked against it: its declared size
+    and free start and goal cells; a mismatch is a `MapFormatError` naming file and line.
     """
     p = FilePath(path)
-    return parse_scen(_read_ascii(p, "scenario"), source=str(p))
+    return parse_scen(_read_ascii(p, "scenario"), source=str(p), grid=grid)
 
 
 def _read_ascii(p: FilePath, what: str) -> str:
@@ -284,8 +306,9 @@ def _read_ascii(p: FilePath, what: str) -> str:
         raise MapFormatError(str(p), None, f"cannot read the file: {exc.strerror}") from None
 
 
-def parse_scen(text: str, source: str = "<text>") -> list[Query]:
-    """Parse the text of a MovingAI ``.scen`` file; errors name ``source``, line and problem."""
+def parse_scen(text: str, source: str = "<text>", grid: GridMap | None = None) -> list[Query]:
+    """Parse the text of a MovingAI ``.scen`` file; errors name ``source``, line and problem
+    (checked against ``grid`` when given, see `load_scen`)."""
     lines = [ln.rstrip("\r") for ln in text.split("\n")]
     head = lines[0].split() if lines else []
     if len(head) != 2 or head[0] != "version":
@@ -308,10 +331,23 @@ def parse_scen(text: str, source: str = "<text>") -> list[Query]:
             raise MapFormatError(
                 source, i, f"width, height and coordinates must be integers, found {fields[2:9]!r}"
             ) from None
+        if not (math.isfinite(optimal) and optimal >= 0):
+            raise MapFormatError(
+                source, i, f"optimal length {fields[8]!r} is not allowed; allowed: a number >= 0"
+            )
+        if grid is not None and (w, h) != (grid.cols, grid.rows):
+            raise MapFormatError(
+                source, i, f"the line declares a {w}x{h} map (width x height), but the map "
+                f"{grid.name or 'given'} is {grid.cols}x{grid.rows}"
+            )
         for label, x, y in (("start", sx, sy), ("goal", gx, gy)):
             if not (0 <= x < w and 0 <= y < h):
                 raise MapFormatError(
                     source, i, f"{label} x={x}, y={y} is outside the {w}x{h} map the line declares"
+                )
+            if grid is not None and grid.blocked[y, x]:
+                raise MapFormatError(
+                    source, i, f"{label} x={x}, y={y} is a blocked cell of the map; allowed: a free cell"
                 )
         queries.append(Query((sy, sx), (gy, gx), optimal))
     return queries
