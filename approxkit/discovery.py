@@ -201,13 +201,13 @@ def _target_name(target: ast.expr) -> str:
 
 
 EXACT: frozenset[str] = frozenset()
-COUNTING = frozenset({"loop"})
+COUNTING = frozenset({"loop", "param"})
 APPROXIMATE = frozenset(API_NAMES)
 
 
 class _Rewriter(ast.NodeTransformer):
     """Builds one version: the site calls named in ``routes`` go through the runtime, the
-    others are stripped (`EXACT` strips all, `COUNTING` routes loops only, `APPROXIMATE` all)."""
+    others are stripped (`EXACT` strips all, `COUNTING` all but endorse, `APPROXIMATE` all)."""
 
     def __init__(self, analysis: _Analysis, routes: frozenset[str]) -> None:
         self.analysis = analysis
@@ -267,7 +267,8 @@ def _helper_call(name: str, site_id: str, *args: ast.expr) -> ast.Call:
 @dataclass(frozen=True)
 class Discovered:
     """A function's sites and its versions; ``counting`` runs under a config whose knobs are
-    all exact: loops are counted, params take their defaults and endorse checks are skipped."""
+    all exact: loops and params go through the runtime (counted, observable), endorse checks
+    are skipped."""
 
     sites: tuple[Site, ...]
     exact: FunctionType
@@ -331,9 +332,9 @@ def discover(fn: FunctionType, api: Mapping[str, Callable[..., Any]],
 
     exact, approximate = version(EXACT), version(APPROXIMATE)
     kinds = {site.kind for site in sites}
-    if LOOP not in kinds:
+    if not kinds & {LOOP, PARAM}:
         counting = exact
-    elif kinds <= {LOOP}:
+    elif ENDORSE not in kinds:
         counting = approximate
     else:
         counting = version(COUNTING)
