@@ -22,6 +22,7 @@ import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib.metadata import EntryPoint, entry_points
+from pathlib import Path
 from typing import NoReturn
 
 from approxkit import __version__
@@ -52,6 +53,26 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def output_path(text: str) -> Path:
+    """An argparse ``type=`` for ``--json``/``--csv``/``--plot`` PATH: refuses, before any work
+    is done, a path that is a folder or that cannot be created or written (its folders are made)."""
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a folder; allowed: a file path")
+    existed = path.exists()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with path.open("a"):
+            pass
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} cannot be written ({exc.strerror or exc}); allowed: a file in a writable folder"
+        ) from None
+    if not existed:
+        path.unlink()  # only probed: the command writes it when its results are ready
+    return path
 
 
 def _user_error_types() -> tuple[type[BaseException], ...]:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from approxkit.cli import EXIT_OK, Command
+from approxkit.cli import EXIT_OK, Command, output_path
 
 
 def _configure(parser: argparse.ArgumentParser) -> None:
@@ -19,7 +19,7 @@ def _configure(parser: argparse.ArgumentParser) -> None:
                         help="which study of DB_A (default: the most recent)")
     parser.add_argument("--study-b", type=int, default=None, metavar="ID",
                         help="which study of DB_B (default: the most recent)")
-    parser.add_argument("--json", metavar="PATH", help="also write the comparison as JSON")
+    parser.add_argument("--json", metavar="PATH", type=output_path, help="also write the comparison as JSON")
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import argparse
 
-from approxkit.cli import EXIT_OK, Command
+from approxkit.cli import EXIT_OK, Command, output_path
 
 
 def _configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("workload", metavar="WORKLOAD",
                         help="module:attribute (or ./file.py:attribute) naming an ak.Workload")
-    parser.add_argument("--json", metavar="PATH", help="also write the hotspots as JSON")
+    parser.add_argument("--json", metavar="PATH", type=output_path, help="also write the hotspots as JSON")
     parser.add_argument("--meter", default="auto", metavar="NAME",
                         help="energy meter: auto, powercap, pyrapl, model, none (default: auto)")
     parser.add_argument("--cases", default="train", choices=("train", "test"),

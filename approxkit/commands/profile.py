@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from approxkit.cli import EXIT_INTERRUPTED, EXIT_OK, Command
+from approxkit.cli import EXIT_INTERRUPTED, EXIT_OK, Command, output_path
 
 DEFAULT_DB = ".approxkit/results.sqlite"
 DEFAULT_BUDGET = "15m"  # = approxkit.explore.plan.DEFAULT_BUDGET (kept here: --help loads no explorer)
@@ -29,7 +29,7 @@ def _configure(parser: argparse.ArgumentParser) -> None:
                         help="explore only sites taking at least this fraction of the exact "
                              f"run's time (default {DEFAULT_MIN_SHARE:g}; sites named with "
                              "--sites are always kept)")
-    parser.add_argument("--csv", metavar="PATH", help="also write one row per version and split as CSV")
+    parser.add_argument("--csv", metavar="PATH", type=output_path, help="also write one row per version and split as CSV")
     parser.add_argument("--sites", metavar="ID,..", help="site ids to vary (default: the workload's)")
     parser.add_argument("--levels", metavar="KNOB,..",
                         help="levels for every site, e.g. modulo:0.2,modulo:0.5 (default: each site's)")
@@ -50,8 +50,8 @@ def _configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (recorded)")
     parser.add_argument("--db", default=DEFAULT_DB, metavar="PATH",
                         help=f"SQLite study store (default: {DEFAULT_DB})")
-    parser.add_argument("--json", metavar="PATH", help="also write the study as JSON")
-    parser.add_argument("--plot", metavar="PATH", help="also write the plots as PNG")
+    parser.add_argument("--json", metavar="PATH", type=output_path, help="also write the study as JSON")
+    parser.add_argument("--plot", metavar="PATH", type=output_path, help="also write the plots as PNG")
     parser.add_argument("--jobs", type=int, default=1, metavar="N",
                         help="worker processes for quality and constraint checks (default: 1); "
                              "shorthand for --executor processes:N")

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from approxkit.cli import EXIT_OK, Command
+from approxkit.cli import EXIT_OK, Command, output_path
 
 
 def _configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("db", metavar="DB", help="an approxkit SQLite study store")
     parser.add_argument("--study", type=int, default=None, metavar="ID",
                         help="which stored study (default: the most recent)")
-    parser.add_argument("--json", metavar="PATH", help="also write the study as JSON")
-    parser.add_argument("--plot", metavar="PATH", help="also write the plots as PNG")
-    parser.add_argument("--csv", metavar="PATH", help="also write one row per version and split as CSV")
+    parser.add_argument("--json", metavar="PATH", type=output_path, help="also write the study as JSON")
+    parser.add_argument("--plot", metavar="PATH", type=output_path, help="also write the plots as PNG")
+    parser.add_argument("--csv", metavar="PATH", type=output_path, help="also write one row per version and split as CSV")
 
 
 def _run(args: argparse.Namespace) -> int:

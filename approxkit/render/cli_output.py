@@ -125,7 +125,7 @@ def plan_lines(plan: Plan, min_share: float | None) -> list[str]:
     budget = "" if plan.budget is None else f"; budget {plan.budget}, enforced"
     lines.append(
         f"approxkit: {plan.strategy.name} search: {'up to ' if plan.strategy.name != 'grid' else ''}"
-        f"{est.versions:,} versions, estimated {fmt_duration(est.seconds)} (timing and quality; "
+        f"{est.versions:,} version{'' if est.versions == 1 else 's'}, estimated {fmt_duration(est.seconds)} (timing and quality; "
         f"constraint checks not included){budget}"
     )
     return lines

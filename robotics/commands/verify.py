@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 import approxkit as ak
-from approxkit.cli import EXIT_OK, EXIT_REJECTED, Command
+from approxkit.cli import EXIT_OK, EXIT_REJECTED, Command, output_path
 
 SERIAL_SHARD = 32  # scenarios per progress step when verifying a drawn family in this process
 
@@ -21,7 +20,7 @@ def _configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("workload", metavar="WORKLOAD", help="module:attribute naming an ak.Workload")
     parser.add_argument("--config", required=True, metavar="CFG",
                         help="the config: a JSON file or inline JSON {site: knob}")
-    parser.add_argument("--json", metavar="PATH", type=Path, help="also write the report as JSON")
+    parser.add_argument("--json", metavar="PATH", type=output_path, help="also write the report as JSON")
     parser.add_argument("--max-listed", type=int, default=20, metavar="N",
                         help="conflicts listed in the table (default 20; the JSON lists all)")
     parser.add_argument("--scenarios", type=int, metavar="N",
