@@ -30,7 +30,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import min_weight_full_bipartite_matching
 
 import approxkit as ak
-from robotics.errors import OptionError
+from robotics.errors import OptionError, TaskError
 from robotics.planning.fields import field_matrix, lower_bounds
 from robotics.planning.grid import Cell, GridMap
 
@@ -167,6 +167,20 @@ def assign(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
            diagonal: bool = False) -> Assignment:
     """Assign robots (at ``starts``) to ``goals``, one goal each, minimising total path cost
     (`cost_matrix`, then `solve`). Raises `InvalidCellError` for a start or goal off the map
-    or blocked.
+    or blocked, `TaskError` for two robots on one cell.
     """
+    check_distinct("robots", starts)
     return solve(cost_matrix(grid, starts, goals, diagonal=diagonal))
+
+
+def check_distinct(what: str, cells: Sequence[Cell]) -> None:
+    """Raise `TaskError` naming the first two of ``what`` (robots, tasks) on one cell."""
+    first: dict[tuple[int, ...], int] = {}
+    for i, cell in enumerate(cells):
+        try:
+            key = tuple(int(v) for v in cell)
+        except (TypeError, ValueError):
+            continue  # not a cell at all: `cost_matrix` names it
+        if key in first:
+            raise TaskError(f"{what} {first[key]} and {i} are both at {key}; allowed: one per cell")
+        first[key] = i

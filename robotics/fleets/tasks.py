@@ -29,7 +29,7 @@ import numpy as np
 import approxkit as ak
 import energy
 from robotics.errors import TaskError
-from robotics.fleets.assign import Assignment, cost_matrix, solve
+from robotics.fleets.assign import Assignment, check_distinct, cost_matrix, solve
 from robotics.fleets.conflicts import Conflict, find_conflicts
 from robotics.fleets.fleet import FleetPlan, Robot, plan_fleet
 from robotics.fleets.repair import repair_paths
@@ -145,13 +145,8 @@ def _arrays(paths: dict[str, list[Cell]]) -> dict[str, np.ndarray]:
 
 def _check_tasks(starts: list[Cell], goals: list[Cell]) -> None:
     """Robots on distinct cells, tasks on distinct cells, no more robots than tasks."""
-    for what, cells in (("robots", starts), ("tasks", goals)):
-        first: dict[Cell, int] = {}
-        for i, cell in enumerate(cells):
-            if cell in first:
-                raise TaskError(f"{what} {first[cell]} and {i} are both at {cell}; allowed: "
-                                f"one per cell")
-            first[cell] = i
+    check_distinct("robots", starts)
+    check_distinct("tasks", goals)
     if not starts:
         raise TaskError("no robots; allowed: at least one start")
     if len(starts) > len(goals):

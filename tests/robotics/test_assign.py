@@ -24,7 +24,7 @@ def problems(draw):
         blocked[0, 0] = False
         free = [(0, 0)]
     cell = st.sampled_from(free)
-    starts = draw(st.lists(cell, min_size=0, max_size=4))
+    starts = draw(st.lists(cell, min_size=0, max_size=4, unique=True))  # robots on distinct cells
     goals = draw(st.lists(cell, min_size=0, max_size=4))
     return GridMap(blocked), starts, goals, draw(st.booleans())
 
@@ -91,3 +91,11 @@ def test_bad_cells_name_the_robot_or_goal():
         assign(grid, [(0, 0), (0, 1)], [(1, 1)])
     with pytest.raises(InvalidCellError, match=r"goal 0 \(5, 5\) is off the map"):
         assign(grid, [(0, 0)], [(5, 5)])
+
+
+def test_two_robots_on_one_start_are_refused_naming_both_and_the_cell() -> None:
+    from robotics.errors import TaskError
+
+    grid = GridMap.from_ascii("....\n....\n....")
+    with pytest.raises(TaskError, match=r"robots 0 and 2 are both at \(1, 1\)"):
+        assign(grid, [(1, 1), (0, 0), (1, 1)], [(2, 3), (1, 3), (0, 3)])
