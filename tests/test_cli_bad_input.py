@@ -28,6 +28,7 @@ CASES = {
     "profile --plot at a folder": (["profile", WORKLOAD, "--plot", "."], "is a folder"),
     "report --json in /proc": (["report", "{empty}", "--json", "/proc/no/study.json"],
                                "cannot be written"),
+    "energy --csv in /proc": (["energy", "--csv", "/proc/no/energy.csv"], "cannot be written"),
     "verify --json under a file": ([*FLEET, "--json", "{empty}/report.json"], "cannot be written"),
     "verify --scenarios 0": ([*FLEET, "--scenarios", "0"], "--scenarios 0 is not allowed"),
     "verify --robots 500": ([*FLEET, "--scenarios", "1", "--robots", "500"],

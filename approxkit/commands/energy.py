@@ -13,12 +13,17 @@ import argparse
 import json
 from typing import TYPE_CHECKING
 
-from approxkit.cli import EXIT_OK, Command
+from approxkit.cli import EXIT_OK, Command, output_path
 
 if TYPE_CHECKING:
     import energy
 
 PROBE_LOOP = 20_000  # iterations of the probe's busy loop per call (about a millisecond)
+
+
+def _csv_target(text: str) -> str:
+    """``-`` (standard output) or a path `output_path` accepts, checked before the probe runs."""
+    return text if text == "-" else str(output_path(text))
 
 
 def _configure(parser: argparse.ArgumentParser) -> None:
@@ -28,7 +33,7 @@ def _configure(parser: argparse.ArgumentParser) -> None:
         help="measure a short busy loop with the chosen meter (about a second)",
     )
     parser.add_argument(
-        "--csv", metavar="PATH", default=None,
+        "--csv", metavar="PATH", default=None, type=_csv_target,
         help="append the probe's windows to this CSV energy log, one row each (implies --probe; "
              "'-' prints the CSV instead of the table)",
     )
