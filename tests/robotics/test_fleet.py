@@ -153,6 +153,10 @@ def test_paper_warehouse_case_is_repaired_under_perforation():
     safe = plan_fleet(grid, warehouse_robots(), config=cfg, variant="textbook", repair=True)
     assert safe.conflicts_before == found
     assert find_conflicts(safe.paths) == [] and len(safe.repaired) == 1
+    # what docs/robotics.md ("Goals held forever") shows of this case
+    assert [str(c) for c in found] == [
+        "vertex conflict between 'robot1' and 'robot2' at t=24, cells (19, 14), (19, 14)"]
+    assert (safe.repaired, safe.strategy, safe.cost) == (("robot1",), "targeted", 55)
 
 
 def test_repair_rejects_unrepairable_fleets():
