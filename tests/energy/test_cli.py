@@ -84,3 +84,13 @@ def test_csv_to_stdout_prints_only_the_log() -> None:
     assert done.returncode == 0, done.stderr
     header, *rows = done.stdout.strip().splitlines()
     assert header.split(",") == list(energy.log.COLUMNS) and len(rows) == 3
+
+
+def test_csv_of_a_file_that_is_not_an_energy_log_is_exit_2_and_leaves_it_untouched(
+        tmp_path: Path) -> None:
+    other = tmp_path / "other.csv"
+    other.write_text("a,b\n1,2\n")
+    done = run("--csv", str(other))
+    assert done.returncode == 2 and len(done.stderr.splitlines()) == 1
+    assert f"{other} is not an energy log" in done.stderr and "Traceback" not in done.stderr
+    assert other.read_text() == "a,b\n1,2\n"
