@@ -71,7 +71,8 @@ def test_modulo_skips_exactly_floor_m_rate_and_keeps_the_first(m, rate, source):
 
 @pytest.mark.parametrize(("rate", "fraction"), [(1 / 3, Fraction(1, 3)), (0.1 + 0.2, Fraction(3, 10)),
                                                (2 / 7, Fraction(2, 7)), (0.29, Fraction(29, 100)),
-                                               (1 - 1e-9, Fraction(999_999, 10**6))])
+                                               (1 - 1e-9, Fraction(999_999, 10**6)),
+                                               (4e-7, Fraction(0)), (6e-7, Fraction(1, 10**6))])
 def test_computed_float_rates_are_read_as_small_fractions_in_bounded_memory(rate, fraction):
     knob = ak.Modulo(rate)
     assert knob.fraction == fraction
@@ -191,6 +192,19 @@ def collect_until(xs, stop):
 UNTIL = f"{__name__}.collect_until:until"
 
 
+@ak.approximable
+def collect_below(xs, stop):
+    out = []
+    for x in ak.loop(xs, "below", permit=True):
+        if x >= stop:
+            break
+        out.append(x)
+    return out
+
+
+BELOW = f"{__name__}.collect_below:below"
+
+
 def expected_kept(knob, lengths: list[int]) -> list[list[int]] | None:
     """What each loop entry keeps under ``knob`` (None for Random: only its counts are known)."""
     if isinstance(knob, ak.Modulo) and knob.scope == "global":
@@ -242,6 +256,21 @@ def test_a_permitted_loop_that_leaves_early_counts_only_what_it_reached():
         assert collect_until(iter(range(10)), 4) == [0, 2]
     counted = run.stats[UNTIL]  # the iterations that broke out ran: 0, 2, 4, 6 and 0, 2, 4
     assert (counted.executed, counted.skipped, counted.entries) == (4 + 3, 3 + 2, 2)
+
+
+@pytest.mark.parametrize("knob", ["exact", "modulo:0.5", "modulo:0.9", "modulo:0.75:global",
+                                  "random:0.5"])
+def test_an_unsized_iterable_is_consumed_lazily(knob):
+    # a long generator that records what is drawn from it: a knob that materialised it would
+    # draw all 100,000 items before the loop body first runs
+    drawn: list[int] = []
+    source = (drawn.append(i) or i for i in range(100_000))
+    with ak.use({BELOW: knob}) as run:
+        kept = collect_below(source, 40)
+    counted = run.stats[BELOW]
+    assert kept and kept[-1] < 40 <= drawn[-1]
+    # nothing drawn beyond the item that left the loop: every drawn item ran or was skipped
+    assert (counted.executed, counted.skipped) == (len(kept) + 1, len(drawn) - len(kept) - 1)
 
 
 @pytest.mark.parametrize("sized", [True, False])
