@@ -137,6 +137,8 @@ def test_ctrl_c_keeps_what_is_measured_and_a_rerun_resumes(tmp_path: Path) -> No
     assert 2 <= kept < 8
     assert "rerun the same command" in stderr and str(db) in stderr
     assert "Traceback" not in stderr
+    shown = cli("report", str(db))  # docs/profiling.md: an interrupted study is shown as such
+    assert shown.returncode == 0 and "(incomplete)" in shown.stdout, shown.stderr
 
     rerun = cli(*args, "--no-progress")
     assert rerun.returncode == 0, rerun.stderr
