@@ -58,6 +58,18 @@ def test_every_cited_benchmark_test_and_option_exists(page):
     assert citations(page) == []
 
 
+def anchor(heading: str) -> str:
+    """A heading's link anchor as GitHub makes it: lower case, punctuation dropped, spaces to -."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+def test_every_section_a_page_links_to_exists(page):
+    for target, fragment in re.findall(r"\]\(([\w./-]+\.md)#([\w-]+)\)", page.read_text()):
+        headings = re.findall(r"^#+ (.+)$", (page.parent / target).read_text(), re.M)
+        assert fragment in {anchor(h) for h in headings}, f"{page.name} links {target}#{fragment}"
+
+
 def test_a_renamed_test_or_option_is_caught(tmp_path):
     page = tmp_path / "page.md"
     page.write_text("Backed by `tests/robotics/test_astar.py::test_no_such_test`, `test_nowhere`,\n"
