@@ -64,11 +64,13 @@ def repair_paths(
     at_goal: str,
     diagonal: bool,
     conflicts: list[Conflict] | None = None,
+    verify: bool = True,
 ) -> Repair:
     """Make the timed paths ``before`` of ``robots`` free of the conflicts ``kinds`` (with
     ``clearance`` and ``at_goal`` as for `find_conflicts`); see the module docstring.
     ``conflicts`` are those of ``before`` when the caller has found them already (with the
-    same options): they are not searched for again.
+    same options): they are not searched for again. ``verify=False`` leaves out the final
+    check that the repaired plan has no conflict, for a caller that checks it itself.
 
     Raises `RepairError` when no conflict-free plan is found.
     """
@@ -121,7 +123,7 @@ def repair_paths(
                 f"no conflict-free plan for robots {', '.join(map(repr, in_conflict))}: "
                 "prioritised planning failed in every order tried"
             )
-    remaining = conflicts_of(paths)
+    remaining = conflicts_of(paths) if verify else []
     if remaining:
         raise RuntimeError(f"internal error: the repaired plan still has conflicts: {remaining[0]}")
     return Repair(paths=paths, conflicts_before=first, repaired=tuple(repaired),
@@ -195,10 +197,12 @@ def _prioritised(
 
 def _check_repairable(robots: Sequence[Mission], clearance: int, at_goal: str) -> None:
     """Conflicts between starts (and, with "stay", between goals) can never be repaired."""
-    starts = find_conflicts({r.name: [r.start] for r in robots}, kinds=("vertex",),
-                            clearance=clearance)
-    goals = find_conflicts({r.name: [r.goal] for r in robots}, kinds=("vertex",),
-                           clearance=clearance) if at_goal == "stay" else []
+    def together(cells: dict[str, Cell]) -> list[Conflict]:
+        arrays = {name: np.array([cell], dtype=np.int64) for name, cell in cells.items()}
+        return find_conflicts(arrays, kinds=("vertex",), clearance=clearance)
+
+    starts = together({r.name: r.start for r in robots})
+    goals = together({r.name: r.goal for r in robots}) if at_goal == "stay" else []
     for what, found in (("start", starts), ("stay on their goals", goals)):
         if found:
             a, b = found[0].robots

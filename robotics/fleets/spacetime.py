@@ -23,7 +23,6 @@ it once for the whole fleet; the search is compiled (`robotics.fleets.spacetime_
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -34,7 +33,7 @@ import numpy as np
 from robotics.errors import FleetError, NoPathError
 from robotics.fleets import spacetime_kernels as k
 from robotics.fleets.conflicts import check_options
-from robotics.planning.fields import padded_field
+from robotics.planning.fields import LazyFields
 from robotics.planning.grid import Cell, GridMap
 
 
@@ -75,23 +74,22 @@ class Reservations:
         for cell in blocked:
             self.block(cell)
         arrays = {name: _path_array(name, p) for name, p in (paths or {}).items()}
+        if arrays:
+            self._reserve(arrays)
+
+    def _reserve(self, arrays: dict[str, np.ndarray]) -> None:
+        """Reserve the paths of robots not reserved yet, all in one go."""
+        self._check_new(arrays)
         for name, arr in arrays.items():
-            self._check_new(name, arr)
             self._keep(name, arr)
             if self.at_goal == "stay":
                 self._hold(tuple(arr[-1].tolist()), len(arr) - 1, +1)
-        if arrays:
-            self._table(np.concatenate([self._path_keys(a) for a in arrays.values()]), +1)
+        self._table(self._path_keys(list(arrays.values())), +1)
 
     # --- changing them ---------------------------------------------------------------------------
     def add(self, name: str, path: Sequence[Cell] | np.ndarray) -> None:
         """Reserve robot ``name``'s timed ``path`` (a name not reserved yet)."""
-        arr = _path_array(name, path)
-        self._check_new(name, arr)
-        self._keep(name, arr)
-        self._table(self._path_keys(arr), +1)
-        if self.at_goal == "stay":
-            self._hold(tuple(arr[-1].tolist()), len(arr) - 1, +1)
+        self._reserve({name: _path_array(name, path)})
 
     def remove(self, name: str) -> np.ndarray:
         """Release robot ``name``'s path; returns it as an (steps, 2) array."""
@@ -104,7 +102,7 @@ class Reservations:
             del self._lengths[len(arr)]
             if len(arr) == self._longest:
                 self._longest = max(self._lengths, default=0)
-        self._table(self._path_keys(arr), -1)
+        self._table(self._path_keys([arr]), -1)
         if self.at_goal == "stay":
             self._hold(tuple(arr[-1].tolist()), len(arr) - 1, -1)
         return arr
@@ -167,31 +165,44 @@ class Reservations:
         self._lengths[len(arr)] += 1
         self._longest = max(self._longest, len(arr))
 
-    def _check_new(self, name: str, arr: np.ndarray) -> None:
-        if name in self._paths:
-            raise FleetError(f"robot {name!r} already has a reserved path")
+    def _check_new(self, arrays: dict[str, np.ndarray]) -> None:
+        for name in arrays:
+            if name in self._paths:
+                raise FleetError(f"robot {name!r} already has a reserved path")
         k_ = self.clearance
-        if len(arr) >= k.MAX_TIME or arr.min() - k_ < -k.OFF or arr.max() + k_ >= k.OFF:
-            raise FleetError(
-                f"path of robot {name!r} cannot be reserved: allowed are fewer than "
-                f"{k.MAX_TIME} steps on cells within +-{k.OFF - k_ - 1}"
-            )
 
-    def _path_keys(self, arr: np.ndarray) -> np.ndarray:
-        """The table keys of one path: its vertex cells (within the clearance) and moves."""
-        t = np.arange(len(arr), dtype=np.int64)
+        def fits(a: np.ndarray) -> bool:
+            return bool(a.min() - k_ >= -k.OFF and a.max() + k_ < k.OFF)
+
+        longest = max(len(a) for a in arrays.values())
+        if longest < k.MAX_TIME and fits(np.concatenate(list(arrays.values()))):
+            return  # the usual case, checked for all paths at once
+        bad = next(n for n, a in arrays.items() if len(a) >= k.MAX_TIME or not fits(a))
+        raise FleetError(
+            f"path of robot {bad!r} cannot be reserved: allowed are fewer than "
+            f"{k.MAX_TIME} steps on cells within +-{k.OFF - k_ - 1}"
+        )
+
+    def _path_keys(self, arrays: list[np.ndarray]) -> np.ndarray:
+        """The table keys of paths: their vertex cells (within the clearance) and moves."""
+        arr = np.concatenate(arrays) if len(arrays) > 1 else arrays[0]
+        lengths = np.array([len(a) for a in arrays], dtype=np.int64)
+        ends = np.cumsum(lengths)
+        t = np.arange(len(arr), dtype=np.int64) - np.repeat(ends - lengths, lengths)
         r, c = arr[:, 0], arr[:, 1]
         parts = [_keys(t, k.VERTEX, r + dr, c + dc) for dr, dc in self._square]
         if self._exact_tag == k.EXACT:
             parts.append(_keys(t, k.EXACT, r, c))
-        moved = np.flatnonzero((arr[1:] != arr[:-1]).any(axis=1))
+        step = (arr[1:] != arr[:-1]).any(axis=1)
+        step[ends[:-1] - 1] = False  # from one path's end to the next path's start: no move
+        moved = np.flatnonzero(step)
         if self._swap:
             d = arr[moved + 1] - arr[moved]
             unit = np.abs(d).max(axis=1) == 1  # no one-step move can swap with a jump
             m, d = moved[unit], d[unit]
-            parts.append(_keys(m, k.MOVE0 + (d[:, 0] + 1) * 3 + d[:, 1] + 1, r[m], c[m]))
+            parts.append(_keys(t[m], k.MOVE0 + (d[:, 0] + 1) * 3 + d[:, 1] + 1, r[m], c[m]))
         if self._following:
-            parts.append(_keys(moved, k.ENTERED, r[moved + 1], c[moved + 1]))
+            parts.append(_keys(t[moved], k.ENTERED, r[moved + 1], c[moved + 1]))
         return np.concatenate(parts)
 
     def _table(self, keys: np.ndarray, delta: int) -> None:
@@ -308,16 +319,18 @@ def spacetime_astar(
             "too long to search"
         )
     unique = sorted(set(wps))
-    dist = np.stack([_distance(grid, cell, diagonal) for cell in unique])
     index = {cell: i for i, cell in enumerate(unique)}
     tr = np.array([-1 if c is None else c[0] for c in phases.targets], dtype=np.int64)
     tc = np.array([-1 if c is None else c[1] for c in phases.targets], dtype=np.int64)
     tmap = np.array([-1 if c is None else index[c] for c in phases.targets], dtype=np.int64)
-    mission = (tr, tc, tmap, _rest(grid, phases, dist, index), dist, index[phases.goal])
-    n, expansions, rows, cols = k.search(
-        res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0], start[1],
-        diagonal, -1 if max_time is None else int(max_time),
-    )
+    sources = np.array([grid.cell_index(c) for c in unique])
+    with LazyFields(grid, sources, diagonal=diagonal) as fields:
+        mission = (tr, tc, tmap, _rest(grid, phases, fields, index), fields.record,
+                   index[phases.goal])
+        n, expansions, rows, cols = k.search(
+            res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0],
+            start[1], diagonal, -1 if max_time is None else int(max_time),
+        )
     if n == k.START_UNUSABLE:
         raise NoPathError(f"no conflict-free path from {start} through {wps}: start unusable")
     if n < 0:
@@ -329,25 +342,14 @@ def spacetime_astar(
     return SpacetimePath(list(zip(rows.tolist(), cols.tolist(), strict=True)), expansions)
 
 
-def _rest(grid: GridMap, phases: _Phases, dist: np.ndarray, index: dict[Cell, int]) -> np.ndarray:
-    """rest[p]: the least cost of phases p.. when phase p starts on the previous target."""
+def _rest(grid: GridMap, phases: _Phases, fields: LazyFields, index: dict[Cell, int]) -> np.ndarray:
+    """rest[p]: the least steps of phases p.. when phase p starts on the previous target."""
     n, targets = phases.done, phases.targets
     rest = np.zeros(n + 1)
     for p in range(n - 1, 0, -1):
         target = targets[p]
         here = next(c for c in reversed(targets[:p]) if c is not None)
-        step = 1.0 if target is None else dist[index[target], grid.cell_index(here)]
+        step = 1.0 if target is None else k.steps(
+            fields.distance(index[target], grid.cell_index(here)), fields.diagonal)
         rest[p] = rest[p + 1] + step
     return rest
-
-
-def _distance(grid: GridMap, target: Cell, diagonal: bool) -> np.ndarray:
-    """A lower bound on the steps from every cell to ``target``, padded like `GridMap.padded_free`
-    (inf where unreachable and on the border).
-
-    4-connected: breadth-first step counts, exact. 8-connected: a diagonal step costs sqrt(2),
-    so the path cost (`padded_field`) / sqrt(2) never exceeds the steps (admissible and
-    consistent).
-    """
-    field = padded_field(grid, grid.cell_index(target), diagonal=diagonal)
-    return field / math.sqrt(2) if diagonal else field

@@ -21,6 +21,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from robotics.planning.field_kernels import SQRT2, lazy_distance
+
 EMPTY = -1
 TAGS = 16
 VERTEX, EXACT, ENTERED, MOVE0 = 0, 1, 2, 3
@@ -98,6 +100,20 @@ def last_held(keys: np.ndarray, counts: np.ndarray, r: int, c: int, static_from:
         if table_count(keys, counts, key(t, VERTEX, r, c)) > 0:
             return t
     return -1
+
+
+@njit(cache=True)
+def steps(cost: float, diagonal: bool) -> float:
+    """A lower bound on the steps of a path of ``cost``: the cost itself on 4-connected grids
+    (unit moves); with diagonal moves, which cost sqrt(2), cost / sqrt(2) (admissible and
+    consistent)."""
+    return cost / SQRT2 if diagonal else cost
+
+
+@njit(inline="always")
+def _h(free, width, diagonal, fields, row, q):
+    """The heuristic's distance part: steps from padded cell ``q`` to target ``row``."""
+    return steps(lazy_distance(free, width, diagonal, fields, row, q), diagonal)
 
 
 @njit(cache=True)
@@ -204,20 +220,21 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
 
     ``table`` is the reservations' record ``(keys, counts, forever, stay, swap, following,
     exact_tag, static_from)`` (`Reservations.compiled`), ``mission`` the record ``(tr, tc,
-    tmap, rest, dist, gmap)``: the phase targets (tr, tc; -1 is a forced wait), the row of
-    ``dist`` for each target, the least cost of the phases after each, the padded distances to
-    every target and the goal's row.
+    tmap, rest, fields, gmap)``: the phase targets (tr, tc; -1 is a forced wait), the row of
+    ``fields`` for each target, the least cost of the phases after each, the distances to
+    every target (a `robotics.planning.field_kernels.lazy_fields` record, searched only as far
+    as the search asks) and the goal's row.
 
     States are (cell, t, phase); a state with t >= ``static_from`` is the same state as at
     ``static_from`` (nothing changes after the last reservation), so the search is finite.
-    h = the distance to the phase's target (``dist[tmap[phase]]``, padded) plus ``rest`` of the
+    h = the distance to the phase's target (`steps` of its field) plus ``rest`` of the
     mission, and with ``stay`` at least ``ef - t``: the robot may finish on its goal only from
     ``ef`` on, one step after the last time another robot is near the goal (consistent, so
     arrival stays optimal, and the search does not fill the space-time cone before ``ef``).
     Returns (number of cells or `NO_PATH` / `START_UNUSABLE`, expansions, rows, cols).
     """
     keys, counts, forever, stay, swap, following, exact_tag, static_from = table
-    tr, tc, tmap, rest, dist, gmap = mission
+    tr, tc, tmap, rest, fields, gmap = mission
     done = tr.size
     gr, gc = tr[done - 1], tc[done - 1]
     gp = (gr + 1) * width + gc + 1
@@ -229,8 +246,9 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
         ef = last_held(keys, counts, gr, gc, static_from) + 1
     phase0 = _settle(0, sr, sc, tr, tc)
     p0 = (sr + 1) * width + sc + 1
-    h0 = dist[gmap, p0] if phase0 >= done else (
-        rest[phase0] if tr[phase0] < 0 else dist[tmap[phase0], p0] + rest[phase0 + 1])
+    h0 = _h(free, width, diagonal, fields, gmap, p0) if phase0 >= done else (
+        rest[phase0] if tr[phase0] < 0
+        else _h(free, width, diagonal, fields, tmap[phase0], p0) + rest[phase0 + 1])
     usable = forever[p0] > 0 and table_count(keys, counts, key(0, VERTEX, sr, sc)) == 0
     if usable and following and not (phase0 == done and not stay):
         usable = table_count(keys, counts, key(0, ENTERED, sr, sc)) == 0
@@ -311,11 +329,11 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
             if _closed_has(closed, ((tk * span + phase1) << CODE_BITS) | _code(r1, c1)):
                 continue
             if phase1 >= done:
-                h = dist[gmap, q]
+                h = _h(free, width, diagonal, fields, gmap, q)
             elif tr[phase1] < 0:
                 h = rest[phase1]
             else:
-                h = dist[tmap[phase1], q] + rest[phase1 + 1]
+                h = _h(free, width, diagonal, fields, tmap[phase1], q) + rest[phase1 + 1]
             if h == np.inf:
                 continue
             if nodes == nr.size:

@@ -119,11 +119,13 @@ def plan_tasks(
     with stages.stage("planning"):
         independent = plan_fleet(grid, robots, config=config, diagonal=diagonal)
     with stages.stage("conflict detection"):
-        found = find_conflicts(_arrays(independent.paths), kinds=KINDS)
+        arrays = _arrays(independent.paths)
+        found = find_conflicts(arrays, kinds=KINDS)
     with stages.stage("repair"):
         if repair and found:
+            # verified below, in its own stage
             fixed = repair_paths(grid, robots, independent.paths, conflicts=found, kinds=KINDS,
-                                 clearance=0, at_goal="stay", diagonal=diagonal)
+                                 clearance=0, at_goal="stay", diagonal=diagonal, verify=False)
             plan = FleetPlan(paths=fixed.paths, at_goal="stay", paths_before=independent.paths,
                              expansions=independent.expansions, conflicts_before=found,
                              repaired=fixed.repaired, strategy=fixed.strategy,
@@ -133,7 +135,9 @@ def plan_tasks(
                              paths_before=independent.paths, expansions=independent.expansions,
                              conflicts_before=found)
     with stages.stage("verification"):
-        left = find_conflicts(_arrays(plan.paths), kinds=KINDS)
+        final = {n: arrays[n] if p is independent.paths[n] else np.array(p, dtype=np.int64)
+                 for n, p in plan.paths.items()}  # unchanged paths are not converted again
+        left = find_conflicts(final, kinds=KINDS)
     return TaskPlan(assignment=assignment, plan=plan, robots=names, conflicts=left,
                     stages=tuple(stages.stages))
 

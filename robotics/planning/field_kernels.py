@@ -41,14 +41,19 @@ SQRT2 = 1.4142135623730951
 def _bfs(free, avail, w, s, g, qn, mark, want):
     """4-connected unit-cost distances from ``s`` into ``g``; returns the queue length (all
     cells touched). Stops once ``want`` distinct marked cells have their distance."""
-    found = 0
     g[s] = 0.0
     avail[s] = 0
     qn[0] = s
-    if mark[s]:
-        found += 1
-    head, tail = 0, 1
-    while head < tail and found != want:
+    return _bfs_run(avail, w, g, qn, 0, 1, mark, want, 1 if mark[s] else 0, -1)[1]
+
+
+@njit(inline="always")
+def _bfs_run(avail, w, g, qn, head, tail, mark, want, found, stop):
+    """Continue a breadth-first search (queue ``qn[head:tail]``) until ``want`` marked cells
+    are found, or cell ``stop`` (>= 0) has its distance, or the queue is empty; returns
+    ``(head, tail, found)`` to continue from. A cell's distance is final once it is taken
+    (``avail`` 0), which happens when it is queued."""
+    while head < tail and found != want and (stop < 0 or avail[stop]):
         u = qn[head]
         head += 1
         du = g[u] + 1.0
@@ -60,7 +65,7 @@ def _bfs(free, avail, w, s, g, qn, mark, want):
                 tail += 1
                 if mark[v]:
                     found += 1
-    return tail
+    return head, tail, found
 
 
 @njit(inline="always")
@@ -68,12 +73,20 @@ def _octile(free, avail, w, s, g, on, ok, dn, dk, mark, want):
     """Octile distances from ``s`` into ``g``: ``on``/``ok`` is the FIFO queue (nodes, keys)
     of cells reached by orthogonal moves, ``dn``/``dk`` that of diagonal moves. Returns both
     queues' lengths. Stops once ``want`` distinct marked cells are expanded."""
-    found = 0
     g[s] = 0.0
     on[0] = s
     ok[0] = 0.0
-    h1, t1, h2, t2 = 0, 1, 0, 0
-    while (h1 < t1 or h2 < t2) and found != want:
+    state = _octile_run(free, avail, w, g, on, ok, dn, dk, 0, 1, 0, 0, mark, want, 0, -1)
+    return state[1], state[3]
+
+
+@njit(inline="always")
+def _octile_run(free, avail, w, g, on, ok, dn, dk, h1, t1, h2, t2, mark, want, found, stop):
+    """Continue an octile search (queues ``on[h1:t1]``, ``dn[h2:t2]``) until ``want`` marked
+    cells are expanded, or cell ``stop`` (>= 0) is, or both queues are empty; returns
+    ``(h1, t1, h2, t2, found)`` to continue from. A cell's distance is final once it is
+    expanded (``avail`` 0)."""
+    while (h1 < t1 or h2 < t2) and found != want and (stop < 0 or avail[stop]):
         if h2 == t2 or (h1 < t1 and ok[h1] <= dk[h2]):
             u = on[h1]
             h1 += 1
@@ -102,7 +115,7 @@ def _octile(free, avail, w, s, g, on, ok, dn, dk, mark, want):
                 dn[t2] = v
                 dk[t2] = d
                 t2 += 1
-    return t1, t2
+    return h1, t1, h2, t2, found
 
 
 @njit(inline="always")
@@ -198,3 +211,59 @@ def lower_bounds(src, tgt, src_part, tgt_part, at_sources, at_targets, nearest, 
                 if a != np.inf and b != np.inf:
                     best = max(best, abs(a - b))
             out[i, j] = best
+
+
+@njit(cache=True)
+def lazy_fields(free, m, diagonal):
+    """A clean record for `lazy_distance` with ``m`` rows (one per source): ``(g, avail, on,
+    ok, dn, dk, state)``, each with one row per source: the distances, the cells not final
+    yet, the queues (as in the module docstring) and ``state[k] = (h1, t1, h2, t2)``, where
+    source k's search continues from. `lazy_start` starts the searches, `lazy_reset` makes
+    the record clean again (so it can be reused without clearing it all)."""
+    n = free.size
+    q = 4 * n + 1 if diagonal else n
+    d = q if diagonal else 1
+    avail = np.empty((m, n), dtype=np.uint8)
+    for k in range(m):
+        avail[k] = free
+    return (np.full((m, n), np.inf), avail, np.empty((m, q), dtype=np.int32), np.empty((m, q)),
+            np.empty((m, d), dtype=np.int32), np.empty((m, d)), np.zeros((m, 4), dtype=np.int64))
+
+
+@njit(cache=True)
+def lazy_start(lazy, sources, diagonal):
+    """Start source k's search from padded index ``sources[k]`` in a clean record."""
+    g, avail, on, ok, _, _, state = lazy
+    for k in range(sources.size):
+        s = sources[k]
+        g[k, s] = 0.0
+        on[k, 0] = s
+        ok[k, 0] = 0.0
+        state[k, 0], state[k, 1], state[k, 2], state[k, 3] = 0, 1, 0, 0
+        if not diagonal:
+            avail[k, s] = 0  # breadth-first: final once queued
+
+
+@njit(cache=True)
+def lazy_reset(free, lazy):
+    """Make a record clean again: every cell a search touched is in its queues."""
+    g, avail, on, _, dn, _, state = lazy
+    for k in range(state.shape[0]):
+        _reset(free, avail[k], g[k], on[k], dn[k], (state[k, 1], state[k, 3]))
+
+
+@njit(cache=True)
+def lazy_distance(free, w, diagonal, lazy, k, v):
+    """The exact distance from source ``k`` of a `lazy_fields` record to padded index ``v``,
+    searching on from where that source's search paused until ``v`` is final: the same
+    search, in the same order, as `field`, so the same value bit for bit."""
+    g, avail, on, ok, dn, dk, state = lazy
+    if avail[k, v]:
+        st = state[k]
+        if diagonal:
+            h1, t1, h2, t2, _ = _octile_run(free, avail[k], w, g[k], on[k], ok[k], dn[k], dk[k],
+                                            st[0], st[1], st[2], st[3], free, -1, 0, v)
+            st[0], st[1], st[2], st[3] = h1, t1, h2, t2
+        else:
+            st[0], st[1], _ = _bfs_run(avail[k], w, g[k], on[k], st[0], st[1], free, -1, 0, v)
+    return g[k, v]

@@ -13,6 +13,9 @@ between components), raised by landmark (ALT) bounds from exact fields already c
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numba
 import numpy as np
 
@@ -42,6 +45,40 @@ def padded_field(grid: GridMap, source: int, *, diagonal: bool = False) -> np.nd
     return k.field(grid.padded_free, grid.padded_width, source, bool(diagonal))
 
 
+class LazyFields:
+    """Exact distance fields from a few padded ``sources``, each searched only as far as the
+    cells asked for need (a resumable search, after Silver's reverse-resumable A*): a space-time
+    search that looks at a few hundred cells pays for those, not for the whole map. The
+    distances are those of `padded_field`, bit for bit. ``record`` is what compiled code
+    passes to `robotics.planning.field_kernels.lazy_distance`.
+
+    Use it as a context manager: on exit its workspace is reset (only the cells the searches
+    touched) and kept for the next one on this grid and thread.
+    """
+
+    def __init__(self, grid: GridMap, sources: np.ndarray, *, diagonal: bool = False) -> None:
+        self.grid, self.diagonal = grid, bool(diagonal)
+        sources = np.asarray(sources, dtype=np.int64)
+        pool: dict[tuple[bool, int], list[tuple[np.ndarray, ...]]] = _scratch(grid, "lazy", dict)
+        free = pool.setdefault((self.diagonal, sources.size), [])
+        self.record = free.pop() if free else k.lazy_fields(grid.padded_free, sources.size,
+                                                            self.diagonal)
+        k.lazy_start(self.record, sources, self.diagonal)
+        self._pool = free
+
+    def __enter__(self) -> LazyFields:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        k.lazy_reset(self.grid.padded_free, self.record)
+        self._pool.append(self.record)
+
+    def distance(self, source: int, index: int) -> float:
+        """The distance from ``sources[source]`` to padded index ``index``."""
+        return float(k.lazy_distance(self.grid.padded_free, self.grid.padded_width,
+                                     self.diagonal, self.record, source, index))
+
+
 def field_matrix(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
                  diagonal: bool = False, workers: int | None = None) -> np.ndarray:
     """Exact costs ``out[i, j]`` from ``sources[j]`` to ``targets[i]`` (padded indices of free
@@ -60,7 +97,6 @@ def field_matrix(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
     k.field_matrix(grid.padded_free, grid.padded_width, sources, targets, mark, want,
                    bool(diagonal), min(workers, sources.size), out)
     return out
-
 
 
 def lower_bounds(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
@@ -93,9 +129,19 @@ def lower_bounds(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
 
 def _components(grid: GridMap) -> np.ndarray:
     """The 4-connected component label of every cell (0 on blocked cells), cached per map."""
-    labels: np.ndarray | None = getattr(grid._local, "components", None)
-    if labels is None:
+    def label() -> np.ndarray:
         from scipy import ndimage  # only the lower bounds need it, not the fields
 
-        labels = grid._local.components = ndimage.label(~grid.blocked)[0]
+        return ndimage.label(~grid.blocked)[0]
+
+    labels: np.ndarray = _scratch(grid, "components", label)
     return labels
+
+
+def _scratch(grid: GridMap, name: str, make: Callable[[], Any]) -> Any:
+    """The grid's per-thread scratch object ``name``, made by ``make()`` on first use."""
+    found = getattr(grid._local, name, None)
+    if found is None:
+        found = make()
+        setattr(grid._local, name, found)
+    return found
