@@ -10,10 +10,15 @@ Where a fleet pipeline's energy goes, the cost model and the solver are approxim
 (stable ids, named in configs and docs):
 
 - ``robotics.fleets.assign.cost_matrix:goals`` (loop): the loop of one exact search per goal.
-  A goal the knob skips gets an estimated column: a lower bound, the Manhattan (octile)
-  distance raised by the landmark (ALT) bounds of the `NEAREST` executed goals closest to it
-  (their exact fields are landmarks: d(s, g) >= |d(L, s) - d(L, g)|), and inf exactly where
-  the cells lie in different components, so reachability stays exact.
+  A goal the knob skips gets an estimated column. Its `NEAR_PAIRS` nearest robots, and the
+  skipped goals among each robot's `NEAR_PAIRS` nearest, get their exact cost from a search
+  of a small neighbourhood (`robotics.planning.fields.nearest_costs`): in a crowded warehouse
+  the assignment picks near pairs, and an estimate is worst there. Every other pair gets a
+  lower bound: the Manhattan (octile) distance raised by the landmark (ALT) bounds of the
+  `NEAREST` executed goals closest to it (their exact fields are landmarks: d(s, g) >=
+  |d(L, s) - d(L, g)|) and by those searches' bounds (a pair a search did not reach is at
+  least as far as its frontier), and inf exactly where the cells lie in different
+  components, so reachability stays exact.
 - ``robotics.fleets.assign.solve:candidates`` (param ``value:k``): solve on sparse candidate
   pairs, each robot's k cheapest goals and each goal's k cheapest robots (scipy's
   `min_weight_full_bipartite_matching`); where those pairs hold no full matching, or some
@@ -31,13 +36,14 @@ from scipy.sparse.csgraph import min_weight_full_bipartite_matching
 
 import approxkit as ak
 from robotics.errors import OptionError, TaskError
-from robotics.planning.fields import field_matrix, lower_bounds
+from robotics.planning.fields import field_matrix, lower_bounds, nearest_costs
 from robotics.planning.grid import Cell, GridMap
 
 GOALS = "robotics.fleets.assign.cost_matrix:goals"
 CANDIDATES = "robotics.fleets.assign.solve:candidates"
 NEAREST = 32  # executed goals whose fields bound each skipped goal's column
-ak.declare(GOALS, "loop", tuple(ak.Modulo(r) for r in (0.75, 0.9, 0.95)))
+NEAR_PAIRS = 8  # nearest robots of each skipped goal (and goals of each robot) costed exactly
+ak.declare(GOALS, "loop", tuple(ak.Modulo(r) for r in (0.75, 0.9, 0.95, 0.98)))
 ak.declare(CANDIDATES, "param", (ak.Value(20),))
 
 
@@ -95,9 +101,23 @@ def cost_matrix(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
                else np.broadcast_to(np.arange(run.size), (skip.size, run.size)))
     costs = np.empty((len(rows), len(cols)))
     costs[:, run] = at_starts
-    costs[:, skip] = lower_bounds(grid, np.array(rows), np.array(cols)[skip], diagonal=diagonal,
-                                  at_sources=at_starts, at_targets=at_skipped, nearest=nearest)
+    bounds = lower_bounds(grid, np.array(rows), np.array(cols)[skip], diagonal=diagonal,
+                          at_sources=at_starts, at_targets=at_skipped, nearest=nearest)
+    costs[:, skip] = _near_exact(grid, bounds, starts_at, goals_at[skip], diagonal)
     return costs
+
+
+def _near_exact(grid: GridMap, bounds: np.ndarray, starts_at: np.ndarray,
+                skipped_at: np.ndarray, diagonal: bool) -> np.ndarray:
+    """The skipped goals' columns: exact for the `NEAR_PAIRS` nearest pairs of each skipped
+    goal and each robot, elsewhere ``bounds`` raised by those searches' own bounds."""
+    by_goal, goal_reach = nearest_costs(grid, skipped_at, starts_at, NEAR_PAIRS,
+                                        diagonal=diagonal)
+    by_robot, robot_reach = nearest_costs(grid, starts_at, skipped_at, NEAR_PAIRS,
+                                          diagonal=diagonal)
+    exact = np.fmin(by_goal, by_robot.T)
+    estimate = np.maximum(bounds, np.maximum(goal_reach[None, :], robot_reach[:, None]))
+    return np.where(np.isfinite(exact), exact, estimate)
 
 
 def _indices(grid: GridMap, cells: list[Cell]) -> np.ndarray:

@@ -40,11 +40,14 @@ SQRT2 = 1.4142135623730951
 @njit(inline="always")
 def _bfs(free, avail, w, s, g, qn, mark, want):
     """4-connected unit-cost distances from ``s`` into ``g``; returns the queue length (all
-    cells touched). Stops once ``want`` distinct marked cells have their distance."""
+    cells touched) and a lower bound on the distance of every cell without one. Stops once
+    ``want`` distinct marked cells have their distance."""
     g[s] = 0.0
     avail[s] = 0
     qn[0] = s
-    return _bfs_run(avail, w, g, qn, 0, 1, mark, want, 1 if mark[s] else 0, -1)[1]
+    head, tail, _ = _bfs_run(avail, w, g, qn, 0, 1, mark, want, 1 if mark[s] else 0, -1)
+    # every cell up to the head's distance is queued (so has its distance) already
+    return tail, g[qn[head]] + 1.0 if head < tail else np.inf
 
 
 @njit(inline="always")
@@ -72,12 +75,16 @@ def _bfs_run(avail, w, g, qn, head, tail, mark, want, found, stop):
 def _octile(free, avail, w, s, g, on, ok, dn, dk, mark, want):
     """Octile distances from ``s`` into ``g``: ``on``/``ok`` is the FIFO queue (nodes, keys)
     of cells reached by orthogonal moves, ``dn``/``dk`` that of diagonal moves. Returns both
-    queues' lengths. Stops once ``want`` distinct marked cells are expanded."""
+    queues' lengths and a lower bound on the distance of every cell not expanded. Stops once
+    ``want`` distinct marked cells are expanded."""
     g[s] = 0.0
     on[0] = s
     ok[0] = 0.0
-    state = _octile_run(free, avail, w, g, on, ok, dn, dk, 0, 1, 0, 0, mark, want, 0, -1)
-    return state[1], state[3]
+    h1, t1, h2, t2, _ = _octile_run(free, avail, w, g, on, ok, dn, dk, 0, 1, 0, 0, mark, want,
+                                    0, -1)
+    # the smallest key still queued: what Dijkstra expands next is no closer
+    bound = min(ok[h1] if h1 < t1 else np.inf, dk[h2] if h2 < t2 else np.inf)
+    return (t1, t2), bound
 
 
 @njit(inline="always")
@@ -130,10 +137,12 @@ def _workspace(free, diagonal):
 
 @njit(inline="always")
 def _search(free, avail, w, s, diagonal, g, on, ok, dn, dk, mark, want):
-    """One field from ``s``; returns the queue lengths `_reset` needs to undo it."""
+    """One field from ``s``; returns the queue lengths `_reset` needs to undo it and a lower
+    bound on the distance of every cell whose distance is not final (``avail`` 1)."""
     if diagonal:
         return _octile(free, avail, w, s, g, on, ok, dn, dk, mark, want)
-    return _bfs(free, avail, w, s, g, on, mark, want), 0
+    tail, bound = _bfs(free, avail, w, s, g, on, mark, want)
+    return (tail, 0), bound
 
 
 @njit(inline="always")
@@ -159,28 +168,32 @@ def field(free, w, s, diagonal):
 
 
 @njit(cache=True)
-def _share(free, w, sources, first, step, targets, mark, want, diagonal, out):
+def _share(free, w, sources, first, step, targets, mark, want, diagonal, out, bounds):
     """Columns ``first, first + step, ...`` of `field_matrix`, with one workspace. A function
     of its own (not inlined into the parallel loop): compiled alone, with its own arrays, its
     loops run as fast as the single-field kernel's."""
     avail, g, on, ok, dn, dk = _workspace(free, diagonal)
     for j in range(first, sources.size, step):
-        ends = _search(free, avail, w, sources[j], diagonal, g, on, ok, dn, dk, mark, want)
+        ends, bounds[j] = _search(free, avail, w, sources[j], diagonal, g, on, ok, dn, dk, mark,
+                                  want)
         for i in range(targets.size):
-            out[i, j] = g[targets[i]]
+            v = targets[i]
+            out[i, j] = np.inf if avail[v] else g[v]  # final distances only
         _reset(free, avail, g, on, dn, ends)
 
 
 @njit(cache=True, parallel=True)
-def field_matrix(free, w, sources, targets, mark, want, diagonal, workers, out):
+def field_matrix(free, w, sources, targets, mark, want, diagonal, workers, out, bounds):
     """``out[i, j]`` = the distance from padded index ``sources[j]`` to ``targets[i]``.
 
-    One search per source, stopped once the ``want`` distinct cells flagged in ``mark`` (the
-    targets) are settled. Worker k of ``workers`` (in parallel, each with its own workspace)
-    takes sources k, k + workers, k + 2 * workers, ...
+    One search per source, stopped once ``want`` distinct cells flagged in ``mark`` (the
+    targets) are settled: with ``want`` their number every entry is the distance (inf where
+    unreachable); with fewer, the targets not settled get inf and ``bounds[j]`` is a lower
+    bound on their distance from source j. Worker k of ``workers`` (in parallel, each with
+    its own workspace) takes sources k, k + workers, k + 2 * workers, ...
     """
     for k in prange(workers):
-        _share(free, w, sources, k, workers, targets, mark, want, diagonal, out)
+        _share(free, w, sources, k, workers, targets, mark, want, diagonal, out, bounds)
 
 
 @njit(cache=True, parallel=True)

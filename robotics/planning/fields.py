@@ -83,20 +83,45 @@ def field_matrix(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
                  diagonal: bool = False, workers: int | None = None) -> np.ndarray:
     """Exact costs ``out[i, j]`` from ``sources[j]`` to ``targets[i]`` (padded indices of free
     cells, see `GridMap.index_of`); inf where unreachable."""
+    return _searches(grid, sources, targets, None, diagonal, workers)[0]
+
+
+def nearest_costs(grid: GridMap, sources: np.ndarray, targets: np.ndarray, count: int, *,
+                  diagonal: bool = False,
+                  workers: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """`field_matrix` for each source's ``count`` nearest targets only: each search stops once
+    ``count`` targets are settled, so it covers a small neighbourhood, not the map.
+
+    Returns ``(out, bounds)``: ``out[i, j]`` the exact cost from ``sources[j]`` to
+    ``targets[i]`` where that search settled it (at least the ``count`` nearest), inf elsewhere;
+    ``bounds[j]`` a lower bound on the cost from ``sources[j]`` to every target it did not
+    settle (inf when its search covered the whole component).
+    """
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise OptionError(f"count {count!r} of nearest targets is not allowed; allowed: an "
+                          "integer >= 1")
+    return _searches(grid, sources, targets, count, diagonal, workers)
+
+
+def _searches(grid: GridMap, sources: np.ndarray, targets: np.ndarray, count: int | None,
+              diagonal: bool, workers: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """One compiled search per source, stopped once ``count`` (None: all) distinct targets are
+    settled: the costs and the bounds of `nearest_costs`."""
     workers = default_workers() if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise OptionError(f"workers {workers!r} is not allowed; allowed: an integer >= 1")
     sources = np.ascontiguousarray(sources, dtype=np.int64)
     targets = np.ascontiguousarray(targets, dtype=np.int64)
-    out = np.empty((targets.size, sources.size))
+    out, bounds = np.empty((targets.size, sources.size)), np.empty(sources.size)
     if sources.size == 0 or targets.size == 0:
-        return out
+        return out, bounds
     mark = np.zeros(grid.padded_free.size, dtype=np.uint8)
     mark[targets] = 1
-    want = int(np.count_nonzero(mark))
+    distinct = int(np.count_nonzero(mark))
+    want = distinct if count is None else min(count, distinct)
     k.field_matrix(grid.padded_free, grid.padded_width, sources, targets, mark, want,
-                   bool(diagonal), min(workers, sources.size), out)
-    return out
+                    bool(diagonal), min(workers, sources.size), out, bounds)
+    return out, bounds
 
 
 def lower_bounds(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
