@@ -42,8 +42,17 @@ class EndorseFailure(ApproxkitError):
 _NAMESPACES: dict[CodeType, str] = {}
 
 
-def _frame_site(label: str, depth: int = 2) -> str:
-    frame = sys._getframe(depth)
+#: Modules whose frames lie between a run-time site and the function it is named after: this
+#: one (the site functions), and mutmut's trampolines, which wrap every function of a module
+#: under mutation testing (``make mutate``).
+_PASS_THROUGH = frozenset({__name__, "mutmut.mutation.trampoline"})
+
+
+def _frame_site(label: str) -> str:
+    """The site ``label`` of the function that called a run-time site function."""
+    frame = sys._getframe(1)
+    while frame.f_globals.get("__name__") in _PASS_THROUGH and frame.f_back is not None:
+        frame = frame.f_back
     code = frame.f_code
     namespace = _NAMESPACES.get(code) or frame.f_globals.get("__name__", "__main__")
     return site_id_for(namespace, code.co_qualname, label)

@@ -176,12 +176,12 @@ class LoopPerforation:
             self.entries += 1
             self._executed += m - skipped
             self._skipped += skipped
-            if offsets is not None:
-                if type(iterable) in _IMMUTABLE:
-                    return _sliced(iterable, q, offsets, pattern)  # type: ignore[arg-type]
-                if type(iterable) is list:
-                    return itertools.chain(_sliced(iterable, q, offsets, pattern),
-                                           self._grown(iterable, m))
+            if offsets is not None and type(iterable) in _IMMUTABLE:
+                return _sliced(iterable, q, offsets, pattern)  # type: ignore[arg-type]
+            if type(iterable) is list:  # the first m items by the pattern, then what it gained
+                head = (_sliced(iterable, q, offsets, pattern) if offsets is not None
+                        else itertools.compress(iterable, itertools.islice(itertools.cycle(pattern), m)))
+                return itertools.chain(head, self._grown(iterable, m))
             return itertools.compress(iterable, itertools.cycle(pattern))
         return self._apply(iterable, permit, None if permit else size)
 

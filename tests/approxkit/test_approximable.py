@@ -1,4 +1,9 @@
-"""@ak.approximable: discovery, stable ids, blockers, methods, nested functions, endorse, param."""
+"""@ak.approximable: discovery, stable ids, blockers, methods, nested functions, endorse, param.
+
+The functions below are decorated inside the tests that use them (``approximable(f)``), not
+at import: mutation testing (tools/mutate.py) activates a mutant of the decorator per test,
+after the test modules were imported, so only a decoration inside a test exercises it.
+"""
 
 import threading
 from pathlib import Path
@@ -8,9 +13,9 @@ import pytest
 import approxkit as ak
 
 M = __name__
+approximable = ak.approximable
 
 
-@ak.approximable
 def blocked_search(xs, target):
     for i in xs:
         if i == target:
@@ -25,13 +30,11 @@ def blocked_search(xs, target):
         yield k
 
 
-@ak.approximable
 def weighted(xs):
     w = ak.param("weight", 1.0, levels=(1.5, 2.0))
     return [x * w for x in xs]
 
 
-@ak.approximable
 def sort_some(xs):
     out = []
     for x in xs:
@@ -39,16 +42,21 @@ def sort_some(xs):
     return ak.endorse(sorted(out), check=lambda v: len(v) == len(xs))
 
 
-class Accumulator:
-    def __init__(self):
-        self.__base = 100  # private name: must survive recompilation inside the class
+def make_accumulator():
+    """A class whose method is decorated when the class is made (inside the test)."""
 
-    @ak.approximable
-    def add(self, xs):
-        total = self.__base
-        for x in xs:
-            total += x
-        return total
+    class Accumulator:
+        def __init__(self):
+            self.__base = 100  # private name: must survive recompilation inside the class
+
+        @ak.approximable
+        def add(self, xs):
+            total = self.__base
+            for x in xs:
+                total += x
+            return total
+
+    return Accumulator
 
 
 def make_closure(scale):
@@ -63,7 +71,7 @@ def make_closure(scale):
 
 
 def test_discovered_ids_kinds_and_blockers():
-    found = {s.id: s for s in ak.sites(f"{M}:blocked_search")}
+    found = {s.id: s for s in ak.sites(approximable(blocked_search))}
     assert set(found) == {f"{M}.blocked_search:for_i", f"{M}.blocked_search:permitted",
                           f"{M}.blocked_search:for_k", f"{M}.blocked_search:for_inner"}
     lines = Path(__file__).read_text().splitlines()
@@ -83,6 +91,7 @@ def test_discovered_ids_kinds_and_blockers():
 
 
 def test_blocked_loop_cannot_be_perforated_and_says_how_to_permit():
+    approximable(blocked_search)
     with pytest.raises(ak.ConfigError, match=r"break at line \d+.*permit=True"):
         with ak.use({f"{M}.blocked_search:for_i": "modulo:0.5"}):
             pass
@@ -90,8 +99,9 @@ def test_blocked_loop_cannot_be_perforated_and_says_how_to_permit():
 
 def test_permitted_loop_is_perforated_and_counted_exactly_on_early_exit():
     site = f"{M}.blocked_search:permitted"
+    search = approximable(blocked_search)
     with ak.use({site: "modulo:0.5"}) as run:
-        assert list(blocked_search([1, 2, 3, 4, 5, 6], 5)) == []  # returns 5 from a generator
+        assert list(search([1, 2, 3, 4, 5, 6], 5)) == []  # returns 5 from a generator
     assert run.stats[site].executed == 3  # 1, 3, 5: then it returned
     assert run.stats[site].skipped == 2  # 2 and 4; 6 was never reached
 
@@ -119,10 +129,11 @@ def test_repeated_targets_get_numbered_labels():
 
 
 def test_methods_keep_private_names_and_are_perforated():
-    site = f"{M}.Accumulator.add:for_x"
-    assert Accumulator().add([1, 2, 3, 4]) == 110
+    site = f"{M}.make_accumulator.<locals>.Accumulator.add:for_x"
+    accumulator = make_accumulator()()
+    assert accumulator.add([1, 2, 3, 4]) == 110
     with ak.use({site: "modulo:0.5"}):
-        assert Accumulator().add([1, 2, 3, 4]) == 104
+        assert accumulator.add([1, 2, 3, 4]) == 104
 
 
 def test_nested_functions_keep_their_closure():
@@ -136,11 +147,12 @@ def test_nested_functions_keep_their_closure():
 
 def test_param_takes_its_value_only_under_a_value_knob():
     site = f"{M}.weighted:weight"
-    assert weighted([1, 2]) == [1.0, 2.0]
-    (found,) = ak.sites(f"{M}:weighted")
+    weighted_ = approximable(weighted)
+    assert weighted_([1, 2]) == [1.0, 2.0]
+    (found,) = ak.sites(weighted_)
     assert found.kind == "param" and [str(k) for k in found.levels] == ["value:1.5", "value:2"]
     with ak.use({site: "value:2"}):
-        assert weighted([1, 2]) == [2, 4]
+        assert weighted_([1, 2]) == [2, 4]
     with pytest.raises(ak.ConfigError, match="param sites take: exact, value"):
         with ak.use({site: "modulo:0.5"}):
             pass
@@ -148,15 +160,15 @@ def test_param_takes_its_value_only_under_a_value_knob():
 
 def test_endorse_falls_back_to_an_exact_rerun_and_counts_it():
     loop_site, endorse_site = f"{M}.sort_some:for_x", f"{M}.sort_some:endorse"
+    sort = approximable(sort_some)
     with ak.use({loop_site: "modulo:0.5"}) as run:
-        assert sort_some([3, 1, 2, 0]) == [0, 1, 2, 3]
+        assert sort([3, 1, 2, 0]) == [0, 1, 2, 3]
     assert run.stats[endorse_site].fallbacks == 1
     with ak.use({loop_site: "exact"}) as run:
-        assert sort_some([3, 1, 2]) == [1, 2, 3]
+        assert sort([3, 1, 2]) == [1, 2, 3]
     assert run.stats[endorse_site].fallbacks == 0
 
 
-@ak.approximable
 def keep_all(xs):
     out = []
     for x in xs:
@@ -166,8 +178,9 @@ def keep_all(xs):
 
 def test_an_endorse_check_that_raises_rejects_the_value_and_reruns_exactly():
     loop_site, endorse_site = f"{M}.keep_all:for_x", f"{M}.keep_all:endorse"
+    keep = approximable(keep_all)
     with ak.use({loop_site: "modulo:0.5"}) as run:
-        assert keep_all([5, 6, 7, 8]) == [5, 6, 7, 8]
+        assert keep([5, 6, 7, 8]) == [5, 6, 7, 8]
     assert run.stats[endorse_site].fallbacks == 1 and run.stats[loop_site].skipped == 2
 
 
@@ -184,6 +197,7 @@ def test_an_endorse_check_that_raises_at_run_time_rejects_too():
 
 def test_endorse_costs_nothing_and_checks_nothing_when_exact():
     calls = []
+    approximable(sort_some)  # known, so that a config can name its loop
 
     @ak.approximable
     def f(x):
@@ -219,13 +233,14 @@ def test_discover_false_uses_explicit_sites_at_run_time():
 
 def test_configs_never_leak_across_threads():
     site = f"{M}.sort_some:for_x"
+    sort = approximable(sort_some)
     results: dict[str, list] = {}
     barrier = threading.Barrier(2)
 
     def approximate():
         with ak.use({site: "modulo:0.75"}) as run:
             barrier.wait()
-            results["approx"] = [sort_some(list(range(8))) for _ in range(50)]
+            results["approx"] = [sort(list(range(8))) for _ in range(50)]
             results["fallbacks"] = [run.stats[f"{M}.sort_some:endorse"].fallbacks]
             barrier.wait()
 
@@ -246,14 +261,14 @@ def test_configs_never_leak_across_threads():
 
 def test_exact_block_overrides_an_outer_config():
     site = f"{M}.collect_all:for_x"
+    collect = approximable(collect_all)
     with ak.use({site: "modulo:0.5"}):
-        assert collect_all([1, 2, 3, 4]) == [1, 3]
+        assert collect([1, 2, 3, 4]) == [1, 3]
         with ak.exact():
-            assert collect_all([1, 2, 3, 4]) == [1, 2, 3, 4]
+            assert collect([1, 2, 3, 4]) == [1, 2, 3, 4]
             assert ak.active(site) == ak.Exact()
 
 
-@ak.approximable
 def collect_all(xs):
     out = []
     for x in xs:

@@ -1,4 +1,8 @@
-"""The public API native sites and moved modules use: counts so far, rate fractions, namespaces."""
+"""The public API native sites and moved modules use: counts so far, rate fractions, namespaces.
+
+The functions are decorated inside the tests (see tests/approxkit/test_approximable.py: so that
+mutation testing exercises the decorator's mutants).
+"""
 
 from decimal import Decimal
 from fractions import Fraction
@@ -13,7 +17,6 @@ NATIVE = "tests.native.kernel:inner"
 ak.declare(NATIVE, "loop")
 
 
-@ak.approximable(namespace="pkg.old_home")
 def moved_total(xs):
     total = 0
     for x in xs:
@@ -21,13 +24,17 @@ def moved_total(xs):
     return ak.endorse(total)
 
 
-@ak.approximable(discover=False, namespace="pkg.old_home")
 def moved_runtime_form(xs):
     return sum(ak.loop(xs, "items"))
 
 
+def moved(fn, discover=True):
+    """``fn`` decorated as if it had moved from the old module ``pkg.old_home``."""
+    return ak.approximable(discover=discover, namespace="pkg.old_home")(fn)
+
+
 def test_namespace_replaces_the_module_in_every_site_id():
-    ids = [s.id for s in ak.sites(moved_total)]
+    ids = [s.id for s in ak.sites(moved(moved_total))]
     assert ids == ["pkg.old_home.moved_total:endorse", "pkg.old_home.moved_total:for_x"]
     # listed under the module that defines them too, where a newcomer looks for them
     listed = [s.id for s in ak.sites(__name__) if s.function.endswith(".moved_total")]
@@ -40,19 +47,21 @@ def test_declared_sites_are_listed_under_the_declaring_module_too():
 
 def test_a_namespaced_site_is_configured_by_its_namespaced_id():
     xs = list(range(100))
+    total = moved(moved_total)
     with ak.use({"pkg.old_home.moved_total:for_x": "modulo:0.5"}) as run:
-        approx = moved_total(xs)
+        approx = total(xs)
     assert approx == sum(xs[0::2])
     assert run.stats["pkg.old_home.moved_total:for_x"].skipped == 50
 
 
 def test_run_time_sites_of_a_namespaced_function_use_the_namespace():
     xs = list(range(10))
+    runtime_form = moved(moved_runtime_form, discover=False)
     ak.declare("pkg.old_home.moved_runtime_form:items", "loop")
     with ak.use({"pkg.old_home.moved_runtime_form:items": "modulo:0.5"}) as run:
-        assert moved_runtime_form(xs) == sum(xs[0::2])
+        assert runtime_form(xs) == sum(xs[0::2])
     assert run.stats["pkg.old_home.moved_runtime_form:items"].skipped == 5
-    assert "pkg.old_home.moved_runtime_form:endorse" in [s.id for s in ak.sites(moved_runtime_form)]
+    assert "pkg.old_home.moved_runtime_form:endorse" in [s.id for s in ak.sites(runtime_form)]
 
 
 @pytest.mark.parametrize("bad", ["", "1pkg", "pkg..mod", "pkg mod", 3])
@@ -77,6 +86,7 @@ def test_counted_is_what_the_run_has_recorded_so_far():
 
 
 def test_record_adds_only_what_it_is_given_and_counted_copies_every_count():
+    falls_back = ak.approximable(sums_checked)
     with ak.use({NATIVE: "modulo:0.5"}):
         assert ak.active(NATIVE) == ak.Modulo(0.5) and ak.active("pkg.nowhere:x") == ak.Exact()
         ak.record(NATIVE, executed=2)
@@ -84,16 +94,15 @@ def test_record_adds_only_what_it_is_given_and_counted_copies_every_count():
         ak.record(NATIVE, hits=3, misses=1, entries=0)
         ak.record(NATIVE, hits=2, misses=5, entries=0)
         assert ak.counted(NATIVE) == ak.SiteStats(executed=2, hits=5, misses=6, entries=1)
-        fallback = f"{__name__}.falls_back:endorse"
+        fallback = f"{__name__}.sums_checked:endorse"
         assert falls_back([1, 2, 3, 4]) == 10
         assert ak.counted(fallback).fallbacks == 0
-    with ak.use({f"{__name__}.falls_back:for_x": "modulo:0.5"}):
+    with ak.use({f"{__name__}.sums_checked:for_x": "modulo:0.5"}):
         assert falls_back([1, 2, 3, 4]) == 10
         assert ak.counted(fallback).fallbacks == 1
 
 
-@ak.approximable
-def falls_back(xs):
+def sums_checked(xs):
     total = 0
     for x in xs:
         total += x
@@ -101,9 +110,10 @@ def falls_back(xs):
 
 
 def test_counted_includes_the_iterations_a_perforated_loop_ran_and_skipped():
+    total = moved(moved_total)
     with ak.use({"pkg.old_home.moved_total:for_x": "modulo:0.75:global"}) as run:
-        moved_total(range(7))
-        moved_total(iter(range(5)))
+        total(range(7))
+        total(iter(range(5)))
         so_far = ak.counted("pkg.old_home.moved_total:for_x")
     assert so_far.executed + so_far.skipped == 12 and so_far.skipped == 9
     assert so_far == run.stats["pkg.old_home.moved_total:for_x"]

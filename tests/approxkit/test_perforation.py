@@ -224,18 +224,25 @@ def expected_kept(knob, lengths: list[int]) -> list[list[int]] | None:
     return [list(range(n)) for n in lengths]
 
 
-knobs = st.one_of(
-    st.just(ak.Exact()), rates.map(ak.Modulo), rates.map(lambda r: ak.Modulo(r, "global")),
-    st.tuples(rates, st.sampled_from(["start", "end"])).map(lambda a: ak.Truncate(*a)),
-    st.tuples(rates, st.integers(0, 9)).map(lambda a: ak.Random(*a)),
-)
+#: each kind of loop knob, drawn with its parameters (one test per kind, so that every kind gets
+#: its share of examples, also under the small `mutate` hypothesis profile)
+KNOBS = {
+    "exact": st.just(ak.Exact()),
+    "modulo": rates.map(ak.Modulo),
+    "global": rates.map(lambda r: ak.Modulo(r, "global")),
+    "truncate": st.tuples(rates, st.sampled_from(["start", "end"])).map(lambda a: ak.Truncate(*a)),
+    "random": st.tuples(rates, st.integers(0, 9)).map(lambda a: ak.Random(*a)),
+}
 
 
-@given(knobs, st.lists(st.tuples(st.integers(0, 40), st.booleans()), min_size=1, max_size=6),
-       st.booleans())
-def test_every_entry_keeps_what_its_knob_says_and_the_counts_add_up(knob, entries, permitted):
+@pytest.mark.parametrize("permitted", [False, True], ids=["plain", "permitted"])
+@pytest.mark.parametrize("kind", sorted(KNOBS))
+@given(data=st.data(), entries=st.lists(st.tuples(st.integers(0, 40), st.booleans()), min_size=1,
+                                        max_size=6))
+def test_every_entry_keeps_what_its_knob_says_and_the_counts_add_up(kind, permitted, data, entries):
     """Several entries of one loop in one run, sized and unsized, with and without permit:
     each entry's items, and executed/skipped/entries summed over all of them."""
+    knob = data.draw(KNOBS[kind], label="knob")
     site, lengths = (UNTIL if permitted else SITE), [n for n, _ in entries]
     with ak.use({site: knob}) as run:
         outs = [collect_until(as_sized_or_not(sized, n), -1) if permitted
@@ -248,6 +255,90 @@ def test_every_entry_keeps_what_its_knob_says_and_the_counts_add_up(knob, entrie
     assert counted.executed == sum(map(len, outs))
     assert counted.skipped == sum(lengths) - counted.executed
     assert counted.entries == len(entries)
+
+
+@ak.approximable
+def run_until(xs, stop):
+    """The items a permitted loop ran (the one it broke out at included)."""
+    ran = []
+    for x in ak.loop(xs, "stops", permit=True):
+        ran.append(x)
+        if x == stop:
+            break
+    return ran
+
+
+STOPS = f"{__name__}.run_until:stops"
+
+
+@pytest.mark.parametrize("kind", sorted(KNOBS))
+@given(data=st.data(), n=st.integers(1, 60), sized=st.booleans())
+def test_a_permitted_loop_counts_the_iterations_that_ran_before_it_left(kind, data, n, sized):
+    """Leaving early under every knob: executed is what ran up to the break; skipped is what the
+    loop passed over before it (a truncated loop: what the knob cut off)."""
+    knob = data.draw(KNOBS[kind], label="knob")
+    with ak.use({STOPS: knob}):
+        kept = run_until(as_sized_or_not(sized, n), -1)  # the whole loop: what the knob keeps
+    stop = data.draw(st.sampled_from(kept) if kept else st.just(-1), label="stop")
+    with ak.use({STOPS: knob}) as run:
+        ran = run_until(as_sized_or_not(sized, n), stop)
+    assert ran == (kept[:kept.index(stop) + 1] if stop in kept else kept)
+    counted = run.stats[STOPS]
+    assert (counted.executed, counted.entries) == (len(ran), 1)
+    if isinstance(knob, ak.Truncate):
+        assert counted.skipped == math.floor(n * read_as(knob.rate))
+    else:
+        assert counted.skipped == (stop + 1 if stop in kept else n) - len(ran)
+
+
+@ak.approximable
+def grow(n, limit):
+    """A worklist of ``n`` items; each item that runs appends one more until there are ``limit``."""
+    items = list(range(n))
+    ran = []
+    for x in items:
+        ran.append(x)
+        if len(items) < limit:
+            items.append(len(items))
+    return ran, len(items)
+
+
+GROW = f"{__name__}.grow:for_x"
+
+
+def grown_reference(n: int, limit: int, rate: float) -> tuple[list[int], int]:
+    """`grow` under loop-scope modulo: the keep pattern over the list as it grows, item by item."""
+    items, ran, i, r = n, [], 0, read_as(rate)
+    while i < items:
+        if math.floor((i + 1) * r) == math.floor(i * r):
+            ran.append(i)
+            if items < limit:
+                items += 1
+        i += 1
+    return ran, items
+
+
+#: the kinds whose counts miss what a growing list gained (sized lists counted by len() at loop
+#: entry); reported to the perforation owner (NOTES.md, mutapprox 08:00)
+GROWTH_MISCOUNTED = {"exact", "global", "random", "truncate"}
+
+
+@pytest.mark.parametrize("kind", [pytest.param(k, marks=pytest.mark.xfail(
+    k in GROWTH_MISCOUNTED, strict=True, reason="a sized list's growth is not counted")) for k in sorted(KNOBS)])
+@given(data=st.data(), n=st.integers(1, 30), extra=st.integers(1, 40))
+def test_a_list_that_grows_while_it_runs_is_perforated_on_and_counted(kind, data, n, extra):
+    """A worklist: each item that runs appends one more. The knob goes on over the appended
+    items (loop-scope modulo: as if they had been there from the start), and the counts add
+    up to the final length."""
+    knob = data.draw(KNOBS[kind] if kind != "modulo" else
+                     (rates.filter(bool) | st.sampled_from([0.1, 0.4, 0.5, 2 / 3, 0.75])).map(ak.Modulo),
+                     label="knob")  # rate 0 is exact: see "exact"
+    with ak.use({GROW: knob}) as run:
+        ran, final = grow(n, n + extra)
+    if isinstance(knob, ak.Modulo) and knob.scope == "loop":
+        assert (ran, final) == grown_reference(n, n + extra, knob.rate)
+    assert ran == sorted(ran) and set(ran) <= set(range(final))
+    assert (run.stats[GROW].executed, run.stats[GROW].skipped) == (len(ran), final - len(ran))
 
 
 def test_a_permitted_loop_that_leaves_early_counts_only_what_it_reached():
