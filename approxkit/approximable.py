@@ -50,7 +50,7 @@ _PASS_THROUGH = frozenset({__name__, "mutmut.mutation.trampoline"})
 
 def _frame_site(label: str) -> str:
     """The site ``label`` of the function that called a run-time site function."""
-    frame = sys._getframe(1)
+    frame = sys._getframe(2)  # the caller of the site function, unless a wrapper comes between
     while frame.f_globals.get("__name__") in _PASS_THROUGH and frame.f_back is not None:
         frame = frame.f_back
     code = frame.f_code
@@ -176,7 +176,6 @@ def _decorate(fn: F, *, discover: bool, namespace: str | None = None) -> F:
         found_sites += (Site(site_id_for(prefix, fn.__qualname__, "endorse"), ENDORSE, where),)
     for site in found_sites:
         REGISTRY.add(site, fn.__module__)
-    sites = tuple(s.id for s in found_sites)
     get = runtime.CURRENT.get
 
     if inspect.iscoroutinefunction(fn):
@@ -219,7 +218,6 @@ def _decorate(fn: F, *, discover: bool, namespace: str | None = None) -> F:
         wrapped = wrapper
 
     wrapped.__approxkit_function__ = function_id  # type: ignore[attr-defined]
-    wrapped.__approxkit_sites__ = sites  # type: ignore[attr-defined]
     return wrapped  # type: ignore[return-value]
 
 

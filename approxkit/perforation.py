@@ -165,7 +165,7 @@ class LoopPerforation:
         return self._skipped + self._tallies[0].value - self._tallies[1].value
 
     # -- application --------------------------------------------------------------------------
-    def apply(self, iterable: Iterable[Any], permit: bool = False) -> Iterable[Any]:
+    def apply(self, iterable: Iterable[Any], permit: bool) -> Iterable[Any]:
         """The iterations of ``iterable`` that run under this site's knob."""
         fast = self._fast
         size = getattr(iterable, "__len__", None)
@@ -213,14 +213,8 @@ class LoopPerforation:
         selectors: Iterator[int] | None
         if isinstance(knob, Modulo):
             selectors = self._shared if self._shared is not None else itertools.cycle(self._pattern)
-            if size is not None:
-                m = size()
-                if self._global:
-                    self._global_seen += m
-                else:
-                    skipped = skipped_of(m, knob.rate)
-                    self._executed += m - skipped
-                    self._skipped += skipped
+            if size is not None:  # global: `apply` takes a sized loop-scope one
+                self._global_seen += size()
                 return itertools.compress(iterable, selectors)
             if self._global:
                 return itertools.compress(self._tally()[0].wrap(iterable), selectors)

@@ -25,14 +25,6 @@ WORK = ROOT / ".mutants"
 MUTMUT = Path(sys.executable).parent / "mutmut"
 COPIED = ("approxkit", "energy", "robotics", "tests", "pyproject.toml")
 
-#: Tests of the run-time site forms, which name their site from the caller's stack frame:
-#: mutmut's trampolines add frames, so these fail under mutmut even with no mutant applied.
-RUN_TIME_FORMS = "not run_time and not discover_false"
-
-#: per-suite pytest arguments beyond the test files
-EXTRA: dict[str, tuple[str, ...]] = {"approximable": ("-k", RUN_TIME_FORMS),
-                                      "runtime": ("-k", RUN_TIME_FORMS)}
-
 #: suite -> (modules to mutate, the tests that exercise them)
 SUITES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "knobs": (("approxkit/knobs.py", "approxkit/perforation.py"),
@@ -72,7 +64,6 @@ def prepare(suite: str, fresh: bool) -> Path:
              "only_mutate =", *(f"    {m}" for m in modules),
              "pytest_add_cli_args_test_selection =", *(f"    {t}" for t in tests),
              "pytest_add_cli_args =", "    -p", "    no:cacheprovider",
-             *(f"    {a}" for a in EXTRA.get(suite, ())),
              "also_copy =", "    tests", "    pyproject.toml"]
     (work / "setup.cfg").write_text("\n".join(lines) + "\n")
     return work

@@ -5,6 +5,8 @@ at import: mutation testing (tools/mutate.py) activates a mutant of the decorato
 after the test modules were imported, so only a decoration inside a test exercises it.
 """
 
+import importlib.util
+import sys
 import threading
 from pathlib import Path
 
@@ -288,18 +290,134 @@ def test_native_sites_are_configured_listed_and_counted():
     assert listed[site].kind == "loop" and listed[site].levels == (ak.Modulo(0.5),)
 
 
-def test_discover_false_sites_are_known_at_decoration_listed_and_configurable():
-    from tests.approxkit import explicit_sites_module as mod
+@pytest.fixture
+def fresh_module(tmp_path, monkeypatch):
+    """``load(name, source)``: the source as a new module, its functions new code objects, so
+    that the decorator's per-code caches know nothing of them (also in a process that ran the
+    suite before: mutation testing forks its test runs from one)."""
 
-    prefix = "tests.approxkit.explicit_sites_module.explicit"
-    listed = {s.id: s.kind for s in ak.sites(mod.explicit)}
-    assert listed == {f"{prefix}:items": "loop", f"{prefix}:scale": "param",
-                      f"{prefix}:endorse": "endorse"}
+    def load(name, source):
+        path = tmp_path / f"{name}.py"
+        path.write_text(source)
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        monkeypatch.setitem(sys.modules, name, module)
+        spec.loader.exec_module(module)
+        return module
+
+    return load
+
+
+EXPLICIT = Path(__file__).with_name("explicit_sites_module.py")
+
+
+def test_discover_false_sites_are_known_at_decoration_listed_and_configurable(fresh_module):
+    mod = fresh_module("explicit_fresh", EXPLICIT.read_text())
+    prefix = "explicit_fresh.explicit"
+    listed = {s.id: s for s in ak.sites(mod.explicit)}
+    assert {i: s.kind for i, s in listed.items()} == {
+        f"{prefix}:items": "loop", f"{prefix}:scale": "param", f"{prefix}:endorse": "endorse"}
+    # the endorse site a run-time ak.endorse may use is placed at the function
+    file, line = listed[f"{prefix}:endorse"].where.rsplit(":", 1)
+    assert file.endswith("explicit_fresh.py")
+    assert EXPLICIT.read_text().splitlines()[int(line) - 1].startswith(("@ak.approximable", "def explicit"))
     # configurable before the first call
     with ak.use({f"{prefix}:items": "modulo:0.5", f"{prefix}:scale": "value:10"}) as run:
         assert mod.explicit([1, 2, 3, 4]) == (1 + 3) * 10
     assert run.stats[f"{prefix}:items"].skipped == 2
+    with ak.use({f"{prefix}:items": "modulo:0.5"}):  # a param no knob names keeps its default
+        assert mod.explicit([1, 2, 3, 4]) == 1 + 3
     assert mod.explicit([1, 2, 3, 4]) == 10
+
+
+RUN_TIME_FORMS = """
+import approxkit as ak
+
+
+@ak.approximable(discover=False)
+def checked(xs):
+    return ak.endorse(sum(ak.loop(xs, "items")), check=lambda t: t % 2 == 0)
+
+
+@ak.approximable(discover=False)
+def until(xs, stop):
+    ran = []
+    for x in ak.loop(xs, "items", permit=True):
+        ran.append(x)
+        if x == stop:
+            break
+    return ran
+
+
+@ak.approximable(discover=False, namespace="pkg.moved_away")
+def moved(xs):
+    return sum(ak.loop(xs, "items"))
+
+
+def plain(xs):
+    total = 0
+    for x in xs:
+        total += x
+    return total
+"""
+
+
+def test_run_time_forms_of_a_discover_false_function(fresh_module):
+    mod = fresh_module("forms_fresh", RUN_TIME_FORMS)
+    assert sorted(s.id for s in ak.sites(mod.checked)) == ["forms_fresh.checked:endorse",
+                                                          "forms_fresh.checked:items"]
+    with ak.use({"forms_fresh.checked:items": "exact"}) as run:
+        assert mod.checked([1, 2, 3, 4]) == 10  # the check is skipped when all is exact
+    with ak.use({"forms_fresh.checked:items": "modulo:0.5"}) as run:
+        assert mod.checked([1, 2, 3, 5]) == 4  # 1 + 3 passes the check
+        assert mod.checked([1, 2, 4, 4]) == 11  # 1 + 4 fails: re-run exactly
+    assert run.stats["forms_fresh.checked:endorse"].fallbacks == 1
+    with ak.use({"forms_fresh.until:items": "modulo:0.5"}) as run:
+        assert mod.until(list(range(10)), 6) == [0, 2, 4, 6]
+    counted = run.stats["forms_fresh.until:items"]  # permit=True: counted up to the break
+    assert (counted.executed, counted.skipped) == (4, 3)
+
+
+def test_namespaced_sites_of_fresh_functions_use_the_namespace(fresh_module):
+    mod = fresh_module("namespaced_fresh", RUN_TIME_FORMS)
+    with ak.use({"pkg.moved_away.moved:items": "modulo:0.5"}) as run:
+        assert mod.moved([1, 2, 3, 4]) == 4
+    assert run.stats["pkg.moved_away.moved:items"].skipped == 2
+    direct = ak.approximable(mod.plain, namespace="pkg.direct")  # the one-call form
+    assert [s.id for s in ak.sites(direct)] == ["pkg.direct.plain:for_x"]
+    with ak.use({"pkg.direct.plain:for_x": "modulo:0.5"}):
+        assert direct([1, 2, 3, 4]) == 4
+
+
+def test_run_time_sites_of_code_without_a_module_name_are_under_main():
+    namespace: dict = {"ak": ak}  # exec'd without __name__
+    exec("def typed(xs):\n    return [x for x in ak.loop(xs, 'items')]\n", namespace)
+    ak.declare("__main__.typed:items", "loop")
+    with ak.use({"__main__.typed:items": "modulo:0.5"}) as run:
+        assert namespace["typed"]([1, 2, 3, 4]) == [1, 3]
+    assert run.stats["__main__.typed:items"].skipped == 2
+
+
+def test_an_endorse_check_failing_outside_any_approximable_call_says_so():
+    def outside(x):
+        return ak.endorse(x, check=lambda v: v > 10)
+
+    site = f"{M}.test_an_endorse_check_failing_outside_any_approximable_call_says_so.<locals>.outside:endorse"
+    assert outside(3) == 3  # no config: nothing is checked
+    approximate = ak.declare(f"{M}.elsewhere:steps", "loop").id
+    with ak.use({approximate: "modulo:0.5"}):
+        with pytest.raises(ak.EndorseFailure) as failure:
+            outside(3)
+        assert outside(11) == 11
+    assert str(failure.value) == (f"endorse check at {site!r} failed under approximation and no "
+                                  "@ak.approximable call encloses it to re-run exactly")
+    assert failure.value.site_id == site
+
+
+def test_only_plain_functions_can_be_decorated():
+    with pytest.raises(ak.ApproxkitError, match="^@ak.approximable needs a plain function, got "
+                                                "<built-in function len>$"):
+        ak.approximable(len)
 
 
 def test_approxkit_sites_lists_discover_false_sites(tmp_path):
@@ -342,7 +460,8 @@ def test_generators_that_endorse_are_refused_at_decoration():
             yield ak.endorse(x, check=bool)
 
     for fn, kind in ((gen, "a generator"), (agen, "an async generator")):
-        with pytest.raises(ak.ApproxkitError, match=f"cannot re-run {kind} exactly.*endorse"):
+        with pytest.raises(ak.ApproxkitError, match=f"cannot re-run {kind} exactly.*endorse.*"
+                                                    r"\(allowed: ak.endorse in plain and async def functions\)$"):
             ak.approximable(fn)
 
 
