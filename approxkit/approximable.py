@@ -38,8 +38,9 @@ class EndorseFailure(ApproxkitError):
         self.site_id = site_id
 
 
-#: The namespace of each decorated function whose site ids do not start with its module's name.
-_NAMESPACES: dict[CodeType, str] = {}
+#: The namespace of each decorated function whose site ids do not start with its module's name,
+#: by (code, module): equal code objects (the same source in two modules) compare equal.
+_NAMESPACES: dict[tuple[CodeType, str | None], str] = {}
 
 
 #: Modules whose frames lie between a run-time site and the function it is named after: this
@@ -54,7 +55,8 @@ def _frame_site(label: str) -> str:
     while frame.f_globals.get("__name__") in _PASS_THROUGH and frame.f_back is not None:
         frame = frame.f_back
     code = frame.f_code
-    namespace = _NAMESPACES.get(code) or frame.f_globals.get("__name__", "__main__")
+    module = frame.f_globals.get("__name__")
+    namespace = _NAMESPACES.get((code, module)) or module or "__main__"
     return site_id_for(namespace, code.co_qualname, label)
 
 
@@ -161,7 +163,7 @@ def _decorate(fn: F, *, discover: bool, namespace: str | None = None) -> F:
     prefix = namespace or fn.__module__
     function_id = f"{prefix}.{fn.__qualname__}"
     if prefix != fn.__module__:
-        _NAMESPACES[fn.__code__] = prefix
+        _NAMESPACES[fn.__code__, fn.__module__] = prefix
     if discover:
         found = _discover(fn, prefix)
         exact_fn, approx_fn, counting_fn = found.exact, found.approximate, found.counting
@@ -246,15 +248,17 @@ def _refuse_generators_that_endorse(fn: FunctionType, sites: tuple[Site, ...]) -
         )
 
 
-_CACHE: dict[tuple[CodeType, str], Discovered] = {}
+_CACHE: dict[tuple[CodeType, str | None, str], Discovered] = {}
 
 
 def _discover(fn: FunctionType, namespace: str) -> Discovered:
-    """Discovery of a function without a closure is cached per code object and namespace (a
-    closure's versions must be built with its own cells each time)."""
+    """Discovery of a function without a closure is cached per code object, module and
+    namespace (a closure's versions must be built with its own cells each time; equal code in
+    another module has other globals)."""
     if fn.__code__.co_freevars:
         return discover(fn, _API, _HELPERS, namespace)
-    found = _CACHE.get((fn.__code__, namespace))
+    key = (fn.__code__, fn.__module__, namespace)
+    found = _CACHE.get(key)
     if found is None:
-        found = _CACHE[fn.__code__, namespace] = discover(fn, _API, _HELPERS, namespace)
+        found = _CACHE[key] = discover(fn, _API, _HELPERS, namespace)
     return found

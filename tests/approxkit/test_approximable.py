@@ -6,6 +6,7 @@ after the test modules were imported, so only a decoration inside a test exercis
 """
 
 import importlib.util
+import os
 import sys
 import threading
 from pathlib import Path
@@ -292,11 +293,12 @@ def test_native_sites_are_configured_listed_and_counted():
 
 @pytest.fixture
 def fresh_module(tmp_path, monkeypatch):
-    """``load(name, source)``: the source as a new module, its functions new code objects, so
-    that the decorator's per-code caches know nothing of them (also in a process that ran the
-    suite before: mutation testing forks its test runs from one)."""
+    """``load(name, source)``: the source as a new module named ``<name>_<process id>``, so that
+    neither the site registry nor the decorator's caches know it, also in a process forked from
+    one that ran the suite before (as mutation testing runs each mutant's tests)."""
 
     def load(name, source):
+        name = f"{name}_{os.getpid()}"
         path = tmp_path / f"{name}.py"
         path.write_text(source)
         spec = importlib.util.spec_from_file_location(name, path)
@@ -312,14 +314,14 @@ EXPLICIT = Path(__file__).with_name("explicit_sites_module.py")
 
 
 def test_discover_false_sites_are_known_at_decoration_listed_and_configurable(fresh_module):
-    mod = fresh_module("explicit_fresh", EXPLICIT.read_text())
-    prefix = "explicit_fresh.explicit"
+    mod = fresh_module("explicit", EXPLICIT.read_text())
+    prefix = f"{mod.__name__}.explicit"
     listed = {s.id: s for s in ak.sites(mod.explicit)}
     assert {i: s.kind for i, s in listed.items()} == {
         f"{prefix}:items": "loop", f"{prefix}:scale": "param", f"{prefix}:endorse": "endorse"}
     # the endorse site a run-time ak.endorse may use is placed at the function
     file, line = listed[f"{prefix}:endorse"].where.rsplit(":", 1)
-    assert file.endswith("explicit_fresh.py")
+    assert file.endswith(f"{mod.__name__}.py")
     assert EXPLICIT.read_text().splitlines()[int(line) - 1].startswith(("@ak.approximable", "def explicit"))
     # configurable before the first call
     with ak.use({f"{prefix}:items": "modulo:0.5", f"{prefix}:scale": "value:10"}) as run:
@@ -363,23 +365,23 @@ def plain(xs):
 
 
 def test_run_time_forms_of_a_discover_false_function(fresh_module):
-    mod = fresh_module("forms_fresh", RUN_TIME_FORMS)
-    assert sorted(s.id for s in ak.sites(mod.checked)) == ["forms_fresh.checked:endorse",
-                                                          "forms_fresh.checked:items"]
-    with ak.use({"forms_fresh.checked:items": "exact"}) as run:
+    mod = fresh_module("forms", RUN_TIME_FORMS)
+    checked, until = f"{mod.__name__}.checked", f"{mod.__name__}.until"
+    assert sorted(s.id for s in ak.sites(mod.checked)) == [f"{checked}:endorse", f"{checked}:items"]
+    with ak.use({f"{checked}:items": "exact"}) as run:
         assert mod.checked([1, 2, 3, 4]) == 10  # the check is skipped when all is exact
-    with ak.use({"forms_fresh.checked:items": "modulo:0.5"}) as run:
+    with ak.use({f"{checked}:items": "modulo:0.5"}) as run:
         assert mod.checked([1, 2, 3, 5]) == 4  # 1 + 3 passes the check
         assert mod.checked([1, 2, 4, 4]) == 11  # 1 + 4 fails: re-run exactly
-    assert run.stats["forms_fresh.checked:endorse"].fallbacks == 1
-    with ak.use({"forms_fresh.until:items": "modulo:0.5"}) as run:
+    assert run.stats[f"{checked}:endorse"].fallbacks == 1
+    with ak.use({f"{until}:items": "modulo:0.5"}) as run:
         assert mod.until(list(range(10)), 6) == [0, 2, 4, 6]
-    counted = run.stats["forms_fresh.until:items"]  # permit=True: counted up to the break
+    counted = run.stats[f"{until}:items"]  # permit=True: counted up to the break
     assert (counted.executed, counted.skipped) == (4, 3)
 
 
 def test_namespaced_sites_of_fresh_functions_use_the_namespace(fresh_module):
-    mod = fresh_module("namespaced_fresh", RUN_TIME_FORMS)
+    mod = fresh_module("namespaced", RUN_TIME_FORMS)
     with ak.use({"pkg.moved_away.moved:items": "modulo:0.5"}) as run:
         assert mod.moved([1, 2, 3, 4]) == 4
     assert run.stats["pkg.moved_away.moved:items"].skipped == 2
@@ -387,6 +389,50 @@ def test_namespaced_sites_of_fresh_functions_use_the_namespace(fresh_module):
     assert [s.id for s in ak.sites(direct)] == ["pkg.direct.plain:for_x"]
     with ak.use({"pkg.direct.plain:for_x": "modulo:0.5"}):
         assert direct([1, 2, 3, 4]) == 4
+
+
+SAME_SOURCE = "import approxkit as ak\n\n\ndef f(xs):\n    return sum(ak.loop(xs, 'items'))\n"
+
+
+def test_the_same_source_in_two_modules_keeps_each_ones_namespace(fresh_module):
+    """Equal code objects (one source, two modules) compare equal: each function keeps the
+    namespace it was decorated with."""
+    a, b = fresh_module("same_a", SAME_SOURCE), fresh_module("same_b", SAME_SOURCE)
+    fa = ak.approximable(discover=False, namespace="pkg.elsewhere")(a.f)
+    fb = ak.approximable(discover=False)(b.f)
+    ak.declare("pkg.elsewhere.f:items", "loop")
+    ak.declare(f"{b.__name__}.f:items", "loop")
+    with ak.use({f"{b.__name__}.f:items": "modulo:0.5"}) as run:
+        assert fa([1, 2, 3, 4]) == 10 and fb([1, 2, 3, 4]) == 4
+    assert run.stats[f"{b.__name__}.f:items"].skipped == 2
+    with ak.use({"pkg.elsewhere.f:items": "modulo:0.5"}) as run:
+        assert fa([1, 2, 3, 4]) == 4 and fb([1, 2, 3, 4]) == 10
+    assert run.stats["pkg.elsewhere.f:items"].skipped == 2
+
+
+TWICE = """
+import approxkit as ak
+
+SCALE = 1
+
+
+@ak.approximable(namespace="pkg.tool")
+def scaled(xs):
+    total = 0
+    for x in xs:
+        total += x
+    return total * SCALE
+"""
+
+
+def test_one_file_loaded_under_two_names_runs_with_each_ones_globals(fresh_module):
+    """As ``python -m pkg.tool`` does (``__main__`` and ``pkg.tool``): one namespace, equal
+    code, two modules, each with its own globals."""
+    first, second = fresh_module("tool_main", TWICE), fresh_module("tool", TWICE)
+    second.SCALE = 10
+    assert (first.scaled([1, 2]), second.scaled([1, 2])) == (3, 30)
+    with ak.use({"pkg.tool.scaled:for_x": "modulo:0.5"}):
+        assert (first.scaled([1, 2]), second.scaled([1, 2])) == (1, 10)
 
 
 def test_run_time_sites_of_code_without_a_module_name_are_under_main():
