@@ -133,3 +133,18 @@ def test_rate_knobs_share_the_exact_fraction_of_their_decimal(rate, cls):
 def test_default_loop_levels_are_the_default_loop_rates():
     site = ak.declare("tests.native.kernel:defaults", "loop")
     assert site.levels == tuple(ak.Modulo(r) for r in ak.DEFAULT_LOOP_RATES)
+
+
+def test_counted_adds_what_a_loop_ran_to_what_was_recorded_for_its_site():
+    """A site perforated in Python and recorded by native code: every count is the sum."""
+    site = "pkg.old_home.moved_total:for_x"
+    total = moved(moved_total)
+    config = ak.Config({site: "modulo:0.5"})
+    with ak.use(config) as run:
+        assert run.config == config and ak.current_run().config == config
+        assert total(range(10)) == sum(range(0, 10, 2))
+        ak.record(site, executed=1, skipped=2, hits=3, misses=4)
+        assert ak.counted(site) == ak.SiteStats(executed=6, skipped=7, hits=3, misses=4, fallbacks=0,
+                                                entries=2)
+    assert run.stats[site] == ak.SiteStats(executed=6, skipped=7, hits=3, misses=4, fallbacks=0,
+                                           entries=2)
