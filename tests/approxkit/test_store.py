@@ -143,3 +143,68 @@ def test_a_resumed_study_keeps_its_safety_verdicts_without_rechecking(tmp_path: 
     assert {v.label: v.rejected for v in again.versions} == rejected
     assert [v.verdicts for v in again.versions] == [v.verdicts for v in first.versions]
     assert {v.label: v.rejected for v in load_study(db).versions} == rejected
+
+
+SPLIT = ak.Workload("split", run=fx.compute, cases=[3000], train=[1000, 2000],
+                    quality=fx.relative_shortfall, sites=[fx.SITE_A, fx.SITE_B])
+
+
+@pytest.mark.parametrize("report_on", ["all", "front"])
+def test_progress_pairs_every_evaluation_and_a_rerun_reports_each_reused(tmp_path: Path,
+                                                                         report_on: str) -> None:
+    """Train cases drive the search, then the test cases measure every version ("all") or the
+    front and the recommended one ("front"); each evaluation is announced and then reported
+    done, and a rerun from the store reports the same evaluations, each reused."""
+    settings: dict[str, Any] = {"levels": ["modulo:0.5"], "meter": fx.CountingMeter(), "max_error": 0.3,
+                                "store": tmp_path / "p.sqlite", "report_on": report_on, "repeats": 2,
+                                "min_window_s": 1e-4}
+    runs = []
+    for _ in range(2):
+        events: list[ProgressEvent] = []
+        runs.append((explore(SPLIT, progress=events.append, **settings), events))
+    (first, events), (again, reran) = runs
+    tested = [v.label for v in first.versions if v.test is not None]
+    assert tested == [v.label for v in first.versions if report_on == "all" or v.on_front or v.recommended]
+    assert 0 < len(tested) <= len(first.versions) == 3
+    evaluations = [(v.label, "train") for v in first.versions] + [(label, "test") for label in tested]
+    *pairs, last = events
+    assert [(e.label, e.split) for e in pairs[0::2]] == evaluations == [(e.label, e.split) for e in pairs[1::2]]
+    assert [(e.done, e.finished) for e in pairs] == [((i + 1) // 2, i % 2 == 1) for i in range(len(pairs))]
+    per_split = 2 if report_on == "all" else 1
+    assert {e.total for e in pairs if e.split == "train"} == {3 * per_split}
+    assert {e.total for e in pairs if e.split == "test"} == {3 + len(tested)}
+    assert (last.label, last.split, last.finished, last.done, last.total) == (
+        "done", "test", True, len(evaluations), len(evaluations))
+    assert not any(e.reused for e in events)
+    assert [(e.label, e.split, e.done, e.total, e.finished) for e in reran] == [
+        (e.label, e.split, e.done, e.total, e.finished) for e in events]
+    assert all(e.reused for e in reran[:-1]) and again.resumed == len(evaluations)
+    assert deterministic(again) == deterministic(first)
+    assert [v.test is not None for v in again.versions] == [v.test is not None for v in first.versions]
+
+
+def test_a_budget_of_seconds_stops_the_search_and_says_after_how_many_versions() -> None:
+    study = explore(fx.slow, strategy="grid", budget="1s", meter=fx.CountingMeter(), **FAST)
+    assert 1 <= len(study.versions) < 15  # each version runs the 20 ms workload dozens of times
+    assert study.stopped == f"the search stopped at its budget of 1 s after {len(study.versions)} versions"
+
+
+def test_a_store_path_that_is_a_folder_or_cannot_be_made_is_a_store_error(tmp_path: Path) -> None:
+    from approxkit.explore.store import Store
+
+    (tmp_path / "folder").mkdir()
+    with pytest.raises(StoreError, match=r"'.*folder' is a directory, not a file$"):
+        Store(tmp_path / "folder")
+    (tmp_path / "plain").write_text("a file")
+    with pytest.raises(StoreError, match=r"'.*plain/r.sqlite' cannot be created: [A-Z][^;]+; "
+                                         r"pass another --db PATH$"):
+        Store(tmp_path / "plain" / "r.sqlite")
+
+
+def test_reading_a_store_changes_nothing_in_it(tmp_path: Path) -> None:
+    db = tmp_path / "r.sqlite"
+    study = explore(fx.counting, store=db, meter=fx.CountingMeter(), **FAST)
+    before = db.read_bytes()
+    assert study_to_dict(load_study(db)) == study_to_dict(study)
+    assert study_to_dict(load_study(db, study.id)) == study_to_dict(study)
+    assert db.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["r.sqlite"]
