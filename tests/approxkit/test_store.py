@@ -38,6 +38,8 @@ def test_rerun_resumes_without_running_the_workload(tmp_path: Path) -> None:
     assert fx.WORK[0] == work_before  # nothing was run: every version came from the store
     assert again.resumed == 15 and count(db, "evaluations") == 15 and count(db, "studies") == 1
     assert study_to_dict(again)["versions"] == study_to_dict(first)["versions"]
+    # the same stored samples and the same seed: the same metrics, confidence intervals included
+    assert [v.metrics for v in again.versions] == [v.metrics for v in first.versions]
 
 
 def test_interrupted_study_keeps_finished_versions_and_resumes(tmp_path: Path) -> None:
@@ -76,14 +78,15 @@ def test_a_different_study_gets_its_own_record(tmp_path: Path) -> None:
     other = explore(fx.counting, store=db, meter=fx.CountingMeter(), **{**FAST, "repeats": 3})
     assert other.resumed == 0 and count(db, "studies") == 2
     assert load_study(db).id == other.id  # the most recent by default
-    with pytest.raises(StoreError, match="no study 9; allowed: 1, 2"):
+    with pytest.raises(StoreError, match=f"^results store '{db}' has no study 9; allowed: 1, 2$"):
         load_study(db, 9)
 
 
 def test_a_file_that_is_not_sqlite_is_a_store_error(tmp_path: Path) -> None:
     bad = tmp_path / "bad.sqlite"
     bad.write_bytes(b"this is not a database" * 100)
-    with pytest.raises(StoreError, match="not a usable approxkit results store"):
+    with pytest.raises(StoreError, match=f"^'{bad}' is not a usable approxkit results store "
+                                         r"\(.+\); move it away or pass another --db PATH$"):
         load_study(bad)
     with pytest.raises(StoreError, match="bad.sqlite"):
         explore(fx.counting, store=bad, meter=fx.CountingMeter(), **FAST)
@@ -93,7 +96,9 @@ def test_a_foreign_sqlite_file_is_a_store_error(tmp_path: Path) -> None:
     foreign = tmp_path / "foreign.sqlite"
     with sqlite3.connect(foreign) as con:
         con.execute("CREATE TABLE customers (id INTEGER)")
-    with pytest.raises(StoreError, match="not an approxkit results store .tables: customers"):
+        con.execute("CREATE TABLE orders (id INTEGER)")
+    with pytest.raises(StoreError, match=f"^'{foreign}' is an SQLite file but not an approxkit results "
+                                         r"store \(tables: customers, orders\); pass another --db PATH$"):
         load_study(foreign)
 
 
@@ -102,18 +107,24 @@ def test_a_store_of_another_schema_version_is_refused(tmp_path: Path) -> None:
     explore(fx.counting, store=db, meter=fx.CountingMeter(), **FAST)
     with sqlite3.connect(db) as con:
         con.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
-    with pytest.raises(StoreError, match="schema version '99'"):
+    with pytest.raises(StoreError, match=f"^results store '{db}' has schema version '99'; "
+                                         "this approxkit reads version 1$"):
         load_study(db)
 
 
 def test_reporting_a_missing_or_empty_store_is_a_store_error(tmp_path: Path) -> None:
-    with pytest.raises(StoreError, match="does not exist"):
+    with pytest.raises(StoreError, match=f"^results store '{tmp_path / 'missing.sqlite'}' does not exist$"):
         load_study(tmp_path / "missing.sqlite")
     from approxkit.explore.store import Store
 
     Store(tmp_path / "empty.sqlite").close()
-    with pytest.raises(StoreError, match="holds no study yet"):
+    with pytest.raises(StoreError, match=f"^results store '{tmp_path / 'empty.sqlite'}' holds no study yet$"):
         load_study(tmp_path / "empty.sqlite")
+    zero = tmp_path / "zero.sqlite"
+    zero.write_bytes(b"")  # SQLite reads an empty file as an empty database: read, not written
+    with pytest.raises(StoreError, match=f"^results store '{zero}' holds no study yet$"):
+        load_study(zero)
+    assert zero.read_bytes() == b""
 
 
 CHECKS = [0]
@@ -208,3 +219,30 @@ def test_reading_a_store_changes_nothing_in_it(tmp_path: Path) -> None:
     assert study_to_dict(load_study(db)) == study_to_dict(study)
     assert study_to_dict(load_study(db, study.id)) == study_to_dict(study)
     assert db.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["r.sqlite"]
+
+
+def test_a_store_in_new_folders_is_created_and_dated(tmp_path: Path) -> None:
+    from datetime import UTC, datetime
+
+    db = tmp_path / "new" / "deeper" / "r.sqlite"
+    start = datetime.now(UTC).replace(microsecond=0)
+    study = explore(fx.counting, store=db, meter=fx.CountingMeter(), **{**FAST, "levels": ["modulo:0.5"]})
+    stored = load_study(db)
+    created, finished = datetime.fromisoformat(stored.created), datetime.fromisoformat(stored.finished)
+    assert start <= created <= finished <= datetime.now(UTC)
+    assert (stored.created, stored.finished) == (study.created, study.finished)
+
+
+def fraction_evidence(config: Any) -> Any:
+    from fractions import Fraction
+
+    return ak.Verdict(True, {"share": Fraction(1, 3)})
+
+
+def test_evidence_that_json_cannot_hold_is_stored_as_its_text(tmp_path: Path) -> None:
+    workload = ak.Workload("evidence", run=fx.fragile, cases=[300], quality=fx.relative_shortfall,
+                           constraints=(fraction_evidence,), sites=[fx.SITE_STEPS])
+    db = tmp_path / "e.sqlite"
+    explore(workload, store=db, meter=fx.CountingMeter(), repeats=2, min_window_s=1e-4, levels=["modulo:0.2"])
+    (version,) = load_study(db).versions
+    assert [(v.accepted, v.evidence) for v in version.verdicts] == [(True, {"share": "1/3"})]
