@@ -20,6 +20,8 @@ import sys
 import time
 from pathlib import Path
 
+from equivalents import judge
+
 ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / ".mutants"
 MUTMUT = Path(sys.executable).parent / "mutmut"
@@ -76,6 +78,29 @@ def survivors(work: Path) -> list[str]:
             if line.strip().endswith(": survived")]
 
 
+#: prints {mutant: diff} for the mutant names on stdin (run in a suite's scratch copy)
+_DIFFS = ("import json, sys\nfrom mutmut.mutation.diff_apply import find_mutant, get_diff_for_mutant\n"
+          "print(json.dumps({n: get_diff_for_mutant(n, path=find_mutant(n).path) for n in json.load(sys.stdin)}))")
+
+
+def equivalents(work: Path, names: list[str]) -> dict[str, str]:
+    """The survivors judged equivalent (tools/equivalents.py): mutant -> why."""
+    out = subprocess.run([sys.executable, "-c", _DIFFS], cwd=work, input=json.dumps(names),
+                         capture_output=True, text=True, check=True)
+    diffs: dict[str, str] = json.loads(out.stdout)
+    return {name: reason for name, diff in diffs.items() if (reason := judge(name, diff))}
+
+
+def scored(result: dict[str, object], work: Path) -> dict[str, object]:
+    """``result`` with its equivalent survivors and the score over the others."""
+    names = survivors(work)
+    equivalent = equivalents(work, names)
+    killed = int(result["killed"]) + int(result.get("timeout", 0))  # type: ignore[call-overload]
+    counted = killed + len(names) - len(equivalent)
+    return {**result, "score": round(killed / counted, 3) if counted else None,
+            "equivalent": equivalent, "survivors": [n for n in names if n not in equivalent]}
+
+
 def run(suite: str, jobs: int, fresh: bool) -> dict[str, object]:
     work = prepare(suite, fresh)
     env = {**os.environ, "HYPOTHESIS_PROFILE": "mutate"}
@@ -90,29 +115,34 @@ def run(suite: str, jobs: int, fresh: bool) -> dict[str, object]:
         raise SystemExit(f"mutmut failed for {suite} (exit {proc.returncode}); see "
                          f"{WORK / f'{suite}.log'}")
     stats = json.loads(stats_file.read_text())
-    tested = stats["killed"] + stats["survived"] + stats.get("timeout", 0)
-    result = {"suite": suite, "modules": SUITES[suite][0], "tests": SUITES[suite][1],
-              "seconds": round(seconds, 1), "jobs": jobs, **stats,
-              "score": round((stats["killed"] + stats.get("timeout", 0)) / tested, 3) if tested else None,
-              "survivors": survivors(work)}
+    result = scored({"suite": suite, "modules": SUITES[suite][0], "tests": SUITES[suite][1],
+                     "seconds": round(seconds, 1), "jobs": jobs, **stats}, work)
     (WORK / f"{suite}.json").write_text(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def rejudge(suite: str) -> dict[str, object]:
+    """The last result of ``suite`` judged again (after tools/equivalents.py changed)."""
+    path = WORK / f"{suite}.json"
+    result = scored(json.loads(path.read_text()), WORK / suite)
+    path.write_text(json.dumps(result, indent=1) + "\n")
     return result
 
 
 def table() -> str:
     """The markdown table of every suite's last result (for docs/testing.md)."""
-    lines = ["| suite | modules | mutants | killed | survived | timeout | no tests | score | minutes |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| suite | modules | mutants | killed | survived | equivalent | timeout | no tests | score | minutes |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for suite in SUITES:
         path = WORK / f"{suite}.json"
         if not path.exists():
             lines.append(f"| {suite} | {', '.join(f'`{m}`' for m in SUITES[suite][0])} | not run |"
-                         " | | | | | |")
+                         " | | | | | | |")
             continue
         r = json.loads(path.read_text())
         score = "–" if r["score"] is None else f"{r['score']:.1%}".replace("%", " %")
         lines.append(f"| {suite} | {', '.join(f'`{m}`' for m in r['modules'])} | {r['total']} | "
-                     f"{r['killed']} | {r['survived']} | {r.get('timeout', 0)} | "
+                     f"{r['killed']} | {len(r['survivors'])} | {len(r.get('equivalent', {}))} | {r.get('timeout', 0)} | "
                      f"{r.get('no_tests', 0)} | {score} | {r['seconds'] / 60:.1f} |")
     return "\n".join(lines)
 
@@ -123,9 +153,17 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2, help="mutants tested at once")
     parser.add_argument("--fresh", action="store_true", help="forget earlier results")
     parser.add_argument("--table", action="store_true", help="print the last results as markdown")
+    parser.add_argument("--rejudge", action="store_true",
+                        help="judge the last survivors again (tools/equivalents.py) without a rerun")
     args = parser.parse_args()
     if args.table:
         print(table())
+        return
+    if args.rejudge:
+        for suite in args.suites or [s for s in SUITES if (WORK / f"{s}.json").exists()]:
+            r = rejudge(suite)
+            print(f"{suite:13} equivalent {len(r['equivalent']):4}  survived {len(r['survivors']):4}  "
+                  f"score {r['score']}", flush=True)
         return
     failed = []
     for suite in args.suites or SUITES:
@@ -135,7 +173,8 @@ def main() -> None:
             print(exc, flush=True)
             failed.append(suite)
             continue
-        print(f"{suite:13} killed {r['killed']:4}  survived {r['survived']:4}  "
+        print(f"{suite:13} killed {r['killed']:4}  survived {len(r['survivors']):4}  "
+              f"equivalent {len(r['equivalent']):4}  "
               f"no tests {r.get('no_tests', 0):3}  timeout {r.get('timeout', 0):3}  "
               f"score {r['score']}  {r['seconds']:.0f} s", flush=True)
     if failed:
