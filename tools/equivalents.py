@@ -91,7 +91,21 @@ RULES: tuple[Rule, ...] = (
     Rule("approxkit.explore.explorer.xǁExplorerǁ_record", "evaluation.meter.source and not",
          ("evaluation.meter.source or not",),
          "every evaluation of a study reports the same meter: taking its info again changes nothing"),
+    Rule("approxkit.explore.explorer.xǁExplorerǁevaluate", "verdicts = verdicts if fresh is None else fresh",
+         ("and False",), "fresh is None only when the verdicts were known; a version's verdicts "
+         "are stored with its first evaluation, so known verdicts with no evaluation to reuse "
+         "occur only for the test split of a version this run measured, where `_record` keeps "
+         "the version's own"),
+    Rule("approxkit.explore.explorer.xǁExplorerǁmeasure", "tuple(verdicts) if with_constraints else None",
+         ("or True",), "not asked, the judge returns no verdicts: an empty tuple saves nothing and "
+         "replaces no known verdict"),
+    Rule("approxkit.explore.explorer.xǁExplorerǁ_check_budget", "- self._started >= budget.seconds",
+         ("- self._started > budget.seconds",), "two clock readings a budget apart to the last bit: "
+         "not observable"),
     # approxkit/explore/store.py
+    Rule("approxkit.explore.store.xǁStoreǁversions", "CaseOutcome(i, e,", ("CaseOutcome(None, e,",),
+         "a stored outcome's case index is not read again: reused evaluations are summarised "
+         "without it"),
     Rule("approxkit.explore.store.xǁStoreǁopen_study", "lastrowid or 0", ("lastrowid or 1",),
          "lastrowid after an INSERT is the new row's id, never 0 or None"),
     Rule("approxkit.explore.store.xǁStoreǁsave", "lastrowid or 0", ("lastrowid or 1",),

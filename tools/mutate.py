@@ -147,6 +147,21 @@ def table() -> str:
     return "\n".join(lines)
 
 
+def equivalent_list() -> str:
+    """The equivalent survivors of every suite's last result, counted by module and reason."""
+    lines = []
+    for suite in SUITES:
+        path = WORK / f"{suite}.json"
+        if not path.exists():
+            continue
+        counts: dict[tuple[str, str], int] = {}
+        for name, reason in json.loads(path.read_text()).get("equivalent", {}).items():
+            module = name.split(".x", 1)[0]
+            counts[module, reason] = counts.get((module, reason), 0) + 1
+        lines += [f"- {suite}, `{module}` ({n}): {reason}" for (module, reason), n in sorted(counts.items())]
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("suites", nargs="*", choices=[*SUITES, []], default=[])
@@ -157,7 +172,7 @@ def main() -> None:
                         help="judge the last survivors again (tools/equivalents.py) without a rerun")
     args = parser.parse_args()
     if args.table:
-        print(table())
+        print(table(), equivalent_list(), sep="\n\n")
         return
     if args.rejudge:
         for suite in args.suites or [s for s in SUITES if (WORK / f"{s}.json").exists()]:

@@ -246,3 +246,18 @@ def test_evidence_that_json_cannot_hold_is_stored_as_its_text(tmp_path: Path) ->
     explore(workload, store=db, meter=fx.CountingMeter(), repeats=2, min_window_s=1e-4, levels=["modulo:0.2"])
     (version,) = load_study(db).versions
     assert [(v.accepted, v.evidence) for v in version.verdicts] == [(True, {"share": "1/3"})]
+
+
+def test_with_train_cases_the_budget_bounds_the_search_not_the_test_report() -> None:
+    """The budget stops the search on the train cases; the versions found are then measured on
+    the test cases all the same, and their constraints are judged once, not again per split."""
+    checks = CHECKS[0]
+    workload = ak.Workload("split_guarded", run=fx.fragile, cases=[900], train=[300, 600],
+                           quality=fx.relative_shortfall, constraints=(counted_at_most_half,),
+                           sites=[fx.SITE_STEPS])
+    study = explore(workload, levels=["modulo:0.2", "modulo:0.4", "modulo:0.6"], budget="2",
+                    meter=fx.CountingMeter(), repeats=2, min_window_s=1e-4)
+    assert study.stopped == "the search stopped at its budget of 2 versions"
+    assert len(study.versions) == 2 and all(v.test is not None for v in study.versions)
+    assert CHECKS[0] == checks + 2
+    assert all(len(v.verdicts) == 1 for v in study.versions)
