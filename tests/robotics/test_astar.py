@@ -492,3 +492,140 @@ def test_threads_plan_on_one_grid_without_disturbing_each_other():
     with ThreadPoolExecutor(4) as pool:
         parallel = list(pool.map(lambda q: astar(grid, *q), queries))
     assert parallel == sequential
+
+
+# -- the Python around the kernels: paths, counts, options, scratch space ------------------------
+def test_a_path_from_cells_or_an_array_is_the_same_path():
+    from robotics import Path
+
+    cells = [(0, 0), (np.int64(0), 1), (1, 1)]
+    listed = Path(cells, cost=np.float32(2), expansions=np.int64(3))
+    arrayed = Path(np.array([[0, 0], [0, 1], [1, 1]], dtype=np.int32), 2, 3)
+    for path in (listed, arrayed):
+        assert path.cells == [(0, 0), (0, 1), (1, 1)]
+        assert all(type(v) is int for cell in path.cells for v in cell)
+        assert path.array.dtype == np.int64 and path.array.shape == (3, 2)
+        assert type(path.cost) is float and path.cost == 2.0
+        assert type(path.expansions) is int and path.expansions == 3
+        assert path.moves == 2
+        assert repr(path) == "Path(cells=[(0, 0), (0, 1), (1, 1)], cost=2.0, expansions=3)"
+    assert listed == arrayed
+    assert listed != Path(cells, 2.5, 3)  # another cost
+    assert listed != Path(cells, 2, 4)  # other expansions
+    assert listed != Path([(0, 0), (1, 0), (1, 1)], 2, 3)  # other cells
+    assert listed != cells and listed != (cells, 2.0, 3)
+    empty = Path([], 0, 0)
+    assert empty.array.shape == (0, 2) and empty.cells == [] and empty.moves == -1
+    with pytest.raises(TypeError):
+        hash(listed)
+
+
+def test_search_reports_the_counts_it_records():
+    grid = maps.random_warehouse(30, 30, seed=2)
+    start, goal = (0, 0), (29, 29)
+    for variant in VARIANTS:
+        with ak.use({}) as run:
+            res = search(grid, start, goal, variant=variant)
+        assert res.path == astar(grid, start, goal, variant=variant)
+        assert res.expansions == res.path.expansions
+        sites = {NEIGHBOURS, OPEN_SCAN} if variant == "textbook" else {NEIGHBOURS}
+        assert set(res.counts) == sites
+        for site in sites:
+            s = run.stats[site]
+            assert res.counts[site] == (s.executed, s.skipped, s.entries), (variant, site)
+        assert res.counts[NEIGHBOURS][2] == res.expansions - 1  # the goal's moves are not looked at
+    # 4-connected unless asked: the default is the Manhattan optimum
+    expected = reference_distances(grid.blocked, start, False)[goal]
+    assert search(grid, start, goal).path.cost == expected
+    assert search(grid, start, goal, diagonal=True).path.cost < expected
+
+
+def test_diagonal_must_be_a_bool():
+    grid = GridMap(np.zeros((4, 4), dtype=bool))
+    assert astar(grid, (0, 0), (3, 3), diagonal=np.True_).cost == pytest.approx(3 * SQRT2)
+    assert astar(grid, (0, 0), (3, 3), diagonal=np.False_).cost == 6
+    for bad in (1, 0, "yes", None):
+        with pytest.raises(OptionError, match=f"diagonal {bad!r} is not allowed; allowed: True or False"):
+            astar(grid, (0, 0), (3, 3), diagonal=bad)
+
+
+def test_is_valid_path_accepts_diagonal_moves_only_when_asked():
+    grid = GridMap(np.zeros((3, 3), dtype=bool))
+    diagonal = [(0, 0), (1, 1), (2, 2)]
+    assert is_valid_path(grid, diagonal, (0, 0), (2, 2), diagonal=True)
+    assert is_valid_path(grid, np.array(diagonal), (0, 0), (2, 2), True)
+    assert not is_valid_path(grid, diagonal, (0, 0), (2, 2))
+    assert not is_valid_path(grid, diagonal, (0, 0), (2, 2), diagonal=False)
+
+
+def test_searches_stay_right_when_the_generation_counter_wraps():
+    """The scratch arrays mark a query's cells with a generation number; when it reaches its
+    limit the marks are cleared and counting starts again, so cells an old query marked with
+    the number the counter restarts at are not mistaken for this query's."""
+    from robotics.planning.astar import _MAX_GEN, workspace
+
+    grid = maps.random_warehouse(30, 30, seed=3)
+    free = grid.free_cells()
+    queries = [(free[0], free[-1]), (free[-1], free[len(free) // 2]), (free[5], free[-9])]
+    want = [(q, reference_distances(grid.blocked, q[0], True)[q[1]]) for q in queries]
+    fresh = GridMap(grid.blocked.copy())
+    astar(fresh, free[0], free[-1], diagonal=True)  # marks its cells with generation 1
+    ws = workspace(fresh)
+    for (start, goal), cost in want:
+        ws.gen = _MAX_GEN  # the next query wraps the counter
+        path = astar(fresh, start, goal, diagonal=True)
+        assert path.cost == pytest.approx(cost, abs=1e-9), (start, goal)
+        assert moves_ok(fresh, path.cells, start, goal, True)
+        assert path == astar(grid, start, goal, diagonal=True)
+
+
+def test_a_planned_paths_array_holds_its_cells():
+    grid = maps.random_warehouse(30, 30, seed=2)
+    for variant in VARIANTS:
+        path = astar(grid, (0, 0), (29, 29), variant=variant, diagonal=True)
+        assert path.array.shape == (len(path.cells), 2)
+        assert np.array_equal(path.array, np.array(path.cells))
+
+
+def test_a_knob_a_loop_cannot_take_is_refused_naming_the_site():
+    grid = maps.random_warehouse(30, 30, seed=2)
+    for site, kwargs in ((NEIGHBOURS, {"neighbours": ak.Value(2.0)}),
+                         (OPEN_SCAN, {"open_scan": ak.Value(2.0), "variant": "textbook"})):
+        with pytest.raises(OptionError, match=f"knob value:2 cannot drive the loop site {site}; "
+                                              "allowed: exact, modulo, truncate, random"):
+            search(grid, (0, 0), (29, 29), **kwargs)
+    # the tuned planner has no open-list scan: its knob is never looked at
+    ignored = search(grid, (0, 0), (29, 29), open_scan=ak.Value(2.0))
+    assert ignored.path == astar(grid, (0, 0), (29, 29))
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_global_modulo_on_the_neighbour_loop_alone_counts_across_calls(variant):
+    """Only the neighbour loop approximated (the scan exact): its global count still continues
+    from call to call, so the run skips floor(seen * rate) of all it has seen."""
+    grid = maps.random_warehouse(30, 30, seed=2)
+    free = grid.free_cells()
+    with ak.use({NEIGHBOURS: ak.Modulo(0.75, "global")}) as run:
+        for i in range(6):
+            with contextlib.suppress(NoPathError):
+                search(grid, free[7 * i], free[-1 - 5 * i], variant=variant,
+                       neighbours=ak.Modulo(0.75, "global"))
+            stats = run.stats[NEIGHBOURS]
+            seen = stats.executed + stats.skipped
+            assert stats.skipped == (3 * seen) // 4, i
+
+
+def test_random_perforation_of_the_neighbour_loop_depends_on_seed_and_call():
+    grid = maps.random_warehouse(40, 40, seed=4)
+    start, goal = grid.free_cells()[0], grid.free_cells()[-1]
+
+    def counts(seed, calls=2):
+        knob = ak.Random(0.3, seed=seed)
+        with ak.use({NEIGHBOURS: knob}):
+            return [search(grid, start, goal, neighbours=knob, diagonal=True).counts[NEIGHBOURS]
+                    for _ in range(calls)]
+
+    first = counts(1)
+    assert first == counts(1)  # reproducible
+    assert first[0] != first[1]  # the second call of a run draws another stream
+    assert first != counts(2)  # another seed, another stream
