@@ -52,7 +52,7 @@ def as_tuples(conflicts):
     return [(c.kind, c.robots, c.t, c.cells) for c in conflicts]
 
 
-cell = st.tuples(st.integers(-1, 3), st.integers(0, 3))  # a small area: many conflicts
+cell = st.tuples(st.integers(-1, 3), st.integers(-2, 2))  # a small area: many conflicts
 fleet_paths = st.dictionaries(
     st.text(alphabet="abXY_", min_size=1, max_size=3),
     st.lists(cell, min_size=1, max_size=9),
@@ -204,3 +204,14 @@ def test_far_apart_cells_use_dense_edge_ids():
     got = find_conflicts(paths, kinds=ALL)
     assert set(as_tuples(got)) == brute_force(paths, ALL, 0, "stay")
     assert {c.kind for c in got} == {"vertex", "swap", "edge", "following"}
+
+
+def test_dense_edge_ids_take_over_where_packed_edge_keys_would_overflow():
+    # 3 robots, 2 steps over a 30,001 x 30,001 area: the vertex keys fit in 62 bits, packed
+    # edge keys (area^2 per step, times the 2-bit robot field) would not, dense ranks do
+    side = 30_000
+    paths = {"a": [(0, 0), (0, 1)], "b": [(0, 1), (0, 0)], "c": [(side, side), (side, side - 1)]}
+    assert 2**62 <= (2 * ((side + 1) ** 2 + 1) ** 2) << 2 < 2**63
+    got = find_conflicts(paths, kinds=ALL)
+    assert set(as_tuples(got)) == brute_force(paths, ALL, 0, "stay")
+    assert [c.kind for c in got] == ["following", "following", "swap"]
