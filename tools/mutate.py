@@ -43,7 +43,9 @@ SUITES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "astar": (("robotics/planning/astar.py",), ("tests/robotics/test_astar.py",)),
     "conflicts": (("robotics/fleets/conflicts.py",),
                   ("tests/robotics/test_conflicts.py", "tests/robotics/test_has_conflicts.py")),
-    "repair": (("robotics/fleets/repair.py",), ("tests/robotics/test_fleet.py",)),
+    "repair": (("robotics/fleets/repair.py",),
+               ("tests/robotics/test_fleet.py", "tests/robotics/test_fleet_scale.py",
+                "tests/robotics/test_tasks.py")),
     "safety": (("robotics/fleets/safety.py",), ("tests/robotics/test_safety.py",)),
 }
 

@@ -91,7 +91,13 @@ def repaired_is_safe(scenario, plan, kinds, clearance, at_goal, diagonal=False):
     assert (plan.strategy == "independent") == (plan.conflicts_before == [])
 
 
-@settings(max_examples=1000)  # with the next test: 2,000 generated scenarios repaired
+#: examples of each repair property: 1,000 (with both, 2,000 generated scenarios repaired), but
+#: the profile's own count under `mutate`, where tools/mutate.py runs them for every mutant of
+#: repair.py (the same examples each time; the per-mutant cost is what makes that suite slow)
+REPAIRED = settings.default.max_examples if settings.get_current_profile_name() == "mutate" else 1000
+
+
+@settings(max_examples=REPAIRED)
 @given(
     fleets(well_formed=True, max_robots=4),
     st.sampled_from([("vertex", "swap"), ("vertex", "swap", "edge", "following")]),
@@ -104,7 +110,7 @@ def test_repair_is_conflict_free_on_well_formed_fleets(scenario, kinds, at_goal,
     repaired_is_safe(scenario, plan, kinds, 0, at_goal, diagonal)
 
 
-@settings(max_examples=1000)
+@settings(max_examples=REPAIRED)
 @given(fleets(max_robots=5), st.integers(0, 1), st.sampled_from(["stay", "vanish"]))
 def test_repair_is_conflict_free_or_says_why(scenario, clearance, at_goal):
     try:
