@@ -164,10 +164,12 @@ def test_conflict_text_names_everything():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"kinds": ("vertex", "cycle")}, "unknown conflict kind 'cycle'"),
-        ({"clearance": -1}, "clearance -1"),
-        ({"clearance": 1.5}, "clearance 1.5"),
-        ({"at_goal": "park"}, "at_goal 'park'"),
+        ({"kinds": ("vertex", "cycle")},
+         "unknown conflict kind 'cycle'; allowed: vertex, swap, edge, following"),
+        ({"clearance": -1}, "clearance -1 is not allowed; expected an integer >= 0"),
+        ({"clearance": 1.5}, "clearance 1.5 is not allowed"),
+        ({"clearance": True}, "clearance True is not allowed"),
+        ({"at_goal": "park"}, "at_goal 'park' is not allowed; expected 'stay' or 'vanish'"),
     ],
 )
 def test_bad_options(kwargs, message):
@@ -182,8 +184,10 @@ def test_bad_options(kwargs, message):
         ([(0, 0), (0, 1, 2)], "pairs of integers"),
         ([(0, 0.5)], "pairs of integers"),
         ([(0, "x")], "not a sequence of"),
-        (np.zeros((3, 3), dtype=int), "shape"),
+        (np.zeros((3, 3), dtype=int), r"an array of shape \(3, 3\) and dtype int64; expected "
+                                      r"integers of shape \(steps, 2\)"),
         (np.zeros((3, 2)), "dtype float64"),
+        (np.zeros(4, dtype=int), r"shape \(4,\)"),
     ],
 )
 def test_bad_paths_name_the_robot(path, message):
@@ -215,3 +219,40 @@ def test_dense_edge_ids_take_over_where_packed_edge_keys_would_overflow():
     got = find_conflicts(paths, kinds=ALL)
     assert set(as_tuples(got)) == brute_force(paths, ALL, 0, "stay")
     assert [c.kind for c in got] == ["following", "following", "swap"]
+
+
+def test_paths_must_be_a_mapping_of_names():
+    with pytest.raises(FleetError, match=r"paths \[\('a', \[\(0, 0\)\]\)\] are not a mapping of "
+                                         "robot name to cells"):
+        find_conflicts([("a", [(0, 0)])])
+    with pytest.raises(FleetError, match="robot name 1 is not allowed; allowed: a string"):
+        find_conflicts({"a": [(0, 0)], 1: [(0, 0)]})
+
+
+@pytest.mark.parametrize("as_array", [False, True])
+def test_conflict_cells_are_int_pairs(as_array):
+    paths = {"a": [(0, 0), (0, 1)], "b": [(0, 1), (0, 0)], "c": [(0, 1), (0, 1)]}
+    if as_array:
+        paths = {n: np.array(p, dtype=np.int16) for n, p in paths.items()}
+    found = find_conflicts(paths, kinds=ALL)
+    assert found and all(type(v) is int for c in found for cell in c.cells for v in cell)
+    assert str(found[0]) == "following conflict between 'a' and 'b' at t=0, cells (0, 0), (0, 1)"
+
+
+def test_paths_too_large_to_pack_are_refused_naming_their_size():
+    # vertex keys: 2 steps x an area of 1,220,000,001^2 cells, times 2 for the robot bit, need
+    # 62 bits or more (and fewer than 63)
+    side = 1_220_000_000
+    paths = {"a": [(0, 0), (0, 1)], "b": [(side, side), (side, side)]}
+    with pytest.raises(FleetError, match="paths too large to check: 2 robots x 2 steps over a "
+                                         f"{side + 1}x{side + 1} area"):
+        find_conflicts(paths)
+
+
+def test_moves_too_many_to_pack_even_densely_are_refused():
+    # 1.8 million distinct cells: the dense edge ids of 900,000 steps need 62 bits or more
+    rng = np.random.default_rng(1)
+    paths = {n: rng.integers(0, 10**6, (900_000, 2)) for n in ("a", "b")}
+    assert find_conflicts(paths, kinds=("vertex",)) == []  # the vertex keys fit
+    with pytest.raises(FleetError, match="paths too large to check: 2 robots x 900000 steps$"):
+        find_conflicts(paths, kinds=("swap",))
