@@ -98,14 +98,17 @@ def scored(result: dict[str, object], work: Path) -> dict[str, object]:
     names = survivors(work)
     equivalent = equivalents(work, names)
     killed = int(result["killed"]) + int(result.get("timeout", 0))  # type: ignore[call-overload]
-    counted = killed + len(names) - len(equivalent)
+    # a "suspicious" mutant (its tests died of a signal) is not counted as caught
+    counted = killed + len(names) - len(equivalent) + int(result.get("suspicious", 0))  # type: ignore[call-overload]
     return {**result, "score": round(killed / counted, 3) if counted else None,
             "equivalent": equivalent, "survivors": [n for n in names if n not in equivalent]}
 
 
 def run(suite: str, jobs: int, fresh: bool) -> dict[str, object]:
     work = prepare(suite, fresh)
-    env = {**os.environ, "HYPOTHESIS_PROFILE": "mutate"}
+    # mutmut forks a worker per mutant; numba's OpenMP layer, once used, kills a forked child
+    # that runs a parallel kernel (SIGTERM, "suspicious" in mutmut): use the fork-safe layer
+    env = {**os.environ, "HYPOTHESIS_PROFILE": "mutate", "NUMBA_THREADING_LAYER": "workqueue"}
     t0 = time.perf_counter()
     proc = subprocess.run([str(MUTMUT), "run", "--max-children", str(jobs)], cwd=work, env=env,
                           capture_output=True, text=True)
@@ -193,6 +196,7 @@ def main() -> None:
         print(f"{suite:13} killed {r['killed']:4}  survived {len(r['survivors']):4}  "
               f"equivalent {len(r['equivalent']):4}  "
               f"no tests {r.get('no_tests', 0):3}  timeout {r.get('timeout', 0):3}  "
+              f"suspicious {r.get('suspicious', 0):3}  "
               f"score {r['score']}  {r['seconds']:.0f} s", flush=True)
     if failed:
         sys.exit(f"mutmut failed for: {', '.join(failed)}")
