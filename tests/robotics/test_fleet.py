@@ -21,7 +21,9 @@ from robotics import (
     maps,
     plan_fleet,
 )
+from robotics.fleets.repair import repair_paths
 from robotics.testing import fleets
+from tests.robotics.test_conflicts import brute_force
 
 NEIGHBOURS = "robotics.astar.astar:neighbours"
 OPEN_SCAN = "robotics.astar.astar:open_scan"
@@ -81,6 +83,8 @@ def test_room_mission_meets_at_the_table_and_dwells():
 
 def repaired_is_safe(scenario, plan, kinds, clearance, at_goal, diagonal=False):
     assert find_conflicts(plan.paths, kinds=kinds, clearance=clearance, at_goal=at_goal) == []
+    # and by the definitions read literally: every pair, every step, every kind asked for
+    assert brute_force(plan.paths, kinds, clearance, at_goal) == set()
     for robot in scenario.robots:
         check_mission(scenario.grid, robot, plan.paths[robot.name], diagonal)
     changed = {n for n in plan.paths if plan.paths[n] != plan.paths_before[n]}
@@ -232,3 +236,21 @@ def test_prioritised_fallback_when_targeted_repair_is_stuck():
     assert find_conflicts(plan.paths) == []
     for robot in robots:
         check_mission(grid, robot, plan.paths[robot.name])
+
+
+@settings(max_examples=40)
+@given(fleets(well_formed=True, max_robots=4),
+       st.sampled_from([("vertex", "swap"), ("vertex", "swap", "edge", "following")]))
+def test_repair_given_the_conflicts_equals_repair_finding_them(scenario, kinds):
+    """The conflicts a caller has found already (plan_tasks does) are used as they are."""
+    before = plan_fleet(scenario.grid, scenario.robots).paths
+    found = find_conflicts(before, kinds=kinds)
+    options = {"kinds": kinds, "clearance": 0, "at_goal": "stay", "diagonal": False}
+    given_ = repair_paths(scenario.grid, scenario.robots, before, conflicts=found, **options)
+    searched = repair_paths(scenario.grid, scenario.robots, before, **options)
+    assert given_ == searched
+    assert given_.conflicts_before == found
+    assert brute_force(given_.paths, kinds, 0, "stay") == set()
+    # conflicts given are trusted: none given, nothing repaired
+    untouched = repair_paths(scenario.grid, scenario.robots, before, conflicts=[], **options)
+    assert untouched.paths == before and untouched.strategy == "independent"
