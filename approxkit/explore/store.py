@@ -130,8 +130,9 @@ class Store:
                 f"this approxkit reads version {SCHEMA_VERSION}"
             )
         problem = db.execute("PRAGMA quick_check").fetchone()[0]
-        if problem != "ok":
-            raise StoreError(f"results store {str(self.path)!r} is corrupt: {problem}")
+        if problem != "ok":  # one line: SQLite's report without its "*** in database main ***"
+            found = "; ".join(line for line in problem.splitlines() if not line.startswith("***"))
+            raise StoreError(f"results store {str(self.path)!r} is corrupt: {found}")
 
     def close(self) -> None:
         self._db.close()

@@ -261,3 +261,18 @@ def test_with_train_cases_the_budget_bounds_the_search_not_the_test_report() -> 
     assert len(study.versions) == 2 and all(v.test is not None for v in study.versions)
     assert CHECKS[0] == checks + 2
     assert all(len(v.verdicts) == 1 for v in study.versions)
+
+
+def test_a_corrupt_store_is_a_store_error_saying_what_sqlite_found(tmp_path: Path) -> None:
+    db = tmp_path / "c.sqlite"
+    explore(fx.counting, store=db, meter=fx.CountingMeter(), **{**FAST, "levels": ["modulo:0.5"]})
+    con = sqlite3.connect(db)
+    page_size = con.execute("PRAGMA page_size").fetchone()[0]
+    (root,) = con.execute("SELECT rootpage FROM sqlite_master WHERE name = 'outcomes'").fetchone()
+    con.close()
+    data = bytearray(db.read_bytes())
+    start = (root - 1) * page_size + 5  # the outcomes page's "cell content starts at" field
+    data[start:start + 2] = (16).to_bytes(2, "big")
+    db.write_bytes(bytes(data))
+    with pytest.raises(StoreError, match=f"^results store '{db}' is corrupt: Page {root}: free space corruption$"):
+        load_study(db)
