@@ -168,7 +168,7 @@ def field(free, w, s, diagonal):
 
 
 @njit(cache=True)
-def _share(free, w, sources, first, step, targets, mark, want, diagonal, out, bounds):
+def field_columns(free, w, sources, first, step, targets, mark, want, diagonal, out, bounds):
     """Columns ``first, first + step, ...`` of `field_matrix`, with one workspace. A function
     of its own (not inlined into the parallel loop): compiled alone, with its own arrays, its
     loops run as fast as the single-field kernel's."""
@@ -193,7 +193,7 @@ def field_matrix(free, w, sources, targets, mark, want, diagonal, workers, out, 
     its own workspace) takes sources k, k + workers, k + 2 * workers, ...
     """
     for k in prange(workers):
-        _share(free, w, sources, k, workers, targets, mark, want, diagonal, out, bounds)
+        field_columns(free, w, sources, k, workers, targets, mark, want, diagonal, out, bounds)
 
 
 @njit(cache=True, parallel=True)

@@ -23,6 +23,12 @@ from robotics.errors import OptionError
 from robotics.planning import field_kernels as k
 from robotics.planning.grid import Cell, GridMap
 
+#: below this many cells to search (sources x padded cells) `field_matrix` runs on one thread:
+#: a parallel region costs tens of microseconds to start on a quiet machine and milliseconds on
+#: a busy one, while a small map's whole matrix takes microseconds (the paper's warehouse with
+#: six robots: ~2 µs serial against 1-4 ms through two threads, measured under load)
+PARALLEL_MIN_CELLS = 1_000_000
+
 
 def default_workers() -> int:
     """Threads `field_matrix` uses unless told otherwise: numba's thread count."""
@@ -119,10 +125,14 @@ def _searches(grid: GridMap, sources: np.ndarray, targets: np.ndarray, count: in
     mark[targets] = 1
     distinct = int(np.count_nonzero(mark))
     want = distinct if count is None else min(count, distinct)
-    k.field_matrix(grid.padded_free, grid.padded_width, sources, targets, mark, want,
-                    bool(diagonal), min(workers, sources.size), out, bounds)
+    workers = min(workers, sources.size)
+    if workers == 1 or sources.size * grid.padded_free.size < PARALLEL_MIN_CELLS:
+        k.field_columns(grid.padded_free, grid.padded_width, sources, 0, 1, targets, mark, want,
+                        bool(diagonal), out, bounds)
+    else:
+        k.field_matrix(grid.padded_free, grid.padded_width, sources, targets, mark, want,
+                       bool(diagonal), workers, out, bounds)
     return out, bounds
-
 
 def lower_bounds(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
                  diagonal: bool = False, at_sources: np.ndarray | None = None,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections import deque
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from robotics import GridMap, InvalidCellError, OptionError, maps
+from robotics.planning import fields
 from robotics.planning.fields import (
     distance_field,
     field_matrix,
@@ -89,15 +91,18 @@ def test_warehouse_fields_match_the_references(diagonal: bool) -> None:
                               reference(grid, source))
 
 
-@given(grids(max_size=12, density=0.4), st.data(), st.booleans(), st.integers(1, 3))
+@given(grids(max_size=12, density=0.4), st.data(), st.booleans(), st.integers(1, 3),
+       st.sampled_from([0, 10**9]))
 def test_field_matrix_is_the_fields_at_the_targets(
-        grid: GridMap, data: st.DataObject, diagonal: bool, workers: int) -> None:
+        grid: GridMap, data: st.DataObject, diagonal: bool, workers: int, parallel_min: int) -> None:
+    """On the parallel kernel (threshold 0) and the one-thread one (small matrices) alike."""
     free = grid.free_cells()
     sources = data.draw(st.lists(st.sampled_from(free), min_size=1, max_size=6))
     targets = data.draw(st.lists(st.sampled_from(free), min_size=1, max_size=6))
-    out = field_matrix(grid, np.array([grid.index_of(s) for s in sources]),
-                       np.array([grid.index_of(t) for t in targets]),
-                       diagonal=diagonal, workers=workers)
+    with mock.patch.object(fields, "PARALLEL_MIN_CELLS", parallel_min):
+        out = field_matrix(grid, np.array([grid.index_of(s) for s in sources]),
+                           np.array([grid.index_of(t) for t in targets]),
+                           diagonal=diagonal, workers=workers)
     for j, s in enumerate(sources):
         field = distance_field(grid, s, diagonal=diagonal)
         assert np.array_equal(out[:, j], [field[t] for t in targets])
