@@ -168,19 +168,20 @@ class _Spent(Exception):
 
 
 class _Capped:
-    """``evaluate`` counting the distinct versions asked for, up to ``cap``."""
+    """``evaluate`` asked once per version (then answered from memory), up to ``cap`` versions."""
 
     def __init__(self, evaluate: Evaluate, cap: int) -> None:
         self._evaluate = evaluate
         self._cap = cap
-        self._seen: set[Config] = set()
+        self._results: dict[Config, VersionResult] = {}
 
     def __call__(self, config: Config) -> VersionResult:
-        if config not in self._seen:
-            if len(self._seen) >= self._cap:
+        result = self._results.get(config)
+        if result is None:
+            if len(self._results) >= self._cap:
                 raise _Spent
-            self._seen.add(config)
-        return self._evaluate(config)
+            result = self._results[config] = self._evaluate(config)
+        return result
 
 
 def _descend(start: tuple[int, ...], cost: Callable[[tuple[int, ...]], float | None],

@@ -46,28 +46,25 @@ def test_greedy_climbs_each_site_then_combines_the_best() -> None:
                     max_error=0.31, **FAST)
     explored = [v.config.to_dict() for v in study.versions]
     singles = [{s: lv} for s in (fx.SITE_A, fx.SITE_B) for lv in fx.LEVELS]
-    # every single-site level fits the budget (error r/2 <= 0.3); b=0.6 saves most alone (0.4).
-    # The climb tries both bests together (error 0.6: over), then the neighbours of b=0.6:
-    # a one rung up (error 0.4: over), b one down (measured already), a up and b down (error
-    # 0.3, saving 1/3 < 0.4): nothing is cheaper, so it stops at b=0.6
-    assert explored == singles + [
-        {fx.SITE_A: "modulo:0.6", fx.SITE_B: "modulo:0.6"},
-        {fx.SITE_A: "modulo:0.2", fx.SITE_B: "modulo:0.6"},
-        {fx.SITE_A: "modulo:0.2", fx.SITE_B: "modulo:0.4"},
-    ]
+    # every single-site level fits the budget (error r/2 <= 0.3) and is measured first, in
+    # order; then combinations, each once. b=0.6 saves most alone (0.4) and no combination
+    # within the budget saves more (a=0.2 with b=0.4: 1/3)
+    assert explored[:6] == singles
+    assert all(len(c) == 2 for c in explored[6:]) and len({str(c) for c in explored}) == len(explored)
     assert study.recommended is not None
     assert study.recommended.config == Config({fx.SITE_B: "modulo:0.6"})
 
 
-def test_greedy_stops_climbing_at_the_first_level_over_budget() -> None:
+def test_greedy_sweeps_past_one_level_over_budget_and_combines_within_it() -> None:
     study = explore(fx.counting, levels=fx.LEVELS, strategy="greedy", meter=fx.CountingMeter(),
                     max_error=0.15, **FAST)
     explored = [v.config.to_dict() for v in study.versions]
-    # a alone: 0.2 (error 0.1) fits, 0.4 (error 0.2) breaks it: 0.6 is never measured
-    assert explored[:2] == [{fx.SITE_A: "modulo:0.2"}, {fx.SITE_A: "modulo:0.4"}]
-    assert {fx.SITE_A: "modulo:0.6"} not in explored
+    # a alone: 0.2 (error 0.1) fits, 0.4 (error 0.2) breaks it, 0.6 is measured anyway (one
+    # level over budget does not end a sweep; tests/approxkit/test_greedy.py has the rest)
+    assert explored[:3] == [{fx.SITE_A: lv} for lv in fx.LEVELS]
     best = study.recommended
     # combining a=0.2 and b=0.2 has error 0.2: over budget, so b=0.2 alone (saving 2/15) wins
+    assert {fx.SITE_A: "modulo:0.2", fx.SITE_B: "modulo:0.2"} in explored
     assert best is not None and best.config == Config({fx.SITE_B: "modulo:0.2"})
 
 
