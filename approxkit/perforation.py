@@ -1,8 +1,10 @@
 """Loop perforation at C speed: a loop knob turns an iterable into the iterations that run.
 
-Skipping happens inside itertools (``compress`` over a precomputed keep pattern, ``islice``),
-so a skipped iteration costs no bytecode. Statistics come from arithmetic on ``len()`` where the
-iterable is sized and is consumed completely, and from C-level counters otherwise.
+Skipping happens in C, so a skipped iteration costs no bytecode: Modulo over a list, tuple or
+range takes the kept items by slicing (a cost per kept item only, see `_sliced`); everything
+else goes through itertools (``compress`` over a precomputed keep pattern, ``islice``).
+Statistics come from arithmetic on ``len()`` where the iterable is sized and is consumed
+completely, and from C-level counters otherwise.
 """
 
 from __future__ import annotations
@@ -41,16 +43,6 @@ def modulo_pattern(rate: float) -> bytes:
     return (((i + 1) * p) // q == (i * p) // q).astype(np.uint8).tobytes()
 
 
-@lru_cache(maxsize=256)
-def _kept_offsets(rate: float) -> tuple[int, ...] | None:
-    """The iterations of one period that run (``(0,)`` for rate 0.75, ``(0, 8, 16)`` for
-    0.88 = 22/25), or None when a period keeps more than `MAX_SLICES` (q - p of them)."""
-    p, q = _fraction(rate)
-    if q - p > MAX_SLICES:
-        return None
-    return tuple(np.flatnonzero(np.frombuffer(modulo_pattern(rate), dtype=np.uint8)).tolist())
-
-
 def skipped_of(m: int, rate: float) -> int:
     """floor(m * rate), exactly."""
     p, q = _fraction(rate)
@@ -61,29 +53,36 @@ def skipped_of(m: int, rate: float) -> int:
 #: iterations (one slice per kept offset, interleaved by extended-slice assignment); otherwise
 #: by ``compress``, whose cost per skipped item matters less when most items run.
 MAX_SLICES = 8
-_IMMUTABLE = (tuple, range)
+
+#: Per kept offset j of a period (of k): the slice of the result it fills and the slice of the
+#: sequence that fills it, ``(slice(j, None, k), slice(offset_j, None, q))``.
+Slices = tuple[tuple[slice, slice], ...]
 
 
 @lru_cache(maxsize=256)
-def _modulo_plan(rate: float) -> tuple[int, int, bytes, tuple[int, ...] | None]:
-    """(p, q, keep pattern, kept offsets of a period or None): what a Modulo loop needs."""
+def _modulo_plan(rate: float) -> tuple[int, int, bytes, Slices | None]:
+    """(p, q, keep pattern, its slices or None when a period keeps more than `MAX_SLICES`):
+    what a Modulo loop needs, made once per rate."""
     p, q = _fraction(rate)
-    return p, q, modulo_pattern(rate), _kept_offsets(rate)
-
-
-def _sliced(seq: list[Any] | tuple[Any, ...] | range, q: int, offsets: tuple[int, ...],
-            pattern: bytes) -> Iterable[Any]:
-    """The kept items of ``seq`` in C, at a cost per kept item only (a stepped range is not
-    even materialised): a slice when a period of ``q`` keeps one iteration, else one slice per
-    kept offset, interleaved by extended-slice assignment, and the last partial period."""
-    if len(offsets) == 1:
-        return seq[::q]
+    pattern = modulo_pattern(rate)
+    if q - p > MAX_SLICES:
+        return p, q, pattern, None
+    offsets = np.flatnonzero(np.frombuffer(pattern, dtype=np.uint8)).tolist()
     k = len(offsets)
-    full = len(seq) // q * q
-    kept: list[Any] = [None] * (full // q * k)
-    for j, offset in enumerate(offsets):
-        kept[j::k] = seq[offset:full:q]
-    kept.extend(itertools.compress(seq[full:], pattern))
+    return p, q, pattern, tuple((slice(j, None, k), slice(o, None, q)) for j, o in enumerate(offsets))
+
+
+def _sliced(seq: list[Any] | tuple[Any, ...] | range, kept_count: int, slices: Slices) -> Iterable[Any]:
+    """The ``kept_count`` kept items of ``seq`` in C, at a cost per kept item only (a stepped
+    range is not even materialised): one slice when a period keeps one iteration, else one
+    slice per kept offset, interleaved by extended-slice assignment. The kept items are
+    period-major, so offset j's slice (its last period included when that is partial) fills
+    exactly the positions j, j + k, ... of the result."""
+    if len(slices) == 1:
+        return seq[slices[0][1]]
+    kept: list[Any] = [None] * kept_count
+    for into, source in slices:
+        kept[into] = seq[source]
     return kept
 
 
@@ -127,7 +126,7 @@ class LoopPerforation:
         self._tallies: tuple[_Tally, _Tally] | None = None
         self._shared: Iterator[int] | None = None
         # the common case (modulo, loop scope, a sized iterable) has a fast path in `apply`
-        self._fast: tuple[int, int, bytes, tuple[int, ...] | None] | None = None
+        self._fast: tuple[int, int, bytes, Slices | None] | None = None
         if isinstance(knob, Modulo):
             plan = _modulo_plan(knob.rate)
             self._pattern = plan[2]
@@ -168,22 +167,29 @@ class LoopPerforation:
     def apply(self, iterable: Iterable[Any], permit: bool) -> Iterable[Any]:
         """The iterations of ``iterable`` that run under this site's knob."""
         fast = self._fast
-        size = getattr(iterable, "__len__", None)
-        if fast is not None and not permit and size is not None:
-            m: int = size()
-            p, q, pattern, offsets = fast
-            skipped = (m * p) // q
-            self.entries += 1
-            self._executed += m - skipped
-            self._skipped += skipped
-            if offsets is not None and type(iterable) in _IMMUTABLE:
-                return _sliced(iterable, q, offsets, pattern)  # type: ignore[arg-type]
-            if type(iterable) is list:  # the first m items by the pattern, then what it gained
-                head = (_sliced(iterable, q, offsets, pattern) if offsets is not None
-                        else itertools.compress(iterable, itertools.islice(itertools.cycle(pattern), m)))
-                return itertools.chain(head, self._grown(iterable, m))
-            return itertools.compress(iterable, itertools.cycle(pattern))
-        return self._apply(iterable, permit, None if permit else size)
+        if fast is None or permit:
+            return self._apply(iterable, permit, None if permit else getattr(iterable, "__len__", None))
+        items: Any = iterable
+        kind = type(items)
+        if kind is list or kind is tuple or kind is range:
+            m = len(items)
+        else:
+            size = getattr(items, "__len__", None)
+            if size is None:
+                return self._apply(iterable, permit, None)
+            m = size()
+        p, q, pattern, slices = fast
+        skipped = (m * p) // q
+        self.entries += 1
+        self._executed += m - skipped
+        self._skipped += skipped
+        if kind is list:  # the first m items, then what the list gains while it runs
+            head = (_sliced(items, m - skipped, slices) if slices is not None
+                    else itertools.compress(itertools.islice(items, m), itertools.cycle(pattern)))
+            return itertools.chain(head, self._grown(items, m))
+        if slices is not None and (kind is tuple or kind is range):
+            return _sliced(items, m - skipped, slices)
+        return itertools.compress(items, itertools.cycle(pattern))
 
     def _grown(self, items: list[Any], m: int) -> Iterator[Any]:
         """What a list gained while its first ``m`` items ran sliced (a worklist appended to
