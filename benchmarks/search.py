@@ -14,7 +14,7 @@ same bound with <= 1/5 of the grid's evaluations.
 The grid's best is the best of hundreds of noisy measurements, so its measured saving is biased
 upwards (the winner's curse: on a shared machine two measurements of one version differ by
 several points). "of grid best" therefore compares the two picks re-measured side by side
-(`REMEASURE` repeats each, same cases): the grid's pick and greedy's. "greedy's pick in the
+(`REMEASURE` repeats of windows of at least 20 ms each, same cases): the grid's pick and greedy's. "greedy's pick in the
 grid" is the saving the grid measured for greedy's pick, for reference. Energy is the model
 meter's estimate (CPU time x a stated power): the machine is shared.
 """
@@ -41,7 +41,7 @@ CASES = (
     (density.workload, "approxkit.examples.density.", (0.01, 0.02, 0.04)),
 )
 SETTINGS = {"repeats": 3, "min_window_s": 0.005, "meter": "model", "report_on": "front"}
-REMEASURE = 15
+REMEASURE = 25
 
 
 class Given:
@@ -73,7 +73,7 @@ def measured(workload: Workload, strategy: str | Given, **options: object) -> St
 
 def remeasured(workload: Workload, configs: list[Config]) -> list[float | None]:
     """The train savings of ``configs`` measured again, `REMEASURE` repeats each."""
-    study = measured(workload, Given(configs), repeats=REMEASURE)
+    study = measured(workload, Given(configs), repeats=REMEASURE, min_window_s=0.02)
     return [saving(study.version(c)) for c in configs]
 
 

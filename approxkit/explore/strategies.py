@@ -21,6 +21,8 @@ from approxkit.explore.space import SAME_AS, Space
 from approxkit.knobs import Knob
 
 Evaluate = Callable[[Config], VersionResult]
+Rung = tuple[Knob, float, float]  # a site's level, with its cost and error alone
+Point = tuple[int, ...]  # a combination: per site, 0 (exact) or the number of its rung
 
 
 @runtime_checkable
@@ -59,16 +61,19 @@ class Greedy:
        loop a higher rate can skip better-placed iterations). A level that merely gains nothing
        does not end it either (a low rate often costs only overhead where a higher one pays).
        A site's *ladder* is its levels within the budget that save alone and carry no note.
-    2. Steepest-descent hill climbing over combinations, a point giving each site a rung of its
-       ladder (or exact), from several starts: every site at its best rung, and each of the
-       `starts` best single-site versions. The neighbours of a point move one site to any
-       other rung (a coordinate move, which steps over a rung that breaks the budget) or trade
-       a rung between two sites (one up, one down), which lets error budget move to where it
-       buys most. The climb moves to the cheapest neighbour within the budget while that is
-       cheaper than where it is.
-    3. A final pass around the best point: every point within one rung of it on every site,
-       most promising first (the product of the rungs' costs alone); a cheaper one found there
-       is climbed from again.
+    2. Hill climbing over combinations, a point giving each site a rung of its ladder (or
+       exact), from several starts: the best single-site version, every site at its best
+       rung, and the next `starts` - 1 best single-site versions. The neighbours of a point
+       move one site to any other rung (a coordinate move, which steps over a rung that breaks
+       the budget in combination) or trade a rung between two sites (one up, one down, so
+       error budget moves to where it buys most). They are tried most promising first (those
+       a simple model -- errors alone add up, costs alone multiply -- predicts within the
+       budget, cheapest first; the model orders, it never rules out), and the climb moves to
+       the first that is within the budget and cheaper. It never moves back to a point a climb
+       stood on (a tabu list): a later start climbs only where no earlier one went.
+    3. A final pass around the best point: every point within one rung of it on every site
+       (moves of several sites at once), most promising first; a cheaper one found there is
+       climbed from again.
 
     Versions measured already are not measured again, and the search stops at `estimate`
     versions, so that is a true upper bound.
@@ -76,7 +81,7 @@ class Greedy:
 
     name = "greedy"
 
-    def __init__(self, starts: int = 3, patience: int = 2, rounds: int = 4) -> None:
+    def __init__(self, starts: int = 2, patience: int = 2, rounds: int = 4) -> None:
         self.starts = starts
         self.patience = patience
         self.rounds = rounds
@@ -97,9 +102,9 @@ class Greedy:
         except _Spent:
             return
 
-    def _ladders(self, space: Space, measure: _Capped, goal: Goal) -> dict[str, list[tuple[Knob, float]]]:
-        """Phase 1: each site's (level, cost alone) rungs, in climbing order."""
-        ladders: dict[str, list[tuple[Knob, float]]] = {}
+    def _ladders(self, space: Space, measure: _Capped, goal: Goal) -> dict[str, list[Rung]]:
+        """Phase 1: each site's rungs (level, cost and error alone), in climbing order."""
+        ladders: dict[str, list[Rung]] = {}
         for dim in space.dimensions:
             ladder = ladders[dim.site] = []
             broken = 0
@@ -116,51 +121,102 @@ class Greedy:
                 broken = 0
                 c = goal.cost(version.train)
                 if c is not None and c < 1.0 and note is None:
-                    ladder.append((level, c))
+                    ladder.append((level, c, version.train.mean_error or 0.0))
         return ladders
 
-    def _combine(self, ladders: dict[str, list[tuple[Knob, float]]], measure: _Capped,
-                 goal: Goal) -> None:
+    def _combine(self, ladders: dict[str, list[Rung]], measure: _Capped, goal: Goal) -> None:
         """Phases 2 and 3 over the sites with a ladder."""
-        sites = [site for site, ladder in ladders.items() if ladder]
-        rungs = [ladders[s] for s in sites]
-        tops = [len(r) for r in rungs]
-        known: dict[tuple[int, ...], float | None] = {}
-
-        def cost(point: tuple[int, ...]) -> float | None:
-            if not any(point):
-                return 1.0  # every site exact: the baseline, not a version
-            if point not in known:
-                knobs = {s: rungs[i][r - 1][0] for i, (s, r) in enumerate(zip(sites, point, strict=True)) if r}
-                version = measure(Config(knobs))
-                c = goal.cost(version.train)
-                known[point] = c if _acceptable(version, goal) and c is not None else None
-            return known[point]
-
-        def score(point: tuple[int, ...]) -> float:
-            c = cost(point)
-            return 1.0 if c is None else c  # outside the budget: no better than exact
-
-        def alone(i: int, rung: int) -> float:
-            return rungs[i][rung - 1][1] if rung else 1.0
-
-        def single(i: int, rung: int) -> tuple[int, ...]:
-            return tuple(rung if j == i else 0 for j in range(len(sites)))
-
-        best_rung = [min(range(1, top + 1), key=partial(alone, i)) for i, top in enumerate(tops)]
-        singles = sorted(range(len(sites)), key=lambda i: alone(i, best_rung[i]))
-        starts = [single(i, best_rung[i]) for i in singles[: self.starts]]
-        starts.insert(1, tuple(best_rung))
+        climb = _Climb({site: ladder for site, ladder in ladders.items() if ladder}, measure, goal)
+        starts = climb.starts(self.starts)
         best = starts[0]
         for start in starts:
-            if cost(start) is not None:
-                best = min(best, _descend(start, cost, tops), key=score)
+            if start not in climb.visited and climb.cost(start) is not None:
+                best = min(best, climb.descend(start), key=climb.score)
         while True:  # phase 3: the box around the best point, most promising first
-            box = sorted(_box(best, tops), key=lambda p: math.prod(alone(i, r) for i, r in enumerate(p)))
-            better = next((p for p in box if score(p) < score(best)), None)
+            better = next((p for p in climb.promising(best, _box(best, climb.tops))
+                           if climb.score(p) < climb.score(best)), None)
             if better is None:
                 return
-            best = _descend(better, cost, tops)
+            best = climb.descend(better)
+
+
+class _Climb:
+    """Phase 2 and 3's state: the ladders, the points measured so far and the points a climb
+    stood on. A point gives each site 0 (exact) or the number of one of its rungs.
+
+    A simple model orders the points to try: a point's errors alone add up and its costs alone
+    multiply (nested work). Points the model predicts within the budget come first, cheapest
+    first; a point the model predicts no cheaper than where the climb stands is not tried
+    (costs are what the model gets right; errors, which interact, never rule a point out)."""
+
+    def __init__(self, ladders: dict[str, list[Rung]], measure: _Capped, goal: Goal) -> None:
+        self.sites = list(ladders)
+        self.rungs = list(ladders.values())
+        self.tops = [len(r) for r in self.rungs]
+        self.measure = measure
+        self.goal = goal
+        self.known: dict[Point, float | None] = {}
+        self.visited: set[Point] = set()
+
+    def cost(self, point: Point) -> float | None:
+        """The measured cost of ``point`` (1 for the exact baseline), None outside the budget."""
+        if not any(point):
+            return 1.0
+        if point not in self.known:
+            knobs = {site: self.rungs[i][r - 1][0]
+                     for i, (site, r) in enumerate(zip(self.sites, point, strict=True)) if r}
+            version = self.measure(Config(knobs))
+            c = self.goal.cost(version.train)
+            self.known[point] = c if _acceptable(version, self.goal) and c is not None else None
+        return self.known[point]
+
+    def score(self, point: Point) -> float:
+        c = self.cost(point)
+        return 1.0 if c is None else c  # outside the budget: no better than exact
+
+    def alone(self, i: int, rung: int) -> float:
+        return self.rungs[i][rung - 1][1] if rung else 1.0
+
+    def predicted(self, point: Point) -> float:
+        return math.prod(self.alone(i, r) for i, r in enumerate(point))
+
+    def promising(self, at: Point, points: list[Point]) -> list[Point]:
+        """``points`` the model predicts cheaper than ``at``, not stood on, most promising first."""
+        bound, here = self.goal.max_error, self.predicted(at)
+
+        def order(point: Point) -> tuple[bool, float]:
+            error = sum(self.rungs[i][r - 1][2] for i, r in enumerate(point) if r)
+            return bound is not None and error > bound, self.predicted(point)
+
+        return sorted((p for p in points if p not in self.visited and self.predicted(p) < here),
+                      key=order)
+
+    def starts(self, singles: int) -> list[Point]:
+        """The best single-site point, every site at its best rung, then the next best
+        single-site points (``singles`` of them in all)."""
+        n = len(self.sites)
+        best = [min(range(1, top + 1), key=partial(self.alone, i)) for i, top in enumerate(self.tops)]
+        order = sorted(range(n), key=lambda i: self.alone(i, best[i]))
+        points = [tuple(best[i] if j == i else 0 for j in range(n)) for i in order[:singles]]
+        points.insert(1, tuple(best))
+        return points
+
+    def descend(self, start: Point) -> Point:
+        """A climb from ``start`` (within the budget) to the first promising neighbour that is
+        within the budget and cheaper, until there is none. It never moves to a point a climb
+        stood on: from there it would only retrace a known way."""
+        current, current_cost = start, self.cost(start)
+        assert current_cost is not None
+        self.visited.add(current)
+        while True:
+            for point in self.promising(current, _neighbours(current, self.tops)):
+                c = self.cost(point)
+                if c is not None and c < current_cost:
+                    current, current_cost = point, c
+                    self.visited.add(current)
+                    break
+            else:
+                return current
 
 
 class _Spent(Exception):
@@ -184,21 +240,9 @@ class _Capped:
         return result
 
 
-def _descend(start: tuple[int, ...], cost: Callable[[tuple[int, ...]], float | None],
-             tops: list[int]) -> tuple[int, ...]:
-    """Steepest descent from ``start`` (within the budget) to a point no neighbour improves on."""
-    current, current_cost = start, cost(start)
-    assert current_cost is not None
-    while True:
-        moves = [(c, p) for p in _neighbours(current, tops) if (c := cost(p)) is not None]
-        cheapest = min(moves, default=None)
-        if cheapest is None or cheapest[0] >= current_cost:
-            return current
-        current_cost, current = cheapest
-
-
-def _neighbours(point: tuple[int, ...], tops: list[int]) -> list[tuple[int, ...]]:
-    """Points with one site at any other rung, or one site a rung up and another a rung down."""
+def _neighbours(point: Point, tops: list[int]) -> list[Point]:
+    """Points with one site at any other rung, or one site a rung up and another a rung down
+    (``tops``: each site's highest rung)."""
     out = []
     n = len(point)
     for i in range(n):
@@ -215,7 +259,7 @@ def _neighbours(point: tuple[int, ...], tops: list[int]) -> list[tuple[int, ...]
     return out
 
 
-def _box(point: tuple[int, ...], tops: list[int]) -> list[tuple[int, ...]]:
+def _box(point: Point, tops: list[int]) -> list[Point]:
     """Every point within one rung of ``point`` on every site (``point`` itself left out)."""
     ranges = [range(max(0, r - 1), min(top, r + 1) + 1) for r, top in zip(point, tops, strict=True)]
     return [p for p in itertools.product(*ranges) if p != point and any(p)]

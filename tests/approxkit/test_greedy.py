@@ -103,20 +103,31 @@ def test_the_sweep_of_a_site_ends_after_patience_levels_over_budget_in_a_row() -
     assert [p[0] for p in measured if p[1] == 0] == [1, 2]
 
 
-def test_the_final_box_pass_finds_a_diagonal_move() -> None:
-    # every climb ends at (1, 1): its coordinate moves and trades are over the budget or
-    # costlier. (2, 2), both sites a rung up (neither a coordinate move nor a trade), fits and
-    # is the cheapest version: only the pass over the box around (1, 1) finds it
-    alone = {(1, 0): 0.7, (2, 0): 0.9, (3, 0): 0.95, (0, 1): 0.8, (0, 2): 0.9, (0, 3): 0.95}
-    pairs = {(1, 1): 0.6, (2, 2): 0.5}
+def test_the_final_box_pass_finds_a_move_of_several_sites() -> None:
+    # from the best single-site point (1, 0, 0) both coordinate moves that add a site are over
+    # the budget, and the start with every site on is too; (0, 1, 1) -- two sites on, one
+    # off: neither a coordinate move nor a trade -- fits and is the cheapest version. With
+    # one single-site start, only the pass over the box around (1, 0, 0) finds it
+    fits = {(1, 0, 0): 0.7, (0, 1, 0): 0.8, (0, 0, 1): 0.8, (0, 1, 1): 0.6}
 
     def landscape(point: Point) -> tuple[float, float]:
-        cost = alone.get(point, pairs.get(point))
-        return (0.4, 1.0) if cost is None else (cost, 0.01)
+        return (fits[point], 0.01) if point in fits else (0.2, 1.0)
 
-    space = space_of([3, 3])
-    measured, best = run_greedy(space, landscape, 0.03)
-    assert best == grid_best(space, landscape, 0.03) == (2, 2)
+    space = space_of([1, 1, 1])
+    _, best = run_greedy(space, landscape, 0.03, Greedy(starts=1))
+    assert best == grid_best(space, landscape, 0.03) == (0, 1, 1)
+
+
+def test_points_the_cost_model_predicts_costlier_are_not_tried() -> None:
+    # costs alone multiply exactly here and every combination fits: from the best point,
+    # moving a site down a rung is predicted (and is) costlier, so the search measures far
+    # fewer versions than the grid and still finds its best
+    costs = [[1.0, 0.9, 0.8, 0.7, 0.6], [1.0, 0.95, 0.9, 0.85, 0.8], [1.0, 0.9, 0.85, 0.8, 0.75]]
+    errors = [[0.0] * 5] * 3
+    landscape, space = additive(costs, errors), space_of([4, 4, 4])
+    measured, best = run_greedy(space, landscape, 0.5)
+    assert best == grid_best(space, landscape, 0.5) == (4, 4, 4)
+    assert len(measured) <= 20 < space.grid_size  # 12 of them the single-site sweep
 
 
 @st.composite
