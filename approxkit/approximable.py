@@ -206,7 +206,7 @@ def _decorate(fn: F, *, discover: bool, namespace: str | None = None) -> F:
             if run is None:
                 return exact_fn(*args, **kwargs)
             if run.exact:
-                return counting_fn(*args, **kwargs)
+                return run.call(function_id, counting_fn, *args, **kwargs)
             try:
                 return approx_fn(*args, **kwargs)
             except EndorseFailure as failure:

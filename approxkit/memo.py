@@ -72,9 +72,11 @@ def memoize(fn: F | None = None, /, *, site: str | None = None, maxsize: int = 4
         @functools.wraps(func)
         def wrapper(*args: Any, **kwargs: Any) -> Any:
             run = get()
-            knob: Knob | None = run.knobs.get(site_id) if run is not None else None
-            if run is None or not isinstance(knob, Memo):
+            if run is None:
                 return func(*args, **kwargs)
+            knob: Knob | None = run.knobs.get(site_id)
+            if not isinstance(knob, Memo):
+                return run.call(site_id, func, *args, **kwargs)
             counts = run.counts(site_id)
             try:
                 key = (quantise(args, knob.tolerance),

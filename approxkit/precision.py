@@ -80,9 +80,11 @@ def precision(fn: F | None = None, /, *, site: str | None = None, args: Iterable
         @functools.wraps(func)
         def wrapper(*a: Any, **kw: Any) -> Any:
             run = get()
-            knob = run.knobs.get(site_id) if run is not None else None
-            if run is None or not isinstance(knob, Bits):
+            if run is None:
                 return func(*a, **kw)
+            knob = run.knobs.get(site_id)
+            if not isinstance(knob, Bits):
+                return run.call(site_id, func, *a, **kw)
             bound = signature.bind(*a, **kw)
             for name, value in bound.arguments.items():
                 if not names or name in names:

@@ -7,17 +7,18 @@ thread never reaches another, and asyncio tasks inherit the config of the task t
 from __future__ import annotations
 
 from collections import OrderedDict
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from approxkit.config import Config
 from approxkit.knobs import Exact, Knob
 from approxkit.perforation import LoopPerforation
 
 _EXACT = Exact()
+T = TypeVar("T")
 
 
 @dataclass
@@ -68,6 +69,12 @@ class Run:
                 return None
             loop = self.loops[site_id] = LoopPerforation(site_id, knob)
         return loop
+
+    def call(self, site_id: str, fn: Callable[..., T], /, *args: Any, **kwargs: Any) -> T:
+        """``fn(*args, **kwargs)``, run exactly for ``site_id``: the call of a memo or precision
+        site whose knob is exact, or the body of an approximable function (site id: the
+        function's id) in an all-exact run. A hook: `approxkit.explore.hotspots` times these."""
+        return fn(*args, **kwargs)
 
     def counts(self, site_id: str) -> SiteStats:
         counts = self._counts.get(site_id)

@@ -2,10 +2,13 @@
 
 The workload's cases run exactly, first plainly (timed and metered: the baseline), then
 instrumented: a `Run` whose every knob is exact, so the program computes what it computes
-exactly, but each loop entry is timed and its iterations counted. A native site (compiled code
-behind ``ak.declare``) reports through the public native-site API: the time from its
-``ak.active(site)`` look-up to its ``ak.record(site, ...)`` is its time, and what it records
-are its entries and iterations. Times are inclusive (a loop's time contains the sites nested
+exactly, but each loop entry is timed and its iterations counted. A memo or precision site's
+time is the time inside its calls (``Run.call``), which is all a memo can save (a hit skips a
+call); a param's is the time of the approximable function that reads it: what the value can
+change there (it may change work elsewhere too, through what the function returns). A native
+site (compiled code behind ``ak.declare``) reports through the public native-site API: the time
+from its ``ak.active(site)`` look-up to its ``ak.record(site, ...)`` is its time, and what it
+records are its entries and iterations. Times are inclusive (a loop's time contains the sites nested
 in it), so shares of nested sites overlap. A site's energy is the metered exact sweep's joules
 times its time share (attributed, not separately metered). The instrumentation's own cost is
 measured: plain and instrumented sweeps alternate, and the fastest of each are compared.
@@ -16,9 +19,9 @@ from __future__ import annotations
 import statistics
 import time
 from collections import Counter
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import energy
 from approxkit.config import Config
@@ -30,6 +33,8 @@ from approxkit.perforation import skipped_of
 from approxkit.runtime import CURRENT, Run, SiteStats
 from approxkit.sites import REGISTRY, Site
 from approxkit.workload import Workload
+
+T = TypeVar("T")
 
 #: Instrumented sweeps are repeated until they have run this long in total (then averaged).
 INSTRUMENTED_WINDOW_S = 0.2
@@ -43,7 +48,7 @@ class SiteHotspot:
     site: str
     kind: str
     where: str
-    seconds: float | None  # per sweep over the cases; None when the site is counted, not timed
+    seconds: float | None  # per sweep over the cases; None when the site is not timed
     share: float | None
     joules: float | None
     entries: int
@@ -222,6 +227,19 @@ class _InstrumentedRun(Run):
     def loop(self, site_id: str) -> _TimedLoop:  # type: ignore[override]
         return _TimedLoop(self._tally(site_id))
 
+    def call(self, site_id: str, fn: Callable[..., T], /, *args: Any, **kwargs: Any) -> T:
+        """A memo or precision site's call, or an approximable function's body: timed
+        inclusively (a recursive call once, at the outermost)."""
+        tally = self._tally(site_id)
+        tally.depth += 1
+        start = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            tally.depth -= 1
+            if tally.depth == 0:
+                tally.seconds += time.perf_counter() - start
+
     def counts(self, site_id: str) -> SiteStats:
         """Called by ``ak.record``: a native site's call ends here (timed since its look-up)."""
         tally = self._tally(site_id)
@@ -283,8 +301,9 @@ def hotspots(
         if site is None or site.kind == ENDORSE:
             continue
         tally = run.tallies.get(site_id) or _Tally()
-        timed = site.kind == LOOP or tally.seconds > 0
-        seconds = tally.seconds / sweeps if timed else None
+        timer = run.tallies.get(_timed_as(site)) or _Tally()
+        timed = site.kind == LOOP or timer.seconds > 0
+        seconds = timer.seconds / sweeps if timed else None
         share = None if seconds is None or per_sweep <= 0 else min(1.0, seconds / per_sweep)
         row = SiteHotspot(
             site=site_id, kind=site.kind, where=site.where, seconds=seconds, share=share,
@@ -300,6 +319,12 @@ def hotspots(
         seconds_instrumented=instrumented, case_seconds=case_seconds, joules=baseline.joules,
         energy_source=baseline.source, estimated=baseline.estimated, sites=tuple(rows),
     )
+
+
+def _timed_as(site: Site) -> str:
+    """Whose time is a site's: a param's is the time of the approximable function that reads
+    it (the site id without its label); every other site's is its own."""
+    return site.id.rpartition(":")[0] if site.kind == PARAM else site.id
 
 
 def workload_sites_or_none(workload: Workload) -> list[Site]:

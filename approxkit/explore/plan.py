@@ -17,7 +17,7 @@ from approxkit.explore.errors import ExploreError
 from approxkit.explore.hotspots import Hotspots, hotspots
 from approxkit.explore.space import SAME_AS, Dimension, Space
 from approxkit.explore.strategies import Greedy, Grid, Strategy
-from approxkit.knobs import Modulo, Truncate
+from approxkit.knobs import LOOP, MEMO, Modulo, Truncate
 from approxkit.workload import Workload
 
 #: Sites below this share of the exact run's time are left out unless named (--min-share).
@@ -78,6 +78,10 @@ def fmt_duration(seconds: float) -> str:
     return f"{hours // 24} d {hours % 24} h"
 
 
+#: The kinds of site whose time share bounds what approximating them can save.
+SHARE_BOUNDS = frozenset({LOOP, MEMO})
+
+
 def check_min_share(value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value < 1:
         raise ExploreError(f"min share {value!r} is not allowed; allowed: a fraction 0 <= s < 1 (e.g. 0.02)")
@@ -87,9 +91,11 @@ def check_min_share(value: float) -> float:
 def select_sites(space: Space, report: Hotspots, min_share: float, named: Sequence[str] = (),
                  ) -> tuple[Space, list[tuple[str, str]]]:
     """The space without the sites that never ran or take less than ``min_share`` of the
-    time (sites that are counted, not timed, stay; so do ``named`` sites, the workload's own
-    choice, unless they never ran: a site's own time can be small while approximating it saves
-    work done elsewhere): the kept space and (site, reason) left out."""
+    time, where that time bounds what the site can save (loops and memos: `SHARE_BOUNDS`;
+    param and precision sites stay, since the values they change can change work elsewhere;
+    so do ``named`` sites, the workload's own choice, unless they never ran: a site's own time
+    can be small while approximating it saves work done elsewhere): the kept space and
+    (site, reason) left out."""
     kept: list[Dimension] = []
     left: list[tuple[str, str]] = []
     for dim in space.dimensions:
@@ -97,7 +103,7 @@ def select_sites(space: Space, report: Hotspots, min_share: float, named: Sequen
         if row is not None and not row.ran:
             left.append((dim.site, "never ran"))
         elif (row is not None and row.share is not None and row.share < min_share
-              and dim.site not in named):
+              and row.kind in SHARE_BOUNDS and dim.site not in named):
             left.append((dim.site, f"{100 * row.share:.1f} % of the time < {100 * min_share:g} %"))
         else:
             kept.append(dim)

@@ -68,8 +68,9 @@ def hotspots_caption(report: Hotspots) -> str:
         f"instrumentation overhead {100 * report.overhead:+.0f} %; shares are of the instrumented sweep",
         *energy,
         "times are inclusive: a loop's time contains the sites nested in it, so shares overlap",
-        "native sites are timed from their ak.active look-up to their ak.record; memo, precision "
-        "and param sites are counted (calls), not timed",
+        "memo and precision sites: the time inside their calls; a param: the time of the function "
+        "that reads it (its value may change work elsewhere too); native sites: from their "
+        "ak.active look-up to their ak.record",
         "potential = share x the largest fraction of its iterations a level skips at the real "
         "trip counts (memo: the whole share)",
     ])

@@ -84,3 +84,32 @@ def absolute(exact: float, approx: float, case: Any) -> float:
 
 memo_heavy = ak.Workload("memo_heavy", run=memo_run, cases=[0, 1], quality=absolute, sites=[MEMO],
                          max_error=0.1)
+
+
+SLOW_MEMO = f"{__name__}.slow_lookup:memo"
+SLOW_BITS = f"{__name__}.slow_scaled:precision"
+SLOW_PARAM = f"{__name__}.slow_calls_run:passes"
+
+
+@ak.memoize(levels=[0.5])
+def slow_lookup(x: float) -> float:
+    time.sleep(0.002)
+    return x
+
+
+@ak.precision(levels=[8])
+def slow_scaled(x: float) -> float:
+    time.sleep(0.001)
+    return x
+
+
+@ak.approximable
+def slow_calls_run(case: int) -> float:
+    """3 memo calls of 2 ms and 2 precision calls of 1 ms inside 1 ms of its own work."""
+    passes = int(ak.param("passes", 3, levels=(2, 1)))
+    time.sleep(0.001)
+    return sum(slow_lookup(float(case + i)) for i in range(passes)) + slow_scaled(1.0) + slow_scaled(2.0)
+
+
+slow_calls = ak.Workload("slow_calls", run=slow_calls_run, cases=[0, 1], quality=absolute,
+                         sites=[SLOW_MEMO, SLOW_BITS, SLOW_PARAM])

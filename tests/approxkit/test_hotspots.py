@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import energy
 from approxkit.explore.hotspots import hotspots
+from approxkit.explore.plan import select_sites
+from approxkit.explore.space import build_space
 from approxkit.knobs import Knob
 from tests.approxkit import search_fixture as sx
 from tests.approxkit import workloads_fixture as fx
@@ -46,5 +48,27 @@ def test_energy_is_the_metered_sweep_split_by_time_share() -> None:
     data = report.to_dict()
     assert data["schema"] == "approxkit.hotspots" and data["overhead"] == report.overhead
     assert {s["site"] for s in data["sites"]} == {fx.SITE_A, fx.SITE_B, fx.SITE_SCALE}
-    scale = report.site(fx.SITE_SCALE)  # a param site the workload does not vary: counted, listed
-    assert scale is not None and not scale.in_workload and scale.entries == 2 and scale.share is None
+    scale = report.site(fx.SITE_SCALE)  # a param site the workload does not vary: listed
+    b = report.site(fx.SITE_B)
+    assert scale is not None and not scale.in_workload and scale.entries == 2
+    # a param's time is its function's, which contains both loops
+    assert b is not None and b.share is not None and scale.share is not None
+    assert scale.share >= a.share + b.share
+
+
+def test_memo_precision_and_param_sites_are_timed_by_their_calls() -> None:
+    report = hotspots(sx.slow_calls, meter=energy.NullMeter())
+    memo, bits, param = (report.site(s) for s in (sx.SLOW_MEMO, sx.SLOW_BITS, sx.SLOW_PARAM))
+    assert memo is not None and bits is not None and param is not None
+    assert (memo.entries, bits.entries, param.entries) == (6, 4, 2)  # per sweep of 2 cases
+    assert memo.seconds is not None and bits.seconds is not None and param.seconds is not None
+    assert memo.seconds >= 2 * 3 * 0.002 and bits.seconds >= 2 * 2 * 0.001  # sleeps last at least
+    assert param.seconds >= memo.seconds + bits.seconds + 2 * 0.001  # the function contains both
+    assert param.share is not None and memo.share is not None and bits.share is not None
+    assert param.share > memo.share > bits.share > 0
+    assert memo.potential == memo.share  # a hit skips a whole call
+    # below the share, the memo is left out; the param and precision sites stay (their values
+    # can change work done elsewhere)
+    space = build_space(sx.slow_calls)
+    kept, left = select_sites(space, report, 0.999)
+    assert set(kept.sites) == {sx.SLOW_BITS, sx.SLOW_PARAM} and [s for s, _ in left] == [sx.SLOW_MEMO]
