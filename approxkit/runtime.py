@@ -71,9 +71,10 @@ class Run:
         return loop
 
     def call(self, site_id: str, fn: Callable[..., T], /, *args: Any, **kwargs: Any) -> T:
-        """``fn(*args, **kwargs)``, run exactly for ``site_id``: the call of a memo or precision
-        site whose knob is exact, or the body of an approximable function (site id: the
-        function's id) in an all-exact run. A hook: `approxkit.explore.hotspots` times these."""
+        """``fn(*args, **kwargs)``, run exactly for ``site_id`` in an all-exact run: the call of
+        a memo or precision site, or the body of an approximable function (site id: the
+        function's id). A hook: `approxkit.explore.hotspots` times these. Runs that approximate
+        call such functions directly (no cost added to them)."""
         return fn(*args, **kwargs)
 
     def counts(self, site_id: str) -> SiteStats:
