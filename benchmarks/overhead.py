@@ -23,6 +23,7 @@ import math
 import statistics
 import time
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from results import interleaved, ratio, record, spread
@@ -30,6 +31,7 @@ from rich.console import Console
 from rich.table import Table
 
 import approxkit as ak
+from approxkit.perforation import modulo_pattern
 
 RATES = (0.5, 0.75, 0.88)
 SAMPLE_SECONDS = 0.02
@@ -170,6 +172,31 @@ def hand_slice_cheap(xs: Sequence[int], n: int) -> int:
     return total
 
 
+def by_hand(rate: float) -> Callable[[Sequence[int]], int]:
+    """The cheap loop over exactly the iterations ``Modulo(rate)`` keeps, selected by hand: one
+    slice per kept offset of a period, interleaved (what approxkit does, without its calls
+    and checks): the floor of any selection by slicing."""
+    pattern = modulo_pattern(rate)
+    q = len(pattern)
+    offsets = [i for i, keep in enumerate(pattern) if keep]
+    k = len(offsets)
+
+    def loop(xs: Sequence[int]) -> int:
+        kept: Sequence[Any]
+        if k == 1:
+            kept = xs[::q]
+        else:
+            m = len(xs)
+            kept = [None] * (m - m * (q - k) // q)
+            for j, offset in enumerate(offsets):
+                kept[j::k] = xs[offset::q]
+        total = 0
+        for x in kept:
+            total += (x * x) % 7 + x
+        return total
+    return loop
+
+
 CHEAP = f"{__name__}.cheap:for_x"
 CALLS = 10  # calls per activation of the config in the cheap-body table
 
@@ -192,12 +219,16 @@ def cheap_rows(m: int, runs: int) -> list[dict]:
         def exact(source: Callable[[], Sequence[int]]) -> Callable[[], object]:
             return lambda: [cheap(source()) for _ in range(CALLS)]
 
+        hand = by_hand(rate)
+        with ak.use(config):
+            assert cheap(data) == hand(data)  # the same iterations
         t = timed({
             "exact list": exact(lambda: data),
             "exact range": exact(lambda: range(m)),
             "ak list": under(lambda: data),
             "ak range": under(lambda: range(m)),
             "slice": lambda n=n: [hand_slice_cheap(data, n) for _ in range(CALLS)],
+            "by hand": lambda hand=hand: [hand(data) for _ in range(CALLS)],
         }, runs)
         body_ns = statistics.median(t["exact list"]) / (m * CALLS) * 1e9
         for source in ("list", "range"):
@@ -211,6 +242,8 @@ def cheap_rows(m: int, runs: int) -> list[dict]:
                 "ideal": ideal, "approxkit": speedup, "of ideal": of_ideal,
                 "target ≥ 80 %": "ok" if of_ideal["median"] >= 0.8 else "MISSED",
                 "hand-written slice 1/n, list": ratio(t["exact list"], t["slice"])
+                if source == "list" else None,
+                "same iterations by hand, list": ratio(t["exact list"], t["by hand"])
                 if source == "list" else None,
             })
     return rows
@@ -292,10 +325,12 @@ def heavy_rows(m: int, runs: int) -> list[dict]:
 # -- output -------------------------------------------------------------------------------------
 FORMATS = {"ratio to undecorated": ".3f", "ms per 40 queries": ".2f", "µs per query": ".2f",
            "added µs per call": ".2f", "ideal": ".2f", "approxkit": ".2f", "of ideal": ".0%",
-           "hand-written slice 1/n, list": ".2f", "approxkit, list": ".2f",
+           "hand-written slice 1/n, list": ".2f", "same iterations by hand, list": ".2f",
+           "approxkit, list": ".2f",
            "approxkit, generator": ".2f", "generator of attainable": ".0%",
            "hand-written `continue` 1/n": ".2f", "hand-written slice 1/n": ".2f"}
 UNITS = {"ideal": "×", "approxkit": "×", "hand-written slice 1/n, list": "×",
+         "same iterations by hand, list": "×",
          "approxkit, list": "×", "approxkit, generator": "×",
          "hand-written `continue` 1/n": "×", "hand-written slice 1/n": "×"}
 
