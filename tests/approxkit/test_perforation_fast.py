@@ -1,7 +1,9 @@
-"""Modulo's fast path (lists, tuples and ranges selected by slicing) against the general path
+"""Modulo's fast path (lists, tuples and ranges selected by slicing, other sized iterables by
+compress and their length) against the general path
 (the same knob over an unsized iterator, selected item by item and counted as it runs)."""
 
 import math
+from collections import deque
 from fractions import Fraction
 
 import pytest
@@ -11,7 +13,8 @@ from hypothesis import strategies as st
 import approxkit as ak
 from approxkit.perforation import MAX_SLICES, LoopPerforation, modulo_pattern
 
-SOURCES = {"list": list, "tuple": tuple, "range": lambda r: r}
+# a deque is sized but not sliced: selected by compress, counted by its length
+SOURCES = {"list": list, "tuple": tuple, "range": lambda r: r, "deque": deque}
 rates = st.one_of(st.floats(0, 1, exclude_max=True), st.integers(1, 999).map(lambda k: k / 1000),
                   st.sampled_from([0.5, 0.75, 0.88, 0.2, 1 / 3, 0.9]))
 
@@ -19,7 +22,7 @@ rates = st.one_of(st.floats(0, 1, exclude_max=True), st.integers(1, 999).map(lam
 def general(rate: float, lengths: list[int]) -> tuple[list[list[int]], int, int]:
     """The items each entry keeps and the executed/skipped counts, by the general path."""
     loop = LoopPerforation("t.f:x", ak.Modulo(rate))
-    kept = [list(loop.apply(iter(range(m)))) for m in lengths]
+    kept = [list(loop.apply(iter(range(m)), False)) for m in lengths]
     return kept, loop.executed, loop.skipped
 
 
@@ -30,7 +33,7 @@ def test_the_fast_path_keeps_and_counts_what_the_general_path_does(rate, lengths
     kept = []
     for m in lengths:
         seq = SOURCES[source](range(start, start + m * step, step))
-        kept.append([(x - start) // step for x in loop.apply(seq)])
+        kept.append([(x - start) // step for x in loop.apply(seq, False)])
     assert (kept, loop.executed, loop.skipped) == general(rate, lengths)
     assert loop.entries == len(lengths)
 
