@@ -45,6 +45,8 @@ RULES: tuple[Rule, ...] = (
     Rule(f"{_P}apply", "None if permit else size", ("permit, None)", "(permit) or True"), _FAST_OFF),
     Rule(f"{_P}apply", "type(iterable) in _IMMUTABLE", ("type(None) in _IMMUTABLE",),
          "a tuple or range goes the `compress` way instead of slices: the same items"),
+    Rule(f"{_P}apply", "if offsets is not None", ("(offsets is not None) and False",),
+         "a list goes the `compress` way instead of slices: the same items and counts"),
     Rule(f"{_P}_grown", "len(items) > m", ("len(items) >= m",),
          "a list that did not grow yields nothing from its (empty) rest either way"),
     Rule(f"{_P}_apply", "(self._rng.random(m) >= knob.rate)", ("(self._rng.random(m) > knob.rate)",),

@@ -421,7 +421,7 @@ def scaled(xs):
     total = 0
     for x in xs:
         total += x
-    return total * SCALE
+    return ak.endorse(total * SCALE)
 """
 
 

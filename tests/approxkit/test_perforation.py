@@ -341,6 +341,13 @@ def test_a_list_that_grows_while_it_runs_is_perforated_on_and_counted(kind, data
     assert (run.stats[GROW].executed, run.stats[GROW].skipped) == (len(ran), final - len(ran))
 
 
+def test_a_growing_list_under_random_runs_what_it_gained():
+    """The random selection goes on past the list's first length (seeded: the same every run)."""
+    with ak.use({GROW: ak.Random(0.2, 3)}):
+        ran, final = grow(10, 30)
+    assert final == 30 and ran == sorted(ran) and max(ran) >= 10
+
+
 def test_a_permitted_loop_that_leaves_early_counts_only_what_it_reached():
     with ak.use({UNTIL: "modulo:0.5"}) as run:
         assert collect_until(list(range(10)), 6) == [0, 2, 4]
