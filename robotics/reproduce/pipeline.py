@@ -31,6 +31,10 @@ from robotics.task_workload import (
 )
 from robotics.wording import plural
 
+#: issue 11's targets: the whole pipeline's energy saving per fleet size, and the path cost
+TARGET_RATIO = {200: 5.0, 1000: 10.0}
+TARGET_COST = 0.01
+
 PAPER_FRAMING = (
     "The paper approximates A* by loop perforation and finds that each robot's path stays fine "
     "while the fleet collides. In a warehouse fleet with tasks to assign, A* is a small part of "
@@ -122,6 +126,29 @@ def _table(run: PipelineRun) -> str:
     return "\n".join(rows)
 
 
+def held_back(run: PipelineRun) -> str:
+    """Which targets the run meets and, where the saving falls short, the stages that hold it
+    back: what the recommended version still spends after its cost matrix."""
+    rest = [s for s in run.stages if s.name != "cost matrix"]
+    after = sum(s.approx_j for s in rest)
+    biggest = max(rest, key=lambda s: s.approx_j)
+    parts = []
+    target = TARGET_RATIO.get(run.robots)
+    if target is not None:
+        met = run.energy_ratio >= target
+        parts.append(f"Target ≥ {target:.0f}× less energy: {'met' if met else '**missed**'}.")
+        if not met:
+            parts.append(
+                f"What holds it back: the stages after the cost matrix take {after:.3f} J of the "
+                f"recommended {run.total.approx_j:.3f} J ({100 * after / run.total.approx_j:.0f} %; "
+                f"the largest, the {biggest.name}, {biggest.approx_j:.3f} J), and the config does "
+                f"not approximate them; with a free cost matrix the saving would still be at most "
+                f"{run.total.exact_j / after:.1f}×.")
+    met = run.cost_increase <= TARGET_COST
+    parts.append(f"Target ≤ {TARGET_COST:.0%} more path cost: {'met' if met else '**missed**'}.")
+    return " ".join(parts)
+
+
 def markdown(runs: list[PipelineRun], safety: PipelineSafety | None) -> str:
     """The section "Where a fleet's energy goes"."""
     if not runs:
@@ -143,7 +170,7 @@ def markdown(runs: list[PipelineRun], safety: PipelineSafety | None) -> str:
                   f"{run.exact_makespan} → {run.approx_makespan}. Conflicts before repair: "
                   f"{run.exact_conflicts_before} exact, {run.approx_conflicts_before} recommended; "
                   f"after repair {run.exact_conflicts} and {run.approx_conflicts}, so "
-                  f"{plural(run.approx_conflicts, 'collision')}."]
+                  f"{plural(run.approx_conflicts, 'collision')}. {held_back(run)}"]
     if safety is not None:
         parts.append(f"Safety of the recommended config over {safety.fleets} seeded fleets of 50 "
                      f"robots: {safety.conflicts} conflicts, {safety.unserved} tasks unserved — "

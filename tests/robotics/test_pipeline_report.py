@@ -1,0 +1,35 @@
+"""The fleet-energy report says, from the numbers, whether each target is met and, where the
+saving falls short, which stages hold it back."""
+
+from __future__ import annotations
+
+from robotics.fleets.tasks import STAGES
+from robotics.reproduce.pipeline import held_back
+from robotics.reproduce.results import PipelineRun, StageCost
+
+
+def run(robots: int, exact_j: list[float], approx_j: list[float], cost: int) -> PipelineRun:
+    stages = tuple(StageCost(name, 1.0, e, 1.0, a)
+                   for name, e, a in zip(STAGES, exact_j, approx_j, strict=True))
+    return PipelineRun(fleet="f", map="m", robots=robots, seed=0, config="{}", repeats=3,
+                       stages=stages, exact_cost=1000, approx_cost=cost, exact_makespan=1,
+                       approx_makespan=1, exact_conflicts=0, approx_conflicts=0,
+                       exact_conflicts_before=0, approx_conflicts_before=0, energy_source="x")
+
+
+def test_a_missed_saving_names_the_stages_after_the_cost_matrix_and_the_bound_they_set() -> None:
+    # exact 10 J; recommended 0.5 J matrix + 0.7 J after it (repair 0.4 J): 8.3x, target 10x
+    text = held_back(run(1000, [9.0, 0.2, 0.2, 0.2, 0.2, 0.2], [0.5, 0.1, 0.1, 0.05, 0.4, 0.05],
+                         1005))
+    assert "Target ≥ 10× less energy: **missed**" in text
+    assert "0.700 J of the recommended 1.200 J (58 %" in text
+    assert "the repair, 0.400 J" in text and "at most 14.3×" in text
+    assert "Target ≤ 1% more path cost: met" in text
+
+
+def test_met_targets_say_so_and_sizes_without_a_target_give_only_the_cost() -> None:
+    text = held_back(run(200, [9.0, 0.2, 0.2, 0.2, 0.2, 0.2], [0.5, 0.1, 0.1, 0.05, 0.4, 0.05],
+                         1011))
+    assert "Target ≥ 5× less energy: met." in text and "holds it back" not in text
+    assert "Target ≤ 1% more path cost: **missed**" in text
+    assert "less energy" not in held_back(run(50, [1.0] * 6, [1.0] * 6, 1000))
