@@ -10,10 +10,12 @@ Where a fleet pipeline's energy goes, the cost model and the solver are approxim
 (stable ids, named in configs and docs):
 
 - ``robotics.fleets.assign.cost_matrix:goals`` (loop): the loop of one exact search per goal.
-  A goal the knob skips gets an estimated column. Its `NEAR_PAIRS` nearest robots, and the
-  skipped goals among each robot's `NEAR_PAIRS` nearest, get their exact cost from a search
-  of a small neighbourhood (`robotics.planning.fields.nearest_costs`): in a crowded warehouse
-  the assignment picks near pairs, and an estimate is worst there. Every other pair gets a
+  A goal the knob skips gets an estimated column. Where at least 2 `NEAR_PAIRS` goals are
+  executed (a dense fleet: then these searches cost less than the executed ones), its
+  `NEAR_PAIRS` nearest robots, and the skipped goals among each robot's `NEAR_PAIRS`
+  nearest, get their exact cost from a search of a small neighbourhood
+  (`robotics.planning.fields.nearest_costs`): in a crowded warehouse the assignment picks
+  near pairs, and an estimate is worst there. Every other pair gets a
   lower bound: the Manhattan (octile) distance raised by the landmark (ALT) bounds of the
   `NEAREST` executed goals closest to it (their exact fields are landmarks: d(s, g) >=
   |d(L, s) - d(L, g)|) and by those searches' bounds (a pair a search did not reach is at
@@ -103,7 +105,12 @@ def cost_matrix(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
     costs[:, run] = at_starts
     bounds = lower_bounds(grid, np.array(rows), np.array(cols)[skip], diagonal=diagonal,
                           at_sources=at_starts, at_targets=at_skipped, nearest=nearest)
-    costs[:, skip] = _near_exact(grid, bounds, starts_at, goals_at[skip], diagonal)
+    # the near searches cost about 2 NEAR_PAIRS whole-map searches (each robot and skipped
+    # goal searches until NEAR_PAIRS of the other side are found): in a sparse fleet each
+    # covers a large share of the map, so they are spent only where the executed goals cost more
+    dense = run.size >= 2 * NEAR_PAIRS
+    costs[:, skip] = _near_exact(grid, bounds, starts_at, goals_at[skip], diagonal) if dense \
+        else bounds
     return costs
 
 

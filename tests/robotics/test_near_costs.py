@@ -48,8 +48,8 @@ def test_a_bad_count_is_a_typed_error() -> None:
 
 
 @settings(max_examples=25)
-@given(st.integers(0, 10_000), st.integers(2, 24), st.sampled_from([Fraction(9, 10),
-                                                                    Fraction(49, 50)]))
+@given(st.integers(0, 10_000), st.integers(2, 40), st.sampled_from([Fraction(1, 2),
+                                                                    Fraction(3, 4)]))
 def test_skipped_goals_get_their_nearest_pairs_exact(seed: int, n: int, rate: Fraction) -> None:
     grid = maps.random_warehouse(24, 30, seed=seed % 5, clutter=0.1)
     free = grid.free_cells()
@@ -65,6 +65,8 @@ def test_skipped_goals_get_their_nearest_pairs_exact(seed: int, n: int, rate: Fr
     assert np.all(estimated[finite] <= exact[finite])
     same = estimated == exact
     assert all(same[:, j].all() for j in range(n) if j not in skipped)
+    if n - len(skipped) < 2 * NEAR_PAIRS:
+        return  # a sparse fleet: no near searches (the bounds are checked above)
     for j in skipped:  # each skipped goal's nearest robots
         _nearest_are_exact(exact[:, j], same[:, j])
     for i in range(n):  # each robot's nearest skipped goals
