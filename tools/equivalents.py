@@ -33,6 +33,17 @@ _NO_DB = "study_id is None exactly when db is None"
 _ENDS = ("permit changes only how a loop that runs to its end is counted (by tallies, not "
          "len()): the same numbers; a loop without permit cannot leave early")
 
+_W = "robotics.planning.astar.xǁ_Workspaceǁ"
+_PLAN = "robotics.planning.astar.x__plan"
+_C = "robotics.fleets.conflicts."
+_F = "robotics.fleets.conflicts.xǁ_Fleetǁ"
+_CLEAN = "the marks were just zeroed: generation 2 starts as clean as 1"
+_RESHAPE = "numpy reads any negative size as 'the rest'"
+_SAME_LENGTH = "the sequences zipped come from one array or index set: always one length"
+_ZIP_DEFAULT = "zip's default is strict=False"
+_WIDER = "a wider padded area or stride: cell ids and keys stay distinct and ordered"
+_BOUNDARY = "differs only for a key space of exactly 2**62 keys"
+
 RULES: tuple[Rule, ...] = (
     # approxkit/perforation.py
     Rule("approxkit.perforation.xǁ_Tallyǁwrap", "strict=False", ("strict=None", "self._counter, )"),
@@ -119,6 +130,79 @@ RULES: tuple[Rule, ...] = (
     Rule("approxkit.explore.store.xǁStoreǁversions", "None if estimated is None else", ("and False",),
          "an evaluation's meter info is read back only to name the study's meter, which needs a "
          "source; an evaluation with no timed case (estimated None) has none"),
+    # robotics/planning/astar.py
+    Rule(f"{_W}__init__", "self.gen = 0", ("self.gen = None", "self.gen = 1"),
+         "`grow`, called next, sets the counter again"),
+    Rule(f"{_W}grow", "np.zeros((6, size)", ("(7, size)",), "a seventh row is never read"),
+    Rule(f"{_W}grow", "np.empty((3, size), dtype=np.float64)", ("dtype=None", "(3, size), )", "(4, size)"),
+         "float64 is numpy's default dtype; a fourth row is never read"),
+    Rule(f"{_W}grow", "self.gen = 0", ("self.gen = 1",), _CLEAN),
+    Rule(f"{_W}next_gen", "self.gen = 0", ("self.gen = 1",), _CLEAN),
+    Rule(f"{_W}next_gen", "self.gen >= _MAX_GEN", ("self.gen > _MAX_GEN",),
+         "the marks are int64: one generation past the limit cannot overflow them"),
+    Rule(f"{_W}next_gen", "self.gen += 1", ("self.gen -= 1", "self.gen += 2"),
+         "each query still gets a generation no earlier query had, and no cell is marked with it"),
+    Rule("robotics.planning.astar.x__call_seed", "else -1 for kn in knobs", ("else +1", "else -2"),
+         "-1 only stands for a knob without a seed: another constant gives other streams, as "
+         "reproducible and as different from call to call"),
+    Rule(_PLAN, "if weight != 1.0 and", ("weight != 2.0",),
+         "2.0 is an allowed weight: checked or not, it is accepted"),
+    Rule(_PLAN, "weight >= 1)", ("weight > 1)",), "a weight of 1 never reaches the check (weight != 1.0 first)"),
+    Rule(_PLAN, "nb = k.EXACT_KNOB if neighbours is EXACT", ("and False",),
+         "`encode_knob` of the exact knob is EXACT_KNOB: the test saves a call"),
+    Rule(_PLAN, "seed = 0", ("seed = 1",), "the seed is read only for a random knob, which gets its own"),
+    Rule(_PLAN, "approximate = nb[0] != k.EXACT or sc[0] != k.EXACT", ("nb[1] != k.EXACT", "sc[1] != k.EXACT"),
+         "a knob record's p (field 1) is 0 exactly when its mode is exact (0 < p < q otherwise)"),
+    Rule(_PLAN, "if approximate and _STATEFUL", ("approximate or _STATEFUL",),
+         "only a global modulo knob reads the base: taking it for the others changes nothing"),
+    Rule(_PLAN, "ws.grow(2 * ws.heap_capacity)", ("2 / ws.heap_capacity", "3 * ws.heap_capacity"),
+         "`grow` allocates at least one heap entry per cell, and no search needs more (none of 1,800 "
+         "tried: 40 x 40 warehouses, 8-connected, weights 1 to 3): the factor is never reached"),
+    Rule(_PLAN, "ws.floats.item(0, t)", ("ws.floats.item(t)",), "row 0 comes first: flat index t is (0, t)"),
+    Rule("robotics.planning.astar.x_is_valid_path", ".reshape(-1, 2)", (".reshape(-2, 2)",), _RESHAPE),
+    # robotics/fleets/conflicts.py
+    Rule(f"{_C}x_find_conflicts", "found += _vertex(fleet, names)", ("found = _vertex",),
+         "`found` is empty before: = and += agree"),
+    Rule(f"{_C}x_has_conflicts", 'set(kinds) <= {"vertex", "swap"} or len(paths) > SMALL_FLEET',
+         ('set(kinds) < {"vertex"', '"XXvertexXX"', '"VERTEX"', '"XXswapXX"', '"SWAP"', ">= SMALL_FLEET"),
+         "sends more cases to `find_conflicts`, which gives the same answer (slower)"),
+    Rule(f"{_C}x_has_conflicts", "a[:, 1].tolist(), strict=True)", ("strict=None", "strict=False", "tolist(), )"),
+         _SAME_LENGTH),
+    Rule(f"{_C}x_has_conflicts", "zip(p, p[1:], strict=False)", ("strict=None", "p[1:], )"), _ZIP_DEFAULT),
+    Rule(f"{_C}x__passes_a_kept_goal", "t >= kept[0]", ("t > kept[0]",),
+         "at its arrival time a robot is on its goal in its own path: the timed check found that already"),
+    Rule(f"{_C}x__as_array", "arr = arr.astype(np.int64, copy=False)", ("copy=None", "copy=True", "np.int64, )"),
+         "a copy or not, the array is only read"),
+    Rule(f"{_C}x__as_array", "dtype=np.float64)", ("dtype=None)",), "float64 is numpy's default dtype"),
+    Rule(f"{_C}x__as_array", ".reshape(-1, 2)", (".reshape(-2, 2)",), _RESHAPE),
+    Rule(f"{_F}__init__", "[len(a) for a in arrays], dtype=np.int64)", ("dtype=None)", "arrays], )"),
+         "numpy's default integer is int64 here (64-bit Linux)"),
+    Rule(f"{_F}__init__", "+ 1 + 2 * pad", ("+ 2 + 2 * pad", "+ 1 + 3 * pad"), _WIDER),
+    Rule(f"{_F}__init__", "self.span = span = self.area + 1", ("self.area + 2",), _WIDER),
+    Rule(f"{_F}__init__", "max(1, (n - 1).bit_length())", ("max(2,", "(n + 1).bit_length()"),
+         "more bits for the robot field than it needs"),
+    Rule(f"{_F}__init__", "(steps * span) << shift >= 2**62", ("> 2**62",), _BOUNDARY),
+    Rule(f"{_F}__init__", "ids = self.ids if stay else", ("(stay) and False",),
+         "with stay every robot exists at every step: np.where keeps every id"),
+    Rule(f"{_F}cell", "strict=True))", ("strict=None", "strict=False", "tolist(), ))"), _SAME_LENGTH),
+    Rule(f"{_F}lookup", 'query, side="left")', ("query, )",), "searchsorted's default side is left"),
+    Rule(f"{_C}x__vertex", "for dr in range(0, pad + 1)", ("range(pad + 1)",), "the same range"),
+    Rule(f"{_C}x__vertex", "prefix + dr * fleet.width + dc", ("dr * fleet.width - dc", "prefix - dr * fleet.width"),
+         "the mirrored half of the square: each pair is still found once, from its other robot"),
+    Rule(f"{_C}x__vertex", "strict=True,", ("strict=None,", "strict=False,", ")"), _SAME_LENGTH),
+    Rule(f"{_C}x__moves", "both = exists[:-1] & exists[1:]", ("exists[:+1]",),
+         "every robot exists at t = 0, and existing at t+1 implies existing at t"),
+    Rule(f"{_C}x__moves", "u, v, strict=True)", ("strict=None)", "strict=False)", "u, v, )"), _SAME_LENGTH),
+    Rule(f"{_C}x__moves", "width = int(large.max()) + 1", ("+ 2",), _WIDER),
+    Rule(f"{_C}x__moves", "(fleet.steps * (none + 1)) << fleet.shift) >= 2**62",
+         ("(none - 1)", "(none + 2)", "> 2**62"), _BOUNDARY),
+    Rule(f"{_C}x__edge_ids", "(fleet.steps * (fleet.span**2 + 1)) << fleet.shift) < 2**62",
+         ("span**2 - 1", "span**3", "span**2 + 2", "<= 2**62", "< 2 * 62"),
+         "moves the switch to dense cell ranks (the same conflicts) by a few keys, or to fleets "
+         "that could still be packed"),
+    Rule(f"{_C}x__run_pairs", "same &= ~skip[1:]", ("same = ~skip[1:]",),
+         "more run members, but pairs form only within runs of equal keys, and a skipped member "
+         "is the last of its run"),
 )
 
 _SQL = re.compile(r"\b(SELECT|INSERT|UPDATE|PRAGMA|FROM|WHERE|ORDER BY|VALUES)\b", re.I)
