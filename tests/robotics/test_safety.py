@@ -447,3 +447,43 @@ def test_a_lost_path_is_a_failure_with_the_planners_words(small_family):
     assert verdict.scenario == scenario.name and verdict.induced == ()
     assert len(verdict.failed) == 1 and "no path from" in verdict.failed[0]
     assert verdict.baseline == tuple(plan_fleet(scenario.grid, scenario.robots).conflicts())
+
+
+def test_verify_family_defaults_and_edges():
+    exact = ak.Config({NEIGHBOURS: "exact"})
+    report = verify_family(exact, "room", 3)  # seed 0, the scene's fleet sizes, the tuned planner
+    drawn = family("room", 3, seed=0)
+    assert [v.scenario for v in report.details] == [s.name for s in drawn.scenarios]
+    assert report.to_dict(None) == replace(verify(exact, drawn.scenarios), requested=3,
+                                           drawn=drawn.drawn).to_dict(None)
+    assert report.accepted is True
+    none = verify_family(COLLIDING, "room", 0)
+    assert (none.n_scenarios, none.requested, none.drawn, none.accepted) == (0, 0, 0, True)
+    with pytest.raises(OptionError, match="scene 'moon' is unknown"):
+        verify_family(COLLIDING, "moon", 3)
+
+
+def test_verify_family_with_an_executor_reports_progress_per_shard():
+    from concurrent.futures import ThreadPoolExecutor
+
+    calls = []
+    with ThreadPoolExecutor(2) as pool:
+        report = verify_family(COLLIDING, "room", 5, seed=5, variant="textbook", shard_size=2,
+                               executor=pool, progress=lambda done, total: calls.append((done, total)))
+    assert sorted(calls) == calls and calls[-1] == (5, 5) and len(calls) == 3
+    steps = [b - a for (a, _), (b, _) in zip([(0, 5), *calls], calls, strict=False)]
+    assert sorted(steps) == [1, 2, 2]  # shards of 2, 2 and 1, in the order they finished
+    serial = verify_family(COLLIDING, "room", 5, seed=5, variant="textbook", shard_size=2)
+    assert report.to_dict(None) == serial.to_dict(None)
+
+
+def test_fleet_safety_defaults_are_verifys(small_family):
+    from robotics.fleets.safety import FleetSafety
+
+    exact = ak.Config({NEIGHBOURS: "exact"})
+    verdict = FleetSafety(small_family.scenarios)(exact)
+    assert verdict.accepted is True
+    assert verdict.evidence == verify(exact, small_family.scenarios).to_dict(max_conflicts=20)
+    check = FleetSafety(small_family.scenarios)
+    assert (check.kinds, check.clearance, check.variant, check.executor) == (
+        ("vertex", "swap"), 0, "tuned", None)
