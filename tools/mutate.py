@@ -45,7 +45,7 @@ SUITES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
                   ("tests/robotics/test_conflicts.py", "tests/robotics/test_has_conflicts.py")),
     "repair": (("robotics/fleets/repair.py",),
                ("tests/robotics/test_fleet.py", "tests/robotics/test_fleet_scale.py",
-                "tests/robotics/test_tasks.py")),
+                "tests/robotics/test_tasks.py", "tests/robotics/test_lazy_repair.py")),
     "safety": (("robotics/fleets/safety.py",), ("tests/robotics/test_safety.py",)),
 }
 
