@@ -43,6 +43,9 @@ _SAME_LENGTH = "the sequences zipped come from one array or index set: always on
 _ZIP_DEFAULT = "zip's default is strict=False"
 _WIDER = "a wider padded area or stride: cell ids and keys stay distinct and ordered"
 _BOUNDARY = "differs only for a key space of exactly 2**62 keys"
+_S = "robotics.fleets.safety."
+_PICKLE = "any pickle protocol reads back the same objects"
+_REWRAP = "Config(config) of a Config is an equal config"
 
 RULES: tuple[Rule, ...] = (
     # approxkit/perforation.py
@@ -203,6 +206,18 @@ RULES: tuple[Rule, ...] = (
     Rule(f"{_C}x__run_pairs", "same &= ~skip[1:]", ("same = ~skip[1:]",),
          "more run members, but pairs form only within runs of equal keys, and a skipped member "
          "is the last of its run"),
+    # robotics/fleets/safety.py
+    Rule(f"{_S}x_verify_packed", "protocol=pickle.HIGHEST_PROTOCOL)", ("protocol=None)", "verdicts, )"), _PICKLE),
+    Rule(f"{_S}x_verify_range", "protocol=pickle.HIGHEST_PROTOCOL)", ("protocol=None)", "drawn.drawn), )"),
+         _PICKLE),
+    Rule(f"{_S}x_verify", "protocol=pickle.HIGHEST_PROTOCOL)", ("protocol=None)", "pickle.dumps(shard, )"),
+         _PICKLE),
+    Rule(f"{_S}x_verify", "cfg = config if isinstance(config, ak.Config)", ("and False",), _REWRAP),
+    Rule(f"{_S}x_verify_family", "cfg = config if isinstance(config, ak.Config)", ("and False",), _REWRAP),
+    Rule(f"{_S}xǁSafetyReportǁto_dict", "cap = slice(None, max_conflicts)", ("cap = slice(max_conflicts)",),
+         "slice(x) is slice(None, x)"),
+    Rule(f"{_S}x_collision_upper_bound", "if n <= 0:", ("if n < 0:",),
+         "with n = 0 the next test (k >= n, k a count) returns the same 1.0"),
 )
 
 _SQL = re.compile(r"\b(SELECT|INSERT|UPDATE|PRAGMA|FROM|WHERE|ORDER BY|VALUES)\b", re.I)

@@ -487,3 +487,26 @@ def test_fleet_safety_defaults_are_verifys(small_family):
     check = FleetSafety(small_family.scenarios)
     assert (check.kinds, check.clearance, check.variant, check.executor) == (
         ("vertex", "swap"), 0, "tuned", None)
+
+
+def test_the_exact_plans_come_from_the_planner_under_test():
+    """Where the two exact planners part (equal-cost paths, other ties), the baseline is the one
+    of the planner being verified: a robot parked on a cell only the textbook path crosses."""
+    from robotics import Robot, Scenario, astar, maps
+
+    grid = maps.random_warehouse(30, 30, seed=0)
+    start, goal = (1, 21), (29, 18)
+    tuned, textbook = astar(grid, start, goal).cells, astar(grid, start, goal, variant="textbook").cells
+    parked = next(c for c in textbook if c not in tuned)
+    scenario = Scenario(grid, [Robot("a", start, [goal]), Robot("b", parked, [parked])], name="s")
+    exact = ak.Config({OPEN_SCAN: "exact"})
+    verdict = verify_scenario(exact, scenario, variant="textbook")
+    assert verdict.induced == () and [c.robots for c in verdict.baseline] == [("a", "b")]
+    assert verify_scenario(exact, scenario).baseline == ()  # the tuned path passes b by
+
+
+def test_report_as_dict_lists_fifty_conflicts_by_default():
+    many = [ScenarioVerdict(f"s{i}", (conflict("vertex", i),), ()) for i in range(60)]
+    listed = report_of(COLLIDING, many).to_dict()
+    assert listed["n_conflicts"] == 60 and len(listed["conflicts"]) == 50
+    assert listed["conflicts"][-1]["scenario"] == "s49"
