@@ -218,6 +218,8 @@ RULES: tuple[Rule, ...] = (
          "slice(x) is slice(None, x)"),
     Rule(f"{_S}x_collision_upper_bound", "if n <= 0:", ("if n < 0:",),
          "with n = 0 the next test (k >= n, k a count) returns the same 1.0"),
+    Rule(f"{_S}x__conflicts", "at_goal=plan.at_goal)", ("clearance=clearance, )",),
+         "the plans verified are plan_fleet's with its default at_goal, 'stay', the default here too"),
 )
 
 _SQL = re.compile(r"\b(SELECT|INSERT|UPDATE|PRAGMA|FROM|WHERE|ORDER BY|VALUES)\b", re.I)

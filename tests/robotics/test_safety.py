@@ -510,3 +510,16 @@ def test_report_as_dict_lists_fifty_conflicts_by_default():
     listed = report_of(COLLIDING, many).to_dict()
     assert listed["n_conflicts"] == 60 and len(listed["conflicts"]) == 50
     assert listed["conflicts"][-1]["scenario"] == "s49"
+
+
+def test_the_cheap_check_asks_for_the_kinds_being_verified():
+    """b walks ahead of a along a row: following conflicts only, which a check for vertex and
+    swap conflicts alone would wave through."""
+    from robotics import GridMap, Robot, Scenario
+
+    scenario = Scenario(GridMap.from_ascii("......"),
+                        [Robot("a", (0, 0), [(0, 3)]), Robot("b", (0, 1), [(0, 5)])], name="row")
+    exact = ak.Config({OPEN_SCAN: "exact"})
+    assert verify_scenario(exact, scenario).baseline == ()
+    following = verify_scenario(exact, scenario, kinds=("following",)).baseline
+    assert [(c.kind, c.t) for c in following] == [("following", 0), ("following", 1), ("following", 2)]
