@@ -188,5 +188,5 @@ def pipeline_figure(runs: Sequence[PipelineRun]) -> Figure:
         style.legend_below(fig, ncol=min(len(runs[0].stages), 6))
         fig.suptitle("Where a fleet's energy goes, per stage of the task pipeline")
         style.caption(fig, f"Energy: {runs[0].energy_source}; medians of "
-                           f"{runs[0].repeats} interleaved runs per version.")
+                           f"{plural(runs[0].repeats, 'interleaved run')} per version.")
     return fig

@@ -156,8 +156,9 @@ def markdown(runs: list[PipelineRun], safety: PipelineSafety | None) -> str:
     parts = ["## Where a fleet's energy goes", PAPER_FRAMING,
              f"Recommended config (`approxkit profile robotics.workloads:warehouse_fleet "
              f"--max-error 0.01`, see docs/benchmarks.md): `{runs[0].config}`. Energy: "
-             f"{runs[0].energy_source}. Medians of {runs[0].repeats} interleaved runs per "
-             "version; the machine may be shared, so compare the ratios."]
+             f"{runs[0].energy_source}. Medians of "
+             f"{plural(runs[0].repeats, 'interleaved run')} per version; the machine may be "
+             "shared, so compare the ratios."]
     for run in runs:
         exact = run.total
         biggest = max(run.stages, key=lambda s: s.exact_j)

@@ -40,6 +40,6 @@ class Settings:
 
 
 QUICK = Settings("quick", n_test=24, repeats=3, min_window_s=0.002, n_warehouse=120, n_room=30,
-                 n_large=50, pipeline_repeats=2, pipeline_safety=2)
+                 n_large=50, pipeline_repeats=1, pipeline_safety=2)
 FULL = Settings("full", n_test=60, repeats=4, min_window_s=0.003, n_warehouse=600, n_room=150,
                 n_large=200)
