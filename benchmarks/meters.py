@@ -3,6 +3,9 @@
 Targets (issue 3): <= 50 µs with powercap (on a sysfs-shaped tree in a temporary directory,
 as this machine has no RAPL) and <= 20 µs with the model. Peers for scale: the same pair of
 CPU-time reads done with psutil (what the model would cost on psutil) and an empty block.
+Every backend and peer runs ``--pairs`` pairs in each of ``--rounds`` interleaved rounds
+(after one warm-up round), timed in CPU time of this process (user + system: the sysfs reads
+are system time; a busy machine then slows the rows much less than in wall time), and the result goes to ``benchmarks/results/meters.json``.
 
     .venv/bin/python benchmarks/meters.py [--pairs N] [--rounds R]
 """
@@ -21,20 +24,9 @@ from rich.table import Table
 
 import energy
 from energy.testing import build_powercap, laptop, server
+from results import interleaved, record, spread
 
 TARGET_US = {"powercap": 50.0, "model": 20.0}
-
-
-def per_pair_us(pair: Callable[[], None], pairs: int, rounds: int) -> tuple[float, float]:
-    """(median, min) over `rounds` of the mean µs per call of `pair`, after one warm-up round."""
-    results = []
-    for r in range(rounds + 1):
-        t0 = time.perf_counter()
-        for _ in range(pairs):
-            pair()
-        if r:
-            results.append((time.perf_counter() - t0) / pairs * 1e6)
-    return statistics.median(results), min(results)
 
 
 def meter_pair(meter: energy.Meter) -> Callable[[], None]:
@@ -55,32 +47,47 @@ def psutil_pair() -> Callable[[], None]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--pairs", type=int, default=20_000)
-    parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--pairs", type=int, default=20_000, help="pairs per round (default 20000)")
+    parser.add_argument("--rounds", type=int, default=7, help="interleaved rounds, at least 3")
     args = parser.parse_args()
-    rows: list[tuple[str, str, Callable[[], None]]] = []
     with tempfile.TemporaryDirectory() as tmp:
         lap = build_powercap(f"{tmp}/laptop", laptop())
         two = build_powercap(f"{tmp}/server", server(2, core=True))
-        for label, root in (("laptop tree: 4 zones + mmio dup", lap),
-                            ("2-socket tree: 6 zones", two)):
-            rows.append(("powercap", label, meter_pair(energy.PowercapMeter(root))))
-        rows.append(("model", "time.process_time x W", meter_pair(energy.ModelMeter())))
-        rows.append(("none", "time only", meter_pair(energy.NullMeter())))
-        rows.append(("peer", "2 x psutil.Process().cpu_times()", psutil_pair()))
-        rows.append(("peer", "empty call", lambda: None))
-        table = Table(title=f"measure() begin/end pair overhead ({args.pairs} pairs x "
-                            f"{args.rounds} rounds, median of round means)")
-        for column in ("meter", "setup", "median µs", "min µs", "target µs", "median / target"):
-            table.add_column(column, justify="right" if "µs" in column or "/" in column else "left")
-        for name, label, pair in rows:
-            median, fastest = per_pair_us(pair, args.pairs, args.rounds)
-            target = TARGET_US.get(name)
-            ratio = "-" if target is None else (
-                f"[{'green' if median <= target else 'red'}]{median / target:.2f}[/]")
-            table.add_row(name, label, f"{median:.2f}", f"{fastest:.2f}",
-                          "-" if target is None else f"{target:g}", ratio)
-    Console(width=110).print(table)
+        peers: dict[tuple[str, str], Callable[[], None]] = {
+            ("powercap", "laptop tree: 4 zones + mmio duplicate"): meter_pair(energy.PowercapMeter(lap)),
+            ("powercap", "2-socket tree: 6 zones"): meter_pair(energy.PowercapMeter(two)),
+            ("model", "`time.process_time` × W"): meter_pair(energy.ModelMeter()),
+            ("none", "time only"): meter_pair(energy.NullMeter()),
+            ("peer", "2 × `psutil.Process().cpu_times()`"): psutil_pair(),
+            ("peer", "empty call"): lambda: None,
+        }
+        names = {f"{kind}: {setup}": fn for (kind, setup), fn in peers.items()}
+        interleaved(names, runs=3, number=dict.fromkeys(names, args.pairs // 10),
+                    timer=time.process_time)  # warm-up
+        seconds = interleaved(names, runs=args.rounds, number=dict.fromkeys(names, args.pairs),
+                              timer=time.process_time)
+    rows = []
+    for (kind, setup), name in zip(peers, names, strict=True):
+        us = [s * 1e6 for s in seconds[name]]
+        target = TARGET_US.get(kind)
+        rows.append({"meter": kind, "setup": setup, "µs per pair": spread(us),
+                     "target µs": target,
+                     "median / target": None if target is None else statistics.median(us) / target})
+    table = Table(title=f"measure() begin/end pair overhead ({args.pairs:,} pairs × "
+                        f"{args.rounds} interleaved rounds, CPU time)")
+    for column in ("meter", "setup", "median µs", "min µs", "max µs", "target µs", "median / target"):
+        table.add_column(column, justify="left" if column in ("meter", "setup") else "right")
+    for r in rows:
+        us, target = r["µs per pair"], r["target µs"]
+        ok = target is None or us["median"] <= target
+        table.add_row(r["meter"], r["setup"], f"{us['median']:.2f}", f"{us['min']:.2f}",
+                      f"{us['max']:.2f}", "-" if target is None else f"{target:g}",
+                      "-" if target is None else
+                      f"[{'green' if ok else 'red'}]{r['median / target']:.2f}[/]")
+    Console(width=120).print(table)
+    print(record("meters", rows, {"pairs": args.pairs, "rounds": args.rounds,
+                                  "formats": {"µs per pair": ".2f", "target µs": "g",
+                                              "median / target": ".2f"}}))
 
 
 if __name__ == "__main__":
