@@ -19,9 +19,8 @@ import time
 from functools import partial
 
 import numpy as np
-from results import interleaved, ratio, record, spread
+from results import console_table, interleaved, ratio, record, spread
 from rich.console import Console
-from rich.table import Table
 
 from robotics import find_conflicts
 
@@ -117,13 +116,7 @@ def main() -> None:
 
 
 def show(console: Console, title: str, rows: list[dict]) -> None:
-    table = Table(title=f"{title} (median, min-max over interleaved runs)")
-    for col in rows[0]:
-        table.add_column(col, justify="right")
-    for row in rows:
-        table.add_row(*[f"{v['median']:.3f} ({v['min']:.3f}-{v['max']:.3f})"
-                        if isinstance(v, dict) else str(v) for v in row.values()])
-    console.print(table)
+    console.print(console_table(title, rows, {}))
 
 
 if __name__ == "__main__":

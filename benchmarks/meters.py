@@ -19,12 +19,11 @@ import time
 from collections.abc import Callable
 
 import psutil
+from results import console_table, interleaved, record, spread
 from rich.console import Console
-from rich.table import Table
 
 import energy
 from energy.testing import build_powercap, laptop, server
-from results import interleaved, record, spread
 
 TARGET_US = {"powercap": 50.0, "model": 20.0}
 
@@ -73,21 +72,11 @@ def main() -> None:
         rows.append({"meter": kind, "setup": setup, "µs per pair": spread(us),
                      "target µs": target,
                      "median / target": None if target is None else statistics.median(us) / target})
-    table = Table(title=f"measure() begin/end pair overhead ({args.pairs:,} pairs × "
-                        f"{args.rounds} interleaved rounds, CPU time)")
-    for column in ("meter", "setup", "median µs", "min µs", "max µs", "target µs", "median / target"):
-        table.add_column(column, justify="left" if column in ("meter", "setup") else "right")
-    for r in rows:
-        us, target = r["µs per pair"], r["target µs"]
-        ok = target is None or us["median"] <= target
-        table.add_row(r["meter"], r["setup"], f"{us['median']:.2f}", f"{us['min']:.2f}",
-                      f"{us['max']:.2f}", "-" if target is None else f"{target:g}",
-                      "-" if target is None else
-                      f"[{'green' if ok else 'red'}]{r['median / target']:.2f}[/]")
-    Console(width=120).print(table)
-    print(record("meters", rows, {"pairs": args.pairs, "rounds": args.rounds,
-                                  "formats": {"µs per pair": ".2f", "target µs": "g",
-                                              "median / target": ".2f"}}))
+    meta = {"pairs": args.pairs, "rounds": args.rounds,
+            "formats": {"µs per pair": ".2f", "target µs": "g", "median / target": ".2f"}}
+    Console(width=120).print(console_table(
+        f"measure() begin/end pair overhead, {args.pairs:,} pairs per round, CPU time", rows, meta))
+    print(record("meters", rows, meta))
 
 
 if __name__ == "__main__":

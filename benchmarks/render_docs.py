@@ -17,36 +17,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from results import cell, is_spread
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 DOC = ROOT / "docs" / "benchmarks.md"
 BLOCK = re.compile(r"(<!-- results: ([\w-]+) -->\n)(.*?)(<!-- /results -->)", re.S)
-
-
-def is_spread(value: Any) -> bool:
-    return isinstance(value, dict) and {"median", "min", "max", "runs"} <= value.keys()
-
-
-def number(x: float, spec: str | None) -> str:
-    """``spec`` when given, else three significant digits with thousands separators."""
-    if spec:
-        return format(x, spec)
-    if isinstance(x, int):
-        return f"{x:,}"
-    if x == 0 or abs(x) >= 100:
-        return f"{x:,.0f}"
-    digits = max(0, 2 - int(f"{abs(x):e}".split("e")[1]))
-    return f"{x:,.{digits}f}"
-
-
-def cell(value: Any, spec: str | None, unit: str) -> str:
-    if is_spread(value):
-        lo, hi = number(value["min"], spec), number(value["max"], spec)
-        mid = number(value["median"], spec)
-        return f"{mid}{unit} ({lo}–{hi})" if lo != hi else f"{mid}{unit}"
-    if isinstance(value, bool) or value is None or isinstance(value, str):
-        return "–" if value is None else str(value)
-    return number(value, spec) + unit
 
 
 def table(result: dict[str, Any]) -> str:

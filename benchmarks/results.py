@@ -29,6 +29,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from rich.table import Table
+
 RESULTS = Path(__file__).resolve().parent / "results"
 MIN_RUNS = 3
 
@@ -112,3 +114,40 @@ def record(name: str, rows: list[dict[str, Any]], meta: dict[str, Any]) -> Path:
     }
     path.write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
     return path
+
+
+def is_spread(value: Any) -> bool:
+    return isinstance(value, dict) and {"median", "min", "max", "runs"} <= value.keys()
+
+
+def number(x: float, spec: str | None) -> str:
+    """``spec`` when given, else three significant digits with thousands separators."""
+    if spec:
+        return format(x, spec)
+    if isinstance(x, int):
+        return f"{x:,}"
+    if x == 0 or abs(x) >= 100:
+        return f"{x:,.0f}"
+    digits = max(0, 2 - int(f"{abs(x):e}".split("e")[1]))
+    return f"{x:,.{digits}f}"
+
+
+def cell(value: Any, spec: str | None, unit: str) -> str:
+    if is_spread(value):
+        lo, hi = number(value["min"], spec), number(value["max"], spec)
+        mid = number(value["median"], spec)
+        return f"{mid}{unit} ({lo}–{hi})" if lo != hi else f"{mid}{unit}"
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return "–" if value is None else str(value)
+    return number(value, spec) + unit
+
+
+def console_table(title: str, rows: list[dict[str, Any]], meta: Mapping[str, Any]) -> Table:
+    """The rows as a rich table for the terminal, every cell as docs/benchmarks.md shows it."""
+    formats, units = meta.get("formats", {}), meta.get("units", {})
+    table = Table(title=f"{title} (median (min–max) over interleaved runs)")
+    for col in rows[0]:
+        table.add_column(col, justify="left" if isinstance(rows[0][col], str) else "right")
+    for row in rows:
+        table.add_row(*(cell(v, formats.get(c), units.get(c, "")) for c, v in row.items()))
+    return table
