@@ -1,4 +1,4 @@
-"""Regenerate the tables of docs/benchmarks.md from benchmarks/results/*.json.
+"""Regenerate the results tables of README.md and docs/*.md from benchmarks/results/*.json.
 
 Each table sits between ``<!-- results: NAME -->`` and ``<!-- /results -->``; everything
 outside those markers is hand-written prose and is left alone. A measured value is shown as
@@ -21,7 +21,8 @@ from results import cell, is_spread
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-DOC = ROOT / "docs" / "benchmarks.md"
+#: the files whose marked tables are generated (a file without markers is left as it is)
+DOCS = (ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")))
 BLOCK = re.compile(r"(<!-- results: ([\w-]+) -->\n)(.*?)(<!-- /results -->)", re.S)
 
 
@@ -54,24 +55,31 @@ def render(text: str, results: Path = RESULTS) -> str:
     def replace(m: re.Match[str]) -> str:
         path = results / f"{m.group(2)}.json"
         if not path.exists():
-            raise SystemExit(f"{DOC.name}: no results file {path} for table "
+            raise SystemExit(f"no results file {path} for table "
                              f"{m.group(2)!r}; run its benchmark first")
         return m.group(1) + table(json.loads(path.read_text())) + m.group(4)
     return BLOCK.sub(replace, text)
+
+
+def stale() -> list[tuple[Path, str]]:
+    """Every file of ``DOCS`` whose marked tables differ from the JSON, with its new text."""
+    return [(doc, new) for doc in DOCS if (new := render(old := doc.read_text())) != old]
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="exit 1 if the docs are stale")
     args = parser.parse_args()
-    old = DOC.read_text()
-    new = render(old)
+    changed = stale()
     if args.check:
-        if new != old:
-            sys.exit(f"{DOC.relative_to(ROOT)} is stale: run benchmarks/render_docs.py")
+        if changed:
+            names = ", ".join(str(doc.relative_to(ROOT)) for doc, _ in changed)
+            sys.exit(f"stale results tables in {names}: run benchmarks/render_docs.py")
         return
-    DOC.write_text(new)
-    print(f"{DOC.relative_to(ROOT)}: {len(BLOCK.findall(new))} tables from {RESULTS.relative_to(ROOT)}")
+    for doc, new in changed:
+        doc.write_text(new)
+    tables = sum(len(BLOCK.findall(doc.read_text())) for doc in DOCS)
+    print(f"{len(changed)} files rewritten; {tables} tables from {RESULTS.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":

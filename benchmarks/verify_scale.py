@@ -9,9 +9,8 @@ with 1 and 2 workers, in shards of ``--shard-size`` scenarios.
 
 Every executor is started and warmed up (one shard per worker: imports, numba's cached
 kernels) first; start-up and warm-up are reported but not timed. Then ``--rounds`` rounds each
-time every executor once, in turn, and the table shows each executor's fastest round (other
-work on a shared machine only ever slows a round down). Two rates per
-core: wall-clock scenarios per minute divided by the worker count (each worker has a core when
+time every executor once, in turn, the order rotated by one each round, and the table shows
+each executor's median round and the range. Two rates per core: wall-clock scenarios per minute divided by the worker count (each worker has a core when
 the machine is otherwise idle), and scenarios per CPU-minute the workers actually used (read
 from the worker processes with psutil: robust to other load on a shared machine, and it
 includes the workers' own task overhead). "cores used" is the workers' CPU time over the wall
@@ -21,24 +20,25 @@ whatever the executor: the script fails otherwise. Scenario generation (with the
 filter) happens once, before, in this process, and is timed separately.
 
 Run: ``.venv/bin/python benchmarks/verify_scale.py [--n 20000] [--variant textbook] [--level
-modulo:0.5] [--shard-size 256] [--json PATH]`` (needs ``pip install 'approxkit[distributed]'``).
+modulo:0.5] [--shard-size 256]`` (needs ``pip install 'approxkit[distributed]'``); writes
+``benchmarks/results/verify_scale.json`` and ``verify_scale_verdict.json``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
+import statistics
 import sys
 import time
 from concurrent.futures import Executor
 from contextlib import ExitStack
 from dataclasses import dataclass
-from pathlib import Path
+from typing import Any
 
 import psutil
+from results import MIN_RUNS, console_table, ratio, record, spread
 from rich.console import Console
-from rich.table import Table
 
 import approxkit as ak
 from approxkit.explore import describe_executor, open_executor
@@ -138,24 +138,27 @@ def timed_run(c: Contender, config: ak.Config, scenarios: tuple, variant: str,
                client_cpu, report)
 
 
-def table(runs: list[Run], n: int, variant: str, config: ak.Config, gen_s: float,
-          load: float, rounds: int) -> Table:
-    base = runs[0]
-    t = Table(title=f"fleet verification of {n:,} warehouse scenarios ({ROBOTS[0]}-{ROBOTS[-1]} "
-                    f"robots), {variant} A*, {config}")
-    for col in ("executor", "workers", "start-up s", "verify s", "scenarios / min",
-                "/ min / worker", "/ worker CPU-min", "cores used", "client CPU s", "vs serial",
-                f">= {TARGET_PER_CORE:,} / core"):
-        t.add_column(col, justify="left" if col == "executor" else "right")
-    for r in runs:
-        t.add_row(r.executor, str(r.workers), f"{r.startup_s:.2f}", f"{r.seconds:.2f}",
-                  f"{r.per_minute:,.0f}", f"{r.per_worker:,.0f}", f"{r.per_cpu_minute:,.0f}",
-                  f"{r.worker_cpu_s / r.seconds:.2f}", f"{r.client_cpu_s:.2f}", f"{base.seconds / r.seconds:.2f}×",
-                  "yes" if min(r.per_worker, r.per_cpu_minute) >= TARGET_PER_CORE else "NO")
-    t.caption = (f"scenario generation (exact-safety filter, this process): {gen_s:.1f} s; "
-                 f"start-up (with warm-up) is not in 'verify s', the fastest of {rounds} interleaved "
-                 f"rounds is; load average before: {load:.2f}")
-    return t
+def rows_of(contenders: list[Contender]) -> list[dict[str, Any]]:
+    """One row per executor: every timed round kept, ratios to serial paired by round."""
+    serial = [r.seconds for r in contenders[0].runs]
+    rows = []
+    for c in contenders:
+        per_worker = [r.per_worker for r in c.runs]
+        per_cpu = [r.per_cpu_minute for r in c.runs]
+        rows.append({
+            "executor": c.name, "workers": c.workers, "start-up s": c.startup_s,
+            "verify s": spread([r.seconds for r in c.runs]),
+            "scenarios / min": spread([r.per_minute for r in c.runs]),
+            "per worker / min": spread(per_worker),
+            "per worker CPU-minute": spread(per_cpu),
+            "cores used": spread([r.worker_cpu_s / r.seconds for r in c.runs]),
+            "client CPU s": None if c.executor is None else spread([r.client_cpu_s for r in c.runs]),
+            "vs serial": ratio(serial, [r.seconds for r in c.runs]),
+            f"≥ {TARGET_PER_CORE:,} / core": "yes" if min(statistics.median(per_worker),
+                                                       statistics.median(per_cpu))
+                                               >= TARGET_PER_CORE else "NO",
+        })
+    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -167,11 +170,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--shard-size", type=int, default=DEFAULT_SHARD,
                         help=f"scenarios per task (default {DEFAULT_SHARD}, the verifier's)")
     parser.add_argument("--rounds", type=int, default=3,
-                        help="timed runs per executor, interleaved; the fastest is shown (default 3)")
+                        help="timed runs per executor, interleaved, at least 3 (default 3)")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--json", type=Path, help="also write the results as JSON")
     args = parser.parse_args(argv)
-    console = Console()
+    if args.rounds < MIN_RUNS:
+        parser.error(f"--rounds must be at least {MIN_RUNS}, got {args.rounds}")
+    console = Console(width=200)
     load = os.getloadavg()[0]
     config = ak.Config({SITE[args.variant]: args.level})
     t0 = time.perf_counter()
@@ -180,36 +184,33 @@ def main(argv: list[str] | None = None) -> int:
     with ExitStack() as stack:
         contenders = [start(stack, name, spec, workers, config, fam.scenarios, args.variant,
                             args.shard_size) for name, spec, workers in EXECUTORS]
-        for _ in range(args.rounds):  # interleaved, so that changing load hits every executor
-            for c in contenders:
+        for i in range(args.rounds):  # interleaved, so that changing load hits every executor
+            for c in contenders[i % len(contenders):] + contenders[:i % len(contenders)]:
                 c.runs.append(timed_run(c, config, fam.scenarios, args.variant, args.shard_size))
-    runs = [min(c.runs, key=lambda r: r.seconds) for c in contenders]
+    rows = rows_of(contenders)
     all_runs = [r for c in contenders for r in c.runs]
-    reference = runs[0].report.to_dict(None)
-    same = all(r.report.to_dict(None) == reference for r in all_runs)
-    console.print(table(runs, len(fam.scenarios), args.variant, config, gen_s, load, args.rounds))
-    report = runs[0].report
-    console.print(f"verdict: {report.summary()}")
-    console.print(f"collision bound: <= {report.collision_rate_upper95:.4%} per scenario at 95 % "
-                  f"confidence over N = {report.n_scenarios:,} scenarios actually run "
-                  f"({report.n_colliding} colliding; family seed {args.seed}, {fam.drawn:,} drawn)")
-    console.print(f"same report from every executor: {'yes' if same else 'NO'}; machine: "
-                  f"{os.cpu_count()} cores; shards of {args.shard_size} scenarios")
-    if args.json:
-        args.json.write_text(json.dumps({
-            "n": report.n_scenarios, "variant": args.variant, "config": config.to_dict(),
-            "shard_size": args.shard_size, "rounds": args.rounds, "generation_s": gen_s,
-            "same_report": same,
-            "collision_rate_upper95": report.collision_rate_upper95,
-            "n_colliding": report.n_colliding, "accepted": report.accepted,
+    report = all_runs[0].report
+    same = all(r.report.to_dict(None) == report.to_dict(None) for r in all_runs)
+    meta = {"n": report.n_scenarios, "variant": args.variant, "config": config.to_dict(),
+            "shard_size": args.shard_size, "rounds": args.rounds,
             "load_average_1min_before": load,
-            "runs": [{"executor": r.executor, "spec": r.spec, "workers": r.workers, "where": r.where,
-                      "startup_s": r.startup_s, "seconds": r.seconds, "per_minute": r.per_minute,
-                      "per_worker_per_minute": r.per_worker, "worker_cpu_s": r.worker_cpu_s,
-                      "per_worker_cpu_minute": r.per_cpu_minute, "client_cpu_s": r.client_cpu_s,
-                      "all_seconds": [x.seconds for x in c.runs]}
-                     for r, c in zip(runs, contenders, strict=True)],
-        }, indent=2))
+            "formats": {"start-up s": ".2f", "verify s": ".2f", "scenarios / min": ",.0f",
+                        "per worker / min": ",.0f", "per worker CPU-minute": ",.0f",
+                        "cores used": ".2f", "client CPU s": ".2f", "vs serial": ".2f"},
+            "units": {"vs serial": "×"}}
+    console.print(console_table(
+        f"fleet verification of {report.n_scenarios:,} warehouse scenarios ({ROBOTS[0]}-"
+        f"{ROBOTS[-1]} robots), {args.variant} A*, {config}", rows, meta))
+    verdict = [{"scenarios run": report.n_scenarios, "drawn": fam.drawn,
+                "drawing s (client, serial)": gen_s, "colliding": report.n_colliding,
+                "collision rate, 95 % upper bound": f"{report.collision_rate_upper95:.2%}",
+                "verdict": "accepted" if report.accepted else "rejected",
+                "same report from every executor and round": "yes" if same else "NO"}]
+    console.print(console_table("verdict", verdict, {}))
+    console.print(f"machine: {os.cpu_count()} cores; shards of {args.shard_size} scenarios; "
+                  f"family seed {args.seed}; load average before: {load:.2f}")
+    console.print(f"wrote {record('verify_scale', rows, meta)}")
+    console.print(f"wrote {record('verify_scale_verdict', verdict, {'formats': {'drawing s (client, serial)': '.1f'}})}")
     return 0 if same else 1
 
 

@@ -58,6 +58,7 @@ def test_a_marker_without_results_is_an_error(tmp_path):
         render_docs.render("<!-- results: missing -->\n<!-- /results -->", tmp_path)
 
 
-def test_docs_benchmarks_tables_are_what_the_json_says():
-    doc = render_docs.DOC.read_text()
-    assert render_docs.render(doc) == doc, "docs/benchmarks.md is stale: run benchmarks/render_docs.py"
+def test_docs_results_tables_are_what_the_json_says():
+    assert ROOT / "docs" / "benchmarks.md" in render_docs.DOCS
+    stale = [str(doc.relative_to(ROOT)) for doc, _ in render_docs.stale()]
+    assert not stale, f"stale results tables in {stale}: run benchmarks/render_docs.py"
