@@ -12,10 +12,14 @@ timed on its own; the one-minute budget is for the rest:
 - total: ``plan_fleet(..., repair=True)`` in one call, which plans, finds the conflicts,
   repairs (space-time A*) and checks the result conflict-free; repair = total - plan - detection
 
-Times are medians of ``--repeat`` runs (wall clock). Peak RSS is ``ru_maxrss`` of the row's
-process at its end (the baseline after imports, map and warm-up is in the JSON).
+Each run of a row is its own process; ``--repeat`` runs of every row are interleaved (every
+row once per round, the order rotated from round to round), and the table shows the median and
+range (wall clock). Peak RSS is ``ru_maxrss`` of the run's process at its end (the baseline after
+imports, map and warm-up is in the JSON). The counts (conflicts, robots repaired) are the same
+in every run: the script fails otherwise.
 
-Run: ``.venv/bin/python benchmarks/fleet_scale.py`` (``--robots 100,300,1000``, ``--json PATH``).
+Run: ``.venv/bin/python benchmarks/fleet_scale.py`` (``--robots 100,300,1000``, ``--assigned
+1000``, ``--name fleet_scale``); writes ``benchmarks/results/<name>.json``.
 """
 
 from __future__ import annotations
@@ -31,22 +35,20 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 import numpy as np
+from results import MIN_RUNS, console_table, record, spread
 from rich.console import Console
-from rich.table import Table
+from rich.progress import Progress
 
 T = TypeVar("T")
 BUDGET_S = 60.0
 APPROX = '{"robotics.astar.astar:weight": "value:1.5"}'
 
 
-def timed(fn: Callable[[], T], repeat: int) -> tuple[float, T]:
-    """Median wall-clock seconds of ``repeat`` runs, and the last result."""
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), result  # type: ignore[return-value]
+def timed(fn: Callable[[], T]) -> tuple[float, T]:
+    """Wall-clock seconds of one call, and its result."""
+    t0 = time.perf_counter()
+    result = fn()
+    return time.perf_counter() - t0, result
 
 
 def peak_rss_mb() -> float:
@@ -58,7 +60,7 @@ def row(spec: dict[str, Any]) -> dict[str, Any]:
     import approxkit as ak
     from robotics import Robot, assign, find_conflicts, maps, plan_fleet
 
-    size, n, repeat = spec["size"], spec["robots"], spec["repeat"]
+    size, n = spec["size"], spec["robots"]
     grid = maps.random_warehouse(size, size, seed=spec["seed"])
     small = maps.random_warehouse(40, 40, seed=1)  # warm-up: load the compiled kernels
     cells = [(r, c) for r, c in np.argwhere(~small.blocked).tolist()]
@@ -76,14 +78,14 @@ def row(spec: dict[str, Any]) -> dict[str, Any]:
         return [Robot(f"r{i:04d}", s, (g,)) for i, (s, g) in enumerate(zip(starts, goals,
                                                                           strict=True))]
 
-    task_s, robots = timed(tasks, 1)
+    task_s, robots = timed(tasks)
     config = ak.Config.from_json(spec["config"]) if spec["config"] else None
-    plan_s, plan = timed(lambda: plan_fleet(grid, robots, config=config), repeat)
+    plan_s, plan = timed(lambda: plan_fleet(grid, robots, config=config))
     t0 = time.perf_counter()
     arrays = {name: np.array(p, dtype=np.int64) for name, p in plan.paths.items()}
     convert_s = time.perf_counter() - t0
-    detect_s, conflicts = timed(lambda: find_conflicts(arrays), repeat)
-    total_s, fixed = timed(lambda: plan_fleet(grid, robots, config=config, repair=True), repeat)
+    detect_s, conflicts = timed(lambda: find_conflicts(arrays))
+    total_s, fixed = timed(lambda: plan_fleet(grid, robots, config=config, repair=True))
     assert fixed.conflicts_before == conflicts and find_conflicts(fixed.paths) == []
     return {
         **spec,
@@ -101,6 +103,33 @@ def row(spec: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+#: counts that every run of a row must reproduce exactly
+COUNTS = ("conflicts", "in_conflict", "repaired", "strategy", "lost", "cost", "makespan")
+
+
+def summarise(spec: dict[str, Any], runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """One table row from the runs of one spec: timings as spreads, counts checked equal."""
+    first = runs[0]
+    for key in COUNTS:
+        values = {r[key] for r in runs}
+        if len(values) > 1:
+            raise SystemExit(f"{spec}: {key} differs between runs: {sorted(values)}")
+    total = [r["total_s"] for r in runs]
+    return {
+        "robots": spec["robots"], "config": "weight 1.5" if spec["config"] else "exact",
+        "tasks": spec["tasks"], "task generation s (not in budget)": spread([r["task_s"] for r in runs]),
+        "plan s": spread([r["plan_s"] for r in runs]), "conflicts": first["conflicts"],
+        "robots in conflicts": first["in_conflict"],
+        "conflict detection s": spread([r["detect_s"] for r in runs]),
+        "robots repaired": first["repaired"], "strategy": first["strategy"],
+        "repair s": spread([r["repair_s"] for r in runs]), "total s": spread(total),
+        "of budget": f"{statistics.median(total) / BUDGET_S:.1%}",
+        "peak RSS MB": spread([r["peak_rss_mb"] for r in runs]),
+        "baseline RSS MB": statistics.median(r["base_rss_mb"] for r in runs),
+        "cost before repair": first["cost_before"], "cost": first["cost"],
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--robots", default="100,300,1000", help="fleet sizes, comma-separated")
@@ -108,50 +137,47 @@ def main() -> None:
                         help="fleet sizes also run with goals by robotics.fleets.assign ('' for none)")
     parser.add_argument("--size", type=int, default=500, help="map side")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--repeat", type=int, default=3, help="runs per timing (median)")
+    parser.add_argument("--repeat", type=int, default=MIN_RUNS,
+                        help=f"interleaved runs per row, at least {MIN_RUNS}")
     parser.add_argument("--config", default=APPROX, help="the approximate config (JSON)")
-    parser.add_argument("--json", help="write the rows here")
-    parser.add_argument("--row", help=argparse.SUPPRESS)  # internal: one row, in a child process
+    parser.add_argument("--name", default="fleet_scale", help="results name (benchmarks/results/NAME.json)")
+    parser.add_argument("--row", help=argparse.SUPPRESS)  # internal: one run, in a child process
     args = parser.parse_args()
     if args.row:
         print(json.dumps(row(json.loads(args.row))))
         return
+    if args.repeat < MIN_RUNS:
+        parser.error(f"--repeat must be at least {MIN_RUNS}, got {args.repeat}")
     specs = [
-        {"robots": n, "tasks": tasks, "config": config, "size": args.size, "seed": args.seed,
-         "repeat": args.repeat}
+        {"robots": n, "tasks": tasks, "config": config, "size": args.size, "seed": args.seed}
         for tasks, sizes in (("random", args.robots), ("assign", args.assigned))
         for n in [int(x) for x in sizes.split(",") if x]
         for config in ("", args.config)
     ]
     console = Console(width=220)
-    rows = []
-    for spec in specs:
-        console.print(f"running {spec['robots']} robots, {spec['tasks']} tasks, "
-                      f"{spec['config'] or 'exact'} ...")
-        out = subprocess.run([sys.executable, __file__, "--row", json.dumps(spec)],
-                             capture_output=True, text=True, check=True)
-        rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
-    table = Table(title=f"Fleets on a {args.size} x {args.size} random warehouse: plan, find "
-                        f"every conflict, repair (median of {args.repeat}; budget "
-                        f"{BUDGET_S:.0f} s for plan + conflicts + repair)")
-    for col in ("robots", "config", "tasks (s, not in budget)", "plan s", "conflicts",
-                "robots in conflicts", "conflict detection s", "robots repaired", "strategy",
-                "repair s", "total s", "of budget", "peak RSS MB"):
-        table.add_column(col, justify="left" if col in ("config", "strategy") else "right")
-    for r in rows:
-        table.add_row(
-            f"{r['robots']:,}", "weight 1.5" if r["config"] else "exact",
-            f"{r['tasks']} {r['task_s']:.2f}", f"{r['plan_s']:.2f}", f"{r['conflicts']:,}",
-            f"{r['in_conflict']:,}", f"{r['detect_s']:.3f}", f"{r['repaired']:,}",
-            r["strategy"], f"{r['repair_s']:.2f}", f"{r['total_s']:.2f}",
-            f"{r['total_s'] / BUDGET_S:.1%}", f"{r['peak_rss_mb']:.0f}",
-        )
-    console.print(table)
-    console.print(f"map {rows[0]['map']}: {rows[0]['free_cells']:,} free cells; approximate "
+    runs: list[list[dict[str, Any]]] = [[] for _ in specs]
+    with Progress(console=console) as progress:
+        task = progress.add_task("fleet runs", total=len(specs) * args.repeat)
+        for i in range(args.repeat):
+            order = list(range(len(specs)))
+            for k in order[i % len(specs):] + order[:i % len(specs)]:
+                out = subprocess.run([sys.executable, __file__, "--row", json.dumps(specs[k])],
+                                     capture_output=True, text=True, check=True)
+                runs[k].append(json.loads(out.stdout.strip().splitlines()[-1]))
+                progress.advance(task)
+    rows = [summarise(spec, r) for spec, r in zip(specs, runs, strict=True)]
+    first = runs[0][0]
+    meta = {"map": first["map"], "free_cells": first["free_cells"], "approximate config": args.config,
+            "budget_s": BUDGET_S,
+            "formats": {"task generation s (not in budget)": ".2f", "plan s": ".2f",
+                        "conflict detection s": ".3f", "repair s": ".2f", "total s": ".2f",
+                        "peak RSS MB": ".0f", "baseline RSS MB": ".0f"}}
+    console.print(console_table(f"Fleets on a {args.size} x {args.size} random warehouse: plan, "
+                                f"find every conflict, repair (budget {BUDGET_S:.0f} s for plan + "
+                                f"conflicts + repair)", rows, meta))
+    console.print(f"map {first['map']}: {first['free_cells']:,} free cells; approximate "
                   f"config {args.config}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+    console.print(f"wrote {record(args.name, rows, meta)}")
 
 
 if __name__ == "__main__":
