@@ -83,6 +83,11 @@ def error_figure(tables: Sequence[Table1]) -> Figure:
     return fig
 
 
+def unplanned(row: Table2Row) -> bool:
+    """The planner lost every fleet's path: no collision rate, so neither bar nor whisker."""
+    return row.n_failed == row.n_scenarios
+
+
 def collision_figure(rows: Sequence[Table2Row]) -> Figure:
     """% fleet scenarios with a collision per rate and scene (the paper's Table 2, Figure 14b),
     whiskers to the 95 % upper bound; a version that could not plan at all is marked so."""
@@ -94,8 +99,8 @@ def collision_figure(rows: Sequence[Table2Row]) -> Figure:
         mine = {r.rate: r for r in rows if (r.variant, r.scene) == (variant, scene)}
         for j, rate in enumerate(rates):
             row = mine.get(rate)
-            if row is not None and row.n_failed == row.n_scenarios:
-                marks.append((i + 1, j, "no plan", 100 * row.upper95))
+            if row is not None and unplanned(row):
+                marks.append((i + 1, j, "no plan", 0.0))
             elif row is not None and row.n_colliding == 0:
                 marks.append((i + 1, j, "0", 100 * row.upper95))
         base = style.colour(variant)
@@ -104,7 +109,8 @@ def collision_figure(rows: Sequence[Table2Row]) -> Figure:
             f"{variant} A*, {scene}",
             [None if r not in mine else mine[r].pct_colliding for r in rates], shade,
             hatch=None if scene == "warehouse" else "..",
-            upper=[None if r not in mine else 100 * mine[r].upper95 for r in rates]))
+            upper=[None if r not in mine or unplanned(mine[r]) else 100 * mine[r].upper95
+                   for r in rates]))
     with style.styled():
         fig, (ax,) = style.new_figure(width=7.5, height=4.2)
         bars = style.grouped_bars(ax, [f"{r:g}" for r in rates], series)

@@ -3,7 +3,7 @@ a legend outside the data, markers for starts, goals and collisions, captions fo
 
 import matplotlib.pyplot as plt
 import pytest
-from matplotlib.container import BarContainer
+from matplotlib.container import BarContainer, ErrorbarContainer
 
 from robotics.planning.maps import warehouse
 from robotics.reproduce import figures, paper, style
@@ -102,6 +102,10 @@ def test_collision_bars_mark_zero_and_unplanned_and_whisker_to_the_bound():
     words = [t.get_text() for t in ax.texts]
     assert words.count("no plan") == 1 and words.count("0") == 1
     assert set(legend_texts(ax.get_legend())) == set(drawn) and below(ax.get_legend(), ax)
+    # whisker tops: to the 95 % bound, none where the planner lost every path (no rate to bound)
+    tops = [[seg[1][1] for seg in c.lines[2][0].get_segments()] for c in ax.containers
+            if isinstance(c, ErrorbarContainer)]
+    assert tops == [pytest.approx([100 * (0.1 + 5 / 30), 10.0]), pytest.approx([0.0, 20.0])]
 
 
 def case(rate, cell=None, t=None, error=""):
