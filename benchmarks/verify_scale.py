@@ -203,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{ROBOTS[-1]} robots), {args.variant} A*, {config}", rows, meta))
     verdict = [{"scenarios run": report.n_scenarios, "drawn": fam.drawn,
                 "drawing s (client, serial)": gen_s, "colliding": report.n_colliding,
-                "collision rate, 95 % upper bound": f"{report.collision_rate_upper95:.2%}",
+                "collision rate, 95 % upper bound": f"{100 * report.collision_rate_upper95:.2f} %",
                 "verdict": "accepted" if report.accepted else "rejected",
                 "same report from every executor and round": "yes" if same else "NO"}]
     console.print(console_table("verdict", verdict, {}))
