@@ -1,4 +1,4 @@
-"""Fleets of 1,000 robots on a 500 x 500 warehouse: plan, find every conflict, repair.
+"""Fleets of 100 to 2,000 robots on a 500 x 500 warehouse: plan, find every conflict, repair.
 
 Each row runs in a fresh Python process (so its peak RSS is its own), on
 ``robotics.planning.maps.random_warehouse(size, size, seed)``, after a small warm-up fleet (numba
@@ -18,7 +18,7 @@ range (wall clock). Peak RSS is ``ru_maxrss`` of the run's process at its end (t
 imports, map and warm-up is in the JSON). The counts (conflicts, robots repaired) are the same
 in every run: the script fails otherwise.
 
-Run: ``.venv/bin/python benchmarks/fleet_scale.py`` (``--robots 100,300,1000``, ``--assigned
+Run: ``.venv/bin/python benchmarks/fleet_scale.py`` (``--robots 100,300,1000,2000``, ``--assigned
 1000``, ``--name fleet_scale``); writes ``benchmarks/results/<name>.json``.
 """
 
@@ -31,6 +31,7 @@ import statistics
 import subprocess
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -93,6 +94,8 @@ def row(spec: dict[str, Any]) -> dict[str, Any]:
         "task_s": task_s, "plan_s": plan_s, "convert_s": convert_s, "detect_s": detect_s,
         "total_s": total_s, "repair_s": total_s - plan_s - detect_s,
         "conflicts": len(conflicts),
+        "by_kind": ", ".join(f"{kind} {count:,}" for kind, count in
+                             sorted(Counter(c.kind for c in conflicts).items())),
         "in_conflict": len({name for c in conflicts for name in c.robots}),
         "repaired": len(fixed.repaired), "strategy": fixed.strategy, "lost": len(fixed.lost),
         "repair_expansions": fixed.repair_expansions,
@@ -104,7 +107,7 @@ def row(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 #: counts that every run of a row must reproduce exactly
-COUNTS = ("conflicts", "in_conflict", "repaired", "strategy", "lost", "cost", "makespan")
+COUNTS = ("conflicts", "by_kind", "in_conflict", "repaired", "strategy", "lost", "cost", "makespan")
 
 
 def summarise(spec: dict[str, Any], runs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -119,20 +122,20 @@ def summarise(spec: dict[str, Any], runs: list[dict[str, Any]]) -> dict[str, Any
         "robots": spec["robots"], "config": "weight 1.5" if spec["config"] else "exact",
         "tasks": spec["tasks"], "task generation s (not in budget)": spread([r["task_s"] for r in runs]),
         "plan s": spread([r["plan_s"] for r in runs]), "conflicts": first["conflicts"],
-        "robots in conflicts": first["in_conflict"],
+        "conflicts by kind": first["by_kind"], "robots in conflicts": first["in_conflict"],
         "conflict detection s": spread([r["detect_s"] for r in runs]),
         "robots repaired": first["repaired"], "strategy": first["strategy"],
         "repair s": spread([r["repair_s"] for r in runs]), "total s": spread(total),
-        "of budget": f"{statistics.median(total) / BUDGET_S:.1%}",
+        "of budget": f"{100 * statistics.median(total) / BUDGET_S:.1f} %",
         "peak RSS MB": spread([r["peak_rss_mb"] for r in runs]),
         "baseline RSS MB": statistics.median(r["base_rss_mb"] for r in runs),
-        "cost before repair": first["cost_before"], "cost": first["cost"],
+        "path cost added by repair": f"{100 * (first['cost'] / first['cost_before'] - 1):+.1f} %",
     }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--robots", default="100,300,1000", help="fleet sizes, comma-separated")
+    parser.add_argument("--robots", default="100,300,1000,2000", help="fleet sizes, comma-separated")
     parser.add_argument("--assigned", default="1000",
                         help="fleet sizes also run with goals by robotics.fleets.assign ('' for none)")
     parser.add_argument("--size", type=int, default=500, help="map side")
