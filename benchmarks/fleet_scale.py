@@ -4,8 +4,11 @@ Each row runs in a fresh Python process (so its peak RSS is its own), on
 ``robotics.planning.maps.random_warehouse(size, size, seed)``, after a small warm-up fleet (numba
 kernels loaded from their cache, not timed). Tasks: distinct random free starts and distinct
 random free goals (``random``), or those goals assigned to the robots by the Hungarian method
-on true path costs (``assign``: `robotics.fleets.assign`, one Dijkstra per goal). Task generation is
-timed on its own; the one-minute budget is for the rest:
+on true path costs (``assign``: `robotics.fleets.assign`, one distance field per goal). Task
+generation is timed on its own (wall clock: its fields run on every thread); the one-minute
+budget is for the rest, timed in CPU time of the process (one thread: on a quiet machine the
+wall time, and on a shared one not inflated by other work; the wall time of the total is shown
+too):
 
 - plan: `robotics.plan_fleet` (independent tuned A* per robot), exact or under ``--config``
 - conflict detection: `robotics.find_conflicts` on the paths as integer (steps, 2) arrays
@@ -14,7 +17,7 @@ timed on its own; the one-minute budget is for the rest:
 
 Each run of a row is its own process; ``--repeat`` runs of every row are interleaved (every
 row once per round, the order rotated from round to round), and the table shows the median and
-range (wall clock). Peak RSS is ``ru_maxrss`` of the run's process at its end (the baseline after
+range. Peak RSS is ``ru_maxrss`` of the run's process at its end (the baseline after
 imports, map and warm-up is in the JSON). The counts (conflicts, robots repaired) are the same
 in every run: the script fails otherwise.
 
@@ -45,11 +48,11 @@ BUDGET_S = 60.0
 APPROX = '{"robotics.astar.astar:weight": "value:1.5"}'
 
 
-def timed(fn: Callable[[], T]) -> tuple[float, T]:
-    """Wall-clock seconds of one call, and its result."""
-    t0 = time.perf_counter()
+def timed(fn: Callable[[], T]) -> tuple[float, float, T]:
+    """Wall-clock and CPU seconds (this process, every thread) of one call, and its result."""
+    t0, c0 = time.perf_counter(), time.process_time()
     result = fn()
-    return time.perf_counter() - t0, result
+    return time.perf_counter() - t0, time.process_time() - c0, result
 
 
 def peak_rss_mb() -> float:
@@ -79,20 +82,20 @@ def row(spec: dict[str, Any]) -> dict[str, Any]:
         return [Robot(f"r{i:04d}", s, (g,)) for i, (s, g) in enumerate(zip(starts, goals,
                                                                           strict=True))]
 
-    task_s, robots = timed(tasks)
+    task_s, _, robots = timed(tasks)
     config = ak.Config.from_json(spec["config"]) if spec["config"] else None
-    plan_s, plan = timed(lambda: plan_fleet(grid, robots, config=config))
+    _, plan_s, plan = timed(lambda: plan_fleet(grid, robots, config=config))
     t0 = time.perf_counter()
     arrays = {name: np.array(p, dtype=np.int64) for name, p in plan.paths.items()}
     convert_s = time.perf_counter() - t0
-    detect_s, conflicts = timed(lambda: find_conflicts(arrays))
-    total_s, fixed = timed(lambda: plan_fleet(grid, robots, config=config, repair=True))
+    _, detect_s, conflicts = timed(lambda: find_conflicts(arrays))
+    total_wall_s, total_s, fixed = timed(lambda: plan_fleet(grid, robots, config=config, repair=True))
     assert fixed.conflicts_before == conflicts and find_conflicts(fixed.paths) == []
     return {
         **spec,
         "map": grid.name, "free_cells": int((~grid.blocked).sum()),
         "task_s": task_s, "plan_s": plan_s, "convert_s": convert_s, "detect_s": detect_s,
-        "total_s": total_s, "repair_s": total_s - plan_s - detect_s,
+        "total_s": total_s, "repair_s": total_s - plan_s - detect_s, "total_wall_s": total_wall_s,
         "conflicts": len(conflicts),
         "by_kind": ", ".join(f"{kind} {count:,}" for kind, count in
                              sorted(Counter(c.kind for c in conflicts).items())),
@@ -121,12 +124,13 @@ def summarise(spec: dict[str, Any], runs: list[dict[str, Any]]) -> dict[str, Any
     return {
         "robots": spec["robots"], "config": "weight 1.5" if spec["config"] else "exact",
         "tasks": spec["tasks"], "task generation s (not in budget)": spread([r["task_s"] for r in runs]),
-        "plan s": spread([r["plan_s"] for r in runs]), "conflicts": first["conflicts"],
+        "plan CPU s": spread([r["plan_s"] for r in runs]), "conflicts": first["conflicts"],
         "conflicts by kind": first["by_kind"], "robots in conflicts": first["in_conflict"],
-        "conflict detection s": spread([r["detect_s"] for r in runs]),
+        "detection CPU s": spread([r["detect_s"] for r in runs]),
         "robots repaired": first["repaired"], "strategy": first["strategy"],
-        "repair s": spread([r["repair_s"] for r in runs]), "total s": spread(total),
+        "repair CPU s": spread([r["repair_s"] for r in runs]), "total CPU s": spread(total),
         "of budget": f"{100 * statistics.median(total) / BUDGET_S:.1f} %",
+        "total wall s": spread([r["total_wall_s"] for r in runs]),
         "peak RSS MB": spread([r["peak_rss_mb"] for r in runs]),
         "baseline RSS MB": statistics.median(r["base_rss_mb"] for r in runs),
         "path cost added by repair": f"{100 * (first['cost'] / first['cost_before'] - 1):+.1f} %",
@@ -172,8 +176,9 @@ def main() -> None:
     first = runs[0][0]
     meta = {"map": first["map"], "free_cells": first["free_cells"], "approximate config": args.config,
             "budget_s": BUDGET_S,
-            "formats": {"task generation s (not in budget)": ".2f", "plan s": ".2f",
-                        "conflict detection s": ".3f", "repair s": ".2f", "total s": ".2f",
+            "formats": {"task generation wall s (not in budget)": ".2f", "plan CPU s": ".2f",
+                        "detection CPU s": ".3f", "repair CPU s": ".2f", "total CPU s": ".2f",
+                        "total wall s": ".2f",
                         "peak RSS MB": ".0f", "baseline RSS MB": ".0f"}}
     console.print(console_table(f"Fleets on a {args.size} x {args.size} random warehouse: plan, "
                                 f"find every conflict, repair (budget {BUDGET_S:.0f} s for plan + "
