@@ -176,7 +176,7 @@ def main() -> None:
     first = runs[0][0]
     meta = {"map": first["map"], "free_cells": first["free_cells"], "approximate config": args.config,
             "budget_s": BUDGET_S,
-            "formats": {"task generation wall s (not in budget)": ".2f", "plan CPU s": ".2f",
+            "formats": {"task generation s (not in budget)": ".2f", "plan CPU s": ".2f",
                         "detection CPU s": ".3f", "repair CPU s": ".2f", "total CPU s": ".2f",
                         "total wall s": ".2f",
                         "peak RSS MB": ".0f", "baseline RSS MB": ".0f"}}
