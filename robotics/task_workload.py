@@ -39,7 +39,8 @@ MOVINGAI_DIR = Path(os.environ.get("MOVINGAI_DATA")
                     or Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai")
 SITES = (GOALS, CANDIDATES)
 #: The config `approxkit profile robotics.workloads:warehouse_fleet --max-error 0.01`
-#: recommends (docs/benchmarks.md); the reproduction and benchmarks/fleet_pipeline.py use it.
+#: recommends (docs/benchmarks.md, which also says why a later rerun's modulo:0.98 was not
+#: taken); the reproduction and benchmarks/fleet_pipeline.py use it.
 RECOMMENDED = ak.Config({GOALS: "modulo:0.95"})
 
 
