@@ -118,7 +118,17 @@ RULES: tuple[Rule, ...] = (
     Rule("approxkit.explore.explorer.xǁExplorerǁ_check_budget", "- self._started >= budget.seconds",
          ("- self._started > budget.seconds",), "two clock readings a budget apart to the last bit: "
          "not observable"),
+    Rule("approxkit.explore.explorer.xǁExplorerǁevaluate", "if known is None and split == TRAIN:",
+         ("if known is None or split == TRAIN:",),
+         "a known version asked for its train split has returned above already"),
     # approxkit/explore/store.py
+    Rule("approxkit.explore.store.xǁStoreǁ__init__", "if self._read_only else sqlite3.connect",
+         ("(self._read_only) and False",),
+         "a store opened to read never writes (it refuses an empty file before any write), so a "
+         "read-write connection reads the same"),
+    Rule("approxkit.explore.store.x__dump", "default=str", ("default=None", "sort_keys=True, )"),
+         "what is stored is JSON-able already (the judge makes evidence JSON-able; headers are "
+         "JSON data), so the fallback to text is never taken"),
     Rule("approxkit.explore.store.xǁStoreǁversions", "CaseOutcome(i, e,", ("CaseOutcome(None, e,",),
          "a stored outcome's case index is not read again: reused evaluations are summarised "
          "without it"),
