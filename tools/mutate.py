@@ -30,7 +30,8 @@ COPIED = ("approxkit", "energy", "robotics", "tests", "pyproject.toml")
 #: suite -> (modules to mutate, the tests that exercise them)
 SUITES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "knobs": (("approxkit/knobs.py", "approxkit/perforation.py"),
-              ("tests/approxkit/test_knobs.py", "tests/approxkit/test_perforation.py")),
+              ("tests/approxkit/test_knobs.py", "tests/approxkit/test_perforation.py",
+               "tests/approxkit/test_perforation_fast.py")),
     "approximable": (("approxkit/approximable.py",),
                      ("tests/approxkit/test_approximable.py", "tests/approxkit/test_native_api.py")),
     "runtime": (("approxkit/runtime.py",),

@@ -148,3 +148,11 @@ def test_counted_adds_what_a_loop_ran_to_what_was_recorded_for_its_site():
                                                 entries=2)
     assert run.stats[site] == ak.SiteStats(executed=6, skipped=7, hits=3, misses=4, fallbacks=0,
                                            entries=2)
+
+
+def test_an_all_exact_run_passes_every_argument_through():
+    """All-exact runs call the counting version through `Run.call`: keywords included."""
+    total = moved(moved_total)
+    with ak.use({"pkg.old_home.moved_total:for_x": "exact"}) as run:
+        assert total(xs=[1, 2, 3]) == 6
+    assert run.stats["pkg.old_home.moved_total:for_x"].executed == 3

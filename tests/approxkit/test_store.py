@@ -276,3 +276,12 @@ def test_a_corrupt_store_is_a_store_error_saying_what_sqlite_found(tmp_path: Pat
     db.write_bytes(bytes(data))
     with pytest.raises(StoreError, match=f"^results store '{db}' is corrupt: Page {root}: free space corruption$"):
         load_study(db)
+
+
+def test_a_search_stopped_by_its_budget_reports_what_it_did_as_the_total() -> None:
+    events: list[ProgressEvent] = []
+    study = explore(fx.counting, strategy="grid", budget="4", meter=fx.CountingMeter(),
+                    progress=events.append, **FAST)
+    assert len(study.versions) == 4 and study.stopped
+    assert (events[-1].label, events[-1].done, events[-1].total) == ("done", 4, 4)
+    assert {e.total for e in events[:-1]} == {15}  # the grid's 15 versions, as estimated
