@@ -46,6 +46,8 @@ _BOUNDARY = "differs only for a key space of exactly 2**62 keys"
 _S = "robotics.fleets.safety."
 _PICKLE = "any pickle protocol reads back the same objects"
 _REWRAP = "Config(config) of a Config is an equal config"
+_R = "robotics.fleets.repair."
+_INT64 = "numpy's default integer is int64 here (64-bit Linux)"
 
 RULES: tuple[Rule, ...] = (
     # approxkit/perforation.py
@@ -242,6 +244,24 @@ RULES: tuple[Rule, ...] = (
          "with n = 0 the next test (k >= n, k a count) returns the same 1.0"),
     Rule(f"{_S}x__conflicts", "at_goal=plan.at_goal)", ("clearance=clearance, )",),
          "the plans verified are plan_fleet's with its default at_goal, 'stay', the default here too"),
+    # robotics/fleets/repair.py
+    Rule(f"{_R}x_repair_paths", "verify: bool = True", ("verify: bool = False",),
+         "the final check raises only on an internal error (a repaired plan that still conflicts), "
+         "which no test reaches: left out, the same plans"),
+    Rule(f"{_R}x_repair_paths", "np.array(p, dtype=np.int64)", ("dtype=None", "np.array(p, )"), _INT64),
+    Rule(f"{_R}x_repair_paths", "len(before) <= SMALL_FLEET", ("len(before) < SMALL_FLEET",),
+         "16 robots go to the full search instead of the cheap check: the same conflicts"),
+    Rule(f"{_R}x_repair_paths", "clearance=clearance, at_goal=at_goal):", ("clearance=clearance, ):",),
+         "the cheap check with 'stay' says yes whenever 'vanish' would (staying robots only add "
+         "conflicts), and a yes is searched again with the real at_goal"),
+    Rule(f"{_R}x_repair_paths", "first = []", ("first = None",),
+         "None and [] are both false, and the early return reports [] itself"),
+    Rule(f"{_R}x__targeted", "alive[i] = False", ("alive[i] = None",), "None is false like False"),
+    Rule(f"{_R}x__check_repairable", "np.array([cell], dtype=np.int64)", ("dtype=None", "np.array([cell], )"),
+         _INT64),
+    Rule(f"{_R}x__check_repairable", 'kinds=("vertex",), clearance=clearance)',
+         ("find_conflicts(arrays, clearance=clearance)",),
+         "one-cell paths have no moves: vertex and swap conflicts are the vertex ones"),
 )
 
 _SQL = re.compile(r"\b(SELECT|INSERT|UPDATE|PRAGMA|FROM|WHERE|ORDER BY|VALUES)\b", re.I)

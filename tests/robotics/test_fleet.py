@@ -254,3 +254,43 @@ def test_repair_given_the_conflicts_equals_repair_finding_them(scenario, kinds):
     # conflicts given are trusted: none given, nothing repaired
     untouched = repair_paths(scenario.grid, scenario.robots, before, conflicts=[], **options)
     assert untouched.paths == before and untouched.strategy == "independent"
+
+
+def test_repair_counts_the_expansions_of_the_replanning_it_did():
+    from robotics.fleets.spacetime import Reservations, spacetime_astar
+
+    grid = maps.room()
+    robots = [Robot("a", (5, 0), [(5, 8)]), Robot("b", (1, 4), [(9, 4)])]
+    plan = plan_fleet(grid, robots, repair=True)
+    (name,) = plan.repaired
+    robot = next(r for r in robots if r.name == name)
+    others = {n: p for n, p in plan.paths_before.items() if n != name}
+    alone = spacetime_astar(grid, robot.start, robot.waypoints, dwell=robot.dwell,
+                            reservations=Reservations(others, at_goal="stay", clearance=0,
+                                                      kinds=("vertex", "swap")))
+    assert alone.cells == plan.paths[name]
+    assert plan.repair_expansions == alone.expansions > 0
+
+
+def test_unrepairable_starts_and_goals_are_named_within_the_clearance():
+    grid = maps.room()
+    near_starts = [Robot("a", (0, 0), [(5, 5)]), Robot("b", (1, 1), [(6, 8)])]
+    with pytest.raises(RepairError, match=r"^robots 'a' and 'b' start within clearance 1 "
+                                          r"\(\(0, 0\), \(1, 1\)\); no plan can avoid that conflict$"):
+        plan_fleet(grid, near_starts, repair=True, clearance=1)
+    near_goals = [Robot("a", (0, 0), [(5, 5)]), Robot("b", (0, 6), [(6, 6)])]
+    with pytest.raises(RepairError, match=r"^robots 'a' and 'b' stay on their goals within "
+                                          r"clearance 1 \(\(5, 5\), \(6, 6\)\); no plan"):
+        plan_fleet(grid, near_goals, repair=True, clearance=1)
+
+
+def test_with_vanish_robots_may_share_a_goal_and_still_be_repaired():
+    # a and b end on one cell (each vanishes on arrival); c and d cross: a conflict to repair
+    grid = maps.room()
+    robots = [Robot("a", (0, 0), [(3, 3)]), Robot("b", (0, 6), [(3, 3)]),
+              Robot("c", (5, 0), [(5, 8)]), Robot("d", (1, 4), [(9, 4)])]
+    plan = plan_fleet(grid, robots, repair=True, at_goal="vanish")
+    assert plan.conflicts_before and plan.strategy != "independent"
+    assert find_conflicts(plan.paths, at_goal="vanish") == []
+    with pytest.raises(RepairError, match="stay on their goals"):
+        plan_fleet(grid, robots, repair=True)
