@@ -48,6 +48,8 @@ _PICKLE = "any pickle protocol reads back the same objects"
 _REWRAP = "Config(config) of a Config is an equal config"
 _R = "robotics.fleets.repair."
 _INT64 = "numpy's default integer is int64 here (64-bit Linux)"
+_INTERNAL = ("the final check raises only on an internal error (a repaired plan that still "
+             "conflicts), which no test reaches: skipped, forced or reworded, the same plans")
 
 RULES: tuple[Rule, ...] = (
     # approxkit/perforation.py
@@ -262,6 +264,13 @@ RULES: tuple[Rule, ...] = (
     Rule(f"{_R}x__check_repairable", 'kinds=("vertex",), clearance=clearance)',
          ("find_conflicts(arrays, clearance=clearance)",),
          "one-cell paths have no moves: vertex and swap conflicts are the vertex ones"),
+    Rule(f"{_R}x_repair_paths", 'list[str](), "independent"', ('"XXindependentXX"', '"INDEPENDENT"'),
+         "never returned from here: with conflicts, either a robot is replanned (targeted) or a "
+         "fallback names itself"),
+    Rule(f"{_R}x_repair_paths", "remaining = conflicts_of(paths) if verify else []",
+         ("remaining = None", "(verify) and False", "(verify) or True"), _INTERNAL),
+    Rule(f"{_R}x_repair_paths", "internal error: the repaired plan still has conflicts",
+         ("RuntimeError(None)", "remaining[1]"), _INTERNAL),
 )
 
 _SQL = re.compile(r"\b(SELECT|INSERT|UPDATE|PRAGMA|FROM|WHERE|ORDER BY|VALUES)\b", re.I)

@@ -184,7 +184,8 @@ def test_repair_rejects_unrepairable_fleets():
 def test_repair_error_when_robots_must_pass_in_a_one_wide_corridor():
     corridor = GridMap.from_ascii("....")
     robots = [Robot("a", (0, 0), [(0, 3)]), Robot("b", (0, 3), [(0, 0)])]
-    with pytest.raises(RepairError, match="no conflict-free plan"):
+    with pytest.raises(RepairError, match="^no conflict-free plan for robots 'a', 'b': prioritised "
+                                          "planning failed in every order tried$"):
         plan_fleet(corridor, robots, repair=True)
 
 
@@ -294,3 +295,27 @@ def test_with_vanish_robots_may_share_a_goal_and_still_be_repaired():
     assert find_conflicts(plan.paths, at_goal="vanish") == []
     with pytest.raises(RepairError, match="stay on their goals"):
         plan_fleet(grid, robots, repair=True)
+
+
+def test_repair_replans_with_the_moves_asked_for_and_counts_every_replanning(monkeypatch):
+    import robotics.fleets.repair as repair_module
+
+    real, found = repair_module.spacetime_astar, []
+
+    def counted(*args, **kwargs):
+        path = real(*args, **kwargs)
+        found.append((kwargs["diagonal"], path.expansions))
+        return path
+
+    monkeypatch.setattr(repair_module, "spacetime_astar", counted)
+    grid = GridMap.from_ascii("...\n...\n##.\n...")  # prioritised-all: four robots replanned
+    robots = [Robot("r0", (3, 1), [(0, 1)], dwell=2), Robot("r1", (0, 0), [(0, 2)], dwell=2),
+              Robot("r2", (1, 0), [(1, 1)]), Robot("r3", (3, 0), [(1, 2)], dwell=1)]
+    plan = plan_fleet(grid, robots, repair=True)
+    assert plan.strategy == "prioritised-all" and len(found) >= 4
+    assert plan.repair_expansions == sum(e for _, e in found)
+    found.clear()
+    crossing = [Robot("a", (5, 0), [(5, 8)]), Robot("b", (1, 4), [(9, 4)])]
+    diagonal = plan_fleet(maps.room(), crossing, repair=True, diagonal=True)
+    assert diagonal.repaired and found and all(d is True for d, _ in found)
+    assert find_conflicts(diagonal.paths) == []
