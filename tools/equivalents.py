@@ -39,6 +39,7 @@ _C = "robotics.fleets.conflicts."
 _F = "robotics.fleets.conflicts.xǁ_Fleetǁ"
 _CLEAN = "the marks were just zeroed: generation 2 starts as clean as 1"
 _RESHAPE = "numpy reads any negative size as 'the rest'"
+_PAST_END = "the slice already reaches the last element: one past the end is the same slice"
 _SAME_LENGTH = "the sequences zipped come from one array or index set: always one length"
 _ZIP_DEFAULT = "zip's default is strict=False"
 _WIDER = "a wider padded area or stride: cell ids and keys stay distinct and ordered"
@@ -189,6 +190,11 @@ RULES: tuple[Rule, ...] = (
          "tried: 40 x 40 warehouses, 8-connected, weights 1 to 3): the factor is never reached"),
     Rule(_PLAN, "ws.floats.item(0, t)", ("ws.floats.item(t)",), "row 0 comes first: flat index t is (0, t)"),
     Rule("robotics.planning.astar.x_is_valid_path", ".reshape(-1, 2)", (".reshape(-2, 2)",), _RESHAPE),
+    Rule("robotics.planning.astar.xǁPathǁ__init__", ".reshape(-1, 2)", (".reshape(-2, 2)",), _RESHAPE),
+    Rule("robotics.planning.astar.xǁPathǁ__init__", "cells.astype(np.int64, copy=False)",
+         ("copy=None", "copy=True", "np.int64, )"), "a copy or not, the path's array is only read"),
+    Rule("robotics.planning.astar.x_search", "counts[OPEN_SCAN] = c[3:6]", ("c[3:7]",), _PAST_END),
+    Rule(_PLAN, "ws.ints[4:6, :n]", ("ws.ints[4:7, :n]",), _PAST_END),
     # robotics/fleets/conflicts.py
     Rule(f"{_C}x_find_conflicts", "found += _vertex(fleet, names)", ("found = _vertex",),
          "`found` is empty before: = and += agree"),

@@ -516,6 +516,7 @@ def test_a_path_from_cells_or_an_array_is_the_same_path():
     assert listed != cells and listed != (cells, 2.0, 3)
     empty = Path([], 0, 0)
     assert empty.array.shape == (0, 2) and empty.cells == [] and empty.moves == -1
+    assert empty.array.dtype == np.int64
     with pytest.raises(TypeError):
         hash(listed)
 
