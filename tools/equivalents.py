@@ -210,6 +210,9 @@ RULES: tuple[Rule, ...] = (
          "a copy or not, the array is only read"),
     Rule(f"{_C}x__as_array", "dtype=np.float64)", ("dtype=None)",), "float64 is numpy's default dtype"),
     Rule(f"{_C}x__as_array", ".reshape(-1, 2)", (".reshape(-2, 2)",), _RESHAPE),
+    Rule(f"{_C}x__as_array", "astype(np.int64", ("arr.astype(None, copy=False)", "flat.astype(None)"),
+         "float paths are copied into the fleet's int64 array (find_conflicts) or compared as "
+         "numbers, where 1.0 == 1 (has_conflicts): the same conflicts, with int cells"),
     Rule(f"{_F}__init__", "[len(a) for a in arrays], dtype=np.int64)", ("dtype=None)", "arrays], )"),
          "numpy's default integer is int64 here (64-bit Linux)"),
     Rule(f"{_F}__init__", "+ 1 + 2 * pad", ("+ 2 + 2 * pad", "+ 1 + 3 * pad"), _WIDER),

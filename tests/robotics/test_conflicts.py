@@ -256,3 +256,14 @@ def test_moves_too_many_to_pack_even_densely_are_refused():
     assert find_conflicts(paths, kinds=("vertex",)) == []  # the vertex keys fit
     with pytest.raises(FleetError, match="paths too large to check: 2 robots x 900000 steps$"):
         find_conflicts(paths, kinds=("swap",))
+
+
+@pytest.mark.parametrize("paths", [
+    {"a": [(-1, 0)] * 2, "b": [(0, 1)] * 2},  # rows start below the columns
+    {"a": [(0, -1)] * 2, "b": [(1, 0)] * 2},  # columns start below the rows
+    {"a": [(-5, 3), (-4, 3), (-3, 3)], "b": [(-3, 3), (-4, 3), (-5, 3)], "c": [(2, -7)] * 3},
+])
+@pytest.mark.parametrize("clearance", [0, 1])
+def test_cells_anywhere_on_the_plane_match_brute_force(paths, clearance):
+    got = find_conflicts(paths, kinds=ALL, clearance=clearance)
+    assert set(as_tuples(got)) == brute_force(paths, ALL, clearance, "stay")
