@@ -12,22 +12,23 @@ distinct seeded free cells, for 4-connected and octile moves:
 
 The two matrices are compared for identity (``np.array_equal``, float64). Runs interleave
 (each repeat times both, alternating which goes first, after a warm-up); the table shows
-medians of wall time and of CPU time (all threads: the energy model's basis, and less
-disturbed by other load than wall time) and their ratios. The machine may be shared: compare the ratios of one run.
+the median and range of wall time and of CPU time (all threads: the energy model's basis, and
+less disturbed by other load than wall time) and their per-run ratios. The machine may be
+shared: compare the ratios of one run.
 
-Run: ``.venv/bin/python benchmarks/cost_matrix.py`` (``--robots 200``, ``--repeat 3``).
+Run: ``.venv/bin/python benchmarks/cost_matrix.py`` (``--robots 200``, ``--repeat 3``); writes
+``benchmarks/results/cost_matrix.json``.
 """
 
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 from collections.abc import Callable
 
 import numpy as np
+from results import MIN_RUNS, console_table, ratio, record, spread
 from rich.console import Console
-from rich.table import Table
 
 from robotics import GridMap, cost_matrix, maps
 from robotics.planning import astar_kernels
@@ -46,7 +47,8 @@ def heap_dijkstra_matrix(grid: GridMap, starts: list[Cell], goals: list[Cell],
             gen = ws.next_gen()
             n, *_ = astar_kernels.astar_heap(
                 grid.padded_free, ws.ints, ws.floats, ws.heap_capacity, grid.padded_width,
-                grid.cell_index(goal), -1, diagonal, 0.0, astar_kernels.EXACT_KNOB, 0, gen)
+                grid.cell_index(goal), -1, diagonal, 0.0, astar_kernels.EXACT_KNOB,
+                astar_kernels.EXACT_KNOB, 0, gen)
             if n == 0:
                 break
             ws.grow(2 * ws.heap_capacity)
@@ -64,24 +66,22 @@ def timed(fn: Callable[[], np.ndarray]) -> tuple[float, float, np.ndarray]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--robots", type=int, default=200)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=MIN_RUNS,
+                        help=f"interleaved runs, at least {MIN_RUNS}")
     args = parser.parse_args()
+    if args.repeat < MIN_RUNS:
+        parser.error(f"--repeat must be at least {MIN_RUNS}, got {args.repeat}")
     grid = maps.random_warehouse(500, 500, seed=0)
     free = np.argwhere(~grid.blocked)
     cells = [(int(r), int(c)) for r, c in free[np.random.default_rng(1).choice(
         len(free), 2 * args.robots, replace=False)]]
     starts, goals = cells[:args.robots], cells[args.robots:]
-    table = Table(title=f"cost matrix, {args.robots} robots x {args.robots} tasks on "
-                        f"{grid.name} (median of {args.repeat} interleaved runs)")
-    for col in ("moves", "heap Dijkstra s", "field_matrix s", "speed-up", "heap CPU s",
-                "field_matrix CPU s", "CPU ratio", "identical"):
-        table.add_column(col, justify="right")
+    rows = []
     for diagonal in (False, True):
         methods = {"heap": lambda d=diagonal: heap_dijkstra_matrix(grid, starts, goals, d),
                    "fields": lambda d=diagonal: cost_matrix(grid, starts, goals, diagonal=d)}
-        for fn in methods.values():  # warm-up: compiled kernels loaded
-            fn() if fn is methods["fields"] else heap_dijkstra_matrix(grid, starts[:2], goals[:2],
-                                                                      diagonal)
+        methods["fields"]()  # warm-up: compiled kernels loaded
+        heap_dijkstra_matrix(grid, starts[:2], goals[:2], diagonal)
         times: dict[str, list[float]] = {name: [] for name in methods}
         cpu: dict[str, list[float]] = {name: [] for name in methods}
         outs: dict[str, np.ndarray] = {}
@@ -90,13 +90,21 @@ def main() -> None:
                 seconds, cpu_seconds, outs[name] = timed(methods[name])
                 times[name].append(seconds)
                 cpu[name].append(cpu_seconds)
-        heap, fields = statistics.median(times["heap"]), statistics.median(times["fields"])
-        heap_cpu, fields_cpu = statistics.median(cpu["heap"]), statistics.median(cpu["fields"])
-        table.add_row("octile" if diagonal else "4-connected", f"{heap:.3f}", f"{fields:.3f}",
-                      f"{heap / fields:.1f}x", f"{heap_cpu:.3f}", f"{fields_cpu:.3f}",
-                      f"{heap_cpu / fields_cpu:.1f}x",
-                      str(np.array_equal(outs["heap"], outs["fields"])))
-    Console(width=120).print(table)
+        rows.append({
+            "moves": "octile" if diagonal else "4-connected",
+            "heap Dijkstra s": spread(times["heap"]), "field_matrix s": spread(times["fields"]),
+            "speed-up": ratio(times["heap"], times["fields"]),
+            "heap CPU s": spread(cpu["heap"]), "field_matrix CPU s": spread(cpu["fields"]),
+            "CPU ratio": ratio(cpu["heap"], cpu["fields"]),
+            "identical": "yes" if np.array_equal(outs["heap"], outs["fields"]) else "NO",
+        })
+    meta = {"robots": args.robots, "map": grid.name,
+            "formats": {c: ".3f" for c in rows[0] if c.endswith(" s")}
+            | {"speed-up": ".1f", "CPU ratio": ".1f"},
+            "units": {"speed-up": "×", "CPU ratio": "×"}}
+    Console(width=160).print(console_table(
+        f"cost matrix, {args.robots} robots x {args.robots} tasks on {grid.name}", rows, meta))
+    print(record("cost_matrix", rows, meta))
 
 
 if __name__ == "__main__":
