@@ -23,13 +23,20 @@ def run() -> NoReturn:
         signal.signal(signal.SIGINT, _interrupted_at_exit)
     except KeyboardInterrupt:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C does not break the exit
-        sys.stderr.write(INTERRUPTED)
-        code = EXIT_INTERRUPTED
+        _exit_interrupted()
     sys.exit(code)
 
 
 def _interrupted_at_exit(signum: int, frame: object) -> None:
     """Ctrl-C while Python shuts down (atexit handlers, worker threads): stop now, one line."""
+    _exit_interrupted()
+
+
+def _exit_interrupted() -> NoReturn:
+    """One line and exit 130 at once. The command's own cleanup (stores committed, executors
+    shut down) ran while the KeyboardInterrupt unwound it; Python's shutdown is skipped, since
+    it could otherwise end by the signal itself (a clean-clone CI run once saw exit -2 after
+    this line was written)."""
     with contextlib.suppress(Exception):
         sys.stdout.flush()  # what the command printed is kept
     sys.stderr.write(INTERRUPTED)
