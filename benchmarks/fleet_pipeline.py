@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
-from rich.table import Table
 
 import approxkit as ak
 import energy
@@ -32,7 +31,7 @@ from robotics.reproduce.pipeline import interleaved_plans, summary
 from robotics.task_workload import RECOMMENDED, TEST_SEED, WAREHOUSE, TaskFleet
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from results import ratio, record, spread  # noqa: E402
+from results import console_table, ratio, record, spread  # noqa: E402
 
 TOTAL = "whole pipeline"
 
@@ -58,16 +57,6 @@ def rows_of(robots: int, plans: dict[str, list[TaskPlan]]) -> list[dict[str, Any
     return rows
 
 
-def show(rows: list[dict[str, Any]]) -> Table:
-    t = Table(title=f"{rows[0]['robots']:,} robots: medians of interleaved runs")
-    for col in rows[0]:
-        t.add_column(col, justify="left" if col == "stage" else "right")
-    for row in rows:
-        t.add_row(*(f"{v['median']:.4g}" if isinstance(v, dict) else str(v)
-                    for v in row.values()))
-    return t
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--robots", default="50,200,1000", help="fleet sizes, comma-separated")
@@ -86,7 +75,7 @@ def main() -> None:
         plans = interleaved_plans(fleet, config, args.repeat, meter)
         run = summary(fleet, config, plans)
         rows += rows_of(n, plans)
-        console.print(show(rows_of(n, plans)))
+        console.print(console_table(f"{n:,} robots", rows_of(n, plans), {}))
         line = (f"{n:,} robots: total path cost {run.exact_cost:,} exact, {run.approx_cost:,} "
                 f"recommended ({run.cost_increase:+.2%}); makespan {run.exact_makespan} / "
                 f"{run.approx_makespan}; conflicts before repair {run.exact_conflicts_before} / "

@@ -26,9 +26,8 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-from results import interleaved, ratio, record, spread
+from results import console_table, interleaved, ratio, record, spread
 from rich.console import Console
-from rich.table import Table
 
 import approxkit as ak
 from approxkit.perforation import modulo_pattern
@@ -335,23 +334,6 @@ UNITS = {"ideal": "×", "approxkit": "×", "hand-written slice 1/n, list": "×",
          "hand-written `continue` 1/n": "×", "hand-written slice 1/n": "×"}
 
 
-def show(console: Console, title: str, rows: list[dict]) -> None:
-    table = Table(title=title)
-    for col in rows[0]:
-        table.add_column(col)
-    for row in rows:
-        cells = []
-        for col, value in row.items():
-            if isinstance(value, dict):
-                value = value["median"]
-            spec = FORMATS.get(col)
-            text = "–" if value is None else format(value, spec) if spec and not isinstance(
-                value, str) else str(value)
-            cells.append(text + (UNITS.get(col, "") if value is not None else ""))
-        table.add_row(*cells)
-    console.print(table)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="5 runs instead of 15")
@@ -369,7 +351,7 @@ def main() -> None:
                                        "dominates", heavy_rows(2000, runs)),
     }
     for name, (title, rows) in tables.items():
-        show(console, title, rows)
+        console.print(console_table(title, rows, {"formats": FORMATS, "units": UNITS}))
         record(name, rows, {"formats": FORMATS, "units": UNITS, "runs": runs,
                             "timer": "CPU time of this process"})
 
