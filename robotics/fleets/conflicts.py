@@ -29,17 +29,22 @@ move kinds compare exact cells. Move conflicts are reported at the time ``t`` th
 At the goal: with ``at_goal="stay"`` a robot stays on its last cell until the longest path
 ends; with ``"vanish"`` it exists only for ``t < len(path)`` and takes part in no later
 conflict (a move conflict at ``t -> t+1`` needs both robots to exist at ``t`` and ``t+1``).
+
+The search is compiled (`robotics.fleets.conflict_kernels`): a hash of (time, cell) over the
+path cells, looked up once per cell (its clearance square) and move, so it costs about as much
+as reading the paths; a `TimedPaths` reaches it without a conversion per robot.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from itertools import chain
 
 import numpy as np
 
-from robotics.errors import FleetError, OptionError
+from robotics.errors import OptionError
+from robotics.fleets import conflict_kernels as k
+from robotics.fleets.paths import TimedPaths
 from robotics.planning.grid import Cell
 
 KINDS = ("vertex", "swap", "edge", "following")
@@ -84,21 +89,32 @@ def find_conflicts(
     """Every conflict of the requested ``kinds`` among ``paths``, sorted by (t, kind, robots, cells).
 
     ``paths`` maps robot names to cells, one per time step from t = 0: lists of ``(row, col)``
-    tuples, or integer arrays of shape ``(steps, 2)`` (the fast path: no conversion).
+    tuples, integer arrays of shape ``(steps, 2)``, or a `TimedPaths` (the fast path: no
+    validation or conversion per robot).
     """
     kinds = check_options(kinds, clearance, at_goal)
-    names, arrays = check_paths(paths)
-    if len(names) < 2 or not kinds:
+    flat = TimedPaths.of(paths).by_name()
+    if len(flat) < 2 or not kinds:
         return []
-    fleet = _Fleet(arrays, at_goal == "stay", int(clearance))
-    found: list[Conflict] = []
-    if "vertex" in kinds:
-        found += _vertex(fleet, names)
-    move_kinds = [k for k in ("swap", "edge", "following") if k in kinds]
-    if move_kinds:
-        found += _moves(fleet, names, move_kinds)
-    found.sort(key=lambda c: (c.t, c.kind, c.robots, c.cells))
-    return found
+    rows, cols = np.ascontiguousarray(flat.cells[:, 0]), np.ascontiguousarray(flat.cells[:, 1])
+    options = (flat.offsets, at_goal == "stay", int(clearance), "vertex" in kinds,
+               "swap" in kinds, "edge" in kinds, "following" in kinds)
+    found = np.empty((max(1024, len(rows) // 8), 8), dtype=np.int64)
+    n = k.conflicts(rows, cols, *options, found)
+    if n > len(found):  # more than there was room for: again, with room for all
+        found = np.empty((n, 8), dtype=np.int64)
+        k.conflicts(rows, cols, *options, found)
+    found = found[:n]
+    # sorted by (t, kind, robots, cells): robots are numbered in the order of their names
+    found = found[np.lexsort(found.T[[7, 6, 5, 4, 3, 2, 0, 1]])]
+    names = flat.names
+    return [
+        Conflict(_KIND_NAMES[kind], (names[a], names[b]), t, ((r1, c1), (r2, c2)))
+        for kind, t, a, b, r1, c1, r2, c2 in found.tolist()
+    ]
+
+
+_KIND_NAMES = {k.EDGE: "edge", k.FOLLOWING: "following", k.SWAP: "swap", k.VERTEX: "vertex"}
 
 
 SMALL_FLEET = 16  # up to this many robots, `has_conflicts` checks in plain Python
@@ -157,216 +173,6 @@ def _passes_a_kept_goal(tracks: list[list[Cell]]) -> bool:
 def check_paths(paths: Mapping[str, Sequence[Cell] | np.ndarray]) -> tuple[list[str], list[np.ndarray]]:
     """The robot names, sorted, and their paths as int64 arrays of shape (steps, 2); a
     `FleetError` names the robot whose name or path is not allowed. The one validation of
-    `find_conflicts` and `has_conflicts`."""
-    if not isinstance(paths, Mapping):
-        raise FleetError(f"paths {paths!r} are not a mapping of robot name to cells")
-    for name in paths:
-        if not isinstance(name, str):
-            raise FleetError(f"robot name {name!r} is not allowed; allowed: a string")
-    names = sorted(paths)
-    return names, [_as_array(name, paths[name]) for name in names]
-
-
-def _as_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:
-    """A path as an int64 array of shape (steps, 2), or `FleetError` naming the robot."""
-    if isinstance(path, np.ndarray):
-        arr = path
-        if arr.ndim != 2 or arr.shape[1] != 2 or not np.issubdtype(arr.dtype, np.integer):
-            raise FleetError(
-                f"path of robot {name!r} is an array of shape {arr.shape} and dtype {arr.dtype}; "
-                "expected integers of shape (steps, 2)"
-            )
-        arr = arr.astype(np.int64, copy=False)
-    else:
-        try:
-            flat = np.fromiter(chain.from_iterable(path), dtype=np.float64)
-        except (TypeError, ValueError):
-            raise FleetError(
-                f"path of robot {name!r} is not a sequence of (row, col) cells"
-            ) from None
-        if flat.size != 2 * len(path) or not np.array_equal(flat, np.floor(flat)):
-            raise FleetError(
-                f"path of robot {name!r} is not a sequence of (row, col) pairs of integers"
-            )
-        arr = flat.astype(np.int64).reshape(-1, 2)
-    if arr.shape[0] == 0:
-        raise FleetError(f"path of robot {name!r} is empty; expected at least its start cell")
-    return arr
-
-
-class _Fleet:
-    """The paths as a (T, N) array of padded cell ids, plus the sorted vertex keys.
-
-    A cell gets the id ``(row - row0 + pad) * width + (col - col0 + pad)`` with ``pad`` the
-    clearance, so offsets within the clearance never wrap; id ``area`` marks an absent robot.
-    The keys ``(t * (area + 1) + id, robot)`` are sorted once (each time row on its own, t being
-    the major key) and every kind is found by searching them with sorted queries.
-    """
-
-    def __init__(self, arrays: list[np.ndarray], stay: bool, clearance: int) -> None:
-        n = len(arrays)
-        lengths = np.array([len(a) for a in arrays], dtype=np.int64)
-        steps = int(lengths.max())
-        pos = np.empty((n, steps, 2), dtype=np.int64)
-        for i, arr in enumerate(arrays):
-            pos[i, : len(arr)] = arr
-            pos[i, len(arr):] = arr[-1]
-        pad = clearance
-        r0, c0 = pos[..., 0].min(), pos[..., 1].min()
-        self.width = int(pos[..., 1].max() - c0) + 1 + 2 * pad
-        height = int(pos[..., 0].max() - r0) + 1 + 2 * pad
-        self.area = height * self.width
-        self.origin = (int(r0) - pad, int(c0) - pad)
-        self.ids = np.ascontiguousarray(
-            ((pos[..., 0] - r0 + pad) * self.width + (pos[..., 1] - c0 + pad)).T
-        )
-        self.n, self.steps, self.pad = n, steps, pad
-        self.span = span = self.area + 1
-        self.shift = shift = max(1, (n - 1).bit_length())
-        self.mask = (1 << shift) - 1
-        if (steps * span) << shift >= 2**62:
-            raise FleetError(
-                f"paths too large to check: {n} robots x {steps} steps over a "
-                f"{height}x{self.width} area"
-            )
-        t_index = np.arange(steps)[:, None]
-        self.exists = np.ones((steps, n), dtype=bool) if stay else t_index < lengths[None, :]
-        ids = self.ids if stay else np.where(self.exists, self.ids, self.area)
-        keys = ((t_index * span + ids) << shift) | np.arange(n)[None, :]
-        keys.sort(axis=1)
-        flat = keys.ravel()
-        self.prefix = flat >> shift  # t * span + id, sorted
-        self.robot = flat & self.mask
-        if not stay:
-            present = self.prefix % span != self.area
-            self.prefix, self.robot = self.prefix[present], self.robot[present]
-
-    def cell(self, ident: np.ndarray) -> list[Cell]:
-        r, c = np.divmod(ident, self.width)
-        return list(zip((r + self.origin[0]).tolist(), (c + self.origin[1]).tolist(), strict=True))
-
-    def lookup(self, query: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(query index, position) of every entry whose prefix equals the query's.
-
-        ``query`` must be sorted (numpy's search is then cache-friendly, ~10x faster).
-        """
-        lo = np.searchsorted(self.prefix, query, side="left")
-        hit = np.flatnonzero(lo < len(self.prefix))
-        hit = hit[self.prefix[lo[hit]] == query[hit]]
-        hi = np.searchsorted(self.prefix, query[hit], side="right")
-        return _expand(hit, lo[hit], hi)
-
-
-def _expand(index: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs (index[i], p) for every p in range(lo[i], hi[i])."""
-    counts = np.maximum(hi - lo, 0)
-    total = int(counts.sum())
-    starts = np.cumsum(counts) - counts
-    within = np.arange(total) - np.repeat(starts, counts)
-    return np.repeat(index, counts), np.repeat(lo, counts) + within
-
-
-def _vertex(fleet: _Fleet, names: list[str]) -> list[Conflict]:
-    """Pairs within Chebyshev distance ``clearance`` at the same time step."""
-    pad, prefix, robot, ids = fleet.pad, fleet.prefix, fleet.robot, fleet.ids
-    # offset (0, 0): runs of equal (t, cell); a run is sorted by robot
-    i, j = _run_pairs(prefix)
-    ts, ra, rb = [prefix[i] // fleet.span], [robot[i]], [robot[j]]
-    # the other offsets: one half of the square, so each unordered pair is found once
-    for dr in range(0, pad + 1):
-        for dc in range(-pad, pad + 1):
-            if dr == 0 and dc <= 0:
-                continue
-            q, p = fleet.lookup(prefix + dr * fleet.width + dc)
-            ts.append(prefix[q] // fleet.span)
-            ra.append(robot[q])
-            rb.append(robot[p])
-    t, a, b = np.concatenate(ts), np.concatenate(ra), np.concatenate(rb)
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    return [
-        Conflict("vertex", (names[x], names[y]), tt, (ca, cb))
-        for x, y, tt, ca, cb in zip(
-            lo.tolist(), hi.tolist(), t.tolist(), fleet.cell(ids[t, lo]), fleet.cell(ids[t, hi]),
-            strict=True,
-        )
-    ]
-
-
-def _moves(fleet: _Fleet, names: list[str], kinds: Sequence[str]) -> list[Conflict]:
-    """Swap, edge and following conflicts of the steps t -> t+1 where both robots exist."""
-    if fleet.steps < 2:
-        return []
-    ids, exists, span, n = fleet.ids, fleet.exists, fleet.span, fleet.n
-    both = exists[:-1] & exists[1:]
-    moving = both & (ids[:-1] != ids[1:])
-    rows = np.arange(fleet.steps - 1)[:, None]
-    robots = np.arange(n)[None, :]
-    found: list[Conflict] = []
-
-    def emit(kind: str, t: np.ndarray, mover: np.ndarray, other: np.ndarray) -> None:
-        """Conflicts whose ``cells`` are the move of ``mover`` in the step t -> t+1."""
-        u, v = fleet.cell(ids[t, mover]), fleet.cell(ids[t + 1, mover])
-        lo, hi = np.minimum(mover, other).tolist(), np.maximum(mover, other).tolist()
-        found.extend(
-            Conflict(kind, (names[x], names[y]), tt, (cu, cv))
-            for x, y, tt, cu, cv in zip(lo, hi, t.tolist(), u, v, strict=True)
-        )
-
-    if "swap" in kinds or "edge" in kinds:
-        # robots crossing the same undirected edge {u, v} in the same step: sorted keys
-        # (t, edge, robot) per row; a run of equal (t, edge) is a swap or an edge conflict
-        small, large = _edge_ids(fleet, np.minimum(ids[:-1], ids[1:]), np.maximum(ids[:-1], ids[1:]))
-        width = int(large.max()) + 1
-        none = width * width  # the edge id of robots that do not move
-        if ((fleet.steps * (none + 1)) << fleet.shift) >= 2**62:
-            raise FleetError(f"paths too large to check: {n} robots x {fleet.steps} steps")
-        edge = np.where(moving, small * width + large, none)
-        keys = ((rows * (none + 1) + edge) << fleet.shift) | robots
-        keys.sort(axis=1)
-        flat = keys.ravel()
-        prefix = flat >> fleet.shift
-        i, j = _run_pairs(prefix, skip=prefix % (none + 1) == none)
-        t, a, b = i // n, flat[i] & fleet.mask, flat[j] & fleet.mask
-        same_way = ids[t, a] == ids[t, b]
-        if "edge" in kinds:
-            emit("edge", t[same_way], a[same_way], b[same_way])
-        if "swap" in kinds:
-            emit("swap", t[~same_way], a[~same_way], b[~same_way])
-    if "following" in kinds:
-        # each moving robot a's next cell as sorted keys (t * span + next cell, a), one row per
-        # t, searched among the cells at t: the robots b that were there. Robots not moving
-        # get the absent id, which matches nothing.
-        target = np.where(moving, ids[1:], fleet.area)
-        keys = ((rows * span + target) << fleet.shift) | robots
-        keys.sort(axis=1)
-        flat = keys.ravel()
-        q, p = fleet.lookup(flat >> fleet.shift)
-        t, a, b = q // n, flat[q] & fleet.mask, fleet.robot[p]
-        keep = both[t, b]
-        emit("following", t[keep], a[keep], b[keep])
-    return found
-
-
-def _edge_ids(
-    fleet: _Fleet, small: np.ndarray, large: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Cell ids for edge keys: the padded ids, or dense ranks when those would overflow."""
-    if ((fleet.steps * (fleet.span**2 + 1)) << fleet.shift) < 2**62:
-        return small, large
-    _, inverse = np.unique(np.concatenate([small.ravel(), large.ravel()]), return_inverse=True)
-    half = small.size
-    return inverse[:half].reshape(small.shape), inverse[half:].reshape(large.shape)
-
-
-def _run_pairs(
-    prefix: np.ndarray, skip: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Positions (i, j), i < j, in the same run of equal values of the sorted ``prefix``
-    (runs whose values are marked in ``skip`` excepted)."""
-    same = prefix[1:] == prefix[:-1]
-    if skip is not None:
-        same &= ~skip[1:]
-    dup = np.flatnonzero(same)
-    members = np.unique(np.concatenate([dup, dup + 1]))
-    end = np.searchsorted(prefix, prefix[members], side="right")
-    return _expand(members, members + 1, end)
+    `find_conflicts` and `has_conflicts` (`TimedPaths.of`)."""
+    flat = TimedPaths.of(paths).by_name()
+    return list(flat.names), [flat[name] for name in flat.names]

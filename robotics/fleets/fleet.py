@@ -11,13 +11,17 @@ from __future__ import annotations
 
 import operator
 from collections.abc import Iterable, Sequence
+from contextlib import nullcontext
 from dataclasses import dataclass, field
+
+import numpy as np
 
 import approxkit as ak
 from robotics.errors import FleetError, NoPathError
 from robotics.fleets.conflicts import Conflict, check_options, find_conflicts
+from robotics.fleets.paths import TimedPaths
 from robotics.fleets.repair import repair_paths
-from robotics.planning.astar import astar
+from robotics.planning.astar import astar, astar_batch, no_path, planner_is_exact
 from robotics.planning.grid import Cell, GridMap
 
 
@@ -145,6 +149,54 @@ def plan_fleet(
         grid.check_cell(robot.start, f"start of robot {robot.name!r}")
         for k, w in enumerate(robot.waypoints):
             grid.check_cell(w, f"waypoint {k} of robot {robot.name!r}")
+    planned = plan_independent(grid, robots, config=config, diagonal=diagonal, variant=variant,
+                               replace_lost=repair)
+    paths = planned.paths
+    if not repair:
+        return FleetPlan(paths=paths, at_goal=at_goal, paths_before=dict(paths),
+                         expansions=planned.expansions)
+    fixed = repair_paths(grid, robots, paths, kinds=kinds, clearance=clearance, at_goal=at_goal,
+                         diagonal=diagonal, timed=planned.timed)
+    return FleetPlan(paths=fixed.paths, at_goal=at_goal, paths_before=paths,
+                     expansions=planned.expansions, conflicts_before=fixed.conflicts_before,
+                     repaired=fixed.repaired, strategy=fixed.strategy, lost=planned.lost,
+                     repair_expansions=fixed.expansions)
+
+
+@dataclass(frozen=True)
+class Independent:
+    """Independently planned paths: as lists (``paths``) and, when planned in one call, flat
+    (``timed``), the expansions per robot and the robots whose approximate planner lost a
+    path (planned exactly)."""
+
+    paths: dict[str, list[Cell]]
+    timed: TimedPaths | None
+    expansions: dict[str, int]
+    lost: tuple[str, ...] = ()
+
+
+def plan_independent(
+    grid: GridMap,
+    robots: Sequence[Robot],
+    *,
+    config: ak.Config | None = None,
+    diagonal: bool = False,
+    variant: str = "tuned",
+    replace_lost: bool = False,
+) -> Independent:
+    """Every robot's path on its own, under ``config`` when given (see `plan_fleet`; cells are
+    not validated here). Where the tuned planner is exact under the config, all legs of all
+    robots of a fleet of at least `BATCH_MIN` robots are planned in one compiled call
+    (`robotics.planning.astar.astar_batch`: the same paths), else robot by robot.
+    ``replace_lost``: an approximate planner's lost path is planned exactly (named in
+    ``lost``) instead of raising `NoPathError`.
+    """
+    if variant == "tuned" and len(robots) >= BATCH_MIN:
+        with ak.use(config) if config is not None else nullcontext():
+            exact = planner_is_exact()
+            legs = _batched_legs(grid, robots, diagonal) if exact else None
+        if legs is not None:
+            return legs
     paths: dict[str, list[Cell]] = {}
     expansions: dict[str, int] = {}
     lost: list[str] = []
@@ -154,22 +206,53 @@ def plan_fleet(
                 grid, robot, config, diagonal, variant
             )
         except NoPathError as exc:
-            if not (repair and config is not None):
+            if not (replace_lost and config is not None):
                 raise NoPathError(f"robot {robot.name!r}: {exc}") from exc
             with ak.exact():
                 paths[robot.name], expansions[robot.name] = _independent(
                     grid, robot, None, diagonal, variant
                 )
             lost.append(robot.name)
-    if not repair:
-        return FleetPlan(paths=paths, at_goal=at_goal, paths_before=dict(paths),
-                         expansions=expansions)
-    fixed = repair_paths(grid, robots, paths, kinds=kinds, clearance=clearance, at_goal=at_goal,
-                         diagonal=diagonal)
-    return FleetPlan(paths=fixed.paths, at_goal=at_goal, paths_before=paths,
-                     expansions=expansions, conflicts_before=fixed.conflicts_before,
-                     repaired=fixed.repaired, strategy=fixed.strategy, lost=tuple(lost),
-                     repair_expansions=fixed.expansions)
+    return Independent(paths, None, expansions, tuple(lost))
+
+
+BATCH_MIN = 16  # robots from which one compiled call plans them all (below: its setup costs more)
+
+
+def _batched_legs(grid: GridMap, robots: Sequence[Robot], diagonal: bool) -> Independent:
+    """All legs in one `astar_batch`, joined per robot with the dwell at waypoints."""
+    starts: list[Cell] = []
+    goals: list[Cell] = []
+    for robot in robots:
+        starts.append(robot.start)
+        starts.extend(robot.waypoints[:-1])
+        goals.extend(robot.waypoints)
+    batch = astar_batch(grid, starts, goals, diagonal=diagonal)
+    if not batch.found.all():
+        q = int(np.flatnonzero(~batch.found)[0])
+        robot = robots[int(np.searchsorted(np.cumsum([len(r.waypoints) for r in robots]), q,
+                                           side="right"))]
+        raise NoPathError(f"robot {robot.name!r}: {no_path(grid, starts[q], goals[q])}")
+    names = [r.name for r in robots]
+    legs = np.array([len(r.waypoints) for r in robots])
+    ends = np.cumsum(legs)
+    expansions = dict(zip(names, np.add.reduceat(batch.expansions, ends - legs).tolist(),
+                          strict=True))
+    if (legs == 1).all():  # one leg each: the legs are the paths
+        timed = TimedPaths(names, batch.cells, batch.offsets)
+    else:
+        off = batch.offsets
+        parts: list[np.ndarray] = []
+        lengths = []
+        for robot, first in zip(robots, (ends - legs).tolist(), strict=True):
+            pieces = [batch.cells[off[first]:off[first + 1]]]
+            for leg in range(first + 1, first + len(robot.waypoints)):
+                pieces.append(np.repeat(batch.cells[off[leg]:off[leg] + 1], robot.dwell, axis=0))
+                pieces.append(batch.cells[off[leg] + 1:off[leg + 1]])
+            parts += pieces
+            lengths.append(sum(len(p) for p in pieces))
+        timed = TimedPaths(names, np.concatenate(parts), np.concatenate([[0], np.cumsum(lengths)]))
+    return Independent(timed.lists(), timed, expansions)
 
 
 def _independent(

@@ -15,7 +15,7 @@ every other robot's start and goal).
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -23,6 +23,7 @@ import numpy as np
 
 from robotics.errors import NoPathError, RepairError
 from robotics.fleets.conflicts import SMALL_FLEET, Conflict, find_conflicts, has_conflicts
+from robotics.fleets.paths import TimedPaths
 from robotics.fleets.spacetime import Reservations, spacetime_astar
 from robotics.planning.grid import Cell, GridMap
 
@@ -65,18 +66,20 @@ def repair_paths(
     diagonal: bool,
     conflicts: list[Conflict] | None = None,
     verify: bool = True,
+    timed: TimedPaths | None = None,
 ) -> Repair:
     """Make the timed paths ``before`` of ``robots`` free of the conflicts ``kinds`` (with
     ``clearance`` and ``at_goal`` as for `find_conflicts`); see the module docstring.
     ``conflicts`` are those of ``before`` when the caller has found them already (with the
     same options): they are not searched for again. ``verify=False`` leaves out the final
     check that the repaired plan has no conflict, for a caller that checks it itself.
+    ``timed``: ``before`` as a `TimedPaths`, when the caller has it (then no path is converted
+    robot by robot).
 
     Raises `RepairError` when no conflict-free plan is found.
     """
-    def conflicts_of(paths: dict[str, list[Cell]]) -> list[Conflict]:
-        arrays = {n: np.array(p, dtype=np.int64) for n, p in paths.items()}  # the fast path
-        return find_conflicts(arrays, kinds=kinds, clearance=clearance, at_goal=at_goal)
+    def conflicts_of(paths: Mapping[str, Sequence[Cell] | np.ndarray]) -> list[Conflict]:
+        return find_conflicts(paths, kinds=kinds, clearance=clearance, at_goal=at_goal)
 
     if conflicts is not None:
         first = conflicts
@@ -84,7 +87,7 @@ def repair_paths(
             before, kinds=kinds, clearance=clearance, at_goal=at_goal):
         first = []
     else:
-        first = conflicts_of(before)
+        first = conflicts_of(timed if timed is not None else before)
     if not first:
         return Repair(paths=dict(before), conflicts_before=[])
     _check_repairable(robots, clearance, at_goal)
@@ -98,12 +101,14 @@ def repair_paths(
         work[0] += found.expansions
         return found.cells
 
-    def reservations(paths: dict[str, list[Cell]], blocked: Iterable[Cell] = ()) -> Reservations:
+    def reservations(paths: Mapping[str, Sequence[Cell] | np.ndarray],
+                     blocked: Iterable[Cell] = ()) -> Reservations:
         return Reservations(paths, at_goal=at_goal, clearance=clearance, kinds=kinds,
                             blocked=blocked)
 
     paths, repaired, strategy = dict(before), list[str](), "independent"
-    left = _targeted(first, paths, repaired, reservations(paths), replan)
+    left = _targeted(first, paths, repaired, reservations(timed if timed is not None else paths),
+                     replan)
     if repaired:
         strategy = "targeted"
     if left:
@@ -123,7 +128,9 @@ def repair_paths(
                 f"no conflict-free plan for robots {', '.join(map(repr, in_conflict))}: "
                 "prioritised planning failed in every order tried"
             )
-    remaining = conflicts_of(paths) if verify else []
+    after = timed.replaced({n: paths[n] for n in repaired}) if timed is not None and \
+        strategy == "targeted" else paths
+    remaining = conflicts_of(after) if verify else []
     if remaining:
         raise RuntimeError(f"internal error: the repaired plan still has conflicts: {remaining[0]}")
     return Repair(paths=paths, conflicts_before=first, repaired=tuple(repaired),
@@ -197,12 +204,14 @@ def _prioritised(
 
 def _check_repairable(robots: Sequence[Mission], clearance: int, at_goal: str) -> None:
     """Conflicts between starts (and, with "stay", between goals) can never be repaired."""
-    def together(cells: dict[str, Cell]) -> list[Conflict]:
-        arrays = {name: np.array([cell], dtype=np.int64) for name, cell in cells.items()}
-        return find_conflicts(arrays, kinds=("vertex",), clearance=clearance)
+    names = [r.name for r in robots]
 
-    starts = together({r.name: r.start for r in robots})
-    goals = together({r.name: r.goal for r in robots}) if at_goal == "stay" else []
+    def together(cells: list[Cell]) -> list[Conflict]:
+        one_step = TimedPaths(names, np.array(cells, dtype=np.int64), np.arange(len(cells) + 1))
+        return find_conflicts(one_step, kinds=("vertex",), clearance=clearance)
+
+    starts = together([r.start for r in robots])
+    goals = together([r.goal for r in robots]) if at_goal == "stay" else []
     for what, found in (("start", starts), ("stay on their goals", goals)):
         if found:
             a, b = found[0].robots

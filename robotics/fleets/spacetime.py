@@ -33,6 +33,7 @@ import numpy as np
 from robotics.errors import FleetError, NoPathError
 from robotics.fleets import spacetime_kernels as k
 from robotics.fleets.conflicts import check_options
+from robotics.fleets.paths import TimedPaths
 from robotics.planning.fields import LazyFields
 from robotics.planning.grid import Cell, GridMap
 
@@ -73,23 +74,29 @@ class Reservations:
         self._dense: dict[tuple[int, int], np.ndarray] = {}  # padded `forever` per map shape
         for cell in blocked:
             self.block(cell)
-        arrays = {name: _path_array(name, p) for name, p in (paths or {}).items()}
-        if arrays:
-            self._reserve(arrays)
+        if paths:
+            self._reserve(paths if isinstance(paths, TimedPaths) else TimedPaths(
+                list(paths), *_flat([_path_array(name, p) for name, p in paths.items()])))
 
-    def _reserve(self, arrays: dict[str, np.ndarray]) -> None:
+    def _reserve(self, flat: TimedPaths) -> None:
         """Reserve the paths of robots not reserved yet, all in one go."""
-        self._check_new(arrays)
-        for name, arr in arrays.items():
-            self._keep(name, arr)
-            if self.at_goal == "stay":
-                self._hold(tuple(arr[-1].tolist()), len(arr) - 1, +1)
-        self._table(self._path_keys(list(arrays.values())), +1)
+        self._check_new(flat)
+        lengths = flat.lengths
+        for name in flat.names:
+            self._paths[name] = flat[name]
+        self._lengths.update(lengths.tolist())
+        self._longest = max(self._longest, int(lengths.max()))
+        if self.at_goal == "stay":
+            for cell, t in zip(flat.cells[flat.offsets[1:] - 1].tolist(), (lengths - 1).tolist(),
+                               strict=True):
+                self._hold((cell[0], cell[1]), t, +1)
+        self._table(self._path_keys(flat.cells, lengths), +1)
 
     # --- changing them ---------------------------------------------------------------------------
     def add(self, name: str, path: Sequence[Cell] | np.ndarray) -> None:
         """Reserve robot ``name``'s timed ``path`` (a name not reserved yet)."""
-        self._reserve({name: _path_array(name, path)})
+        arr = _path_array(name, path)
+        self._reserve(TimedPaths([name], arr, np.array([0, len(arr)])))
 
     def remove(self, name: str) -> np.ndarray:
         """Release robot ``name``'s path; returns it as an (steps, 2) array."""
@@ -102,7 +109,7 @@ class Reservations:
             del self._lengths[len(arr)]
             if len(arr) == self._longest:
                 self._longest = max(self._lengths, default=0)
-        self._table(self._path_keys([arr]), -1)
+        self._table(self._path_keys(arr, np.array([len(arr)])), -1)
         if self.at_goal == "stay":
             self._hold(tuple(arr[-1].tolist()), len(arr) - 1, -1)
         return arr
@@ -160,13 +167,8 @@ class Reservations:
             return 0
         return k.table_count(self._keys, self._counts, k.key(t, tag, r, c))
 
-    def _keep(self, name: str, arr: np.ndarray) -> None:
-        self._paths[name] = arr
-        self._lengths[len(arr)] += 1
-        self._longest = max(self._longest, len(arr))
-
-    def _check_new(self, arrays: dict[str, np.ndarray]) -> None:
-        for name in arrays:
+    def _check_new(self, flat: TimedPaths) -> None:
+        for name in flat.names:
             if name in self._paths:
                 raise FleetError(f"robot {name!r} already has a reserved path")
         k_ = self.clearance
@@ -174,19 +176,17 @@ class Reservations:
         def fits(a: np.ndarray) -> bool:
             return bool(a.min() - k_ >= -k.OFF and a.max() + k_ < k.OFF)
 
-        longest = max(len(a) for a in arrays.values())
-        if longest < k.MAX_TIME and fits(np.concatenate(list(arrays.values()))):
+        if int(flat.lengths.max()) < k.MAX_TIME and fits(flat.cells):
             return  # the usual case, checked for all paths at once
-        bad = next(n for n, a in arrays.items() if len(a) >= k.MAX_TIME or not fits(a))
+        bad = next(n for n, a in flat.items() if len(a) >= k.MAX_TIME or not fits(a))
         raise FleetError(
             f"path of robot {bad!r} cannot be reserved: allowed are fewer than "
             f"{k.MAX_TIME} steps on cells within +-{k.OFF - k_ - 1}"
         )
 
-    def _path_keys(self, arrays: list[np.ndarray]) -> np.ndarray:
-        """The table keys of paths: their vertex cells (within the clearance) and moves."""
-        arr = np.concatenate(arrays) if len(arrays) > 1 else arrays[0]
-        lengths = np.array([len(a) for a in arrays], dtype=np.int64)
+    def _path_keys(self, arr: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+        """The table keys of paths (``arr``, one after another, of ``lengths``): their vertex
+        cells (within the clearance) and moves."""
         ends = np.cumsum(lengths)
         t = np.arange(len(arr), dtype=np.int64) - np.repeat(ends - lengths, lengths)
         r, c = arr[:, 0], arr[:, 1]
@@ -259,6 +259,12 @@ def _has_code(r: int, c: int) -> bool:
 def _keys(t: np.ndarray, tag: int | np.ndarray, r: np.ndarray, c: np.ndarray) -> np.ndarray:
     """`robotics.fleets.spacetime_kernels` keys of (t, tag, cell) triples, vectorised."""
     return ((t * k.TAGS + tag) << k.CODE_BITS) | ((r + k.OFF) << k.COL_BITS) | (c + k.OFF)
+
+
+def _flat(arrays: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Paths one after another and their offsets (`TimedPaths`' layout)."""
+    lengths = np.array([len(a) for a in arrays], dtype=np.int64)
+    return np.concatenate(arrays), np.concatenate([[0], np.cumsum(lengths)])
 
 
 def _path_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:

@@ -7,7 +7,7 @@ and energy of each stage (`robotics.fleets.stages`):
 =====================  =============================================================
 ``cost matrix``        `robotics.fleets.assign.cost_matrix`: robots x tasks path costs
 ``assignment solve``   `robotics.fleets.assign.solve`: the minimum-cost assignment
-``planning``           `robotics.plan_fleet`: each robot's path on its own (tuned A*)
+``planning``           `robotics.fleets.fleet.plan_independent`: each robot's path on its own (tuned A*)
 ``conflict detection`` `robotics.find_conflicts` on the independent paths
 ``repair``             `robotics.fleets.repair.repair_paths` (when asked and needed)
 ``verification``       `robotics.find_conflicts` on the final paths
@@ -24,14 +24,13 @@ from collections.abc import Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass
 
-import numpy as np
-
 import approxkit as ak
 import energy
 from robotics.errors import TaskError
 from robotics.fleets.assign import Assignment, check_distinct, cost_matrix, solve
 from robotics.fleets.conflicts import Conflict, find_conflicts
-from robotics.fleets.fleet import FleetPlan, Robot, plan_fleet
+from robotics.fleets.fleet import FleetPlan, Robot, plan_independent
+from robotics.fleets.paths import TimedPaths
 from robotics.fleets.repair import repair_paths
 from robotics.fleets.stages import Stage, StageMeter
 from robotics.planning.grid import Cell, GridMap
@@ -117,15 +116,16 @@ def plan_tasks(
     names = tuple(f"robot{i:0{width}d}" for i in range(len(starts)))
     robots = [Robot(names[i], starts[i], (goals[assignment[i]],)) for i in range(len(starts))]
     with stages.stage("planning"):
-        independent = plan_fleet(grid, robots, config=config, diagonal=diagonal)
+        independent = plan_independent(grid, robots, config=config, diagonal=diagonal)
+        timed = independent.timed or TimedPaths.of(independent.paths)
     with stages.stage("conflict detection"):
-        arrays = _arrays(independent.paths)
-        found = find_conflicts(arrays, kinds=KINDS)
+        found = find_conflicts(timed, kinds=KINDS)
     with stages.stage("repair"):
         if repair and found:
             # verified below, in its own stage
             fixed = repair_paths(grid, robots, independent.paths, conflicts=found, kinds=KINDS,
-                                 clearance=0, at_goal="stay", diagonal=diagonal, verify=False)
+                                 clearance=0, at_goal="stay", diagonal=diagonal, verify=False,
+                                 timed=timed)
             plan = FleetPlan(paths=fixed.paths, at_goal="stay", paths_before=independent.paths,
                              expansions=independent.expansions, conflicts_before=found,
                              repaired=fixed.repaired, strategy=fixed.strategy,
@@ -135,16 +135,11 @@ def plan_tasks(
                              paths_before=independent.paths, expansions=independent.expansions,
                              conflicts_before=found)
     with stages.stage("verification"):
-        final = {n: arrays[n] if p is independent.paths[n] else np.array(p, dtype=np.int64)
-                 for n, p in plan.paths.items()}  # unchanged paths are not converted again
-        left = find_conflicts(final, kinds=KINDS)
+        # the paths repair replanned replace theirs; the others are not converted again
+        left = find_conflicts(timed.replaced({n: plan.paths[n] for n in plan.repaired}),
+                              kinds=KINDS)
     return TaskPlan(assignment=assignment, plan=plan, robots=names, conflicts=left,
                     stages=tuple(stages.stages))
-
-
-def _arrays(paths: dict[str, list[Cell]]) -> dict[str, np.ndarray]:
-    """Paths as integer (steps, 2) arrays: `find_conflicts`' fast path."""
-    return {n: np.array(p, dtype=np.int64) for n, p in paths.items()}
 
 
 def _check_tasks(starts: list[Cell], goals: list[Cell]) -> None:

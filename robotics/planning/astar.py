@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -248,6 +249,77 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
     return Path._of(ws.ints[4:6, :n].T.copy(), ws.floats.item(0, t), expansions), expansions, counts
 
 
+@dataclass(frozen=True, slots=True)
+class PathBatch:
+    """Paths of many queries, one after another: query q's cells are
+    ``cells[offsets[q]:offsets[q + 1]]`` (none when ``found[q]`` is False), its expansions
+    ``expansions[q]``."""
+
+    cells: np.ndarray
+    offsets: np.ndarray
+    expansions: np.ndarray
+    found: np.ndarray
+
+
+def planner_is_exact() -> bool:
+    """Whether the active config leaves the tuned planner exact (no knob on its neighbour
+    loop or its weight): then `astar_batch` gives what `astar` would, query by query."""
+    return ak.active(NEIGHBOURS).is_exact and ak.active(WEIGHT).is_exact
+
+
+def astar_batch(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
+                diagonal: bool = False) -> PathBatch:
+    """Exact tuned `astar` from ``starts[q]`` to ``goals[q]`` for every q in one compiled call:
+    the same paths and expansions as `astar` (exact) query by query, without its cost per call.
+
+    A query without a path is reported (``found``), not raised. The neighbour loop's counts
+    go to the active run as `astar`'s do. Raises `InvalidCellError` for a cell off the map or
+    blocked, `OptionError` for ``starts`` and ``goals`` of different lengths.
+    """
+    if len(starts) != len(goals):
+        raise OptionError(f"{len(starts)} starts but {len(goals)} goals; allowed: one goal per start")
+    if diagonal is not False and diagonal is not True and type(diagonal) is not np.bool_:
+        raise OptionError(f"diagonal {diagonal!r} is not allowed; allowed: True or False")
+    src = np.array([grid.index_of(c, f"start {q}") for q, c in enumerate(starts)], dtype=np.int64)
+    dst = np.array([grid.index_of(c, f"goal {q}") for q, c in enumerate(goals)], dtype=np.int64)
+    run = ak.current_run()
+    if run is not None and run.exact:  # like `astar`'s calls in an all-exact run (hotspots)
+        return run.call(FUNCTION_ID, _batch, grid, src, dst, bool(diagonal))
+    return _batch(grid, src, dst, bool(diagonal))
+
+
+def _batch(grid: GridMap, src: np.ndarray, dst: np.ndarray, diagonal: bool) -> PathBatch:
+    ws = workspace(grid)
+    none = np.zeros(0, dtype=np.int64)
+    parts: list[tuple[np.ndarray, ...]] = [(none, none, none, none)]
+    done = executed = 0
+    while done < src.size:
+        if ws.gen + src.size - done >= _MAX_GEN:
+            ws.ints[0] = 0
+            ws.gen = 0
+        answered, lengths, expansions, ne, rows, cols = k.astar_batch(
+            grid.padded_free, ws.ints, ws.floats, ws.heap_capacity, grid.padded_width,
+            src[done:], dst[done:], diagonal, ws.gen + 1)
+        ws.gen += answered
+        parts.append((lengths, expansions, rows, cols))
+        executed += ne
+        done += answered
+        if done < src.size:
+            ws.grow(2 * ws.heap_capacity)  # query `done`'s heap overflowed: grow it, go on
+    lengths, expansions, rows, cols = (np.concatenate(p) for p in zip(*parts, strict=True))
+    found = lengths > 0
+    ak.record(NEIGHBOURS, executed=int(executed), skipped=0,
+              entries=int(expansions.sum() - found.sum()))
+    return PathBatch(np.stack([rows, cols], axis=1), np.concatenate([[0], np.cumsum(lengths)]),
+                     expansions, found)
+
+
+def no_path(grid: GridMap, start: Cell, goal: Cell) -> str:
+    """The words of the `NoPathError` for a query without a path."""
+    where = f"map {grid.name!r}" if grid.name else f"{grid.rows}x{grid.cols} map"
+    return f"no path from {start} to {goal} on the {where}"
+
+
 def is_valid_path(grid: GridMap, cells: list[Cell] | np.ndarray, start: Cell, goal: Cell,
                   diagonal: bool = False) -> bool:
     """True when ``cells`` runs from start to goal through free cells by allowed single moves.
@@ -276,6 +348,8 @@ def astar(grid: GridMap, start: Cell, goal: Cell, *, diagonal: bool = False,
     path = _plan(grid, start, goal, diagonal, variant, weight, ak.active(NEIGHBOURS),
                  ak.active(OPEN_SCAN))[0]
     if path is None:
-        where = f"map {grid.name!r}" if grid.name else f"{grid.rows}x{grid.cols} map"
-        raise NoPathError(f"no path from {start} to {goal} on the {where}")
+        raise NoPathError(no_path(grid, start, goal))
     return ak.endorse(path, check=lambda p: is_valid_path(grid, p.array, start, goal, diagonal))
+
+
+FUNCTION_ID: str = astar.__approxkit_function__  # type: ignore[attr-defined]

@@ -394,6 +394,40 @@ nb_executed, nb_skipped, scan_executed, scan_skipped, scans)``; path_length 0 me
 
 
 @njit(cache=True)
+def astar_batch(free, ints, floats, cap, w, sources, targets, diagonal, gen):
+    """Exact `astar_heap` for every query ``sources[q] -> targets[q]`` in one call, query q
+    with generation ``gen + q``: the paths one after another, so a fleet pays one call.
+
+    Returns ``(done, lengths, expansions, executed, rows, cols)``: the queries answered (fewer
+    than all when query ``done``'s heap overflowed: grow it and go on from there), each one's
+    path length (0: no path) and expansions, the neighbour moves relaxed in all, and the
+    paths' rows and columns concatenated.
+    """
+    n = sources.size
+    lengths = np.zeros(n, dtype=np.int64)
+    expansions = np.zeros(n, dtype=np.int64)
+    rows = np.empty(1024, dtype=np.int64)
+    cols = np.empty(1024, dtype=np.int64)
+    used = executed = 0
+    for q in range(n):
+        m, ex, ne, _, _, _, _ = astar_heap(free, ints, floats, cap, w, sources[q], targets[q],
+                                           diagonal, 1.0, EXACT_KNOB, EXACT_KNOB, 0, gen + q)
+        if m < 0:
+            return q, lengths[:q], expansions[:q], executed, rows[:used], cols[:used]
+        lengths[q], expansions[q] = m, ex
+        executed += ne
+        if used + m > rows.size:
+            size = 2 * (used + m)
+            grown_r, grown_c = np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64)
+            grown_r[:used], grown_c[:used] = rows[:used], cols[:used]
+            rows, cols = grown_r, grown_c
+        rows[used:used + m] = ints[4, :m]
+        cols[used:used + m] = ints[5, :m]
+        used += m
+    return n, lengths, expansions, executed, rows[:used], cols[:used]
+
+
+@njit(cache=True)
 def path_is_valid(blocked, cells, sr, sc, gr, gc, diagonal):
     """True when ``cells`` (n x 2 rows and columns) runs from (sr, sc) to (gr, gc) through free
     cells of ``blocked`` by single allowed moves, without cutting corners on diagonals."""

@@ -99,6 +99,16 @@ def test_larger_fleet_matches_brute_force(clearance):
     assert set(as_tuples(got)) == brute_force(paths, ALL, clearance, "stay")
 
 
+def test_more_conflicts_than_the_first_buffer_holds_are_all_found():
+    # 60 robots through one cell and on to their own: far more conflicts than the 1,024 rows
+    # the search first makes room for (it runs again with room for all)
+    paths = {f"r{i:02d}": [(0, 0)] * (2 + i % 3) + [(1, i)] for i in range(60)}
+    got = find_conflicts(paths, kinds=ALL)
+    assert len(got) > 2 * 1024
+    assert as_tuples(got) == sorted(brute_force(paths, ALL, 0, "stay"),
+                                    key=lambda c: (c[2], c[0], c[1], c[3]))
+
+
 def test_vertex_conflict():
     paths = {"b": [(0, 0), (0, 1)], "a": [(0, 2), (0, 1)]}
     assert find_conflicts(paths) == [Conflict("vertex", ("a", "b"), 1, ((0, 1), (0, 1)))]
@@ -196,29 +206,18 @@ def test_bad_paths_name_the_robot(path, message):
     assert "'bad'" in str(info.value)
 
 
-def test_far_apart_cells_use_dense_edge_ids():
-    # cells a million apart: the padded area is too large to pack edge keys, so cell ids are
-    # ranked first; the result must not change
-    far = 10**6
+@pytest.mark.parametrize("far", [10**6, 30_000, 1_220_000_000, 2**40])
+def test_cells_any_distance_apart_match_brute_force(far):
+    # no packing of cells into keys: cells a million or 2**40 apart are compared as they are
     paths = {
         "a": [(0, 0), (0, 1), (far, far), (far, far + 1)],
         "b": [(0, 1), (0, 0), (far, far + 1), (far, far)],
         "c": [(0, 0), (0, 1), (0, 1), (far, far)],
+        "d": [(-far, far), (-far, far)],
     }
-    got = find_conflicts(paths, kinds=ALL)
-    assert set(as_tuples(got)) == brute_force(paths, ALL, 0, "stay")
+    got = find_conflicts(paths, kinds=ALL, clearance=1)
+    assert set(as_tuples(got)) == brute_force(paths, ALL, 1, "stay")
     assert {c.kind for c in got} == {"vertex", "swap", "edge", "following"}
-
-
-def test_dense_edge_ids_take_over_where_packed_edge_keys_would_overflow():
-    # 3 robots, 2 steps over a 30,001 x 30,001 area: the vertex keys fit in 62 bits, packed
-    # edge keys (area^2 per step, times the 2-bit robot field) would not, dense ranks do
-    side = 30_000
-    paths = {"a": [(0, 0), (0, 1)], "b": [(0, 1), (0, 0)], "c": [(side, side), (side, side - 1)]}
-    assert 2**62 <= (2 * ((side + 1) ** 2 + 1) ** 2) << 2 < 2**63
-    got = find_conflicts(paths, kinds=ALL)
-    assert set(as_tuples(got)) == brute_force(paths, ALL, 0, "stay")
-    assert [c.kind for c in got] == ["following", "following", "swap"]
 
 
 def test_paths_must_be_a_mapping_of_names():
@@ -239,23 +238,17 @@ def test_conflict_cells_are_int_pairs(as_array):
     assert str(found[0]) == "following conflict between 'a' and 'b' at t=0, cells (0, 0), (0, 1)"
 
 
-def test_paths_too_large_to_pack_are_refused_naming_their_size():
-    # vertex keys: 2 steps x an area of 1,220,000,001^2 cells, times 2 for the robot bit, need
-    # 62 bits or more (and fewer than 63)
-    side = 1_220_000_000
-    paths = {"a": [(0, 0), (0, 1)], "b": [(side, side), (side, side)]}
-    with pytest.raises(FleetError, match="paths too large to check: 2 robots x 2 steps over a "
-                                         f"{side + 1}x{side + 1} area"):
-        find_conflicts(paths)
-
-
-def test_moves_too_many_to_pack_even_densely_are_refused():
-    # 1.8 million distinct cells: the dense edge ids of 900,000 steps need 62 bits or more
+def test_long_paths_over_a_wide_area_are_checked():
+    # 900,000 steps each over a million x million area: two random walks that meet once
     rng = np.random.default_rng(1)
     paths = {n: rng.integers(0, 10**6, (900_000, 2)) for n in ("a", "b")}
-    assert find_conflicts(paths, kinds=("vertex",)) == []  # the vertex keys fit
-    with pytest.raises(FleetError, match="paths too large to check: 2 robots x 900000 steps$"):
-        find_conflicts(paths, kinds=("swap",))
+    paths["b"][123_456] = paths["a"][123_456]
+    paths["b"][500_000:500_002] = paths["a"][500_000:500_002][::-1]
+    got = find_conflicts(paths, kinds=("vertex", "swap"))
+    cell = tuple(paths["a"][123_456].tolist())
+    move = tuple(map(tuple, paths["a"][500_000:500_002].tolist()))
+    assert as_tuples(got) == [("vertex", ("a", "b"), 123_456, (cell, cell)),
+                              ("swap", ("a", "b"), 500_000, move)]
 
 
 @pytest.mark.parametrize("paths", [

@@ -1,0 +1,140 @@
+"""A fleet's timed paths in one flat array: what the compiled stages hand to each other.
+
+`TimedPaths` is a read-only mapping of robot name -> (steps, 2) int64 array (row, col per time
+step from t = 0), like the mappings `robotics.find_conflicts` takes, but stored as one array
+of cells and the offsets where each robot's path starts. A planner that produces all paths
+in one compiled call, the conflict search and the reservations of repair then pass them on
+without a Python loop over robots, and a few replaced paths cost a copy, not a conversion.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping, Sequence
+from itertools import chain
+
+import numpy as np
+
+from robotics.errors import FleetError
+from robotics.planning.grid import Cell
+
+
+class TimedPaths(Mapping[str, np.ndarray]):
+    """Robot ``names[i]``'s path is ``cells[offsets[i]:offsets[i + 1]]`` (at least one cell)."""
+
+    __slots__ = ("names", "cells", "offsets", "_index")
+
+    def __init__(self, names: Sequence[str], cells: np.ndarray, offsets: np.ndarray) -> None:
+        self.names = tuple(names)
+        self.cells = np.ascontiguousarray(cells, dtype=np.int64).reshape(-1, 2)
+        self.offsets = np.ascontiguousarray(offsets, dtype=np.int64)
+        self._index = {name: i for i, name in enumerate(self.names)}
+        for name in self.names:
+            if not isinstance(name, str):
+                raise FleetError(f"robot name {name!r} is not allowed; allowed: a string")
+        if len(self._index) < len(self.names):
+            raise FleetError("two paths have one robot name; names must be unique")
+        off = self.offsets
+        if (off.shape != (len(self.names) + 1,) or off[0] != 0 or off[-1] != len(self.cells)
+                or (len(off) > 1 and not (np.diff(off) > 0).all())):
+            raise FleetError(f"offsets {off.tolist()[:8]} do not split {len(self.cells)} cells "
+                             f"into {len(self.names)} non-empty paths")
+
+    @classmethod
+    def of(cls, paths: Mapping[str, Sequence[Cell] | np.ndarray]) -> TimedPaths:
+        """The paths of a mapping, validated (a `FleetError` names the robot whose name or path
+        is not allowed), in the order of the names; a `TimedPaths` is taken as it is."""
+        if isinstance(paths, TimedPaths):
+            return paths
+        if not isinstance(paths, Mapping):
+            raise FleetError(f"paths {paths!r} are not a mapping of robot name to cells")
+        for name in paths:
+            if not isinstance(name, str):
+                raise FleetError(f"robot name {name!r} is not allowed; allowed: a string")
+        names = sorted(paths)
+        arrays = [_as_array(name, paths[name]) for name in names]
+        lengths = np.array([len(a) for a in arrays], dtype=np.int64)
+        cells = np.concatenate(arrays) if arrays else np.zeros((0, 2), dtype=np.int64)
+        return cls(names, cells, np.concatenate([[0], np.cumsum(lengths)]))
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        i = self._index[name]
+        return self.cells[self.offsets[i]:self.offsets[i + 1]]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """The number of cells of each path, in the order of `names`."""
+        return np.diff(self.offsets)
+
+    def by_name(self) -> TimedPaths:
+        """The same paths with the names sorted (itself when they are)."""
+        if all(a < b for a, b in zip(self.names, self.names[1:], strict=False)):
+            return self
+        order = np.array(sorted(range(len(self.names)), key=self.names.__getitem__),
+                         dtype=np.int64)
+        lengths = self.lengths[order]
+        starts = np.repeat(self.offsets[order], lengths)
+        within = np.arange(len(self.cells)) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+        return TimedPaths([self.names[i] for i in order], self.cells[starts + within],
+                          np.concatenate([[0], np.cumsum(lengths)]))
+
+    def replaced(self, new: Mapping[str, Sequence[Cell] | np.ndarray]) -> TimedPaths:
+        """These paths with the robots of ``new`` (known names) given those paths instead;
+        the other paths are copied in one go, not robot by robot."""
+        arrays = {}
+        for name, path in new.items():
+            if name not in self._index:
+                raise FleetError(f"robot {name!r} has no path to replace")
+            arrays[self._index[name]] = _as_array(name, path)
+        lengths = self.lengths.copy()
+        for i, arr in arrays.items():
+            lengths[i] = len(arr)
+        offsets = np.concatenate([[0], np.cumsum(lengths)])
+        cells = np.empty((int(offsets[-1]), 2), dtype=np.int64)
+        robot = np.repeat(np.arange(len(self.names)), self.lengths)
+        kept = np.ones(len(self.names), dtype=bool)
+        kept[list(arrays)] = False
+        keep = kept[robot]
+        cells[(np.arange(len(self.cells)) + (offsets[:-1] - self.offsets[:-1])[robot])[keep]] = \
+            self.cells[keep]
+        for i, arr in arrays.items():
+            cells[offsets[i]:offsets[i + 1]] = arr
+        return TimedPaths(self.names, cells, offsets)
+
+    def lists(self) -> dict[str, list[Cell]]:
+        """The paths as lists of ``(row, col)`` tuples (`robotics.FleetPlan.paths`' form)."""
+        cells = list(zip(self.cells[:, 0].tolist(), self.cells[:, 1].tolist(), strict=True))
+        off = self.offsets.tolist()
+        return {name: cells[off[i]:off[i + 1]] for i, name in enumerate(self.names)}
+
+
+def _as_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:
+    """A path as an int64 array of shape (steps, 2), or `FleetError` naming the robot."""
+    if isinstance(path, np.ndarray):
+        arr = path
+        if arr.ndim != 2 or arr.shape[1] != 2 or not np.issubdtype(arr.dtype, np.integer):
+            raise FleetError(
+                f"path of robot {name!r} is an array of shape {arr.shape} and dtype {arr.dtype}; "
+                "expected integers of shape (steps, 2)"
+            )
+        arr = arr.astype(np.int64, copy=False)
+    else:
+        try:
+            flat = np.fromiter(chain.from_iterable(path), dtype=np.float64)
+        except (TypeError, ValueError):
+            raise FleetError(
+                f"path of robot {name!r} is not a sequence of (row, col) cells"
+            ) from None
+        if flat.size != 2 * len(path) or not np.array_equal(flat, np.floor(flat)):
+            raise FleetError(
+                f"path of robot {name!r} is not a sequence of (row, col) pairs of integers"
+            )
+        arr = flat.astype(np.int64).reshape(-1, 2)
+    if arr.shape[0] == 0:
+        raise FleetError(f"path of robot {name!r} is empty; expected at least its start cell")
+    return arr

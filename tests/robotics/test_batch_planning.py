@@ -1,0 +1,163 @@
+"""Planning a fleet in one compiled call: the same paths, expansions and counts as `astar` and
+`plan_fleet` robot by robot; approximate planners are not batched."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import approxkit as ak
+from robotics import GridMap, InvalidCellError, NoPathError, OptionError, Robot, astar, maps
+from robotics.fleets import fleet
+from robotics.fleets.assign import GOALS
+from robotics.fleets.fleet import plan_independent
+from robotics.planning.astar import NEIGHBOURS, WEIGHT, astar_batch, planner_is_exact, workspace
+from tests.robotics.test_astar import grid_and_query, open_grid_and_queries
+
+
+def one_by_one(grid, queries, diagonal):
+    """What `astar` gives each query: (cells, expansions), or None without a path."""
+    out = []
+    for start, goal in queries:
+        try:
+            path = astar(grid, start, goal, diagonal=diagonal)
+        except NoPathError:
+            out.append(None)
+        else:
+            out.append((path.array.tolist(), path.expansions))
+    return out
+
+
+def batched(batch):
+    return [(batch.cells[batch.offsets[q]:batch.offsets[q + 1]].tolist(), int(batch.expansions[q]))
+            if batch.found[q] else None for q in range(len(batch.found))]
+
+
+@settings(max_examples=40)
+@given(open_grid_and_queries(), st.lists(grid_and_query(), max_size=1), st.booleans())
+def test_a_batch_is_astar_query_by_query(case, unreachable, diagonal):
+    grid, queries = case
+    if unreachable:  # a small grid's query, often without a path
+        grid, start, goal = unreachable[0]
+        queries = [(start, goal), (goal, start), (start, start)]
+    batch = astar_batch(grid, [s for s, _ in queries], [g for _, g in queries], diagonal=diagonal)
+    assert batched(batch) == one_by_one(grid, queries, diagonal)
+    assert batch.offsets[-1] == len(batch.cells)
+
+
+def warehouse_queries(n=60, seed=4):
+    grid = maps.random_warehouse(40, 40, seed=seed)
+    free = grid.free_cells()
+    rng = np.random.default_rng(seed)
+    pick = rng.choice(len(free), 2 * n, replace=False)
+    return grid, [(free[pick[i]], free[pick[n + i]]) for i in range(n)]
+
+
+def test_a_full_heap_grows_and_the_batch_goes_on_from_that_query():
+    grid, queries = warehouse_queries()
+    expected = one_by_one(grid, queries, True)
+    workspace(grid).heap_capacity = 3  # as if the heap had filled up
+    batch = astar_batch(grid, [s for s, _ in queries], [g for _, g in queries], diagonal=True)
+    assert batched(batch) == expected
+    assert workspace(grid).heap_capacity >= grid.padded_free.size
+
+
+def test_the_generation_counter_wraps_within_a_batch():
+    from robotics.planning.astar import _MAX_GEN
+
+    grid, queries = warehouse_queries(n=8)
+    expected = one_by_one(grid, queries, False)
+    ws = workspace(grid)
+    ws.gen = _MAX_GEN - 3  # the batch would pass the counter's end
+    batch = astar_batch(grid, [s for s, _ in queries], [g for _, g in queries])
+    assert batched(batch) == expected and ws.gen == len(queries)  # started afresh
+
+
+def test_a_batch_records_the_neighbour_counts_of_its_queries():
+    grid, queries = warehouse_queries(n=20)
+    with ak.use({}) as alone:
+        for s, g in queries:
+            astar(grid, s, g)
+    with ak.use({}) as together:
+        astar_batch(grid, [s for s, _ in queries], [g for _, g in queries])
+    assert together.stats[NEIGHBOURS] == alone.stats[NEIGHBOURS]
+    assert alone.stats[NEIGHBOURS].entries > 0
+
+
+def test_bad_batches_are_refused():
+    grid, queries = warehouse_queries(n=2)
+    with pytest.raises(OptionError, match="2 starts but 1 goals"):
+        astar_batch(grid, [queries[0][0], queries[1][0]], [queries[0][1]])
+    with pytest.raises(InvalidCellError, match=r"goal 1 \(99, 0\) is off the map"):
+        astar_batch(grid, [queries[0][0], queries[1][0]], [queries[0][1], (99, 0)])
+    with pytest.raises(OptionError, match="diagonal 1 is not allowed"):
+        astar_batch(grid, [queries[0][0]], [queries[0][1]], diagonal=1)
+    empty = astar_batch(grid, [], [])
+    assert empty.cells.shape == (0, 2) and empty.offsets.tolist() == [0]
+
+
+@pytest.mark.parametrize(("config", "exact"), [
+    ({}, True), ({NEIGHBOURS: "modulo:0.5"}, False), ({WEIGHT: "value:1.5"}, False),
+    ({GOALS: "modulo:0.95"}, True),
+])
+def test_the_planner_is_exact_unless_its_own_sites_are_approximated(config, exact):
+    with ak.use(config):
+        assert planner_is_exact() is exact
+
+
+def fleet_robots(n, seed, waypoints=1, dwell=0):
+    grid = maps.random_warehouse(40, 40, seed=seed)
+    free = grid.free_cells()
+    pick = np.random.default_rng(seed).choice(len(free), n * (1 + waypoints), replace=False)
+    return grid, [Robot(f"r{i:02d}", free[pick[i]],
+                        tuple(free[pick[n + i * waypoints + w]] for w in range(waypoints)),
+                        dwell=dwell) for i in range(n)]
+
+
+@pytest.mark.parametrize(("waypoints", "dwell", "config"), [
+    (1, 0, None), (3, 2, None), (2, 1, ak.Config({NEIGHBOURS: "modulo:0.5"})),
+    (1, 0, ak.Config({WEIGHT: "value:2.0"})),
+])
+@pytest.mark.parametrize("diagonal", [False, True])
+def test_a_fleet_planned_in_one_call_is_the_fleet_planned_robot_by_robot(
+        monkeypatch, waypoints, dwell, config, diagonal):
+    grid, robots = fleet_robots(fleet.BATCH_MIN + 4, seed=waypoints + dwell, waypoints=waypoints,
+                                dwell=dwell)
+    together = plan_independent(grid, robots, config=config, diagonal=diagonal, replace_lost=True)
+    monkeypatch.setattr(fleet, "BATCH_MIN", 10**9)
+    alone = plan_independent(grid, robots, config=config, diagonal=diagonal, replace_lost=True)
+    assert together.paths == alone.paths and together.expansions == alone.expansions
+    assert together.lost == alone.lost
+    assert (together.timed is not None) == (config is None)  # only the exact planner is batched
+    if together.timed is not None:
+        assert together.timed.lists() == together.paths
+
+
+def test_a_robot_without_a_path_is_named_in_a_batch():
+    blocked = np.zeros((20, 20), dtype=bool)
+    blocked[9:12, 9:12] = True
+    blocked[10, 10] = False  # a free cell walled in
+    robots = [Robot(f"r{i:02d}", (0, i), ((19, i), (18, i))) for i in range(fleet.BATCH_MIN)]
+    robots[5] = Robot("r05", (0, 5), ((19, 5), (10, 10)))
+    with pytest.raises(NoPathError, match=r"^robot 'r05': no path from \(19, 5\) to \(10, 10\) "
+                                          "on the 20x20 map$"):
+        plan_independent(GridMap(blocked), robots)
+
+
+def test_in_an_all_exact_run_a_batch_is_timed_as_astar_is(monkeypatch):
+    from approxkit.runtime import Run
+
+    seen = []
+
+    def call(self, site_id, fn, /, *args, **kwargs):
+        seen.append(site_id)
+        return fn(*args, **kwargs)
+
+    monkeypatch.setattr(Run, "call", call)
+    grid, queries = warehouse_queries(n=3)
+    with ak.use({}):
+        astar(grid, *queries[0])
+        astar_batch(grid, [s for s, _ in queries], [g for _, g in queries])
+    assert len(seen) == 2 and seen[0] == seen[1] == astar.__approxkit_function__
