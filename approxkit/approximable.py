@@ -91,6 +91,8 @@ def _endorse_at(site_id: str, value: T, check: Callable[[T], Any] | None) -> T:
 
 _HELPERS: dict[str, Callable[..., Any]] = {
     "loop": runtime.perforate,
+    "enter": runtime.enter,
+    "len": len,
     "param": _param_at,
     "endorse": _endorse_at,
 }
@@ -178,49 +180,83 @@ def _decorate(fn: F, *, discover: bool, namespace: str | None = None) -> F:
         found_sites += (Site(site_id_for(prefix, fn.__qualname__, "endorse"), ENDORSE, where),)
     for site in found_sites:
         REGISTRY.add(site, fn.__module__)
-    get = runtime.CURRENT.get
-
-    if inspect.iscoroutinefunction(fn):
-        @functools.wraps(fn)
-        async def coroutine_wrapper(*args: Any, **kwargs: Any) -> Any:
-            run = get()
-            if run is None:
-                return await exact_fn(*args, **kwargs)
-            if run.exact:
-                return await counting_fn(*args, **kwargs)
-            try:
-                return await approx_fn(*args, **kwargs)
-            except EndorseFailure as failure:
-                run.counts(failure.site_id).fallbacks += 1
-                token = runtime.CURRENT.set(None)
-                try:
-                    return await exact_fn(*args, **kwargs)
-                finally:
-                    runtime.CURRENT.reset(token)
-
-        wrapped: Callable[..., Any] = coroutine_wrapper
-    else:
-        @functools.wraps(fn)
-        def wrapper(*args: Any, **kwargs: Any) -> Any:
-            run = get()
-            if run is None:
-                return exact_fn(*args, **kwargs)
-            if run.exact:
-                return run.call(function_id, counting_fn, *args, **kwargs)
-            try:
-                return approx_fn(*args, **kwargs)
-            except EndorseFailure as failure:
-                run.counts(failure.site_id).fallbacks += 1
-                token = runtime.CURRENT.set(None)
-                try:
-                    return exact_fn(*args, **kwargs)
-                finally:
-                    runtime.CURRENT.reset(token)
-
-        wrapped = wrapper
-
+    wrapped = _wrapper(fn, function_id, exact_fn, approx_fn, counting_fn)
     wrapped.__approxkit_function__ = function_id  # type: ignore[attr-defined]
     return wrapped  # type: ignore[return-value]
+
+
+_WRAPPER = """
+def factory({p}get, {p}exact, {p}approx, {p}counting, {p}id, {p}failure, {p}rerun):
+    {async_}def wrapper({params}):
+        {p}run = {p}get()
+        if {p}run is None:
+            return {await_}{p}exact({args})
+        if {p}run.exact:
+            return {counted}
+        try:
+            return {await_}{p}approx({args})
+        except {p}failure as {p}caught:
+            return {await_}{p}rerun({p}run, {p}caught, {p}exact, {args})
+    return wrapper
+"""
+
+
+def _wrapper(fn: FunctionType, function_id: str, exact_fn: Callable[..., Any],
+             approx_fn: Callable[..., Any], counting_fn: Callable[..., Any]) -> Callable[..., Any]:
+    """The decorated function: it runs ``exact_fn`` with no config active, ``counting_fn``
+    (through `Run.call`) under an all-exact config, else ``approx_fn``, re-run exactly after
+    an endorse failure. Made with ``fn``'s own parameters (defaults copied), so a call costs
+    no packing into ``*args, **kwargs`` and back."""
+    code = fn.__code__
+    names = code.co_varnames
+    n_pos, n_posonly, n_kwonly = code.co_argcount, code.co_posonlyargcount, code.co_kwonlyargcount
+    varargs = names[n_pos + n_kwonly] if code.co_flags & inspect.CO_VARARGS else None
+    varkw = names[n_pos + n_kwonly + bool(varargs)] if code.co_flags & inspect.CO_VARKEYWORDS else None
+    kwonly = names[n_pos:n_pos + n_kwonly]
+    params = [*names[:n_posonly], *(["/"] if n_posonly else []), *names[n_posonly:n_pos],
+              *([f"*{varargs}"] if varargs else ["*"] if kwonly else []), *kwonly,
+              *([f"**{varkw}"] if varkw else [])]
+    args = [*names[:n_pos], *([f"*{varargs}"] if varargs else []), *(f"{k}={k}" for k in kwonly),
+            *([f"**{varkw}"] if varkw else [])]
+    prefix = "_ak_"
+    while any(name.startswith(prefix) for name in names):  # the wrapper's own names stay apart
+        prefix += "_"
+    is_async = inspect.iscoroutinefunction(fn)
+    forwarded = ", ".join(args)
+    counted = (f"await {prefix}counting({forwarded})" if is_async  # not timed by Run.call
+               else f"{prefix}run.call({prefix}id, {prefix}counting, {forwarded})")
+    source = _WRAPPER.format(p=prefix, params=", ".join(params), args=forwarded, counted=counted,
+                             async_="async " if is_async else "", await_="await " if is_async else "")
+    namespace: dict[str, Any] = {}
+    exec(compile(source, f"<approxkit wrapper of {fn.__qualname__}>", "exec"), namespace)  # noqa: S102
+    rerun = _rerun_exactly_async if is_async else _rerun_exactly
+    wrapper = namespace["factory"](runtime.CURRENT.get, exact_fn, approx_fn, counting_fn, function_id,
+                                   EndorseFailure, rerun)
+    wrapper.__defaults__ = fn.__defaults__
+    wrapper.__kwdefaults__ = fn.__kwdefaults__
+    return functools.update_wrapper(wrapper, fn)
+
+
+def _rerun_exactly(run: runtime.Run, failure: EndorseFailure, exact_fn: Callable[..., T], /,
+                   *args: Any, **kwargs: Any) -> T:
+    """After an endorse failure: count the fallback and run ``exact_fn`` with no config."""
+    run.counts(failure.site_id).fallbacks += 1
+    token = runtime.CURRENT.set(None)
+    try:
+        return exact_fn(*args, **kwargs)
+    finally:
+        runtime.CURRENT.reset(token)
+
+
+async def _rerun_exactly_async(run: runtime.Run, failure: EndorseFailure, exact_fn: Callable[..., Any], /,
+                               *args: Any, **kwargs: Any) -> Any:
+    """`_rerun_exactly` of a coroutine function (awaited with no config in force)."""
+    run.counts(failure.site_id).fallbacks += 1
+    token = runtime.CURRENT.set(None)
+    try:
+        return await exact_fn(*args, **kwargs)
+    finally:
+        runtime.CURRENT.reset(token)
 
 
 def _explicit_sites(fn: FunctionType, prefix: str) -> tuple[Site, ...]:

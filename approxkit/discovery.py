@@ -23,7 +23,8 @@ from approxkit.sites import DEFAULT_LEVELS, Site, site_id_for, where_of
 
 API_NAMES = ("loop", "param", "endorse")
 # single leading underscore: these names must survive private-name mangling inside classes
-HELPERS = {"loop": "_ak_perforate_", "param": "_ak_param_", "endorse": "_ak_endorse_"}
+HELPERS = {"loop": "_ak_perforate_", "param": "_ak_param_", "endorse": "_ak_endorse_",
+           "enter": "_ak_enter_", "len": "_ak_len_"}
 _SCOPES = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)
 _NO_SOURCE_HINT = (
     "so its for-loops cannot be discovered; define it in a file, or decorate with "
@@ -212,6 +213,7 @@ class _Rewriter(ast.NodeTransformer):
     def __init__(self, analysis: _Analysis, routes: frozenset[str]) -> None:
         self.analysis = analysis
         self.routes = routes
+        self._loops = 0  # perforated for statements so far: their variables' suffix
 
     def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST:
         return node  # nested scopes are left alone (they may be decorated themselves)
@@ -220,12 +222,51 @@ class _Rewriter(ast.NodeTransformer):
     visit_Lambda = visit_FunctionDef  # type: ignore[assignment]
     visit_ClassDef = visit_FunctionDef  # type: ignore[assignment]
 
-    def visit_For(self, node: ast.For) -> ast.AST:
+    def visit_For(self, node: ast.For) -> ast.AST | list[ast.stmt]:
         info = self.analysis.by_node.get(id(node))
+        explicit = self.analysis.by_node.get(id(node.iter))  # for x in ak.loop(xs, "label")
         self.generic_visit(node)
-        if info is not None and "loop" in self.routes and info.perforate:
-            node.iter = _helper_call("loop", info.site.id, node.iter, ast.Constant(False))
+        if "loop" not in self.routes:
+            return node
+        if info is not None and info.perforate:
+            return self._entered(node, node.iter, info.site.id)
+        if explicit is not None and explicit.perforate and not explicit.permit:
+            assert isinstance(node.iter, ast.Call)  # the helper call `visit_Call` made of it
+            return self._entered(node, node.iter.args[0], explicit.site.id)
         return node
+
+    def _entered(self, node: ast.For, iterable: ast.expr, site_id: str) -> list[ast.stmt]:
+        """The for statement taking its iterations from the runtime's ``enter`` and, for a list
+        that grows while they run, from its loop's ``more`` (see `approxkit.perforation`). Its
+        body has no break (a blocker), so its else clause always runs: after the loop."""
+        self._loops += 1
+        source, kept, m, loop = (f"_ak_{name}{self._loops}_" for name in ("source", "kept", "m", "loop"))
+
+        def load(name: str) -> ast.Name:
+            return ast.Name(name, ast.Load())
+
+        def store(*names: str) -> ast.expr:
+            targets: list[ast.expr] = [ast.Name(name, ast.Store()) for name in names]
+            return targets[0] if len(targets) == 1 else ast.Tuple(targets, ast.Store())
+
+        grown = ast.BoolOp(ast.Or(), [
+            ast.Compare(load(m), [ast.Lt()], [ast.Constant(0)]),
+            ast.Compare(ast.Call(load(HELPERS["len"]), [load(source)], []), [ast.LtE()], [load(m)]),
+        ])
+        more = ast.Call(ast.Attribute(load(loop), "more", ast.Load()), [load(source), load(m)], [])
+        statements: list[ast.stmt] = [
+            ast.Assign([store(source)], iterable),
+            ast.Assign([store(kept, m, loop)],
+                       ast.Call(load(HELPERS["enter"]), [load(source), ast.Constant(site_id)], [])),
+            ast.While(ast.Constant(True), [
+                ast.For(node.target, load(kept), node.body, [], None),
+                ast.If(grown, [ast.Break()], []),
+                ast.Assign([store(kept, m)], more),
+            ], []),
+        ]
+        for statement in statements:
+            ast.copy_location(statement, node)
+        return [*statements, *node.orelse]
 
     def visit_Call(self, node: ast.Call) -> ast.AST:
         info = self.analysis.by_node.get(id(node))

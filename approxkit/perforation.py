@@ -1,27 +1,44 @@
 """Loop perforation at C speed: a loop knob turns an iterable into the iterations that run.
 
 Skipping happens in C, so a skipped iteration costs no bytecode: Modulo over a list, tuple or
-range takes the kept items by slicing (a cost per kept item only, see `_sliced`); everything
-else goes through itertools (``compress`` over a precomputed keep pattern, ``islice``).
-Statistics come from arithmetic on ``len()`` where the iterable is sized and is consumed
-completely, and from C-level counters otherwise.
+range takes the kept items by slicing (a cost per kept item only, see `_sliced`; a range's are
+cached, see `_kept_of_range`); everything else goes through itertools (``compress`` over a
+precomputed keep pattern, ``islice``). Statistics come from arithmetic on ``len()`` where the
+iterable is sized and is consumed completely, and from C-level counters otherwise.
+
+A perforated ``for`` statement of an approximable function is compiled (`approxkit.discovery`)
+to take its iterations from `LoopPerforation.enter` and, when the iterable is a list that grew
+while they ran (a worklist appended to in the loop), what it gained from `LoopPerforation.more`:
+
+    source = ITERABLE
+    kept, m, loop = enter(source, site_id)
+    while True:
+        for TARGET in kept:
+            BODY
+        if m < 0 or len(source) <= m:
+            break
+        kept, m = loop.more(source, m)
+
+so neither the kept items nor the loop entry is wrapped in anything run per iteration.
+`LoopPerforation.apply` gives the same iterations as one iterable (``ak.loop`` in an expression).
 """
 
 from __future__ import annotations
 
 import itertools
 import zlib
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from functools import lru_cache
 from operator import itemgetter
 from typing import Any
 
 import numpy as np
 
-from approxkit.knobs import Exact, Knob, Modulo, Random, RateKnob, Truncate, rate_fraction
+from approxkit.knobs import Knob, Modulo, Random, RateKnob, Truncate, rate_fraction
 
 _FIRST = itemgetter(0)
 _RANDOM_CHUNK = 1024
+_compress, _cycle, _islice = itertools.compress, itertools.cycle, itertools.islice
 
 
 @lru_cache(maxsize=256)
@@ -58,11 +75,13 @@ MAX_SLICES = 8
 #: sequence that fills it, ``(slice(j, None, k), slice(offset_j, None, q))``.
 Slices = tuple[tuple[slice, slice], ...]
 
+#: What a Modulo loop needs, made once per rate: p, q, the keep pattern, its slices (None when
+#: a period keeps more than `MAX_SLICES`).
+Plan = tuple[int, int, bytes, Slices | None]
+
 
 @lru_cache(maxsize=256)
-def _modulo_plan(rate: float) -> tuple[int, int, bytes, Slices | None]:
-    """(p, q, keep pattern, its slices or None when a period keeps more than `MAX_SLICES`):
-    what a Modulo loop needs, made once per rate."""
+def _modulo_plan(rate: float) -> Plan:
     p, q = _fraction(rate)
     pattern = modulo_pattern(rate)
     if q - p > MAX_SLICES:
@@ -72,17 +91,41 @@ def _modulo_plan(rate: float) -> tuple[int, int, bytes, Slices | None]:
     return p, q, pattern, tuple((slice(j, None, k), slice(o, None, q)) for j, o in enumerate(offsets))
 
 
-def _sliced(seq: list[Any] | tuple[Any, ...] | range, kept_count: int, slices: Slices) -> Iterable[Any]:
-    """The ``kept_count`` kept items of ``seq`` in C, at a cost per kept item only (a stepped
-    range is not even materialised): one slice when a period keeps one iteration, else one
-    slice per kept offset, interleaved by extended-slice assignment. The kept items are
-    period-major, so offset j's slice (its last period included when that is partial) fills
-    exactly the positions j, j + k, ... of the result."""
+def _sliced(seq: list[Any] | tuple[Any, ...] | range, kept_count: int, plan: Plan) -> Iterable[Any]:
+    """The ``kept_count`` kept items of ``seq`` in C, at a cost per kept item only: one slice
+    when a period keeps one iteration, else one slice per kept offset, interleaved by
+    extended-slice assignment (the kept items are period-major, so offset j's slice, its last
+    period included when that is partial, fills exactly the positions j, j + k, ... of the
+    result); by ``compress`` when the plan has no slices."""
+    slices = plan[3]
+    if slices is None:
+        return _compress(seq, _cycle(plan[2]))
     if len(slices) == 1:
         return seq[slices[0][1]]
     kept: list[Any] = [None] * kept_count
     for into, source in slices:
         kept[into] = seq[source]
+    return kept
+
+
+#: A range cannot change, so the values Modulo keeps of it are kept for the next loop over an
+#: equal range under the same rate: at most this many values in all (then the cache starts
+#: afresh), of ranges whose kept values number at most a quarter of it.
+RANGE_CACHE_VALUES = 1 << 18
+_KEPT_RANGES: dict[range, tuple[Plan, tuple[Any, ...]]] = {}
+_cached_values = [0]
+
+
+def _kept_of_range(r: range, kept_count: int, plan: Plan) -> tuple[Any, ...]:
+    """The values of ``r`` that a Modulo plan keeps, as a tuple (iterated faster than a stepped
+    range: no int is made per item), cached (see `RANGE_CACHE_VALUES`)."""
+    kept = tuple(_sliced(r, kept_count, plan))
+    if kept_count <= RANGE_CACHE_VALUES // 4:
+        if _cached_values[0] + kept_count > RANGE_CACHE_VALUES:
+            _KEPT_RANGES.clear()
+            _cached_values[0] = 0
+        _KEPT_RANGES[r] = (plan, kept)
+        _cached_values[0] += kept_count
     return kept
 
 
@@ -106,13 +149,20 @@ class _Tally:
         return value
 
 
+#: What `LoopPerforation.enter` gives: the iterations that run, the length of a list (whose
+#: growth `LoopPerforation.more` then follows) or -1, and the perforation state itself.
+Entry = tuple[Iterable[Any], int, "LoopPerforation"]
+
+
 class LoopPerforation:
     """One loop site's knob within one run: applies it to each loop entry and counts.
 
     ``executed`` counts iterations that ran, ``skipped`` the iterations the knob dropped.
     A loop that may leave early (``permit=True``) or an unsized iterable is counted exactly
-    by C-level tallies (made on first need); a sized one by arithmetic on its length. Made
-    once per site and run, so construction is kept cheap: what a knob needs is cached per rate.
+    by C-level tallies (made on first need); a sized one by arithmetic on its length, and a
+    list by its length when its loop has run (a list that grew meanwhile is followed, see
+    `more`). Made once per site and run, so construction is kept cheap: what a knob needs is
+    cached per rate.
     """
 
     __slots__ = ("knob", "entries", "_rate", "_executed", "_skipped", "_global_seen",
@@ -125,8 +175,8 @@ class LoopPerforation:
         self._global = False
         self._tallies: tuple[_Tally, _Tally] | None = None
         self._shared: Iterator[int] | None = None
-        # the common case (modulo, loop scope, a sized iterable) has a fast path in `apply`
-        self._fast: tuple[int, int, bytes, Slices | None] | None = None
+        # the common case (modulo, loop scope) has a fast path in `enter`
+        self._fast: Plan | None = None
         if isinstance(knob, Modulo):
             plan = _modulo_plan(knob.rate)
             self._pattern = plan[2]
@@ -164,82 +214,150 @@ class LoopPerforation:
         return self._skipped + self._tallies[0].value - self._tallies[1].value
 
     # -- application --------------------------------------------------------------------------
-    def apply(self, iterable: Iterable[Any], permit: bool) -> Iterable[Any]:
-        """The iterations of ``iterable`` that run under this site's knob."""
+    def enter(self, iterable: Iterable[Any]) -> Entry:
+        """A loop entry (not permitted to leave early): the iterations of ``iterable`` that
+        run, and its length when it is a list (-1 otherwise), whose loop is to call `more`
+        if the list has grown by the time they ran."""
         fast = self._fast
-        if fast is None or permit:
-            return self._apply(iterable, permit, None if permit else getattr(iterable, "__len__", None))
+        if fast is None:
+            return self._enter(iterable)
         items: Any = iterable
         kind = type(items)
-        if kind is list or kind is tuple or kind is range:
+        if kind is list:
             m = len(items)
-        else:
-            size = getattr(items, "__len__", None)
-            if size is None:
-                return self._apply(iterable, permit, None)
-            m = size()
-        p, q, pattern, slices = fast
-        skipped = (m * p) // q
-        self.entries += 1
-        self._executed += m - skipped
-        self._skipped += skipped
-        if kind is list:  # the first m items, then what the list gains while it runs
-            head = (_sliced(items, m - skipped, slices) if slices is not None
-                    else itertools.compress(itertools.islice(items, m), itertools.cycle(pattern)))
-            return itertools.chain(head, self._grown(items, m))
-        if slices is not None and (kind is tuple or kind is range):
-            return _sliced(items, m - skipped, slices)
-        return itertools.compress(items, itertools.cycle(pattern))
+            p, q, pattern, slices = fast
+            skipped = (m * p) // q
+            self.entries += 1
+            self._executed += m - skipped
+            self._skipped += skipped
+            if slices is None:  # the first m items: what the list gains is for `more`
+                return _compress(_islice(items, m), _cycle(pattern)), m, self
+            if len(slices) == 1:
+                return items[slices[0][1]], m, self
+            kept: list[Any] = [None] * (m - skipped)
+            for into, source in slices:
+                kept[into] = items[source]
+            return kept, m, self
+        if kind is range:
+            m = len(items)
+            skipped = (m * fast[0]) // fast[1]
+            self.entries += 1
+            self._executed += m - skipped
+            self._skipped += skipped
+            cached = _KEPT_RANGES.get(items)
+            if cached is not None and cached[0] is fast:
+                return cached[1], -1, self
+            return _kept_of_range(items, m - skipped, fast), -1, self
+        if kind is tuple:
+            m = len(items)
+            skipped = (m * fast[0]) // fast[1]
+            self.entries += 1
+            self._executed += m - skipped
+            self._skipped += skipped
+            return _sliced(items, m - skipped, fast), -1, self
+        return self._enter(iterable)
 
-    def _grown(self, items: list[Any], m: int) -> Iterator[Any]:
-        """What a list gained while its first ``m`` items ran sliced (a worklist appended to
-        in the loop), perforated on from iteration m and counted as it runs."""
-        if len(items) > m:
-            assert self._fast is not None
-            _, q, pattern, _ = self._fast
-            seen, kept = self._tally()
-            selectors = itertools.islice(itertools.cycle(pattern), m % q, None)
-            yield from kept.wrap(itertools.compress(seen.wrap(itertools.islice(items, m, None)),
-                                                    selectors))
-
-    def _apply(self, iterable: Iterable[Any], permit: bool,
-               size: Callable[[], int] | None) -> Iterable[Any]:
-        """`apply` off the fast path; ``size`` is the iterable's ``__len__`` when it is counted
-        by its length (sized and not permitted to leave early)."""
-        self.entries += 1
+    def more(self, items: list[Any], m: int) -> tuple[Iterable[Any], int]:
+        """What the list ``items`` gained while its loop ran its first ``m`` items (given by
+        `enter` or an earlier `more`): the iterations of it that run, and the list's length
+        now; ``((), -1)`` when the loop has run them already (it ran over the list itself)."""
+        n = len(items)
+        fast = self._fast
+        if fast is not None:  # loop-scope modulo: the pattern goes on from iteration m
+            p, q, pattern, _ = fast
+            skipped = (n * p) // q - (m * p) // q
+            self._executed += n - m - skipped
+            self._skipped += skipped
+            return _compress(_islice(items, m, n), _islice(_cycle(pattern), m % q, None)), n
         knob = self.knob
-        if isinstance(knob, Truncate):
-            return self._truncate(iterable, knob, permit)
-        if isinstance(knob, Exact) or knob.is_exact:
-            if size is not None:
-                self._executed += size()
-                return iterable
-            seen, kept = self._tally()
-            return kept.wrap(seen.wrap(iterable))
-        selectors: Iterator[int] | None
-        if isinstance(knob, Modulo):
-            selectors = self._shared if self._shared is not None else itertools.cycle(self._pattern)
-            if size is not None:  # global: `apply` takes a sized loop-scope one
-                self._global_seen += size()
-                return itertools.compress(iterable, selectors)
-            if self._global:
-                return itertools.compress(self._tally()[0].wrap(iterable), selectors)
-        elif isinstance(knob, Random) and size is not None:
-            m = size()
-            mask = (self._rng.random(m) >= knob.rate).tobytes()
+        if isinstance(knob, Random) and not knob.is_exact:
+            mask = (self._rng.random(n - m) >= knob.rate).tobytes()
             kept_count = mask.count(1)
             self._executed += kept_count
-            self._skipped += m - kept_count
-            assert self._shared is not None
-            # the shared stream continues the selection if a list grows while it is iterated
-            return itertools.compress(iterable, itertools.chain(mask, self._shared))
+            self._skipped += n - m - kept_count
+            return _compress(_islice(items, m, n), mask), n
+        if self._global:
+            self._global_seen += n - m
+        elif isinstance(knob, Truncate) and knob.keep == "start" and not knob.is_exact:
+            self._skipped += n - m  # the loop stopped before them
         else:
-            selectors = self._shared  # Random over an unsized iterable
+            self._executed += n - m
+        return (), -1
+
+    def apply(self, iterable: Iterable[Any], permit: bool) -> Iterable[Any]:
+        """The iterations of ``iterable`` that run under this site's knob, as one iterable
+        (for ``ak.loop`` in an expression, and loops permitted to leave early)."""
+        if permit:
+            self.entries += 1
+            knob = self.knob
+            if isinstance(knob, Truncate) and not knob.is_exact:
+                return self._truncate(iterable, knob, True)[0]
+            return self._tallied(iterable)
+        kept, m, _ = self.enter(iterable)
+        if m < 0:
+            return kept
+        return itertools.chain(kept, self._rest(iterable, m))  # type: ignore[arg-type]
+
+    def _rest(self, items: list[Any], m: int) -> Iterator[Any]:
+        """What a list gains while `apply`'s iterations of it run, from `more`."""
+        while 0 <= m < len(items):
+            kept, m = self.more(items, m)
+            yield from kept
+
+    def _enter(self, iterable: Iterable[Any]) -> Entry:
+        """`enter` off the fast path."""
+        self.entries += 1
+        knob = self.knob
+        if isinstance(knob, Truncate) and not knob.is_exact:
+            kept, m = self._truncate(iterable, knob, False)
+            return kept, m, self
+        size = getattr(iterable, "__len__", None)
+        if size is None:
+            return self._tallied(iterable), -1, self
+        m = size()
+        grows = m if isinstance(iterable, list) else -1
+        if knob.is_exact:
+            self._executed += m
+            return iterable, grows, self
+        if isinstance(knob, Modulo):
+            if self._global:
+                self._global_seen += m
+                assert self._shared is not None
+                return _compress(iterable, self._shared), grows, self
+            # loop scope over a sized iterable that is not a list, tuple or range (a deque), or
+            # a list subclass (its first m items; what it gains is for `more`)
+            skipped = skipped_of(m, knob.rate)
+            self._executed += m - skipped
+            self._skipped += skipped
+            head = _islice(iterable, m) if grows >= 0 else iterable
+            return _compress(head, _cycle(self._pattern)), grows, self
+        assert isinstance(knob, Random) and self._shared is not None
+        mask = (self._rng.random(m) >= knob.rate).tobytes()
+        kept_count = mask.count(1)
+        self._executed += kept_count
+        self._skipped += m - kept_count
+        if grows >= 0:  # a list: its first m items; what it gains is for `more`
+            return _compress(iterable, mask), grows, self
+        # the shared stream continues the selection if the iterable grows while it is iterated
+        return _compress(iterable, itertools.chain(mask, self._shared)), -1, self
+
+    def _tallied(self, iterable: Iterable[Any]) -> Iterator[Any]:
+        """The knob over an unsized iterable, or a loop that may leave early: selected item by
+        item and counted as it runs."""
+        if self.knob.is_exact:
+            seen, kept = self._tally()
+            return kept.wrap(seen.wrap(iterable))
+        if self._global:
+            assert self._shared is not None
+            return _compress(self._tally()[0].wrap(iterable), self._shared)
+        selectors = _cycle(self._pattern) if isinstance(self.knob, Modulo) else self._shared
         assert selectors is not None
         seen, kept = self._tally()
-        return kept.wrap(itertools.compress(seen.wrap(iterable), selectors))
+        return kept.wrap(_compress(seen.wrap(iterable), selectors))
 
-    def _truncate(self, iterable: Iterable[Any], knob: Truncate, permit: bool) -> Iterable[Any]:
+    def _truncate(self, iterable: Iterable[Any], knob: Truncate, permit: bool) -> tuple[Iterable[Any], int]:
+        """Truncate's iterations of ``iterable`` and the length of a list (-1 otherwise, or
+        when ``permit``: the tallies count what runs)."""
         items: Any = (
             iterable if hasattr(iterable, "__len__") and hasattr(iterable, "__getitem__") else list(iterable)
         )
@@ -249,9 +367,9 @@ class LoopPerforation:
         kept = itertools.islice(items, m - skipped) if knob.keep == "start" else itertools.islice(items, skipped, None)
         if permit:  # counted as it runs; `skipped` is what the knob dropped, seen - kept is 0
             seen, counted = self._tally()
-            return counted.wrap(seen.wrap(kept))
+            return counted.wrap(seen.wrap(kept)), -1
         self._executed += m - skipped
-        return kept
+        return kept, (m if items is iterable and isinstance(items, list) else -1)
 
     def _random_chunks(self) -> Iterator[bytes]:
         rate = self._rate

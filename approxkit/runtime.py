@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 
 from approxkit.config import Config
 from approxkit.knobs import Exact, Knob
-from approxkit.perforation import LoopPerforation
+from approxkit.perforation import Entry, LoopPerforation
 
 _EXACT = Exact()
 T = TypeVar("T")
@@ -190,8 +190,22 @@ def record(
     c.entries += entries
 
 
+def enter(iterable: Iterable[Any], site_id: str) -> Entry | tuple[Iterable[Any], int, None]:
+    """A perforated ``for`` statement's entry (see `approxkit.perforation`): the iterations that
+    run under the active config, and what its loop needs to follow a list that grows."""
+    run = _get()
+    if run is None:
+        return iterable, -1, None
+    loop = run.loops.get(site_id)
+    if loop is None:
+        loop = run.loop(site_id)
+        if loop is None:
+            return iterable, -1, None
+    return loop.enter(iterable)
+
+
 def perforate(iterable: Iterable[Any], site_id: str, permit: bool = False) -> Iterable[Any]:
-    """The iterations of a loop site that run under the active config."""
+    """The iterations of a loop site that run under the active config, as one iterable."""
     run = _get()
     if run is None:
         return iterable

@@ -188,6 +188,10 @@ class _TimedLoop:
     def apply(self, iterable: Iterable[Any], permit: bool = False) -> Iterator[Any]:
         return self._timed(iterable)
 
+    def enter(self, iterable: Iterable[Any]) -> tuple[Iterator[Any], int, None]:
+        """A for statement's entry: every iteration, timed; its loop needs nothing more."""
+        return self._timed(iterable), -1, None
+
     def _timed(self, iterable: Iterable[Any]) -> Iterator[Any]:
         tally = self._tally
         tally.depth += 1

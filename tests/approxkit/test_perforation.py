@@ -318,13 +318,8 @@ def grown_reference(n: int, limit: int, rate: float) -> tuple[list[int], int]:
     return ran, items
 
 
-#: the kinds whose counts miss what a growing list gained (sized lists counted by len() at loop
-#: entry); reported to the perforation owner (NOTES.md, mutapprox 08:00)
-GROWTH_MISCOUNTED = {"exact", "global", "random", "truncate"}
 
-
-@pytest.mark.parametrize("kind", [pytest.param(k, marks=pytest.mark.xfail(
-    k in GROWTH_MISCOUNTED, strict=True, reason="a sized list's growth is not counted")) for k in sorted(KNOBS)])
+@pytest.mark.parametrize("kind", sorted(KNOBS))
 @given(data=st.data(), n=st.integers(1, 30), extra=st.integers(1, 40))
 def test_a_list_that_grows_while_it_runs_is_perforated_on_and_counted(kind, data, n, extra):
     """A worklist: each item that runs appends one more. The knob goes on over the appended
