@@ -89,9 +89,10 @@ def _endorse_at(site_id: str, value: T, check: Callable[[T], Any] | None) -> T:
     return value
 
 
-_HELPERS: dict[str, Callable[..., Any]] = {
+_HELPERS: dict[str, Any] = {
     "loop": runtime.perforate,
-    "enter": runtime.enter,
+    "get": runtime.CURRENT.get,
+    "no_run": runtime.NO_RUN,
     "len": len,
     "param": _param_at,
     "endorse": _endorse_at,

@@ -24,7 +24,7 @@ from approxkit.sites import DEFAULT_LEVELS, Site, site_id_for, where_of
 API_NAMES = ("loop", "param", "endorse")
 # single leading underscore: these names must survive private-name mangling inside classes
 HELPERS = {"loop": "_ak_perforate_", "param": "_ak_param_", "endorse": "_ak_endorse_",
-           "enter": "_ak_enter_", "len": "_ak_len_"}
+           "get": "_ak_get_", "no_run": "_ak_no_run_", "len": "_ak_len_"}
 _SCOPES = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)
 _NO_SOURCE_HINT = (
     "so its for-loops cannot be discovered; define it in a file, or decorate with "
@@ -256,8 +256,7 @@ class _Rewriter(ast.NodeTransformer):
         more = ast.Call(ast.Attribute(load(loop), "more", ast.Load()), [load(source), load(m)], [])
         statements: list[ast.stmt] = [
             ast.Assign([store(source)], iterable),
-            ast.Assign([store(kept, m, loop)],
-                       ast.Call(load(HELPERS["enter"]), [load(source), ast.Constant(site_id)], [])),
+            ast.Assign([store(kept, m, loop)], _entry(site_id, load(source))),
             ast.While(ast.Constant(True), [
                 ast.For(node.target, load(kept), node.body, [], None),
                 ast.If(grown, [ast.Break()], []),
@@ -286,6 +285,15 @@ class _Rewriter(ast.NodeTransformer):
             return _helper_call("loop", info.site.id, first, ast.Constant(info.permit))
         check = node.args[1] if len(node.args) > 1 else _keyword(node, "check", ast.Constant(None))
         return _helper_call("endorse", info.site.id, first, check)
+
+
+def _entry(site_id: str, source: ast.expr) -> ast.expr:
+    """``(_ak_get_() or _ak_no_run_).loops[site_id].enter(source)``: the run's loop state for
+    the site (see `approxkit.runtime.Loops`), entered with one call."""
+    run = ast.BoolOp(ast.Or(), [ast.Call(ast.Name(HELPERS["get"], ast.Load()), [], []),
+                                ast.Name(HELPERS["no_run"], ast.Load())])
+    state = ast.Subscript(ast.Attribute(run, "loops", ast.Load()), ast.Constant(site_id), ast.Load())
+    return ast.Call(ast.Attribute(state, "enter", ast.Load()), [source], [])
 
 
 def _keyword(call: ast.Call, name: str, default: ast.expr | None = None) -> ast.expr:
@@ -359,7 +367,7 @@ def explicit_sites(fn: FunctionType, api: Mapping[str, Callable[..., Any]],
 
 
 def discover(fn: FunctionType, api: Mapping[str, Callable[..., Any]],
-             helpers: dict[str, Callable[..., Any]], namespace: str) -> Discovered:
+             helpers: dict[str, Any], namespace: str) -> Discovered:
     """The sites of ``fn`` (ids ``<namespace>.<qualname>:<label>``) and its versions (see the
     module docstring and `Discovered`)."""
     node = function_node(fn)
@@ -400,7 +408,7 @@ def _find_code(code: CodeType, name: str) -> CodeType | None:
 
 
 def _compile(fn: FunctionType, node: ast.FunctionDef | ast.AsyncFunctionDef,
-             helpers: dict[str, Callable[..., Any]]) -> FunctionType:
+             helpers: dict[str, Any]) -> FunctionType:
     node.decorator_list = []
     node.returns = None
     for arg in (*node.args.posonlyargs, *node.args.args, *node.args.kwonlyargs,

@@ -121,6 +121,9 @@ def _kept_of_range(r: range, kept_count: int, plan: Plan) -> tuple[Any, ...]:
     range: no int is made per item), cached (see `RANGE_CACHE_VALUES`)."""
     kept = tuple(_sliced(r, kept_count, plan))
     if kept_count <= RANGE_CACHE_VALUES // 4:
+        replaced = _KEPT_RANGES.pop(r, None)  # an equal range under another rate
+        if replaced is not None:
+            _cached_values[0] -= len(replaced[1])
         if _cached_values[0] + kept_count > RANGE_CACHE_VALUES:
             _KEPT_RANGES.clear()
             _cached_values[0] = 0
@@ -149,6 +152,21 @@ class _Tally:
         return value
 
 
+class Unperforated:
+    """The loop state of a site that the run does not configure: every iteration runs, uncounted."""
+
+    __slots__ = ()
+
+    def enter(self, iterable: Iterable[Any]) -> tuple[Iterable[Any], int, None]:
+        return iterable, -1, None
+
+    def apply(self, iterable: Iterable[Any], permit: bool) -> Iterable[Any]:
+        return iterable
+
+
+UNPERFORATED = Unperforated()
+
+
 #: What `LoopPerforation.enter` gives: the iterations that run, the length of a list (whose
 #: growth `LoopPerforation.more` then follows) or -1, and the perforation state itself.
 Entry = tuple[Iterable[Any], int, "LoopPerforation"]
@@ -170,22 +188,24 @@ class LoopPerforation:
 
     def __init__(self, site_id: str, knob: Knob) -> None:
         self.knob = knob
-        self._rate = knob.rate if isinstance(knob, RateKnob) else 0.0
         self.entries = self._executed = self._skipped = self._global_seen = 0
-        self._global = False
         self._tallies: tuple[_Tally, _Tally] | None = None
         self._shared: Iterator[int] | None = None
+        self._global = False
         # the common case (modulo, loop scope) has a fast path in `enter`
         self._fast: Plan | None = None
+        if not isinstance(knob, RateKnob):
+            self._rate = 0.0
+            return
+        rate = self._rate = knob.rate
         if isinstance(knob, Modulo):
-            plan = _modulo_plan(knob.rate)
+            plan = _modulo_plan(rate)
             self._pattern = plan[2]
-            if knob.scope == "global" and knob.rate:
-                # an exact global modulo (rate 0) is applied and counted like any exact knob
+            if knob.scope == "loop":
+                self._fast = plan if rate else None
+            elif rate:  # an exact global modulo (rate 0) is applied and counted like any exact knob
                 self._global = True
                 self._shared = itertools.cycle(self._pattern)
-            elif knob.rate:
-                self._fast = plan
         elif isinstance(knob, Random):
             self._rng = np.random.default_rng([knob.seed, zlib.crc32(site_id.encode())])
             self._shared = itertools.chain.from_iterable(self._random_chunks())

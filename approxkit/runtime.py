@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 
 from approxkit.config import Config
 from approxkit.knobs import Exact, Knob
-from approxkit.perforation import Entry, LoopPerforation
+from approxkit.perforation import UNPERFORATED, LoopPerforation, Unperforated
 
 _EXACT = Exact()
 T = TypeVar("T")
@@ -43,6 +43,22 @@ class Stats(dict[str, SiteStats]):
         return SiteStats()
 
 
+class Loops(dict[str, LoopPerforation]):
+    """A run's perforation state per loop site, made on first use (``loops[site_id]``); a site
+    its knobs do not name is `UNPERFORATED` (not stored). A perforated for statement looks its
+    site up here itself (see `approxkit.discovery`), so a loop entry costs one call."""
+
+    __slots__ = ("knobs",)
+    knobs: Mapping[str, Knob]
+
+    def __missing__(self, site_id: str) -> LoopPerforation | Unperforated:
+        knob = self.knobs.get(site_id)
+        if knob is None:
+            return UNPERFORATED
+        loop = self[site_id] = LoopPerforation(site_id, knob)
+        return loop
+
+
 class Run:
     """One activation of a config: its knobs, per-site state (perforation, memo caches), counts.
 
@@ -56,19 +72,10 @@ class Run:
         self.config = config
         self.knobs: Mapping[str, Knob] = config.knobs
         self.exact = config.is_exact
-        self.loops: dict[str, LoopPerforation] = {}
+        self.loops = loops = Loops()
+        loops.knobs = self.knobs
         self._counts: dict[str, SiteStats] = {}
         self._memo: dict[str, OrderedDict[Any, Any]] = {}
-
-    def loop(self, site_id: str) -> LoopPerforation | None:
-        """The perforation state of a configured loop site (None when the site is not configured)."""
-        loop = self.loops.get(site_id)
-        if loop is None:
-            knob = self.knobs.get(site_id)
-            if knob is None:
-                return None
-            loop = self.loops[site_id] = LoopPerforation(site_id, knob)
-        return loop
 
     def call(self, site_id: str, fn: Callable[..., T], /, *args: Any, **kwargs: Any) -> T:
         """``fn(*args, **kwargs)``, run exactly for ``site_id`` in an all-exact run: the call of
@@ -134,7 +141,7 @@ class use:  # noqa: N801 - a context manager used like a function: ``with ak.use
         self._token = CURRENT.set(self.run)
         return self.run
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type: object, exc: object, traceback: object) -> None:
         CURRENT.reset(self._token)
 
 
@@ -190,18 +197,17 @@ def record(
     c.entries += entries
 
 
-def enter(iterable: Iterable[Any], site_id: str) -> Entry | tuple[Iterable[Any], int, None]:
-    """A perforated ``for`` statement's entry (see `approxkit.perforation`): the iterations that
-    run under the active config, and what its loop needs to follow a list that grows."""
-    run = _get()
-    if run is None:
-        return iterable, -1, None
-    loop = run.loops.get(site_id)
-    if loop is None:
-        loop = run.loop(site_id)
-        if loop is None:
-            return iterable, -1, None
-    return loop.enter(iterable)
+class _NoRun:
+    """Where a perforated for statement looks its site up when no config is in force (an
+    approximate version's loop inside ``with ak.exact():``): every site unperforated."""
+
+    __slots__ = ()
+    loops = Loops()
+    loops.knobs = {}
+
+
+#: See `_NoRun`: ``(CURRENT.get() or NO_RUN).loops[site_id]``.
+NO_RUN = _NoRun()
 
 
 def perforate(iterable: Iterable[Any], site_id: str, permit: bool = False) -> Iterable[Any]:
@@ -209,9 +215,4 @@ def perforate(iterable: Iterable[Any], site_id: str, permit: bool = False) -> It
     run = _get()
     if run is None:
         return iterable
-    loop = run.loops.get(site_id)
-    if loop is None:
-        loop = run.loop(site_id)
-        if loop is None:
-            return iterable
-    return loop.apply(iterable, permit)
+    return run.loops[site_id].apply(iterable, permit)

@@ -30,7 +30,7 @@ from approxkit.explore.records import TRAIN
 from approxkit.explore.space import workload_sites
 from approxkit.knobs import ENDORSE, LOOP, MEMO, PARAM, PRECISION, Knob, Modulo, RateKnob, Truncate
 from approxkit.perforation import skipped_of
-from approxkit.runtime import CURRENT, Run, SiteStats
+from approxkit.runtime import CURRENT, Loops, Run, SiteStats
 from approxkit.sites import REGISTRY, Site
 from approxkit.workload import Workload
 
@@ -211,6 +211,17 @@ class _TimedLoop:
             tally.trips[n] += 1
 
 
+class _TimedLoops(Loops):
+    """The loop states of an instrumented run: each entry timed (none stored, none counted
+    as a run's statistics)."""
+
+    __slots__ = ("tally",)
+    tally: Callable[[str], _Tally]
+
+    def __missing__(self, site_id: str) -> _TimedLoop:  # type: ignore[override]
+        return _TimedLoop(self.tally(site_id))
+
+
 class _InstrumentedRun(Run):
     """A `Run` with no approximation whose loop sites are timed and native sites observed."""
 
@@ -221,6 +232,8 @@ class _InstrumentedRun(Run):
         self.tallies: dict[str, _Tally] = {}
         calls = frozenset(s.id for s in REGISTRY.all() if s.kind in (MEMO, PRECISION, PARAM))
         self.knobs = _Watched(self.tallies, calls)
+        self.loops = _TimedLoops()
+        self.loops.tally = self._tally
 
     def _tally(self, site_id: str) -> _Tally:
         tally = self.tallies.get(site_id)
@@ -228,8 +241,6 @@ class _InstrumentedRun(Run):
             tally = self.tallies[site_id] = _Tally()
         return tally
 
-    def loop(self, site_id: str) -> _TimedLoop:  # type: ignore[override]
-        return _TimedLoop(self._tally(site_id))
 
     def call(self, site_id: str, fn: Callable[..., T], /, *args: Any, **kwargs: Any) -> T:
         """A memo or precision site's call, or an approximable function's body: timed

@@ -7,6 +7,7 @@ after the test modules were imported, so only a decoration inside a test exercis
 
 import importlib.util
 import os
+import re
 import sys
 import threading
 from pathlib import Path
@@ -523,3 +524,129 @@ def test_an_all_exact_config_counts_loops_but_skips_checks():
     with ak.use({f"{site}:items": "exact"}) as run:
         assert f([1, 2, 3]) == [1, 2, 3]
     assert run.stats[f"{site}:items"].executed == 3 and checked == []
+
+
+def signatures(log):
+    """Functions of every parameter kind, each returning what it was given; ``log`` records the
+    default objects they saw (a mutable default is passed on, not copied)."""
+
+    def plain(a, b=2):
+        for _ in (a,):
+            pass
+        return a, b
+
+    def positional_only(a, b=[], /, c=3):  # noqa: B006 - the default's identity is what is tested
+        for _ in (a,):
+            log.append(b)
+        return a, len(b), c
+
+    def keyword_only(a, *, k, w=5):
+        for _ in (a,):
+            pass
+        return a, k, w
+
+    def variadic(*args, **kwargs):
+        for _ in args:
+            pass
+        return args, kwargs
+
+    def everything(a, /, b, *rest, k=1, **extra):
+        for _ in rest:
+            pass
+        return a, b, rest, k, extra
+
+    def shadowing(_ak_run, _ak_get=1, *, _ak__exact=2):  # the wrapper's own names are taken
+        for _ in (_ak_run,):
+            pass
+        return _ak_run, _ak_get, _ak__exact
+
+    return {"plain": (plain, [((1,), {}), ((1, 7), {}), ((), {"a": 1, "b": 4})]),
+            "positional_only": (positional_only, [((1,), {}), ((1, [9]), {"c": 0})]),
+            "keyword_only": (keyword_only, [((1,), {"k": 2}), ((), {"a": 1, "k": 2, "w": 0})]),
+            "variadic": (variadic, [((), {}), ((1, 2), {"x": 3})]),
+            "everything": (everything, [((1, 2), {}), ((1, 2, 3, 4), {"k": 5, "z": 6}),
+                                        ((1,), {"b": 2})]),
+            "shadowing": (shadowing, [((1,), {}), ((1, 2), {"_ak__exact": 3})])}
+
+
+@pytest.mark.parametrize("name", ["plain", "positional_only", "keyword_only", "variadic",
+                                  "everything", "shadowing"])
+def test_a_decorated_function_takes_its_arguments_like_the_function_itself(name):
+    """The wrapper is made with the function's own parameters: the same signature, results,
+    defaults (the same objects) and argument errors, with no config, an all-exact config and
+    an approximate one."""
+    import inspect
+
+    log, decorated_log = [], []
+    fn, calls = signatures(log)[name]
+    original = signatures(decorated_log)[name][0]
+    decorated = approximable(original)
+    assert inspect.signature(decorated) == inspect.signature(fn)
+    assert decorated.__name__ == name and decorated.__wrapped__ is original
+    loop = next(s.id for s in ak.sites(decorated) if s.kind == "loop")
+    for config in ({}, {loop: "exact"}, {loop: "modulo:0.5"}):
+        with ak.use(config):
+            for args, kwargs in calls:
+                assert decorated(*args, **kwargs) == fn(*args, **kwargs)
+            for args, kwargs in (((), {}), ((1, 2, 3, 4, 5), {"nope": 1}), ((1,), {"a": 1})):
+                try:
+                    expected = fn(*args, **kwargs)
+                except TypeError as error:
+                    with pytest.raises(TypeError, match=f"^{re.escape(str(error))}$"):
+                        decorated(*args, **kwargs)
+                else:
+                    assert decorated(*args, **kwargs) == expected
+    if name == "positional_only":  # the calls without b saw the default list itself
+        defaults = [b for b in decorated_log if not b]
+        assert len(defaults) == 3 and all(b is original.__defaults__[0] for b in defaults)
+
+
+def test_a_for_statement_inside_an_exact_block_of_an_approximated_function_runs_everything():
+    @ak.approximable
+    def f(xs):
+        out = []
+        with ak.exact():
+            for x in xs:
+                out.append(x)
+        for y in xs:
+            out.append(-y)
+        return out
+
+    site = f"{M}.test_a_for_statement_inside_an_exact_block_of_an_approximated_function_runs_everything.<locals>.f"
+    with ak.use({f"{site}:for_x": "modulo:0.5", f"{site}:for_y": "modulo:0.5"}) as run:
+        assert f([1, 2, 3, 4]) == [1, 2, 3, 4, -1, -3]
+    assert run.stats[f"{site}:for_x"].executed == 0 and run.stats[f"{site}:for_y"].executed == 2
+
+
+def test_perforated_for_statements_keep_continue_else_and_nesting():
+    """A perforated for statement is compiled into a loop of its own (approxkit.discovery):
+    continue, its else clause (which may continue an outer loop), nested perforated loops and
+    an explicit ak.loop keep their meaning."""
+
+    def f(rows):
+        out = []
+        for row in rows:
+            for x in ak.loop(row, "cells"):
+                if x < 0:
+                    continue
+                for y in range(x):
+                    out.append((x, y))
+            else:
+                out.append("end")
+                if not row:
+                    continue
+            out.append(len(row))
+        else:
+            out.append("done")
+        return out
+
+    decorated = approximable(f)
+    site = f"{M}.test_perforated_for_statements_keep_continue_else_and_nesting.<locals>.f"
+    rows = [[2, -1, 3], [], [1]]
+    assert decorated(rows) == f(rows)
+    with ak.use({f"{site}:{label}": "exact" for label in ("for_row", "cells", "for_y")}) as run:
+        assert decorated(rows) == f(rows)
+    assert run.stats[f"{site}:for_y"].executed == 2 + 3 + 1
+    with ak.use({f"{site}:cells": "modulo:0.5", f"{site}:for_y": "modulo:0.5"}) as run:
+        assert decorated(rows) == [(2, 0), (3, 0), (3, 2), "end", 3, "end", (1, 0), "end", 1, "done"]
+    assert (run.stats[f"{site}:cells"].executed, run.stats[f"{site}:cells"].skipped) == (3, 1)

@@ -11,6 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import approxkit as ak
+from approxkit import perforation
 from approxkit.perforation import MAX_SLICES, LoopPerforation, modulo_pattern
 
 # a deque is sized but not sliced: selected by compress, counted by its length
@@ -74,3 +75,81 @@ def test_a_list_growing_while_it_is_perforated_is_followed_and_counted(rate):
     reference, total = worklist_reference(rate, 30, 120)
     assert seen == reference and max(seen) >= 1000
     assert (run.stats[site].executed, run.stats[site].skipped) == (len(seen), total - len(seen))
+
+
+# -- a for statement (enter / more) against one iterable (apply) -----------------------------
+KNOBS = {
+    "exact": st.just(ak.Exact()),
+    "modulo": rates.map(ak.Modulo),
+    "global": rates.map(lambda r: ak.Modulo(r, "global")),
+    "truncate": st.tuples(rates, st.sampled_from(["start", "end"])).map(lambda a: ak.Truncate(*a)),
+    "random": st.tuples(rates, st.integers(0, 9)).map(lambda a: ak.Random(*a)),
+}
+
+
+@ak.approximable
+def grown(lists: list[list[int]], gains: list[int], limit: int) -> list[int]:
+    """Each list in turn, as a worklist: the i-th iteration that runs appends ``gains[i %
+    len(gains)]`` items, while the list is shorter than ``limit``."""
+    ran: list[int] = []
+    for items in ak.loop(lists, "lists", permit=True):  # not perforated here: a site of its own
+        for x in items:
+            ran.append(x)
+            if len(items) < limit:
+                items.extend(range(len(items), len(items) + gains[len(ran) % len(gains)]))
+    return ran
+
+
+GROWN = f"{__name__}.grown:for_x"
+
+
+def grown_by_apply(knob, lists, gains, limit):
+    """`grown` with its inner loop taken from `LoopPerforation.apply` (one iterable)."""
+    loop, ran = LoopPerforation(GROWN, knob), []
+    for items in lists:
+        for x in loop.apply(items, False):
+            ran.append(x)
+            if len(items) < limit:
+                items.extend(range(len(items), len(items) + gains[len(ran) % len(gains)]))
+    return ran, (loop.executed, loop.skipped, loop.entries)
+
+
+@pytest.mark.parametrize("kind", sorted(KNOBS))
+@given(data=st.data(), lengths=st.lists(st.integers(0, 60), min_size=1, max_size=3),
+       gains=st.lists(st.integers(0, 3), min_size=1, max_size=4), limit=st.integers(0, 150))
+def test_a_for_statement_runs_and_counts_what_one_iterable_of_the_same_knob_does(
+        kind, data, lengths, gains, limit):
+    """The compiled for statement (its iterations from `enter`, what a growing list gained from
+    `more`) and `apply` select the same items, draw the same random numbers and count the same,
+    over lists that grow or not; and the counts add up to the lists' final lengths."""
+    knob = data.draw(KNOBS[kind], label="knob")
+    lists = [list(range(n)) for n in lengths]
+    with ak.use({GROWN: knob}) as run:
+        ran = grown(lists, gains, limit)
+    counted = run.stats[GROWN]
+    reference, counts = grown_by_apply(knob, [list(range(n)) for n in lengths], gains, limit)
+    assert ran == reference
+    assert (counted.executed, counted.skipped, counted.entries) == counts
+    assert counted.executed == len(ran) and counted.executed + counted.skipped == sum(map(len, lists))
+
+
+@given(st.lists(st.tuples(st.integers(-30, 30), st.integers(-30, 30), st.sampled_from([1, 2, 3, -1, -2])),
+                min_size=1, max_size=8),
+       st.sampled_from([0.5, 0.75, 0.88, 0.2, 0.33, 1 / 3]), st.integers(4, 40))
+def test_the_values_kept_of_a_range_are_cached_within_a_bound_and_stay_right(ranges, rate, bound):
+    """A range's kept values are reused for an equal range under the same rate; the cache never
+    holds more than `RANGE_CACHE_VALUES` values and what it gives is what the general path keeps."""
+    saved = perforation.RANGE_CACHE_VALUES
+    perforation.RANGE_CACHE_VALUES = bound
+    perforation._KEPT_RANGES.clear()  # from empty, as at import
+    perforation._cached_values[0] = 0
+    try:
+        for start, stop, step in ranges * 2:  # each range twice: the second from the cache
+            loop = LoopPerforation("t.f:x", ak.Modulo(rate))
+            r = range(start, stop, step)
+            kept = list(loop.apply(r, False))
+            assert kept == [r[i] for i in general(rate, [len(r)])[0][0]]
+            cached = sum(len(values) for _, values in perforation._KEPT_RANGES.values())
+            assert cached == perforation._cached_values[0] <= bound
+    finally:
+        perforation.RANGE_CACHE_VALUES = saved
