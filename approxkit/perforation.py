@@ -258,24 +258,19 @@ class LoopPerforation:
             for into, source in slices:
                 kept[into] = items[source]
             return kept, m, self
-        if kind is range:
-            m = len(items)
-            skipped = (m * fast[0]) // fast[1]
-            self.entries += 1
-            self._executed += m - skipped
-            self._skipped += skipped
-            cached = _KEPT_RANGES.get(items)
-            if cached is not None and cached[0] is fast:
-                return cached[1], -1, self
-            return _kept_of_range(items, m - skipped, fast), -1, self
+        if kind is not range and kind is not tuple:
+            return self._enter(iterable)
+        m = len(items)
+        skipped = (m * fast[0]) // fast[1]
+        self.entries += 1
+        self._executed += m - skipped
+        self._skipped += skipped
         if kind is tuple:
-            m = len(items)
-            skipped = (m * fast[0]) // fast[1]
-            self.entries += 1
-            self._executed += m - skipped
-            self._skipped += skipped
             return _sliced(items, m - skipped, fast), -1, self
-        return self._enter(iterable)
+        cached = _KEPT_RANGES.get(items)
+        if cached is not None and cached[0] is fast:
+            return cached[1], -1, self
+        return _kept_of_range(items, m - skipped, fast), -1, self
 
     def more(self, items: list[Any], m: int) -> tuple[Iterable[Any], int]:
         """What the list ``items`` gained while its loop ran its first ``m`` items (given by

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 import approxkit as ak
 from approxkit import perforation
 from approxkit.perforation import MAX_SLICES, LoopPerforation, modulo_pattern
+from tests.approxkit.test_perforation import KNOBS
 
 # a deque is sized but not sliced: selected by compress, counted by its length
 SOURCES = {"list": list, "tuple": tuple, "range": lambda r: r, "deque": deque}
@@ -78,15 +79,6 @@ def test_a_list_growing_while_it_is_perforated_is_followed_and_counted(rate):
 
 
 # -- a for statement (enter / more) against one iterable (apply) -----------------------------
-KNOBS = {
-    "exact": st.just(ak.Exact()),
-    "modulo": rates.map(ak.Modulo),
-    "global": rates.map(lambda r: ak.Modulo(r, "global")),
-    "truncate": st.tuples(rates, st.sampled_from(["start", "end"])).map(lambda a: ak.Truncate(*a)),
-    "random": st.tuples(rates, st.integers(0, 9)).map(lambda a: ak.Random(*a)),
-}
-
-
 @ak.approximable
 def grown(lists: list[list[int]], gains: list[int], limit: int) -> list[int]:
     """Each list in turn, as a worklist: the i-th iteration that runs appends ``gains[i %
