@@ -128,9 +128,10 @@ def repair_paths(
                 f"no conflict-free plan for robots {', '.join(map(repr, in_conflict))}: "
                 "prioritised planning failed in every order tried"
             )
-    after = timed.replaced({n: paths[n] for n in repaired}) if timed is not None and \
-        strategy == "targeted" else paths
-    remaining = conflicts_of(after) if verify else []
+    remaining = []
+    if verify:
+        remaining = conflicts_of(timed.replaced({n: paths[n] for n in repaired})
+                                 if timed is not None and strategy == "targeted" else paths)
     if remaining:
         raise RuntimeError(f"internal error: the repaired plan still has conflicts: {remaining[0]}")
     return Repair(paths=paths, conflicts_before=first, repaired=tuple(repaired),

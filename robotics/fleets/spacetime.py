@@ -18,7 +18,10 @@ may block a later one for good).
 
 Speed (fleets of a thousand robots): the reservations are a compiled hash table that a robot's
 path can be added to and removed from again (`Reservations.add` / `remove`), so repair builds
-it once for the whole fleet; the search is compiled (`robotics.fleets.spacetime_kernels`).
+it once for the whole fleet; the search is compiled (`robotics.fleets.spacetime_kernels`). A
+search without a path would fill the whole space-time cone up to the last reservation (a
+robot whose goal a later robot's stay cuts off); after `PRUNE_AFTER` work it prunes the
+states that can no longer reach the goal, which changes no path found.
 """
 
 from __future__ import annotations
@@ -186,24 +189,10 @@ class Reservations:
 
     def _path_keys(self, arr: np.ndarray, lengths: np.ndarray) -> np.ndarray:
         """The table keys of paths (``arr``, one after another, of ``lengths``): their vertex
-        cells (within the clearance) and moves."""
-        ends = np.cumsum(lengths)
-        t = np.arange(len(arr), dtype=np.int64) - np.repeat(ends - lengths, lengths)
-        r, c = arr[:, 0], arr[:, 1]
-        parts = [_keys(t, k.VERTEX, r + dr, c + dc) for dr, dc in self._square]
-        if self._exact_tag == k.EXACT:
-            parts.append(_keys(t, k.EXACT, r, c))
-        step = (arr[1:] != arr[:-1]).any(axis=1)
-        step[ends[:-1] - 1] = False  # from one path's end to the next path's start: no move
-        moved = np.flatnonzero(step)
-        if self._swap:
-            d = arr[moved + 1] - arr[moved]
-            unit = np.abs(d).max(axis=1) == 1  # no one-step move can swap with a jump
-            m, d = moved[unit], d[unit]
-            parts.append(_keys(t[m], k.MOVE0 + (d[:, 0] + 1) * 3 + d[:, 1] + 1, r[m], c[m]))
-        if self._following:
-            parts.append(_keys(t[moved], k.ENTERED, r[moved + 1], c[moved + 1]))
-        return np.concatenate(parts)
+        cells (within the clearance) and moves (`robotics.fleets.spacetime_kernels.path_keys`)."""
+        return k.path_keys(np.ascontiguousarray(arr[:, 0]), np.ascontiguousarray(arr[:, 1]),
+                           lengths, self.clearance, self._exact_tag == k.EXACT, self._swap,
+                           self._following)
 
     def _table(self, keys: np.ndarray, delta: int) -> None:
         if delta > 0 and 2 * (self._taken + len(keys)) > len(self._keys):
@@ -256,11 +245,6 @@ def _has_code(r: int, c: int) -> bool:
     return -k.OFF <= r < k.OFF and -k.OFF <= c < k.OFF
 
 
-def _keys(t: np.ndarray, tag: int | np.ndarray, r: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """`robotics.fleets.spacetime_kernels` keys of (t, tag, cell) triples, vectorised."""
-    return ((t * k.TAGS + tag) << k.CODE_BITS) | ((r + k.OFF) << k.COL_BITS) | (c + k.OFF)
-
-
 def _flat(arrays: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Paths one after another and their offsets (`TimedPaths`' layout)."""
     lengths = np.array([len(a) for a in arrays], dtype=np.int64)
@@ -272,6 +256,13 @@ def _path_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:
     if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) == 0:
         raise FleetError(f"path of robot {name!r} is not a non-empty sequence of (row, col) cells")
     return arr
+
+
+#: expansions, per cell of the padded map, after which a search prunes the states that can no
+#: longer reach the goal (`robotics.fleets.spacetime_kernels.latest_times`: one pass over the
+#: map, 10-35 ns a cell against 1-2 µs an expansion, measured on the two warehouse maps; so a
+#: search pays for it only once it has done about as much work)
+PRUNE_AFTER = 0.02
 
 
 @dataclass(frozen=True)
@@ -336,6 +327,7 @@ def spacetime_astar(
         n, expansions, rows, cols = k.search(
             res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0],
             start[1], diagonal, -1 if max_time is None else int(max_time),
+            int(PRUNE_AFTER * grid.padded_free.size),
         )
     if n == k.START_UNUSABLE:
         raise NoPathError(f"no conflict-free path from {start} through {wps}: start unusable")

@@ -93,6 +93,38 @@ def key(t: int, tag: int, r: int, c: int) -> int:
 
 
 @njit(cache=True)
+def path_keys(rows, cols, lengths, clearance, exact, swap, following):
+    """The keys paths reserve (cells ``rows``, ``cols`` of paths of ``lengths``, one after
+    another; times from 0 in each): `VERTEX` of every cell within ``clearance``, with ``exact``
+    `EXACT` of the cell itself, with ``swap`` ``MOVE0 + direction`` of every one-cell move and
+    with ``following`` `ENTERED` of the cell every move enters."""
+    square = (2 * clearance + 1) ** 2
+    out = np.empty(rows.size * (square + 3), dtype=np.int64)
+    n = 0
+    e = 0
+    for length in lengths:
+        for t in range(length):
+            r, c = rows[e], cols[e]
+            for dr in range(-clearance, clearance + 1):
+                for dc in range(-clearance, clearance + 1):
+                    out[n] = key(t, VERTEX, r + dr, c + dc)
+                    n += 1
+            if exact:
+                out[n] = key(t, EXACT, r, c)
+                n += 1
+            if t + 1 < length and (rows[e + 1] != r or cols[e + 1] != c):
+                dr, dc = rows[e + 1] - r, cols[e + 1] - c
+                if swap and max(abs(dr), abs(dc)) == 1:  # no one-step move swaps with a jump
+                    out[n] = key(t, MOVE0 + (dr + 1) * 3 + dc + 1, r, c)
+                    n += 1
+                if following:
+                    out[n] = key(t, ENTERED, rows[e + 1], cols[e + 1])
+                    n += 1
+            e += 1
+    return out[:n]
+
+
+@njit(cache=True)
 def last_held(keys: np.ndarray, counts: np.ndarray, r: int, c: int, static_from: int) -> int:
     """The last time < ``static_from`` that cell (r, c) is within the clearance of a robot
     (-1 if never)."""
@@ -213,8 +245,90 @@ def _grow(a: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
+def latest_times(free, width, forever, goal, diagonal):
+    """``latest[p]``: the latest time a robot may be on padded cell ``p`` and still reach
+    ``goal`` (and stay there) against the cells held for good alone (``forever``: the time each
+    is held from; `NEVER` if not), -1 where it never can, `NEVER` where no hold is in the way.
+
+    A relaxation of the space-time search (no other reservation, every move of the 8 allowed):
+    a state (p, t) with ``t > latest[p]`` can reach the goal in no search, so pruning it
+    changes nothing the search returns. ``latest[p] = min(forever[p] - 1, max over moves
+    p -> q of latest[q] - 1)``, ``latest[goal] = NEVER``: cells joined to the goal by cells
+    never held first (a flood fill), then the others in decreasing order of their value (a
+    bucket queue of doubly linked lists: each cell moves to a higher bucket when it improves).
+    """
+    n = free.size
+    latest = np.full(n, -1, dtype=np.int64)
+    moves = np.array([-width, 1, width, -1, -width + 1, width + 1, width - 1, -width - 1])
+    steps = 8 if diagonal else 4
+    top = 0  # the largest finite value: a hold's time - 1
+    for p in range(n):
+        if free[p] and forever[p] != NEVER and forever[p] > top:
+            top = forever[p]
+    head = np.full(top + 1, -1, dtype=np.int64)
+    nxt = np.full(n, -1, dtype=np.int64)
+    prv = np.full(n, -1, dtype=np.int64)
+    queue = np.empty(n, dtype=np.int64)
+    size = i = 0
+    if forever[goal] == NEVER:
+        queue[0] = goal
+        latest[goal] = NEVER
+        size = 1
+    else:  # held from some time on (with "vanish" the robot need not stay)
+        _raise(latest, head, nxt, prv, goal, forever[goal] - 1)
+    while i < size:  # the flood fill of never-held cells
+        p = queue[i]
+        i += 1
+        for s in range(steps):
+            q = p + moves[s]
+            if not free[q] or latest[q] == NEVER:
+                continue
+            if forever[q] == NEVER:
+                latest[q] = NEVER
+                queue[size] = q
+                size += 1
+            else:
+                _raise(latest, head, nxt, prv, q, forever[q] - 1)
+    for v in range(top, -1, -1):  # the held and the cells behind them, latest first
+        while head[v] != -1:
+            p = head[v]
+            _unlink(head, nxt, prv, p, v)
+            for s in range(steps):
+                q = p + moves[s]
+                if free[q] and latest[q] != NEVER:
+                    _raise(latest, head, nxt, prv, q, min(forever[q] - 1, v - 1))
+    return latest
+
+
+@njit(inline="always")
+def _unlink(head, nxt, prv, p, v):
+    if prv[p] == -1:
+        head[v] = nxt[p]
+    else:
+        nxt[prv[p]] = nxt[p]
+    if nxt[p] != -1:
+        prv[nxt[p]] = prv[p]
+    nxt[p] = prv[p] = -1
+
+
+@njit(inline="always")
+def _raise(latest, head, nxt, prv, q, v):
+    """Raise ``latest[q]`` to ``v`` (moving it to bucket v) when that is higher."""
+    if v <= latest[q]:
+        return
+    if latest[q] >= 0:
+        _unlink(head, nxt, prv, q, latest[q])
+    latest[q] = v
+    nxt[q] = head[v]
+    prv[q] = -1
+    if head[v] != -1:
+        prv[head[v]] = q
+    head[v] = q
+
+
+@njit(cache=True)
 def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diagonal: bool,
-           max_time: int) -> tuple[int, int, np.ndarray, np.ndarray]:
+           max_time: int, prune_after: int) -> tuple[int, int, np.ndarray, np.ndarray]:
     """Space-time A* from (sr, sc) through the mission's phase targets on the padded ``free``
     mask; ``max_time < 0``: no bound on the arrival.
 
@@ -231,6 +345,10 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     mission, and with ``stay`` at least ``ef - t``: the robot may finish on its goal only from
     ``ef`` on, one step after the last time another robot is near the goal (consistent, so
     arrival stays optimal, and the search does not fill the space-time cone before ``ef``).
+    After ``prune_after`` expansions (a search filling the space-time cone, as one that
+    fails does) it prunes the states from which the goal is out of reach against the cells
+    held for good (`latest_times`): no state on a path to the goal is lost and the others keep
+    their order (node numbers only skip), so the path is the same; a failing search ends early.
     Returns (number of cells or `NO_PATH` / `START_UNUSABLE`, expansions, rows, cols).
     """
     keys, counts, forever, stay, swap, following, exact_tag, static_from = table
@@ -271,16 +389,21 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     span = done + 1
     expansions = 0
     steps = 9 if diagonal else 5
+    latest = np.empty(0, dtype=np.int64)  # `latest_times`, after ``prune_after`` expansions
     while size > 0:
         node = _pop(heap, size, nf, nt)
         size -= 1
         r, c, t, phase = nr[node], nc[node], nt[node], nph[node]
+        if latest.size and t > latest[(r + 1) * width + c + 1]:
+            continue  # a dead state made before the pruning began
         tk = min(t, static_from)
         closed, fresh = _closed_add(closed, used, ((tk * span + phase) << CODE_BITS) | _code(r, c))
         if not fresh:
             continue
         used += 1
         expansions += 1
+        if expansions >= prune_after and not latest.size:
+            latest = latest_times(free, width, forever, gp, diagonal)
         if phase == done and r == gr and c == gc and (not stay or t >= ef):
             n = 0
             k = node
@@ -323,8 +446,8 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
                     if following and not gone and table_count(
                             keys, counts, key(t1, ENTERED, r1, c1)) > 0:
                         continue  # a robot enters our cell right after
-            if forever[q] <= t1:
-                continue
+            if forever[q] <= t1 or (latest.size and t1 > latest[q]):
+                continue  # held for good, or the goal is out of reach from (q, t1)
             tk = min(t1, static_from)
             if _closed_has(closed, ((tk * span + phase1) << CODE_BITS) | _code(r1, c1)):
                 continue
