@@ -1,71 +1,81 @@
 """Task assignment: each robot to one goal, minimising the total true path cost.
 
-The Hungarian method (scipy's `linear_sum_assignment`) on a robots x goals matrix of exact
-path costs. One search from each goal fills its whole column (moves are symmetric), so the
-matrix costs one search per goal, not one per pair; the searches are the fastest exact ones
-(`robotics.planning.fields.field_matrix`: breadth-first on 4-connected grids, a two-queue
-Dijkstra on octile ones), all in one compiled call.
+Two exact methods, the same optimum:
 
-Where a fleet pipeline's energy goes, the cost model and the solver are approximation sites
-(stable ids, named in configs and docs):
+- `assign` / `assign_tasks` (what `robotics.plan_tasks` runs): a lazy method that searches
+  only where the optimum needs exact costs — small searches around every robot and goal,
+  lower bounds (Manhattan / octile, landmarks) for every other pair, a sparse Hungarian
+  method with its LP duals (`robotics.fleets.assign_kernels`), and exact costs for the
+  pairs the duals cannot rule out (see `assign_tasks`). The duals prove the result optimal.
+- `cost_matrix` + `solve`: the dense method, one whole-map search per goal (the fastest
+  exact ones, `robotics.planning.fields.field_matrix`) and the Hungarian method on the
+  full matrix (scipy's `linear_sum_assignment`): the reference the lazy method is tested
+  and benchmarked against.
 
-- ``robotics.fleets.assign.cost_matrix:goals`` (loop): the loop of one exact search per goal.
-  A goal the knob skips gets an estimated column. Where at least 2 `NEAR_PAIRS` goals are
-  executed (a dense fleet: then these searches cost less than the executed ones), its
-  `NEAR_PAIRS` nearest robots, and the skipped goals among each robot's `NEAR_PAIRS`
-  nearest, get their exact cost from a search of a small neighbourhood
-  (`robotics.planning.fields.nearest_costs`): in a crowded warehouse the assignment picks
-  near pairs, and an estimate is worst there. Every other pair gets a
-  lower bound: the Manhattan (octile) distance raised by the landmark (ALT) bounds of the
-  `NEAREST` executed goals closest to it (their exact fields are landmarks: d(s, g) >=
-  |d(L, s) - d(L, g)|) and by those searches' bounds (a pair a search did not reach is at
-  least as far as its frontier), and inf exactly where the cells lie in different
-  components, so reachability stays exact.
-- ``robotics.fleets.assign.solve:candidates`` (param ``value:k``): solve on sparse candidate
-  pairs, each robot's k cheapest goals and each goal's k cheapest robots (scipy's
-  `min_weight_full_bipartite_matching`); where those pairs hold no full matching, or some
-  robot reaches no goal, the dense exact solve.
+Where a fleet pipeline's energy goes the assignment is an approximation site (stable id,
+named in configs and docs):
+
+- ``robotics.fleets.assign.assign_tasks:gap`` (param ``value:g``, 0 <= g < 1): the lazy
+  method stops once its matching costs at most 1 + g times its proven lower bound on the
+  optimum, instead of proving it optimal: fewer exact costs and solves, total cost within
+  g of the optimum (a guarantee, not an estimate).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import AbstractContextManager, nullcontext
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import min_weight_full_bipartite_matching
 
 import approxkit as ak
 from robotics.errors import OptionError, TaskError
-from robotics.planning.fields import field_matrix, lower_bounds, nearest_costs
+from robotics.fleets import assign_kernels as kernels
+from robotics.planning.fields import (
+    component_labels,
+    field_matrix,
+    pairs_below,
+    sparse_costs,
+)
 from robotics.planning.grid import Cell, GridMap
 
-GOALS = "robotics.fleets.assign.cost_matrix:goals"
-CANDIDATES = "robotics.fleets.assign.solve:candidates"
-NEAREST = 32  # executed goals whose fields bound each skipped goal's column
-NEAR_PAIRS = 8  # nearest robots of each skipped goal (and goals of each robot) costed exactly
-ak.declare(GOALS, "loop", tuple(ak.Modulo(r) for r in (0.75, 0.9, 0.95, 0.98)))
-ak.declare(CANDIDATES, "param", (ak.Value(20),))
+GAP = "robotics.fleets.assign.assign_tasks:gap"
+NEAR = 8  # nearest pairs per robot and per goal costed exactly first
+LANDMARKS = 16  # landmark fields for the bounds, once more pairs than robots need them
+PRICED = 4  # pairs per row that join the solve per pricing (partial pricing)
+REACH = 2.0  # a row costs its bounded pairs up to this times its chosen pair's bound
+TOL = 1e-9  # float slack of the duals (octile costs a + b sqrt 2; 4-connected: integers)
+ak.declare(GAP, "param", tuple(ak.Value(g) for g in (0.002, 0.005, 0.01)))
 
 
 class Assignment(Mapping[int, int]):
-    """Robot index -> goal index, with the cost matrix and what could not be assigned.
+    """Robot index -> goal index, with the costs behind it and what could not be assigned.
 
-    - ``costs[i, j]``: exact path cost from start i to goal j (inf where unreachable);
-    - ``cost``: the total cost of the assigned pairs;
+    - ``costs``: the costs the solve worked on, robots x goals. From `solve` the dense matrix
+      it was given (`cost_matrix`: exact, inf where unreachable; estimates under a config);
+      from `assign_tasks` a sparse matrix (scipy ``csr_matrix``) of just the exact costs its
+      searches found: a pair not stored there was never costed (not "cost 0");
+    - ``cost``: the total cost of the assigned pairs (by ``costs``);
     - ``unreachable``: every (robot, goal) pair with no path;
     - ``unassigned``: robots that got no goal (more robots than goals, or none reachable).
     """
 
-    def __init__(self, pairs: dict[int, int], costs: np.ndarray) -> None:
+    def __init__(self, pairs: dict[int, int], pair_costs: Mapping[int, float], *, robots: int,
+                 unreachable: list[tuple[int, int]], costs: np.ndarray | csr_matrix) -> None:
         self._pairs = dict(sorted(pairs.items()))
         self.costs = costs
-        self.cost = float(sum(costs[i, j] for i, j in self._pairs.items()))
-        self.unreachable: list[tuple[int, int]] = [
-            (int(i), int(j)) for i, j in np.argwhere(np.isinf(costs))
-        ]
-        self.unassigned: list[int] = [i for i in range(costs.shape[0]) if i not in self._pairs]
+        self.cost = float(sum(pair_costs[i] for i in self._pairs))
+        self.unreachable = unreachable
+        self.unassigned: list[int] = [i for i in range(robots) if i not in self._pairs]
+
+    @classmethod
+    def from_matrix(cls, pairs: dict[int, int], costs: np.ndarray) -> Assignment:
+        """The assignment ``pairs`` on the dense ``costs`` matrix."""
+        unreachable = [(int(i), int(j)) for i, j in np.argwhere(np.isinf(costs))]
+        return cls(pairs, {i: float(costs[i, j]) for i, j in pairs.items()},
+                   robots=costs.shape[0], unreachable=unreachable, costs=costs)
 
     def __getitem__(self, robot: int) -> int:
         return self._pairs[robot]
@@ -83,121 +93,298 @@ class Assignment(Mapping[int, int]):
 
 def cost_matrix(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
                 diagonal: bool = False) -> np.ndarray:
-    """Path costs, robots x goals (inf where unreachable): one exact search per goal, or,
-    for the goals the ``:goals`` site skips, lower bounds (see the module docstring)."""
+    """Exact path costs, robots x goals (inf where unreachable): one whole-map search per
+    goal, all in one compiled call (`field_matrix`)."""
     rows = [grid.check_cell(s, f"start {i}") for i, s in enumerate(starts)]
     cols = [grid.check_cell(g, f"goal {j}") for j, g in enumerate(goals)]
     if not rows or not cols:
         return np.full((len(rows), len(cols)), np.inf)
-    kept = np.zeros(len(cols), dtype=bool)
-    kept[list(ak.loop(range(len(cols)), "goals"))] = True
-    starts_at, goals_at = _indices(grid, rows), _indices(grid, cols)
-    if kept.all():
-        return field_matrix(grid, goals_at, starts_at, diagonal=diagonal)
-    run, skip = np.flatnonzero(kept), np.flatnonzero(~kept)
-    fields = field_matrix(grid, goals_at[run], np.concatenate([starts_at, goals_at[skip]]),
-                          diagonal=diagonal)
-    at_starts, at_skipped = fields[:len(rows)], fields[len(rows):]
-    near = min(NEAREST, run.size)
-    nearest = (np.argpartition(at_skipped, near - 1, axis=1)[:, :near] if near < run.size
-               else np.broadcast_to(np.arange(run.size), (skip.size, run.size)))
-    costs = np.empty((len(rows), len(cols)))
-    costs[:, run] = at_starts
-    bounds = lower_bounds(grid, np.array(rows), np.array(cols)[skip], diagonal=diagonal,
-                          at_sources=at_starts, at_targets=at_skipped, nearest=nearest)
-    # the near searches cost about 2 NEAR_PAIRS whole-map searches (each robot and skipped
-    # goal searches until NEAR_PAIRS of the other side are found): in a sparse fleet each
-    # covers a large share of the map, so they are spent only where the executed goals cost more
-    dense = run.size >= 2 * NEAR_PAIRS
-    costs[:, skip] = _near_exact(grid, bounds, starts_at, goals_at[skip], diagonal) if dense \
-        else bounds
-    return costs
+    return field_matrix(grid, _indices(grid, cols), _indices(grid, rows), diagonal=diagonal)
 
 
-def _near_exact(grid: GridMap, bounds: np.ndarray, starts_at: np.ndarray,
-                skipped_at: np.ndarray, diagonal: bool) -> np.ndarray:
-    """The skipped goals' columns: exact for the `NEAR_PAIRS` nearest pairs of each skipped
-    goal and each robot, elsewhere ``bounds`` raised by those searches' own bounds."""
-    by_goal, goal_reach = nearest_costs(grid, skipped_at, starts_at, NEAR_PAIRS,
-                                        diagonal=diagonal)
-    by_robot, robot_reach = nearest_costs(grid, starts_at, skipped_at, NEAR_PAIRS,
-                                          diagonal=diagonal)
-    exact = np.fmin(by_goal, by_robot.T)
-    estimate = np.maximum(bounds, np.maximum(goal_reach[None, :], robot_reach[:, None]))
-    return np.where(np.isfinite(exact), exact, estimate)
-
-
-def _indices(grid: GridMap, cells: list[Cell]) -> np.ndarray:
+def _indices(grid: GridMap, cells: Sequence[Cell] | np.ndarray) -> np.ndarray:
     """`GridMap.padded_free` indices of valid cells."""
-    return np.array([grid.cell_index(c) for c in cells], dtype=np.int64)
+    at = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    return (at[:, 0] + 1) * (grid.cols + 2) + at[:, 1] + 1
 
 
 def solve(costs: np.ndarray) -> Assignment:
     """The assignment of least total cost for a robots x goals ``costs`` matrix (inf where a
-    robot cannot reach a goal), by the Hungarian method; under the ``:candidates`` site on
-    sparse candidate pairs (see the module docstring).
+    robot cannot reach a goal), by the Hungarian method on the whole matrix.
 
     Rectangular problems are fine: with more robots than goals some stay unassigned, with
     more goals some stay unused. Unreachable pairs are never assigned: the assignment first
     maximises the number of robots that get a reachable goal, then minimises the total cost.
-    Deterministic (scipy's solvers are).
+    Deterministic (scipy's solver is).
     """
     finite = np.isfinite(costs)
     if not finite.any():
-        return Assignment({}, costs)
-    knob = ak.active(CANDIDATES)
-    if isinstance(knob, ak.Value):
-        pairs = _sparse(costs, finite, _candidates(knob.x))
-        ak.record(CANDIDATES, executed=int(pairs is not None), skipped=int(pairs is None))
-        if pairs is not None:
-            return Assignment(pairs, costs)
+        return Assignment.from_matrix({}, costs)
     # a penalty above any feasible total makes the solver prefer one more reachable pair
     penalty = float(costs[finite].sum()) + 1.0
     robots, chosen = linear_sum_assignment(np.where(finite, costs, penalty))
     pairs = {int(i): int(j) for i, j in zip(robots, chosen, strict=True) if finite[i, j]}
-    return Assignment(pairs, costs)
-
-
-def _candidates(x: float) -> int:
-    if not (float(x).is_integer() and x >= 1):
-        raise OptionError(f"candidates {x!r} per robot and goal is not allowed; allowed: an "
-                          "integer >= 1")
-    return int(x)
-
-
-def _sparse(costs: np.ndarray, finite: np.ndarray, k: int) -> dict[int, int] | None:
-    """The least-cost full matching of the robots on each robot's and each goal's ``k``
-    cheapest pairs, or None when those pairs hold none (or a robot reaches no goal)."""
-    n, m = costs.shape
-    if n > m or not finite.any(axis=1).all():
-        return None
-    keep = np.zeros_like(finite)
-    if k >= m:
-        keep[:] = True
-    else:
-        keep[np.arange(n)[:, None], np.argpartition(costs, k, axis=1)[:, :k]] = True
-    if k >= n:
-        keep[:] = True
-    else:
-        keep[np.argpartition(costs, k, axis=0)[:k], np.arange(m)[None, :]] = True
-    i, j = np.nonzero(keep & finite)
-    # weights + 1: every candidate is an edge, even one of cost 0
-    graph = csr_matrix((costs[i, j] + 1.0, (i, j)), shape=costs.shape)
-    try:
-        robots, chosen = min_weight_full_bipartite_matching(graph)
-    except ValueError:  # the candidate pairs hold no full matching
-        return None
-    return {int(r): int(c) for r, c in zip(robots, chosen, strict=True)}
+    return Assignment.from_matrix(pairs, costs)
 
 
 def assign(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
            diagonal: bool = False) -> Assignment:
     """Assign robots (at ``starts``) to ``goals``, one goal each, minimising total path cost
-    (`cost_matrix`, then `solve`). Raises `InvalidCellError` for a start or goal off the map
-    or blocked, `TaskError` for two robots on one cell.
+    (`assign_tasks`: exactly optimal unless a config puts ``:local`` in force). Raises
+    `InvalidCellError` for a start or goal off the map or blocked, `TaskError` for two robots
+    on one cell.
     """
     check_distinct("robots", starts)
-    return solve(cost_matrix(grid, starts, goals, diagonal=diagonal))
+    return assign_tasks(grid, starts, goals, diagonal=diagonal)
+
+
+#: ``stage(name)`` measures the code run inside it as the pipeline stage ``name``
+StageTimer = Callable[[str], AbstractContextManager[object]]
+
+
+def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
+                 diagonal: bool = False, stage: StageTimer | None = None) -> Assignment:
+    """The least-total-cost assignment, lazily: exact costs only where the optimum needs them.
+
+    Per component of the map (a robot reaches exactly the goals of its own component), the
+    smaller side's cells ("rows") are assigned to the other side's ("columns"). The method
+    works on a cost model C that is exact on the pairs searched so far and a lower bound on
+    every other pair (the largest of the Manhattan / octile distance, the floors the
+    searches leave and, once many pairs need them, `LANDMARKS` landmark bounds):
+
+    1. every row and every column gets the exact costs of its `NEAR` nearest pairs from
+       searches that stop there (`sparse_costs`); every pair a search did not settle costs
+       at least its frontier (a floor);
+    2. the optimum of C by column generation: the least-cost matching on a sparse set of
+       pairs (scipy's `min_weight_full_bipartite_matching`; rows it cannot match search
+       twice as far), its LP duals (`_duals`), and every pair outside the set whose bound
+       undercuts the duals (`pairs_below`) joins the set, until none does: then the duals
+       are feasible for every pair, so the matching is optimal on C (LP duality);
+    3. the chosen pairs that C only bounds get exact costs (a search from each such row that
+       stops once its pair is settled, costing every nearer pair too); back to 2, until
+       every chosen pair is exact. C is below the true costs everywhere and exact on the
+       matching, so the matching is optimal on the true costs: its total equals the dense
+       Hungarian method's on `cost_matrix`.
+
+    The searches are timed as ``stage("cost matrix")``, the rest as ``stage("assignment
+    solve")``. Under ``:rounds`` at ``value:r`` (`ROUNDS`, approximate) step 3 runs at most
+    r times: the chosen pairs still only bounded keep their bound as their cost. Unreachable
+    pairs are reported, never assigned; with more robots than goals in a component some
+    robots stay unassigned. Raises `InvalidCellError` for a bad cell.
+    """
+    rows = np.array([grid.check_cell(s, f"start {i}") for i, s in enumerate(starts)],
+                    dtype=np.int64).reshape(-1, 2)
+    cols = np.array([grid.check_cell(g, f"goal {j}") for j, g in enumerate(goals)],
+                    dtype=np.int64).reshape(-1, 2)
+    timer: StageTimer = stage if stage is not None else (lambda name: nullcontext())
+    knob = ak.active(GAP)
+    gap = _gap(knob.x) if isinstance(knob, ak.Value) else None
+    with timer("cost matrix"):
+        labels = component_labels(grid)
+        robot_part, goal_part = labels[rows[:, 0], rows[:, 1]], labels[cols[:, 0], cols[:, 1]]
+    pairs: dict[int, int] = {}
+    costs: dict[int, float] = {}
+    found: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    for part in np.intersect1d(robot_part, goal_part):
+        robots, tasks = np.flatnonzero(robot_part == part), np.flatnonzero(goal_part == part)
+        swap = robots.size > tasks.size
+        a, b = (tasks, robots) if swap else (robots, tasks)
+        lazy = _Lazy(grid, (cols if swap else rows)[a], (rows if swap else cols)[b], diagonal,
+                     timer)
+        match, match_cost = lazy.run(gap)
+        for r, c, cost in zip(a, b[match], match_cost, strict=True):
+            robot, goal = (int(c), int(r)) if swap else (int(r), int(c))
+            pairs[robot], costs[robot] = goal, float(cost)
+        i, j = lazy.keys // b.size, lazy.keys % b.size
+        found.append((b[j], a[i], lazy.cost) if swap else (a[i], b[j], lazy.cost))
+    if gap is not None:
+        ak.record(GAP, executed=1, skipped=0)
+    with timer("assignment solve"):
+        n, m = len(rows), len(cols)
+        ri, gj, cost = (np.concatenate(x) for x in zip(*found, strict=True)) if found else (
+            np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
+        single = np.unique(np.concatenate([robot_part, goal_part])).size <= 1
+        unreachable = [] if single else [
+            (int(i), int(j)) for i, j in np.argwhere(robot_part[:, None] != goal_part[None, :])]
+        return Assignment(pairs, costs, robots=n, unreachable=unreachable,
+                          costs=csr_matrix((cost, (ri, gj)), shape=(n, m)))
+
+
+def _gap(x: float) -> float:
+    if not (isinstance(x, (int, float)) and 0 <= x < 1):
+        raise OptionError(f"gap {x!r} to the optimum is not allowed; allowed: a fraction "
+                          "0 <= gap < 1 (0.01: within 1 %)")
+    return float(x)
+
+
+class _Lazy:
+    """One component's lazy assignment (see `assign_tasks`): ``rows`` (cells, the smaller
+    side) to ``cols``. A pair is a key ``i * len(cols) + j``; ``keys`` / ``cost`` (sorted,
+    unique) are the exact costs found so far, ``bound_keys`` / ``bound_cost`` the pairs the
+    column generation added with their lower bound; ``counts[i]`` how many nearest columns
+    row i's search settled at least."""
+
+    def __init__(self, grid: GridMap, rows: np.ndarray, cols: np.ndarray, diagonal: bool,
+                 stage: StageTimer) -> None:
+        self.grid, self.rows, self.cols, self.diagonal, self.stage = (grid, rows, cols,
+                                                                      diagonal, stage)
+        self.n, self.m = len(rows), len(cols)
+        self.rows_at, self.cols_at = _indices(grid, rows), _indices(grid, cols)
+        self.keys, self.cost = np.zeros(0, dtype=np.int64), np.zeros(0)
+        self.bound_keys, self.bound_cost = np.zeros(0, dtype=np.int64), np.zeros(0)
+        self.row_floor, self.col_floor = np.zeros(self.n), np.zeros(self.m)
+        self.at_rows, self.at_cols = np.zeros((self.n, 0)), np.zeros((self.m, 0))
+        self.counts = np.full(self.n, min(NEAR, self.m), dtype=np.int64)
+        self.u, self.v = np.zeros(self.n), np.zeros(self.m)
+        self.priced = np.full(self.n, -np.inf)  # u of each row when its pairs were last priced
+        self.col_of_row = np.full(self.n, -1, dtype=np.int64)
+        self.row_of_col = np.full(self.m, -1, dtype=np.int64)
+        with stage("cost matrix"):
+            self._search_rows(np.arange(self.n), counts=self.counts)
+            s, t, c, self.col_floor = sparse_costs(grid, self.cols_at, self.rows_at,
+                                                   counts=np.full(self.m, min(NEAR, self.n)),
+                                                   diagonal=diagonal)
+            self.keys, self.cost = _merged(self.keys, self.cost, t * self.m + s, c)
+
+    def run(self, gap: float | None) -> tuple[np.ndarray, np.ndarray]:
+        """The matching (row -> column) and its pairs' exact costs: optimal when ``gap`` is
+        None, else within ``gap`` (relative) of the optimum."""
+        while True:
+            match, match_cost = self._optimum()
+            with self.stage("assignment solve"):
+                chosen = np.arange(self.n) * self.m + match
+                bounded = np.flatnonzero(~_members(chosen, self.keys))
+            if bounded.size == 0:
+                return match, match_cost
+            with self.stage("cost matrix"):
+                self._search_rows(bounded, listed=self._reach(bounded, match_cost[bounded]))
+            if gap is not None:
+                with self.stage("assignment solve"):
+                    exact = self.cost[np.searchsorted(self.keys, chosen)]
+                # the optimum on the bounds is a lower bound on the true optimum
+                if exact.sum() <= (1.0 + gap) * match_cost.sum():
+                    return match, exact
+
+    def _reach(self, rows: np.ndarray, chosen: np.ndarray) -> list[np.ndarray]:
+        """For each of ``rows``, the bounded pairs a search should settle: those whose
+        bound is at most `REACH` times its chosen pair's (so a row the solve moves on to a
+        farther pair finds it costed already)."""
+        i, j = self.bound_keys // self.m, self.bound_keys % self.m
+        start = np.searchsorted(i, rows)
+        stop = np.searchsorted(i, rows, side="right")
+        return [j[a:b][self.bound_cost[a:b] <= REACH * c]
+                for a, b, c in zip(start, stop, chosen, strict=True)]
+
+    def _optimum(self) -> tuple[np.ndarray, np.ndarray]:
+        """The optimal matching on the cost model and its pairs' costs (step 2), from the
+        duals and matching of the last call (only the rows whose pair changed are matched
+        again)."""
+        while True:
+            with self.stage("assignment solve"):
+                keys, cost = _merged(self.keys, self.cost, self.bound_keys, self.bound_cost)
+                short = self._match(keys, cost)
+            if short.size:
+                with self.stage("cost matrix"):
+                    self._widen(short)
+                continue
+            with self.stage("assignment solve"):
+                match = self.col_of_row.copy()
+                match_cost = cost[np.searchsorted(keys, np.arange(self.n) * self.m + match)]
+                i, j, bound = self._below(keys)
+            if i.size > self.n and self.at_rows.shape[1] == 0:
+                with self.stage("cost matrix"):
+                    self._landmarks()
+                with self.stage("assignment solve"):
+                    self.priced[:] = -np.inf
+                    i, j, bound = self._below(keys)
+            if i.size == 0:
+                return match, match_cost
+            self.bound_keys, self.bound_cost = _merged(self.bound_keys, self.bound_cost,
+                                                       i * self.m + j, bound)
+
+    def _match(self, keys: np.ndarray, cost: np.ndarray) -> np.ndarray:
+        """Match every row on the pairs ``keys`` / ``cost`` (`robotics.fleets.assign_kernels`),
+        keeping the duals; returns the rows of the sets that cannot be matched on these pairs
+        (Hall's condition fails: they must search further), else an empty array."""
+        indptr = np.searchsorted(keys // self.m, np.arange(self.n + 1))
+        cols = keys % self.m
+        args = (indptr, cols, cost, self.u, self.v, self.row_of_col, self.col_of_row)
+        if kernels.refit(*args, TOL) and self.n < self.m:
+            # a freed column with v != 0 would break the rectangular proof: start afresh
+            self.v[:], self.row_of_col[:], self.col_of_row[:] = 0.0, -1, -1
+            self.priced[:] = -np.inf  # v rose: every row may have pairs below again
+            kernels.refit(*args, TOL)
+        reached = np.zeros(self.n, dtype=bool)
+        kernels.augment_free(*args, reached)
+        return np.flatnonzero(reached)
+
+    def _search_rows(self, which: np.ndarray, *, counts: np.ndarray | None = None,
+                     listed: list[np.ndarray] | None = None) -> None:
+        """Exact costs from the searches of rows ``which`` (see `sparse_costs`)."""
+        s, t, c, floor = sparse_costs(self.grid, self.rows_at[which], self.cols_at,
+                                      counts=counts, listed=listed, diagonal=self.diagonal)
+        self.keys, self.cost = _merged(self.keys, self.cost, which[s] * self.m + t, c)
+        self.row_floor[which] = np.maximum(self.row_floor[which], floor)
+
+    def _widen(self, short: np.ndarray) -> None:
+        """Rows ``short`` cannot all be matched on the pairs so far (Hall's condition
+        fails): each searches on, to twice its nearest columns."""
+        if np.all(self.counts[short] >= self.m):
+            raise AssertionError("rows reaching every column have no matching")
+        self.counts[short] = np.minimum(2 * self.counts[short], self.m)
+        self._search_rows(short, counts=self.counts[short])
+
+    def _below(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The pairs outside ``keys`` whose lower bound is below u_i + v_j, and the bounds.
+        Only rows whose u grew since they were last looked at in full can have new ones:
+        v only falls, and bounds and costs only rise."""
+        rows = np.flatnonzero(self.u > self.priced + TOL)
+        i, j, bound = pairs_below(self.rows[rows], self.cols, self.u[rows], self.v,
+                                  floor_sources=self.row_floor[rows],
+                                  floor_targets=self.col_floor, at_sources=self.at_rows[rows],
+                                  at_targets=self.at_cols, diagonal=self.diagonal, tol=TOL)
+        i = rows[i]
+        new = ~_members(i * self.m + j, keys)
+        i, j, bound = i[new], j[new], bound[new]
+        # partial pricing: each row's `PRICED` pairs most below its duals join at a time
+        order = np.lexsort((bound - self.u[i] - self.v[j], i))
+        i, j, bound = i[order], j[order], bound[order]
+        first = np.searchsorted(i, i)
+        keep = np.arange(i.size) - first < PRICED
+        self.priced[rows] = self.u[rows]
+        self.priced[i[~keep]] = -np.inf  # pairs left out: look at these rows again
+        return i[keep], j[keep], bound[keep]
+
+    def _landmarks(self) -> None:
+        """Exact fields of `LANDMARKS` cells spread over the rows and columns (farthest
+        first by Manhattan distance): landmark bounds for `_below`."""
+        cells = np.concatenate([self.rows, self.cols])
+        at = np.concatenate([self.rows_at, self.cols_at])
+        chosen = [0]
+        gap = np.abs(cells - cells[0]).sum(axis=1)
+        for _ in range(min(LANDMARKS, len(cells)) - 1):
+            chosen.append(int(np.argmax(gap)))
+            gap = np.minimum(gap, np.abs(cells - cells[chosen[-1]]).sum(axis=1))
+        fields = field_matrix(self.grid, at[chosen], at, diagonal=self.diagonal)
+        self.at_rows, self.at_cols = fields[:self.n], fields[self.n:]
+
+
+def _merged(keys: np.ndarray, cost: np.ndarray, more: np.ndarray,
+            more_cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs ``keys`` (sorted, unique) and ``more``, sorted and unique; where a pair is in
+    both, its cost from ``keys``. Linear in ``keys`` (``more`` is sorted alone)."""
+    more, first = np.unique(more, return_index=True)
+    new = ~_members(more, keys)
+    at = np.searchsorted(keys, more[new])
+    return np.insert(keys, at, more[new]), np.insert(cost, at, more_cost[first][new])
+
+
+def _members(keys: np.ndarray, sorted_keys: np.ndarray) -> np.ndarray:
+    """Which of ``keys`` are in ``sorted_keys``."""
+    if sorted_keys.size == 0:
+        return np.zeros(keys.size, dtype=bool)
+    at = np.minimum(np.searchsorted(sorted_keys, keys), sorted_keys.size - 1)
+    return sorted_keys[at] == keys
 
 
 def check_distinct(what: str, cells: Sequence[Cell]) -> None:

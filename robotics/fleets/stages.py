@@ -39,7 +39,9 @@ def default_meter() -> energy.Meter:
 
 
 class StageMeter:
-    """Measures consecutive stages: ``with meter.stage("repair"): ...`` appends a `Stage`."""
+    """Measures stages: ``with meter.stage("repair"): ...`` appends a `Stage`; a stage entered
+    again (a method that alternates searches and solves) adds its time and energy to the one
+    of that name."""
 
     def __init__(self, meter: energy.Meter | None = None) -> None:
         self.meter = default_meter() if meter is None else meter
@@ -49,5 +51,12 @@ class StageMeter:
     def stage(self, name: str) -> Iterator[None]:
         with self.meter.measure() as sample:
             yield
-        self.stages.append(Stage(name, sample.seconds, sample.joules, sample.cpu_seconds,
-                                 sample.source))
+        stage = Stage(name, sample.seconds, sample.joules, sample.cpu_seconds, sample.source)
+        for k, seen in enumerate(self.stages):
+            if seen.name == name:
+                joules = (None if seen.joules is None or stage.joules is None
+                          else seen.joules + stage.joules)
+                self.stages[k] = Stage(name, seen.seconds + stage.seconds, joules,
+                                       seen.cpu_seconds + stage.cpu_seconds, seen.source)
+                return
+        self.stages.append(stage)

@@ -5,8 +5,8 @@ every robot, finds the conflicts, repairs them and verifies the result, and repo
 and energy of each stage (`robotics.fleets.stages`):
 
 =====================  =============================================================
-``cost matrix``        `robotics.fleets.assign.cost_matrix`: robots x tasks path costs
-``assignment solve``   `robotics.fleets.assign.solve`: the minimum-cost assignment
+``cost matrix``        `robotics.fleets.assign.assign_tasks`' searches: the path costs it needs
+``assignment solve``   `robotics.fleets.assign.assign_tasks`' solves: the minimum-cost assignment
 ``planning``           `robotics.fleets.fleet.plan_independent`: each robot's path on its own (tuned A*)
 ``conflict detection`` `robotics.find_conflicts` on the independent paths
 ``repair``             `robotics.fleets.repair.repair_paths` (when asked and needed)
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import approxkit as ak
 import energy
 from robotics.errors import TaskError
-from robotics.fleets.assign import Assignment, check_distinct, cost_matrix, solve
+from robotics.fleets.assign import Assignment, assign_tasks, check_distinct
 from robotics.fleets.conflicts import Conflict, find_conflicts
 from robotics.fleets.fleet import FleetPlan, Robot, plan_independent
 from robotics.fleets.paths import TimedPaths
@@ -107,10 +107,7 @@ def plan_tasks(
     _check_tasks(starts, goals)
     stages = StageMeter(meter)
     with ak.use(config) if config is not None else nullcontext():
-        with stages.stage("cost matrix"):
-            costs = cost_matrix(grid, starts, goals, diagonal=diagonal)
-        with stages.stage("assignment solve"):
-            assignment = solve(costs)
+        assignment = assign_tasks(grid, starts, goals, diagonal=diagonal, stage=stages.stage)
     _check_served(assignment, starts, goals)
     width = len(str(len(starts) - 1))
     names = tuple(f"robot{i:0{width}d}" for i in range(len(starts)))

@@ -196,34 +196,132 @@ def field_matrix(free, w, sources, targets, mark, want, diagonal, workers, out, 
         field_columns(free, w, sources, k, workers, targets, mark, want, diagonal, out, bounds)
 
 
-@njit(cache=True, parallel=True)
-def lower_bounds(src, tgt, src_part, tgt_part, at_sources, at_targets, nearest, diagonal, out):
-    """``out[i, j]``: a lower bound on the cost from cell ``src[i]`` to cell ``tgt[j]`` ((n, 2)
-    rows and columns): inf when their components (``*_part``) differ, else the largest of the
-    Manhattan (octile with ``diagonal``) distance and the landmark (ALT) bounds
-    ``|d(L, s) - d(L, t)|`` over the landmarks ``L = nearest[j, q]`` (triangle inequality).
+@njit(inline="always")
+def _grow(a, used):
+    """``a``, or a copy twice its size when ``used`` fills it (an append buffer)."""
+    if used < a.size:
+        return a
+    b = np.empty(2 * a.size, dtype=a.dtype)
+    b[:a.size] = a
+    return b
 
-    ``at_sources[i, l]`` / ``at_targets[j, l]`` are landmark l's exact field at source i /
-    target j (inf where l does not reach: then one cell is in another component than l, and
-    the bound says nothing).
+
+@njit(cache=True)
+def sparse_columns(free, w, sources, mark, counts, listed_ptr, listed, first, nxt, diagonal):
+    """Searches from padded indices ``sources`` that report only the targets they settle.
+
+    Targets are cells with ``first[cell] >= 0`` (``mark`` 1 there); ``first`` / ``nxt`` chain
+    the target ids on one cell (-1 ends a chain). Search k stops once ``counts[k]`` distinct
+    target cells are settled or, when ``listed_ptr`` is not empty, once every cell of
+    ``listed[listed_ptr[k]:listed_ptr[k + 1]]`` is. Returns ``(source, target, cost, used,
+    bounds)``: the first ``used`` entries are every (source index, target id, exact cost) the
+    searches settled, and ``bounds[k]`` a lower bound on the cost from source k to every
+    target it did not settle (inf when its search covered the whole component). Work is the
+    cells the searches touched, never sources x targets.
     """
-    for i in prange(out.shape[0]):
-        row = at_sources[i]
-        sr, sc, part = src[i, 0], src[i, 1], src_part[i]
-        for j in range(out.shape[1]):
-            if tgt_part[j] != part:
-                out[i, j] = np.inf
-                continue
-            dr = abs(sr - tgt[j, 0])
-            dc = abs(sc - tgt[j, 1])
-            best = max(dr, dc) + (SQRT2 - 1.0) * min(dr, dc) if diagonal else float(dr + dc)
-            for q in range(nearest.shape[1]):
-                lm = nearest[j, q]
-                a = row[lm]
-                b = at_targets[j, lm]
-                if a != np.inf and b != np.inf:
-                    best = max(best, abs(a - b))
-            out[i, j] = best
+    avail, g, on, ok, dn, dk = _workspace(free, diagonal)
+    own = np.zeros(free.size, dtype=np.uint8)
+    out_s = np.empty(1024, dtype=np.int64)
+    out_t = np.empty(1024, dtype=np.int64)
+    out_c = np.empty(1024)
+    used = 0
+    bounds = np.empty(sources.size)
+    for k in range(sources.size):
+        use, want = mark, counts[k] if listed_ptr.size == 0 else 0
+        if listed_ptr.size:
+            use = own
+            for q in range(listed_ptr[k], listed_ptr[k + 1]):
+                if not own[listed[q]]:
+                    own[listed[q]] = 1
+                    want += 1
+        ends, bounds[k] = _search(free, avail, w, sources[k], diagonal, g, on, ok, dn, dk, use,
+                                  want)
+        for queue, keys, end in ((on, ok, ends[0]), (dn, dk, ends[1])):
+            for q in range(end):
+                v = queue[q]
+                # a settled cell once: BFS queues each cell once; the octile search queues a
+                # cell again only with a smaller key, so one entry holds its final key
+                if first[v] < 0 or avail[v] or (diagonal and keys[q] != g[v]):
+                    continue
+                t = first[v]
+                while t >= 0:
+                    out_s, out_t, out_c = (_grow(out_s, used), _grow(out_t, used),
+                                           _grow(out_c, used))
+                    out_s[used], out_t[used], out_c[used] = k, t, g[v]
+                    used += 1
+                    t = nxt[t]
+        if listed_ptr.size:
+            for q in range(listed_ptr[k], listed_ptr[k + 1]):
+                own[listed[q]] = 0
+        _reset(free, avail, g, on, dn, ends)
+    return out_s, out_t, out_c, used, bounds
+
+
+@njit(inline="always")
+def _grid_distance(dr, dc, diagonal):
+    """The Manhattan (octile with ``diagonal``) distance of a row and column offset."""
+    if diagonal:
+        return max(dr, dc) + (SQRT2 - 1.0) * min(dr, dc)
+    return float(dr + dc)
+
+
+@njit(cache=True)
+def below(src, tgt, floor_src, floor_tgt, at_sources, at_targets, limit_src, limit_tgt, tol,
+          diagonal, order, ptr, buckets, size):
+    """Every pair (i, j) whose lower bound on the cost from cell ``src[i]`` to cell ``tgt[j]``
+    is below ``limit_src[i] + limit_tgt[j] - tol``: the bound is the largest of
+    ``floor_src[i]``, ``floor_tgt[j]``, the Manhattan (octile) distance and the landmark (ALT)
+    bounds ``|d(L, s) - d(L, t)|`` of every landmark L (``at_sources`` / ``at_targets``: the
+    landmarks' exact fields at the cells; all cells in one component).
+
+    The targets are bucketed in squares of ``size`` cells (``buckets`` columns of squares;
+    ``order[ptr[b]:ptr[b + 1]]`` lie in square b), so a source looks only at the squares
+    whose distance (at least the row and the column offset to the square) is below its
+    limit plus the square's largest target limit.
+    The landmarks are looked at only where the cheaper bounds fall short. Returns ``(i, j,
+    bound, used)``.
+    """
+    out_i = np.empty(1024, dtype=np.int64)
+    out_j = np.empty(1024, dtype=np.int64)
+    out_b = np.empty(1024)
+    used = 0
+    top = limit_tgt.max() if limit_tgt.size else 0.0
+    rows = (ptr.size - 1) // buckets
+    square_top = np.full(ptr.size - 1, -np.inf)  # each square's largest target limit
+    for cell in range(ptr.size - 1):
+        for q in range(ptr[cell], ptr[cell + 1]):
+            square_top[cell] = max(square_top[cell], limit_tgt[order[q]])
+    for i in range(src.shape[0]):
+        reach = limit_src[i] + top - tol
+        if reach <= floor_src[i]:
+            continue
+        sr, sc, row = src[i, 0], src[i, 1], at_sources[i]
+        r0, r1 = max(0.0, (sr - reach) // size), min(rows - 1.0, (sr + reach) // size)
+        c0, c1 = max(0.0, (sc - reach) // size), min(buckets - 1.0, (sc + reach) // size)
+        for br in range(int(r0), int(r1) + 1):
+            for bc in range(int(c0), int(c1) + 1):
+                cell = br * buckets + bc
+                # no target of the square is nearer than the square itself
+                dr = max(0, br * size - sr, sr - (br * size + size - 1))
+                dc = max(0, bc * size - sc, sc - (bc * size + size - 1))
+                if max(floor_src[i], _grid_distance(dr, dc, diagonal)) >= (
+                        limit_src[i] + square_top[cell] - tol):
+                    continue
+                for q in range(ptr[cell], ptr[cell + 1]):
+                    j = order[q]
+                    limit = limit_src[i] + limit_tgt[j] - tol
+                    best = max(floor_src[i], floor_tgt[j],
+                               _grid_distance(abs(sr - tgt[j, 0]), abs(sc - tgt[j, 1]), diagonal))
+                    lm = 0
+                    while best < limit and lm < row.size:
+                        best = max(best, abs(row[lm] - at_targets[j, lm]))
+                        lm += 1
+                    if best < limit:
+                        out_i, out_j, out_b = (_grow(out_i, used), _grow(out_j, used),
+                                               _grow(out_b, used))
+                        out_i[used], out_j[used], out_b[used] = i, j, best
+                        used += 1
+    return out_i, out_j, out_b, used
 
 
 @njit(cache=True)

@@ -7,8 +7,10 @@ same float64 costs as the heap Dijkstra they replace. `field_matrix` runs one se
 source in a single compiled call, each stopped once every target is settled, with each
 worker's workspace reused and the sources split over ``workers`` threads.
 
-`lower_bounds` estimates costs without searching: the Manhattan / octile distance (inf
-between components), raised by landmark (ALT) bounds from exact fields already computed.
+`sparse_costs` runs small searches that report only the pairs they settle (no matrix), and
+`pairs_below` finds, without searching, the pairs whose lower bound (Manhattan / octile
+distance, raised by landmark (ALT) bounds from exact fields already computed) is below a
+limit: what the lazy assignment (`robotics.fleets.assign.assign_tasks`) is built from.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ from robotics.planning.grid import Cell, GridMap
 #: a busy one, while a small map's whole matrix takes microseconds (the paper's warehouse with
 #: six robots: ~2 µs serial against 1-4 ms through two threads, measured under load)
 PARALLEL_MIN_CELLS = 1_000_000
+#: side of the squares `pairs_below` buckets its targets in (cells)
+BUCKET = 16
 
 
 def default_workers() -> int:
@@ -88,31 +92,8 @@ class LazyFields:
 def field_matrix(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
                  diagonal: bool = False, workers: int | None = None) -> np.ndarray:
     """Exact costs ``out[i, j]`` from ``sources[j]`` to ``targets[i]`` (padded indices of free
-    cells, see `GridMap.index_of`); inf where unreachable."""
-    return _searches(grid, sources, targets, None, diagonal, workers)[0]
-
-
-def nearest_costs(grid: GridMap, sources: np.ndarray, targets: np.ndarray, count: int, *,
-                  diagonal: bool = False,
-                  workers: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """`field_matrix` for each source's ``count`` nearest targets only: each search stops once
-    ``count`` targets are settled, so it covers a small neighbourhood, not the map.
-
-    Returns ``(out, bounds)``: ``out[i, j]`` the exact cost from ``sources[j]`` to
-    ``targets[i]`` where that search settled it (at least the ``count`` nearest), inf elsewhere;
-    ``bounds[j]`` a lower bound on the cost from ``sources[j]`` to every target it did not
-    settle (inf when its search covered the whole component).
-    """
-    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        raise OptionError(f"count {count!r} of nearest targets is not allowed; allowed: an "
-                          "integer >= 1")
-    return _searches(grid, sources, targets, count, diagonal, workers)
-
-
-def _searches(grid: GridMap, sources: np.ndarray, targets: np.ndarray, count: int | None,
-              diagonal: bool, workers: int | None) -> tuple[np.ndarray, np.ndarray]:
-    """One compiled search per source, stopped once ``count`` (None: all) distinct targets are
-    settled: the costs and the bounds of `nearest_costs`."""
+    cells, see `GridMap.index_of`); inf where unreachable. One search per source, each
+    stopped once every target is settled."""
     workers = default_workers() if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise OptionError(f"workers {workers!r} is not allowed; allowed: an integer >= 1")
@@ -120,11 +101,10 @@ def _searches(grid: GridMap, sources: np.ndarray, targets: np.ndarray, count: in
     targets = np.ascontiguousarray(targets, dtype=np.int64)
     out, bounds = np.empty((targets.size, sources.size)), np.empty(sources.size)
     if sources.size == 0 or targets.size == 0:
-        return out, bounds
+        return out
     mark = np.zeros(grid.padded_free.size, dtype=np.uint8)
     mark[targets] = 1
-    distinct = int(np.count_nonzero(mark))
-    want = distinct if count is None else min(count, distinct)
+    want = int(np.count_nonzero(mark))
     workers = min(workers, sources.size)
     if workers == 1 or sources.size * grid.padded_free.size < PARALLEL_MIN_CELLS:
         k.field_columns(grid.padded_free, grid.padded_width, sources, 0, 1, targets, mark, want,
@@ -132,37 +112,75 @@ def _searches(grid: GridMap, sources: np.ndarray, targets: np.ndarray, count: in
     else:
         k.field_matrix(grid.padded_free, grid.padded_width, sources, targets, mark, want,
                        bool(diagonal), workers, out, bounds)
-    return out, bounds
-
-def lower_bounds(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
-                 diagonal: bool = False, at_sources: np.ndarray | None = None,
-                 at_targets: np.ndarray | None = None,
-                 nearest: np.ndarray | None = None) -> np.ndarray:
-    """Lower bounds ``out[i, j]`` on the cost from cell ``sources[i]`` to cell ``targets[j]``
-    ((n, 2) row and column arrays), with no search of their own.
-
-    inf where the cells lie in different components (exact: a diagonal move needs both
-    orthogonal cells free, so octile and 4-connected components are the same), else the
-    Manhattan (octile with ``diagonal``) distance, raised by the landmark (ALT) bounds
-    ``|d(L, s) - d(L, t)|`` of the landmarks ``nearest[j]`` when given: ``at_sources``
-    (sources x landmarks) and ``at_targets`` (targets x landmarks) hold the landmarks' exact
-    fields at those cells.
-    """
-    labels = _components(grid)
-    s = np.ascontiguousarray(np.asarray(sources, dtype=np.int64).reshape(-1, 2))
-    t = np.ascontiguousarray(np.asarray(targets, dtype=np.int64).reshape(-1, 2))
-    if nearest is None or at_sources is None or at_targets is None:
-        at_sources, at_targets = np.zeros((len(s), 0)), np.zeros((len(t), 0))
-        nearest = np.zeros((len(t), 0), dtype=np.int64)
-    out = np.empty((len(s), len(t)))
-    k.lower_bounds(s, t, labels[s[:, 0], s[:, 1]], labels[t[:, 0], t[:, 1]],
-                   np.ascontiguousarray(at_sources, dtype=np.float64),
-                   np.ascontiguousarray(at_targets, dtype=np.float64),
-                   np.ascontiguousarray(nearest, dtype=np.int64), bool(diagonal), out)
     return out
 
 
-def _components(grid: GridMap) -> np.ndarray:
+def sparse_costs(grid: GridMap, sources: np.ndarray, targets: np.ndarray, *,
+                 counts: np.ndarray | None = None, listed: list[np.ndarray] | None = None,
+                 diagonal: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Exact costs of the pairs that small searches settle, as a sparse list, never a matrix.
+
+    The search from ``sources[k]`` (padded indices, like ``targets``) stops once
+    ``counts[k]`` distinct target cells are settled or, with ``listed``, once the targets
+    ``listed[k]`` (indices into ``targets``) all are. Returns ``(source, target, cost,
+    bounds)``: every settled pair (indices into ``sources`` and ``targets``; each once per
+    search) with its exact cost, and ``bounds[k]`` a lower bound on the cost from
+    ``sources[k]`` to every target its search did not settle (inf when it covered the
+    whole component). Work grows with the cells searched, not with sources x targets.
+    """
+    sources = np.ascontiguousarray(sources, dtype=np.int64)
+    targets = np.ascontiguousarray(targets, dtype=np.int64)
+    first = np.full(grid.padded_free.size, -1, dtype=np.int64)
+    nxt = np.full(targets.size, -1, dtype=np.int64)
+    for t in range(targets.size - 1, -1, -1):  # chains in target order (duplicates allowed)
+        nxt[t], first[targets[t]] = first[targets[t]], t
+    mark = (first >= 0).astype(np.uint8)
+    if listed is None:
+        if counts is None:
+            raise OptionError("sparse_costs needs counts or listed targets; allowed: one of them")
+        counts = np.ascontiguousarray(np.broadcast_to(counts, sources.shape), dtype=np.int64)
+        ptr, cells = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    else:
+        counts = np.zeros(sources.size, dtype=np.int64)
+        ptr = np.concatenate([[0], np.cumsum([len(x) for x in listed])]).astype(np.int64)
+        cells = (targets[np.concatenate(listed).astype(np.int64)] if len(listed)
+                 else np.zeros(0, dtype=np.int64))
+    out_s, out_t, out_c, used, bounds = k.sparse_columns(
+        grid.padded_free, grid.padded_width, sources, mark, counts, ptr, cells, first, nxt,
+        bool(diagonal))
+    return out_s[:used], out_t[:used], out_c[:used], bounds
+
+
+def pairs_below(sources: np.ndarray, targets: np.ndarray, limit_sources: np.ndarray,
+                limit_targets: np.ndarray, *, floor_sources: np.ndarray,
+                floor_targets: np.ndarray, at_sources: np.ndarray, at_targets: np.ndarray,
+                diagonal: bool = False,
+                tol: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pairs (i, j) of cells ``sources[i]``, ``targets[j]`` ((n, 2) rows and columns, all
+    in one component) whose lower bound on the path cost is below ``limit_sources[i] +
+    limit_targets[j] - tol``, and those bounds. The bound is the largest of
+    ``floor_sources[i]``, ``floor_targets[j]``, the Manhattan (octile) distance and the
+    landmark (ALT) bounds of the landmarks whose exact fields at the cells are
+    ``at_sources`` / ``at_targets`` (cells x landmarks). A source looks only at the targets
+    near enough (bucketed in squares of `BUCKET` cells), so small limits cost little."""
+    def f64(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a, dtype=np.float64)
+
+    src = np.ascontiguousarray(sources, dtype=np.int64).reshape(-1, 2)
+    tgt = np.ascontiguousarray(targets, dtype=np.int64).reshape(-1, 2)
+    extent = np.concatenate([src, tgt]).max(axis=0) + 1 if len(src) and len(tgt) else (1, 1)
+    rows, buckets = (int(x) // BUCKET + 1 for x in extent)
+    square = (tgt[:, 0] // BUCKET) * buckets + tgt[:, 1] // BUCKET
+    order = np.argsort(square, kind="stable")
+    ptr = np.searchsorted(square[order], np.arange(rows * buckets + 1))
+    out_i, out_j, out_b, used = k.below(
+        src, tgt, f64(floor_sources), f64(floor_targets), f64(at_sources), f64(at_targets),
+        f64(limit_sources), f64(limit_targets), float(tol), bool(diagonal), order, ptr,
+        buckets, BUCKET)
+    return out_i[:used], out_j[:used], out_b[:used]
+
+
+def component_labels(grid: GridMap) -> np.ndarray:
     """The 4-connected component label of every cell (0 on blocked cells), cached per map."""
     def label() -> np.ndarray:
         from scipy import ndimage  # only the lower bounds need it, not the fields

@@ -2,14 +2,18 @@
 
 import itertools
 import math
+from unittest import mock
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from robotics import GridMap, InvalidCellError, assign, maps
+import approxkit as ak
+from robotics import GridMap, InvalidCellError, OptionError, assign, cost_matrix, maps
+from robotics.fleets import assign as lazy
+from robotics.fleets.assign import GAP, assign_tasks, solve
 from tests.robotics.test_astar import reference_distances
 
 
@@ -50,8 +54,11 @@ def test_assignment_is_optimal_against_brute_force(problem):
     result = assign(grid, starts, goals, diagonal=diagonal)
     reference = np.array([[reference_distances(grid.blocked, s, diagonal)[g] for g in goals]
                           for s in starts]).reshape(len(starts), len(goals))
-    assert np.array_equal(np.isinf(result.costs), np.isinf(reference))
-    assert np.allclose(result.costs[np.isfinite(reference)], reference[np.isfinite(reference)])
+    dense = cost_matrix(grid, starts, goals, diagonal=diagonal)
+    assert np.array_equal(np.isinf(dense), np.isinf(reference))
+    assert np.allclose(dense[np.isfinite(reference)], reference[np.isfinite(reference)])
+    stored = result.costs.tocoo()  # the exact costs the lazy method computed
+    assert np.allclose(stored.data, reference[stored.row, stored.col])
     n_best, cost_best = brute_force(reference)
     assert len(result) == n_best
     assert result.cost == pytest.approx(cost_best, abs=1e-9)
@@ -99,3 +106,77 @@ def test_two_robots_on_one_start_are_refused_naming_both_and_the_cell() -> None:
     grid = GridMap.from_ascii("....\n....\n....")
     with pytest.raises(TaskError, match=r"robots 0 and 2 are both at \(1, 1\)"):
         assign(grid, [(1, 1), (0, 0), (1, 1)], [(2, 3), (1, 3), (0, 3)])
+
+
+@st.composite
+def fleets_on_warehouses(draw):
+    """A cluttered warehouse (several components at times) and robots and goals on free
+    cells, as many or fewer or more of either."""
+    grid = maps.random_warehouse(draw(st.integers(12, 40)), draw(st.integers(12, 40)),
+                                 seed=draw(st.integers(0, 50)),
+                                 clutter=draw(st.sampled_from([0.0, 0.1, 0.3])))
+    free = grid.free_cells()
+    n, m = draw(st.integers(1, 40)), draw(st.integers(1, 40))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    cells = [free[i] for i in rng.choice(len(free), min(n + m, len(free)), replace=False)]
+    return grid, cells[:n], cells[n:] or cells[:1], draw(st.booleans())
+
+
+@settings(max_examples=120, deadline=None)
+@given(fleets_on_warehouses(), st.sampled_from([1, 2, 8]), st.sampled_from([1, 4]),
+       st.sampled_from([1.0, 2.0]), st.sampled_from([2, 16]))
+def test_the_lazy_method_finds_the_dense_hungarian_optimum(problem, near, priced, reach,
+                                                           landmarks) -> None:
+    grid, starts, goals, diagonal = problem
+    dense = solve(cost_matrix(grid, starts, goals, diagonal=diagonal))
+    with mock.patch.multiple(lazy, NEAR=near, PRICED=priced, REACH=reach, LANDMARKS=landmarks):
+        result = assign_tasks(grid, starts, goals, diagonal=diagonal)
+    exact = cost_matrix(grid, starts, goals, diagonal=diagonal)
+    assert len(result) == len(dense)  # as many robots served
+    assert result.cost == pytest.approx(dense.cost, abs=1e-9)
+    assert result.cost == pytest.approx(sum(exact[i, j] for i, j in result.items()), abs=1e-9)
+    assert len(set(result.values())) == len(result)
+    assert len(result.unassigned) == len(dense.unassigned)
+    assert sorted(result.unreachable) == sorted(dense.unreachable)
+
+
+@settings(max_examples=40, deadline=None)
+@given(fleets_on_warehouses(), st.sampled_from([0.0, 0.01, 0.05, 0.2]))
+def test_under_a_gap_the_total_is_within_it_of_the_optimum(problem, gap) -> None:
+    grid, starts, goals, diagonal = problem
+    optimum = solve(cost_matrix(grid, starts, goals, diagonal=diagonal)).cost
+    with ak.use(ak.Config({GAP: ak.Value(gap)})) as run:
+        result = assign_tasks(grid, starts, goals, diagonal=diagonal)
+    exact = cost_matrix(grid, starts, goals, diagonal=diagonal)
+    true = sum(exact[i, j] for i, j in result.items())
+    assert result.cost == pytest.approx(true, abs=1e-9)  # the costs it reports are exact
+    assert optimum - 1e-9 <= true <= (1 + gap) * optimum + 1e-9
+    assert run.stats[GAP].executed == 1
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_crowded_fleet_stops_only_within_the_gap(seed: int) -> None:
+    grid = maps.random_warehouse(80, 80, seed=seed, clutter=0.1)
+    free = grid.free_cells()
+    cells = [free[i] for i in np.random.default_rng(seed).choice(len(free), 300, replace=False)]
+    starts, goals = cells[:150], cells[150:]
+    exact = cost_matrix(grid, starts, goals)
+    optimum = solve(exact).cost
+    for gap in (0.0, 0.002):
+        with ak.use(ak.Config({GAP: ak.Value(gap)})):
+            result = assign_tasks(grid, starts, goals)
+        assert optimum <= sum(exact[i, j] for i, j in result.items()) <= (1 + gap) * optimum
+
+
+def test_a_bad_gap_is_a_typed_error() -> None:
+    grid = GridMap.from_ascii("...")
+    for bad in (-0.1, 1.0, 2):
+        with ak.use(ak.Config({GAP: ak.Value(bad)})), pytest.raises(OptionError, match="gap"):
+            assign_tasks(grid, [(0, 0)], [(0, 2)])
+
+
+def test_a_robot_on_its_goal_costs_nothing_and_is_assigned_there() -> None:
+    grid = maps.random_warehouse(20, 20, seed=1)
+    free = grid.free_cells()
+    result = assign(grid, [free[0], free[50]], [free[50], free[0]])
+    assert dict(result) == {0: 1, 1: 0} and result.cost == 0

@@ -15,9 +15,10 @@ from hypothesis import strategies as st
 from robotics import GridMap, InvalidCellError, OptionError, maps
 from robotics.planning import fields
 from robotics.planning.fields import (
+    component_labels,
     distance_field,
     field_matrix,
-    lower_bounds,
+    pairs_below,
 )
 from robotics.testing import grids
 
@@ -139,38 +140,71 @@ def test_bad_source_and_workers_are_typed_errors() -> None:
                      workers=0)
 
 
-@given(grids(max_size=12, density=0.4), st.data(), st.booleans())
+def _one_component(grid: GridMap, cells: list) -> list:
+    """The cells in the component of the first one."""
+    labels = component_labels(grid)
+    return [c for c in cells if labels[c] == labels[cells[0]]]
+
+
+@given(grids(max_size=14, density=0.4), st.data(), st.booleans())
 def test_bounds_lie_between_the_heuristic_and_the_exact_cost(
         grid: GridMap, data: st.DataObject, diagonal: bool) -> None:
     free = grid.free_cells()
-    cells = st.lists(st.sampled_from(free), min_size=1, max_size=5)
-    sources, targets, landmarks = data.draw(cells), data.draw(cells), data.draw(cells)
-    s, t = np.array(sources), np.array(targets)
+    cells = st.lists(st.sampled_from(free), min_size=1, max_size=6)
+    first = data.draw(cells)
+    sources = _one_component(grid, first)
+    targets = _one_component(grid, sources[:1] + data.draw(cells))
+    landmarks = _one_component(grid, sources[:1] + data.draw(cells))
     exact = np.array([[distance_field(grid, a, diagonal=diagonal)[b] for b in targets]
                       for a in sources])
-    base = lower_bounds(grid, s, t, diagonal=diagonal)
-    assert np.array_equal(np.isinf(base), np.isinf(exact))  # components are exact
-    fields = [distance_field(grid, lm, diagonal=diagonal) for lm in landmarks]
-    nearest = np.tile(np.arange(len(landmarks)), (len(targets), 1))
-    bound = lower_bounds(grid, s, t, diagonal=diagonal, nearest=nearest,
-                         at_sources=np.array([[f[a] for f in fields] for a in sources]),
-                         at_targets=np.array([[f[b] for f in fields] for b in targets]))
-    finite = np.isfinite(exact)
-    assert np.array_equal(np.isinf(bound), ~finite)
-    assert np.all(base[finite] <= exact[finite] + 1e-9)
-    assert np.all(bound[finite] >= base[finite])
-    assert np.all(bound[finite] <= exact[finite] + 1e-9)
+    fields_at = [distance_field(grid, lm, diagonal=diagonal) for lm in landmarks]
+    at_s = np.array([[f[a] for f in fields_at] for a in sources])
+    at_t = np.array([[f[b] for f in fields_at] for b in targets])
+    huge_s, huge_t = np.full(len(sources), 1e9), np.zeros(len(targets))
+    floor_s, floor_t = np.zeros(len(sources)), np.zeros(len(targets))
+
+    def bounds(at_sources: np.ndarray, at_targets: np.ndarray) -> np.ndarray:
+        i, j, b = pairs_below(np.array(sources), np.array(targets), huge_s, huge_t,
+                              floor_sources=floor_s, floor_targets=floor_t,
+                              at_sources=at_sources, at_targets=at_targets, diagonal=diagonal)
+        out = np.full(exact.shape, np.nan)
+        out[i, j] = b
+        return out
+
+    base = bounds(np.zeros((len(sources), 0)), np.zeros((len(targets), 0)))
+    bound = bounds(at_s, at_t)
+    assert not np.isnan(base).any() and not np.isnan(bound).any()  # every pair is below 1e9
+    assert np.all(base <= exact + 1e-9)
+    assert np.all(bound >= base)
+    assert np.all(bound <= exact + 1e-9)
     for j, b in enumerate(targets):  # a landmark on the target makes the bound exact
         if b in landmarks:
-            assert np.allclose(bound[finite[:, j], j], exact[finite[:, j], j])
+            assert np.allclose(bound[:, j], exact[:, j])
 
 
-def test_bounds_are_manhattan_or_octile_and_inf_across_components() -> None:
-    grid = GridMap.from_ascii("""
-        ....#.
-        .##.#.
-        ....#.
-    """)
-    s, t = np.array([(0, 0)]), np.array([(2, 3), (0, 1), (1, 5)])
-    assert lower_bounds(grid, s, t).tolist() == [[5.0, 1.0, np.inf]]
-    assert np.allclose(lower_bounds(grid, s, t, diagonal=True), [[1 + 2 * SQRT2, 1.0, np.inf]])
+@given(grids(max_size=40, density=0.3), st.data(), st.booleans())
+def test_pairs_below_are_exactly_those_whose_bound_is_below_the_limits(
+        grid: GridMap, data: st.DataObject, diagonal: bool) -> None:
+    free = grid.free_cells()
+    cells = st.lists(st.sampled_from(free), min_size=1, max_size=12)
+    sources = _one_component(grid, data.draw(cells))
+    targets = _one_component(grid, sources[:1] + data.draw(cells))
+    values = st.floats(0, 30, allow_nan=False)
+    limit_s = np.array(data.draw(st.lists(values, min_size=len(sources), max_size=len(sources))))
+    limit_t = -np.array(data.draw(st.lists(values, min_size=len(targets), max_size=len(targets))))
+    floor_s = np.array(data.draw(st.lists(values, min_size=len(sources), max_size=len(sources))))
+    floor_t = np.array(data.draw(st.lists(values, min_size=len(targets), max_size=len(targets))))
+    none_s, none_t = np.zeros((len(sources), 0)), np.zeros((len(targets), 0))
+    i, j, b = pairs_below(np.array(sources), np.array(targets), limit_s, limit_t,
+                          floor_sources=floor_s, floor_targets=floor_t, at_sources=none_s,
+                          at_targets=none_t, diagonal=diagonal, tol=1e-9)
+    expected = {}
+    for p, (sr, sc) in enumerate(sources):
+        for q, (tr, tc) in enumerate(targets):
+            dr, dc = abs(sr - tr), abs(sc - tc)
+            grid_d = max(dr, dc) + (SQRT2 - 1) * min(dr, dc) if diagonal else dr + dc
+            bound = max(floor_s[p], floor_t[q], grid_d)
+            if bound < limit_s[p] + limit_t[q] - 1e-9:
+                expected[(p, q)] = bound
+    assert dict(zip(zip(i.tolist(), j.tolist(), strict=True), b.tolist(), strict=True)) == \
+        pytest.approx(expected)

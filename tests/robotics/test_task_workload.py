@@ -7,13 +7,13 @@ import pytest
 import approxkit as ak
 from robotics import OptionError, workloads
 from robotics import task_workload as tw
-from robotics.fleets.assign import CANDIDATES, GOALS
+from robotics.fleets.assign import GAP
 from robotics.task_workload import FleetOutcome, TaskFleet, TaskSafety, fleet_quality
 
 
 def test_the_workload_trains_and_tests_on_different_fleets_of_the_sizes_asked() -> None:
     w = workloads.warehouse_fleet
-    assert w.sites == (GOALS, CANDIDATES)
+    assert w.sites == (GAP,)
     test = {(c.map, c.robots) for c in w.cases}
     assert {(tw.WAREHOUSE, n) for n in (50, 200, 1000)} <= test
     assert {(tw.WAREHOUSE, n) for n in (50, 200)} <= {(c.map, c.robots) for c in w.train_cases}
@@ -60,7 +60,7 @@ def test_run_and_safety_under_an_approximate_config() -> None:
     exact = tw.run_fleet(fleet)
     with ak.use(tw.RECOMMENDED) as run:
         approx = tw.run_fleet(fleet)
-    assert run.stats[GOALS].skipped > 0  # the site was in force
+    assert run.stats[GAP].executed > 0  # the site was in force
     assert exact.conflicts == approx.conflicts == 0 and approx.served == 30
     assert approx.cost >= exact.cost * 0.9
     verdict = TaskSafety([fleet, TaskFleet(tw.WAREHOUSE, 20, 10)])(tw.RECOMMENDED)

@@ -23,10 +23,10 @@ from robotics import (
     maps,
     plan_tasks,
 )
-from robotics.fleets.assign import CANDIDATES, GOALS, solve
+from robotics.fleets.assign import GAP
 from robotics.fleets.tasks import STAGES
 
-APPROXIMATE = ak.Config({GOALS: "modulo:0.75", CANDIDATES: "value:2"})
+APPROXIMATE = ak.Config({GAP: "value:0.05"})
 
 
 def tasks(grid: GridMap, n: int, seed: int) -> tuple[list, list]:
@@ -55,6 +55,8 @@ def test_every_robot_gets_its_own_task_and_the_plan_has_no_conflicts(
     assert result.plan.cost_before == chosen >= optimum  # independent paths are optimal
     if config is None:
         assert chosen == optimum
+    else:
+        assert chosen <= 1.05 * optimum
     assert result.cost >= result.plan.cost_before and result.makespan == max(
         len(p) - 1 for p in result.plan.paths.values())
 
@@ -73,6 +75,29 @@ def test_stages_are_named_timed_and_metered() -> None:
         result.stage("plan")
 
 
+def test_a_stage_entered_again_adds_to_the_stage_of_that_name() -> None:
+    from contextlib import contextmanager
+
+    from robotics.fleets.stages import StageMeter
+
+    class Fixed(energy.ModelMeter):
+        """Every window: 1 s, 0.5 CPU s and 2 J (so sums are known)."""
+
+        @contextmanager
+        def measure(self):  # type: ignore[override]
+            yield energy.Sample(joules=2.0, seconds=1.0, cpu_seconds=0.5,
+                                source="estimated: fixed")
+
+    meter = StageMeter(Fixed())
+    for name in ("cost matrix", "assignment solve", "cost matrix", "cost matrix"):
+        with meter.stage(name):
+            pass
+    first, second = meter.stages
+    assert (first.name, second.name) == ("cost matrix", "assignment solve")
+    assert (first.seconds, first.cpu_seconds, first.joules) == (3.0, 1.5, 6.0)
+    assert (second.seconds, second.cpu_seconds, second.joules) == (1.0, 0.5, 2.0)
+
+
 def test_without_repair_the_conflicts_are_reported_not_removed() -> None:
     grid = GridMap.from_ascii("""
         #.#
@@ -83,44 +108,6 @@ def test_without_repair_the_conflicts_are_reported_not_removed() -> None:
     assert result.conflicts and result.conflicts == result.plan.conflicts_before
     repaired = plan_tasks(grid, [(1, 0), (0, 1)], [(1, 2), (2, 1)])
     assert repaired.conflicts == [] and repaired.plan.repaired and repaired.cost == 5
-
-
-@settings(max_examples=25)
-@given(st.integers(0, 10_000), st.integers(2, 12), st.sampled_from(
-    ["modulo:0.5", "modulo:0.9", "truncate:0.5", "random:0.5:seed=3"]))
-def test_estimated_costs_bound_the_exact_ones_from_below(seed: int, n: int, level: str) -> None:
-    grid = maps.random_warehouse(20, 26, seed=seed % 5, clutter=0.1)
-    starts, goals = tasks(grid, n, seed)
-    exact = cost_matrix(grid, starts, goals)
-    with ak.use(ak.Config({GOALS: level})) as run:
-        estimated = cost_matrix(grid, starts, goals)
-    stats = run.stats[GOALS]
-    assert stats.executed + stats.skipped == n and stats.executed >= 1
-    finite = np.isfinite(exact)
-    assert np.array_equal(np.isfinite(estimated), finite)  # reachability stays exact
-    assert np.all(estimated[finite] <= exact[finite])
-    exact_columns = [j for j in range(n) if np.array_equal(estimated[:, j], exact[:, j])]
-    assert len(exact_columns) >= stats.executed
-
-
-@given(st.integers(0, 10_000), st.integers(1, 6))
-def test_sparse_candidates_give_a_permutation_and_all_candidates_the_optimum(
-        seed: int, k: int) -> None:
-    rng = np.random.default_rng(seed)
-    costs = rng.integers(1, 50, size=(7, 9)).astype(float)
-    optimum = costs[linear_sum_assignment(costs)].sum()
-    with ak.use(ak.Config({CANDIDATES: f"value:{k}"})):
-        sparse = solve(costs)
-    with ak.use(ak.Config({CANDIDATES: "value:9"})):
-        full = solve(costs)
-    assert sorted(sparse) == list(range(7)) and len(set(sparse.values())) == 7
-    assert sparse.cost >= optimum and full.cost == optimum
-
-
-def test_bad_candidate_counts_are_refused() -> None:
-    with ak.use(ak.Config({CANDIDATES: "value:0.5"})), pytest.raises(
-            ak.ApproxkitError, match="candidates 0.5"):
-        solve(np.ones((2, 2)))
 
 
 ROOM = GridMap.from_ascii("""
@@ -154,7 +141,7 @@ def test_the_cli_reports_bad_tasks_in_one_line_with_exit_2(tmp_path: Path) -> No
         "grid = GridMap.from_ascii('....#..')\n"
         "workload = ak.Workload('bad', lambda case: plan_tasks(grid, [(0, 0), (0, 6)], "
         "[(0, 1), (0, 2)]), [0], lambda e, a, c: 0.0,\n"
-        "                       sites=['robotics.fleets.assign.cost_matrix:goals'])\n")
+        "                       sites=['robotics.fleets.assign.assign_tasks:gap'])\n")
     done = subprocess.run([sys.executable, "-m", "approxkit", "profile", "bad_tasks:workload",
                            "--db", str(tmp_path / "s.sqlite"), "--no-progress"],
                           capture_output=True, text=True, cwd=tmp_path, timeout=300)

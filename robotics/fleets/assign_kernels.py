@@ -1,0 +1,122 @@
+"""Compiled (numba) shortest augmenting paths for a sparse assignment, with its LP duals kept.
+
+The Hungarian method in its successive-shortest-path form (Jonker and Volgenant's, on sparse
+pairs): duals ``u`` (rows) and ``v`` (columns) keep every reduced cost
+``cost(i, j) - u[i] - v[j]`` >= 0 and every matched pair's at 0; a free row is matched by a
+Dijkstra search over reduced costs to the nearest free column, then the duals move so that
+the path is tight and the invariant holds. Columns never matched keep ``v = 0`` and matched
+ones ``v <= 0``, so for rectangular problems (fewer rows than columns) the duals prove the
+matching optimal too: every other matching costs at least ``sum(u) + sum(v)``.
+
+Because the duals survive, a changed problem (a pair's cost raised, pairs added) needs only
+the rows whose pair stopped being tight to be matched again (`refit`), not a new solve.
+"""
+
+from __future__ import annotations
+
+import heapq
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def refit(indptr, cols, cost, u, v, row_of_col, col_of_row, tol):
+    """Make the duals feasible again after costs changed or pairs were added: each row's
+    ``u`` is its least ``cost - v`` over its pairs; a matched row whose pair is no longer
+    among its least (by more than ``tol``) is set free, with its column. Returns the
+    number of columns set free whose ``v`` is not 0 (then the rectangular proof needs a
+    fresh start)."""
+    stale = 0
+    for i in range(indptr.size - 1):
+        best = np.inf
+        mine = np.inf
+        for e in range(indptr[i], indptr[i + 1]):
+            reduced = cost[e] - v[cols[e]]
+            best = min(best, reduced)
+            if cols[e] == col_of_row[i]:
+                mine = reduced
+        if col_of_row[i] >= 0 and mine > best + tol:
+            j = col_of_row[i]
+            stale += v[j] != 0.0
+            row_of_col[j] = -1
+            col_of_row[i] = -1
+        u[i] = best if col_of_row[i] < 0 else mine
+    return stale
+
+
+@njit(cache=True)
+def augment(indptr, cols, cost, u, v, row_of_col, col_of_row, start, reached):
+    """Match free row ``start`` along a shortest augmenting path of reduced costs, and move
+    the duals (see the module docstring). Returns True; False when no free column can be
+    reached, and then ``reached`` (a bool per row) marks the rows the search reached: a set
+    of rows with fewer columns than rows among its pairs (Hall's condition fails)."""
+    m = v.size
+    dist = np.full(m, np.inf)
+    pred = np.full(m, -1, dtype=np.int64)
+    done = np.zeros(m, dtype=np.bool_)
+    order = np.empty(m, dtype=np.int64)
+    rows = np.empty(indptr.size, dtype=np.int64)
+    row_dist = np.empty(indptr.size)
+    heap = [(0.0, np.int64(-1))]
+    heap.pop()
+    finished = 0
+    n_rows = 0
+    i, di = np.int64(start), 0.0
+    sink = -1
+    while True:
+        rows[n_rows], row_dist[n_rows] = i, di
+        n_rows += 1
+        for e in range(indptr[i], indptr[i + 1]):
+            j = cols[e]
+            if done[j]:
+                continue
+            d = di + max(cost[e] - u[i] - v[j], 0.0)
+            if d < dist[j]:
+                dist[j] = d
+                pred[j] = i
+                heapq.heappush(heap, (d, j))
+        j = -1
+        while heap:
+            d, j = heapq.heappop(heap)
+            if not done[j] and d == dist[j]:
+                break
+            j = -1
+        if j < 0:
+            for k in range(n_rows):
+                reached[rows[k]] = True
+            return False
+        done[j] = True
+        order[finished] = j
+        finished += 1
+        if row_of_col[j] < 0:
+            sink = j
+            break
+        i, di = row_of_col[j], dist[j]
+    top = dist[sink]
+    for k in range(finished):
+        j = order[k]
+        v[j] -= top - dist[j]
+    for k in range(n_rows):
+        u[rows[k]] += top - row_dist[k]
+    j = sink
+    while True:
+        i = pred[j]
+        previous = col_of_row[i]
+        col_of_row[i] = j
+        row_of_col[j] = i
+        if i == start:
+            return True
+        j = previous
+
+
+@njit(cache=True)
+def augment_free(indptr, cols, cost, u, v, row_of_col, col_of_row, reached):
+    """`augment` every free row; returns how many could not be matched (``reached`` marks
+    the rows of their searches)."""
+    failed = 0
+    for i in range(col_of_row.size):
+        if col_of_row[i] < 0 and not augment(indptr, cols, cost, u, v, row_of_col, col_of_row,
+                                             i, reached):
+            failed += 1
+    return failed
