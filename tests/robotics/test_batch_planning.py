@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 import approxkit as ak
 from robotics import GridMap, InvalidCellError, NoPathError, OptionError, Robot, astar, maps
 from robotics.fleets import fleet
-from robotics.fleets.assign import GOALS
+from robotics.fleets.assign import GAP
 from robotics.fleets.fleet import plan_independent
 from robotics.planning.astar import NEIGHBOURS, WEIGHT, astar_batch, planner_is_exact, workspace
 from tests.robotics.test_astar import grid_and_query, open_grid_and_queries
@@ -100,7 +100,7 @@ def test_bad_batches_are_refused():
 
 @pytest.mark.parametrize(("config", "exact"), [
     ({}, True), ({NEIGHBOURS: "modulo:0.5"}, False), ({WEIGHT: "value:1.5"}, False),
-    ({GOALS: "modulo:0.95"}, True),
+    ({GAP: "value:0.01"}, True),
 ])
 def test_the_planner_is_exact_unless_its_own_sites_are_approximated(config, exact):
     with ak.use(config):
