@@ -31,7 +31,7 @@ from robotics.reproduce.pipeline import interleaved_plans, summary
 from robotics.task_workload import RECOMMENDED, TEST_SEED, WAREHOUSE, TaskFleet
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from results import console_table, ratio, record, spread  # noqa: E402
+from results import MIN_RUNS, console_table, ratio, record, spread  # noqa: E402
 
 TOTAL = "whole pipeline"
 
@@ -60,10 +60,13 @@ def rows_of(robots: int, plans: dict[str, list[TaskPlan]]) -> list[dict[str, Any
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--robots", default="50,200,1000", help="fleet sizes, comma-separated")
-    parser.add_argument("--repeat", type=int, default=3, help="interleaved runs per version")
+    parser.add_argument("--repeat", type=int, default=MIN_RUNS,
+                        help=f"interleaved runs per version, at least {MIN_RUNS}")
     parser.add_argument("--config", default=RECOMMENDED.to_json(),
                         help="the approximate config (JSON; default: the recommended one)")
     args = parser.parse_args()
+    if args.repeat < MIN_RUNS:
+        parser.error(f"--repeat must be at least {MIN_RUNS}, got {args.repeat}")
     config = ak.Config.from_json(args.config)
     meter = energy.auto()
     console = Console(width=150)

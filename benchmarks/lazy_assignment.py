@@ -35,7 +35,7 @@ from robotics.planning.grid import Cell, GridMap
 from robotics.task_workload import TEST_SEED, WAREHOUSE, TaskFleet, fleet_map
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from results import ratio, record, spread  # noqa: E402
+from results import MIN_RUNS, ratio, record, spread  # noqa: E402
 
 
 def dense(grid: GridMap, starts: list[Cell], goals: list[Cell]) -> Assignment:
@@ -55,8 +55,11 @@ METHODS: dict[str, Callable[[GridMap, list[Cell], list[Cell]], Assignment]] = {
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--robots", default="50,200,1000", help="fleet sizes, comma-separated")
-    parser.add_argument("--repeat", type=int, default=5, help="interleaved runs per method")
+    parser.add_argument("--repeat", type=int, default=5,
+                        help=f"interleaved runs per version, at least {MIN_RUNS}")
     args = parser.parse_args()
+    if args.repeat < MIN_RUNS:
+        parser.error(f"--repeat must be at least {MIN_RUNS}, got {args.repeat}")
     console = Console(width=150)
     rows: list[dict[str, Any]] = []
     grid = fleet_map(WAREHOUSE)

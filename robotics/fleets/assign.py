@@ -47,7 +47,7 @@ LANDMARKS = 16  # landmark fields for the bounds, once more pairs than robots ne
 PRICED = 4  # pairs per row that join the solve per pricing (partial pricing)
 REACH = 2.0  # a row costs its bounded pairs up to this times its chosen pair's bound
 TOL = 1e-9  # float slack of the duals (octile costs a + b sqrt 2; 4-connected: integers)
-ak.declare(GAP, "param", tuple(ak.Value(g) for g in (0.002, 0.005, 0.01)))
+ak.declare(GAP, "param", tuple(ak.Value(g) for g in (0.005, 0.01, 0.02, 0.05)))
 
 
 class Assignment(Mapping[int, int]):

@@ -38,8 +38,12 @@ TARGET_COST = 0.01
 PAPER_FRAMING = (
     "The paper approximates A* by loop perforation and finds that each robot's path stays fine "
     "while the fleet collides. In a warehouse fleet with tasks to assign, A* is a small part of "
-    "the work: the assignment's cost matrix (one search per task) is where the energy goes. So "
-    "we approximate there, keep the planner exact, repair every conflict and verify the result.")
+    "the work: the assignment is where the energy goes. So the exact assignment is made lazy "
+    "first (exact costs only where its LP duals need them: the same optimum as the dense cost "
+    "matrix and Hungarian method, for a fraction of the searches), then approximated with a "
+    "proven gap to the optimum; the planner stays exact, repair removes every conflict and "
+    "verification checks the result.")
+ASSIGNMENT = ("cost matrix", "assignment solve")  # the stages the assignment's sites approximate
 
 
 def interleaved_plans(fleet: TaskFleet, config: ak.Config, repeats: int,
@@ -128,9 +132,10 @@ def _table(run: PipelineRun) -> str:
 
 def held_back(run: PipelineRun) -> str:
     """Which targets the run meets and, where the saving falls short, the stages that hold it
-    back: what the recommended version still spends after its cost matrix."""
-    rest = [s for s in run.stages if s.name != "cost matrix"]
+    back: what the recommended version still spends on the assignment and after it."""
+    rest = [s for s in run.stages if s.name not in ASSIGNMENT]
     after = sum(s.approx_j for s in rest)
+    assignment = run.total.approx_j - after
     biggest = max(rest, key=lambda s: s.approx_j)
     parts = []
     target = TARGET_RATIO.get(run.robots)
@@ -138,11 +143,13 @@ def held_back(run: PipelineRun) -> str:
         met = run.energy_ratio >= target
         parts.append(f"Target ≥ {target:.0f}× less energy: {'met' if met else '**missed**'}.")
         if not met:
+            total = run.total.approx_j
             parts.append(
-                f"What holds it back: the stages after the cost matrix take {after:.3f} J of the "
-                f"recommended {run.total.approx_j:.3f} J ({100 * after / run.total.approx_j:.0f} %; "
-                f"the largest, the {biggest.name}, {biggest.approx_j:.3f} J), and the config does "
-                f"not approximate them; with a free cost matrix the saving would still be at most "
+                f"What holds it back: of the recommended {total:.3f} J the assignment still "
+                f"takes {assignment:.3f} J ({100 * assignment / total:.0f} %) and the stages "
+                f"after it {after:.3f} J ({100 * after / total:.0f} %; the largest, the "
+                f"{biggest.name}, {biggest.approx_j:.3f} J), which the config does not "
+                f"approximate; with a free assignment the saving would still be at most "
                 f"{run.total.exact_j / after:.1f}×.")
     met = run.cost_increase <= TARGET_COST
     parts.append(f"Target ≤ {TARGET_COST:.0%} more path cost: {'met' if met else '**missed**'}.")

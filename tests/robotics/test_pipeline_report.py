@@ -17,13 +17,14 @@ def run(robots: int, exact_j: list[float], approx_j: list[float], cost: int) -> 
                        exact_conflicts_before=0, approx_conflicts_before=0, energy_source="x")
 
 
-def test_a_missed_saving_names_the_stages_after_the_cost_matrix_and_the_bound_they_set() -> None:
-    # exact 10 J; recommended 0.5 J matrix + 0.7 J after it (repair 0.4 J): 8.3x, target 10x
+def test_a_missed_saving_names_the_assignment_the_stages_after_it_and_the_bound_they_set() -> None:
+    # exact 10 J; recommended 0.5 + 0.1 J assignment + 0.6 J after it (repair 0.4 J): 8.3x
     text = held_back(run(1000, [9.0, 0.2, 0.2, 0.2, 0.2, 0.2], [0.5, 0.1, 0.1, 0.05, 0.4, 0.05],
                          1005))
     assert "Target ≥ 10× less energy: **missed**" in text
-    assert "0.700 J of the recommended 1.200 J (58 %" in text
-    assert "the repair, 0.400 J" in text and "at most 14.3×" in text
+    assert "of the recommended 1.200 J the assignment still takes 0.600 J (50 %)" in text
+    assert "after it 0.600 J (50 %; the largest, the repair, 0.400 J)" in text
+    assert "at most 16.7×" in text
     assert "Target ≤ 1% more path cost: met" in text
 
 
