@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -85,11 +86,13 @@ def test_profile_notes_a_level_that_skips_nothing_and_without_a_bound_recommends
 
 
 def test_a_grid_above_the_budget_switches_to_greedy_and_says_so(folder: Path) -> None:
+    # --min-share 0: which sites pass the share threshold is timing, so the grid's size would be
     run = cli("profile", "kmeans:workload", "--budget", "3", "--db", "g.sqlite", "--meter", "none",
-              "--max-error", "0.2", *FAST, cwd=folder)
+              "--max-error", "0.2", "--min-share", "0", *FAST, cwd=folder)
     assert run.returncode == 0, run.stderr
-    assert ("the grid has 10 versions (estimated" in run.stdout
-            and "above the budget of 3 versions: searching greedily instead" in run.stdout)
+    grid = re.search(r"the grid has (\d+) versions \(estimated", run.stdout)
+    assert grid and int(grid[1]) > 3, run.stdout
+    assert "above the budget of 3 versions: searching greedily instead" in run.stdout
     assert "the search stopped at its budget of 3 versions" in run.stdout
 
 
