@@ -29,6 +29,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,9 @@ from robotics.errors import FleetError, NoPathError
 from robotics.fleets import spacetime_kernels as k
 from robotics.fleets.conflicts import check_options
 from robotics.fleets.paths import TimedPaths
+from robotics.fleets.reverse import ReverseDistances
+from robotics.fleets.reverse_kernels import record as reverse_record
+from robotics.planning.field_kernels import lazy_fields
 from robotics.planning.fields import LazyFields
 from robotics.planning.grid import Cell, GridMap
 
@@ -321,14 +325,18 @@ def spacetime_astar(
     tc = np.array([-1 if c is None else c[1] for c in phases.targets], dtype=np.int64)
     tmap = np.array([-1 if c is None else index[c] for c in phases.targets], dtype=np.int64)
     sources = np.array([grid.cell_index(c) for c in unique])
-    with LazyFields(grid, sources, diagonal=diagonal) as fields:
-        mission = (tr, tc, tmap, _rest(grid, phases, fields, index), fields.record,
+    with _distances(grid, sources, _aims(grid, start, phases, unique), diagonal) as fields:
+        records = (fields.record, _NO_REVERSE()) if diagonal else (_NO_LAZY(), fields.record)
+        mission = (tr, tc, tmap, _rest(grid, phases, fields, index, diagonal), records,
                    index[phases.goal])
-        n, expansions, rows, cols = k.search(
-            res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0],
-            start[1], diagonal, -1 if max_time is None else int(max_time),
-            int(PRUNE_AFTER * grid.padded_free.size),
-        )
+        n, cap = k.GROW, 4096
+        while n == k.GROW:
+            n, expansions, rows, cols = k.search(
+                res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0],
+                start[1], diagonal, -1 if max_time is None else int(max_time),
+                int(PRUNE_AFTER * grid.padded_free.size), cap,
+            )
+            cap *= 4  # a search that needed more room: again, with room for more
     if n == k.START_UNUSABLE:
         raise NoPathError(f"no conflict-free path from {start} through {wps}: start unusable")
     if n < 0:
@@ -340,7 +348,40 @@ def spacetime_astar(
     return SpacetimePath(list(zip(rows.tolist(), cols.tolist(), strict=True)), expansions)
 
 
-def _rest(grid: GridMap, phases: _Phases, fields: LazyFields, index: dict[Cell, int]) -> np.ndarray:
+def _distances(grid: GridMap, sources: np.ndarray, aims: np.ndarray,
+               diagonal: bool) -> LazyFields | ReverseDistances:
+    """Exact distances to the waypoints, searched as far as asked: lazy octile fields, or on
+    4-connected grids reverse searches aimed at where the robot sets out to each waypoint."""
+    if diagonal:
+        return LazyFields(grid, sources, diagonal=True)
+    return ReverseDistances(grid, sources, aims)
+
+
+def _aims(grid: GridMap, start: Cell, phases: _Phases, unique: list[Cell]) -> np.ndarray:
+    """For each waypoint of ``unique``, the cell the robot sets out from towards it first."""
+    first: dict[Cell, Cell] = {}
+    here = start
+    for target in phases.targets:
+        if target is not None:
+            first.setdefault(target, here)
+            here = target
+    return np.array([grid.cell_index(first[c]) for c in unique], dtype=np.int64)
+
+
+@cache
+def _NO_LAZY() -> tuple[np.ndarray, ...]:  # noqa: N802 - a constant, made on first use
+    """The lazy-fields record a 4-connected search passes and never reads."""
+    return lazy_fields(np.zeros(1, dtype=np.uint8), 0, True)
+
+
+@cache
+def _NO_REVERSE() -> tuple[np.ndarray, ...]:  # noqa: N802 - a constant, made on first use
+    """The reverse-search record an octile search passes and never reads."""
+    return reverse_record(1, 1, 0)
+
+
+def _rest(grid: GridMap, phases: _Phases, fields: LazyFields | ReverseDistances,
+          index: dict[Cell, int], diagonal: bool) -> np.ndarray:
     """rest[p]: the least steps of phases p.. when phase p starts on the previous target."""
     n, targets = phases.done, phases.targets
     rest = np.zeros(n + 1)
@@ -348,6 +389,6 @@ def _rest(grid: GridMap, phases: _Phases, fields: LazyFields, index: dict[Cell, 
         target = targets[p]
         here = next(c for c in reversed(targets[:p]) if c is not None)
         step = 1.0 if target is None else k.steps(
-            fields.distance(index[target], grid.cell_index(here)), fields.diagonal)
+            fields.distance(index[target], grid.cell_index(here)), diagonal)
         rest[p] = rest[p + 1] + step
     return rest

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from robotics.fleets.reverse_kernels import distance as reverse_distance
 from robotics.planning.field_kernels import SQRT2, lazy_distance
 
 EMPTY = -1
@@ -31,7 +32,7 @@ CODE_BITS = 2 * COL_BITS  # bits of a cell code (row part above the column part)
 OFF = 1 << (COL_BITS - 1)  # cells (r, c) with -OFF <= r, c < OFF have a code
 MAX_TIME = (1 << (63 - CODE_BITS)) // TAGS  # keys hold times 0 <= t < MAX_TIME
 NEVER = np.iinfo(np.int64).max  # a cell that is not held forever
-NO_PATH, START_UNUSABLE = -1, -2
+NO_PATH, START_UNUSABLE, GROW = -1, -2, -3
 
 # wait, up, down, left, right, then the diagonals: the documented order of tries
 DR = np.array([0, -1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
@@ -144,8 +145,12 @@ def steps(cost: float, diagonal: bool) -> float:
 
 @njit(inline="always")
 def _h(free, width, diagonal, fields, row, q):
-    """The heuristic's distance part: steps from padded cell ``q`` to target ``row``."""
-    return steps(lazy_distance(free, width, diagonal, fields, row, q), diagonal)
+    """The heuristic's distance part: steps from padded cell ``q`` to target ``row``, from the
+    octile lazy fields or (4-connected) the reverse searches of ``fields = (lazy, reverse)``."""
+    lazy, reverse = fields
+    if diagonal:
+        return steps(lazy_distance(free, width, diagonal, lazy, row, q), diagonal)
+    return reverse_distance(free, width, reverse, row, q)
 
 
 @njit(cache=True)
@@ -165,12 +170,9 @@ def _less(f: np.ndarray, t: np.ndarray, a: int, b: int) -> bool:
     return a < b
 
 
-@njit(cache=True)
-def _push(heap: np.ndarray, size: int, node: int, f: np.ndarray, t: np.ndarray) -> np.ndarray:
-    if size == heap.size:
-        grown = np.empty(2 * heap.size, dtype=np.int64)
-        grown[:size] = heap
-        heap = grown
+@njit(inline="always")
+def _push(heap: np.ndarray, size: int, node: int, f: np.ndarray, t: np.ndarray) -> None:
+    """Add ``node`` to the heap of ``size`` (the caller keeps room for it)."""
     i = size
     while i > 0:
         parent = (i - 1) >> 1
@@ -179,7 +181,6 @@ def _push(heap: np.ndarray, size: int, node: int, f: np.ndarray, t: np.ndarray) 
         heap[i] = heap[parent]
         i = parent
     heap[i] = node
-    return heap
 
 
 @njit(cache=True)
@@ -204,26 +205,18 @@ def _pop(heap: np.ndarray, size: int, f: np.ndarray, t: np.ndarray) -> int:
     return top
 
 
-@njit(cache=True)
-def _closed_add(closed: np.ndarray, used: int, key: int) -> tuple[np.ndarray, bool]:
-    """Insert ``key`` into the hash set ``closed`` (grown when half full); False if present."""
-    if 2 * (used + 1) > closed.size:
-        grown = np.full(2 * closed.size, EMPTY, dtype=np.int64)
-        for k in closed:
-            if k != EMPTY:
-                j = _slot(k, grown.size - 1)
-                while grown[j] != EMPTY:
-                    j = (j + 1) & (grown.size - 1)
-                grown[j] = k
-        closed = grown
+@njit(inline="always")
+def _closed_add(closed: np.ndarray, key: int) -> bool:
+    """Insert ``key`` into the hash set ``closed`` (the caller keeps it at most half full);
+    False if it was there."""
     mask = closed.size - 1
     i = _slot(key, mask)
     while closed[i] != EMPTY:
         if closed[i] == key:
-            return closed, False
+            return False
         i = (i + 1) & mask
     closed[i] = key
-    return closed, True
+    return True
 
 
 @njit(cache=True)
@@ -235,13 +228,6 @@ def _closed_has(closed: np.ndarray, key: int) -> bool:
             return True
         i = (i + 1) & mask
     return False
-
-
-@njit(cache=True)
-def _grow(a: np.ndarray) -> np.ndarray:
-    grown = np.empty(2 * a.size, dtype=a.dtype)
-    grown[: a.size] = a
-    return grown
 
 
 @njit(cache=True)
@@ -328,7 +314,7 @@ def _raise(latest, head, nxt, prv, q, v):
 
 @njit(cache=True)
 def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diagonal: bool,
-           max_time: int, prune_after: int) -> tuple[int, int, np.ndarray, np.ndarray]:
+           max_time: int, prune_after: int, cap: int) -> tuple[int, int, np.ndarray, np.ndarray]:
     """Space-time A* from (sr, sc) through the mission's phase targets on the padded ``free``
     mask; ``max_time < 0``: no bound on the arrival.
 
@@ -336,8 +322,9 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     exact_tag, static_from)`` (`Reservations.compiled`), ``mission`` the record ``(tr, tc,
     tmap, rest, fields, gmap)``: the phase targets (tr, tc; -1 is a forced wait), the row of
     ``fields`` for each target, the least cost of the phases after each, the distances to
-    every target (a `robotics.planning.field_kernels.lazy_fields` record, searched only as far
-    as the search asks) and the goal's row.
+    every target, searched only as far as the search asks (``fields = (lazy, reverse)``: with
+    ``diagonal`` a `robotics.planning.field_kernels.lazy_fields` record, else a
+    `robotics.fleets.reverse_kernels.record`; the other one is not used) and the goal's row.
 
     States are (cell, t, phase); a state with t >= ``static_from`` is the same state as at
     ``static_from`` (nothing changes after the last reservation), so the search is finite.
@@ -349,7 +336,10 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     fails does) it prunes the states from which the goal is out of reach against the cells
     held for good (`latest_times`): no state on a path to the goal is lost and the others keep
     their order (node numbers only skip), so the path is the same; a failing search ends early.
-    Returns (number of cells or `NO_PATH` / `START_UNUSABLE`, expansions, rows, cols).
+    Room is made for ``cap`` search nodes (arrays that grew inside the loop would cost
+    reference counting on every iteration); a search that needs more returns `GROW`: run it
+    again with a larger ``cap`` (the same search: the same result).
+    Returns (number of cells or `NO_PATH` / `START_UNUSABLE` / `GROW`, expansions, rows, cols).
     """
     keys, counts, forever, stay, swap, following, exact_tag, static_from = table
     tr, tc, tmap, rest, fields, gmap = mission
@@ -372,7 +362,6 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
         usable = table_count(keys, counts, key(0, ENTERED, sr, sc)) == 0
     if not usable or h0 == np.inf:
         return START_UNUSABLE, 0, empty, empty
-    cap = 1024
     nr = np.empty(cap, dtype=np.int64)
     nc = np.empty(cap, dtype=np.int64)
     nt = np.empty(cap, dtype=np.int64)
@@ -384,8 +373,10 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     heap = np.empty(cap, dtype=np.int64)
     heap[0] = 0
     size = 1
-    closed = np.full(4096, EMPTY, dtype=np.int64)
-    used = 0
+    room = 16
+    while room < 2 * cap:
+        room *= 2
+    closed = np.full(room, EMPTY, dtype=np.int64)  # at most cap states: at most half full
     span = done + 1
     expansions = 0
     steps = 9 if diagonal else 5
@@ -397,10 +388,8 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
         if latest.size and t > latest[(r + 1) * width + c + 1]:
             continue  # a dead state made before the pruning began
         tk = min(t, static_from)
-        closed, fresh = _closed_add(closed, used, ((tk * span + phase) << CODE_BITS) | _code(r, c))
-        if not fresh:
+        if not _closed_add(closed, ((tk * span + phase) << CODE_BITS) | _code(r, c)):
             continue
-        used += 1
         expansions += 1
         if expansions >= prune_after and not latest.size:
             latest = latest_times(free, width, forever, gp, diagonal)
@@ -459,12 +448,11 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
                 h = _h(free, width, diagonal, fields, tmap[phase1], q) + rest[phase1 + 1]
             if h == np.inf:
                 continue
-            if nodes == nr.size:
-                nr, nc, nt, nph, npar, nf = (_grow(nr), _grow(nc), _grow(nt), _grow(nph),
-                                             _grow(npar), _grow(nf))
+            if nodes == cap:
+                return GROW, expansions, empty, empty
             nr[nodes], nc[nodes], nt[nodes], nph[nodes], npar[nodes] = r1, c1, t1, phase1, node
             nf[nodes] = max(t1 + h, float(ef))
-            heap = _push(heap, size, nodes, nf, nt)
+            _push(heap, size, nodes, nf, nt)
             size += 1
             nodes += 1
     return NO_PATH, expansions, empty, empty

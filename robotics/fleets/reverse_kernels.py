@@ -1,0 +1,121 @@
+"""Compiled (numba) reverse resumable A* (Silver 2005): exact 4-connected distances to a few
+sources, each searched only as far as the cells asked for need.
+
+Source k's search is an A* from ``sources[k]`` towards ``towards[k]`` (the cell the space-time
+search starts from) with the Manhattan heuristic, so it expands the corridor between the two,
+not the disk around the source a breadth-first search fills. A cell is final once the search
+has taken it out of the open list (the heuristic is consistent); a distance asked for a cell
+not final yet continues the search until it is. Moves cost 1, so every distance is an integer,
+the same float64 as `robotics.planning.field_kernels.field`'s, bit for bit.
+
+A record (`record`) holds, one row per source, on the padded grid of `GridMap.padded_free`:
+``g`` (distances, inf where not reached), ``state`` (0 unseen, 1 open, 2 final), the open list
+as a bucket queue by f = g + h (f is an integer, and with a consistent heuristic the smallest
+f never decreases: one doubly linked list per f, ``head``, ``nxt``, ``prv``, so taking a cell
+out, moving it to a lower f and finding the next are O(1)), the cells touched (to undo them,
+`reset`) and per source ``(open cells, touched, the smallest f, towards row, towards
+column)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+UNSEEN, OPEN, FINAL = 0, 1, 2
+
+
+@njit(cache=True)
+def record(n, w, m):
+    """A clean record for ``m`` sources on a padded grid of ``n`` cells, ``w`` wide."""
+    fmax = n + w + n // max(w, 1) + 2  # g < n, h <= the height + the width
+    return (np.full((m, n), np.inf), np.zeros((m, n), dtype=np.uint8),
+            np.full((m, fmax), -1, dtype=np.int32), np.full((m, n), -1, dtype=np.int32),
+            np.full((m, n), -1, dtype=np.int32), np.empty((m, n), dtype=np.int32),
+            np.zeros((m, 5), dtype=np.int64))
+
+
+@njit(inline="always")
+def _f(g, v, w, tr, tc):
+    return int(g[v]) + abs(v // w - tr) + abs(v % w - tc)
+
+
+@njit(inline="always")
+def _link(head, nxt, prv, v, f):
+    nxt[v] = head[f]
+    prv[v] = -1
+    if head[f] != -1:
+        prv[head[f]] = v
+    head[f] = v
+
+
+@njit(inline="always")
+def _unlink(head, nxt, prv, v, f):
+    if prv[v] == -1:
+        head[f] = nxt[v]
+    else:
+        nxt[prv[v]] = nxt[v]
+    if nxt[v] != -1:
+        prv[nxt[v]] = prv[v]
+
+
+@njit(cache=True)
+def start(rec, w, sources, towards):
+    """Start source k's search from padded index ``sources[k]`` towards ``towards[k]``."""
+    g, state, head, nxt, prv, touched, info = rec
+    for k in range(sources.size):
+        s = sources[k]
+        tr, tc = towards[k] // w, towards[k] % w
+        g[k, s] = 0.0
+        state[k, s] = OPEN
+        f = _f(g[k], s, w, tr, tc)
+        _link(head[k], nxt[k], prv[k], s, f)
+        touched[k, 0] = s
+        info[k, 0], info[k, 1], info[k, 2], info[k, 3], info[k, 4] = 1, 1, f, tr, tc
+
+
+@njit(cache=True)
+def distance(free, w, rec, k, v):
+    """The exact distance from source ``k`` to padded index ``v`` (inf where unreachable),
+    searching on until ``v`` is final."""
+    g, state, head, nxt, prv, touched, info = rec
+    gk, sk, hk, nk, pk, tk = g[k], state[k], head[k], nxt[k], prv[k], touched[k]
+    size, used, f, tr, tc = info[k, 0], info[k, 1], info[k, 2], info[k, 3], info[k, 4]
+    while sk[v] != FINAL and size > 0:
+        while hk[f] == -1:
+            f += 1
+        u = hk[f]
+        _unlink(hk, nk, pk, u, f)
+        size -= 1
+        sk[u] = FINAL
+        du = gk[u] + 1.0
+        for q in (u - w, u + 1, u + w, u - 1):
+            if not free[q] or sk[q] == FINAL or du >= gk[q]:
+                continue
+            if sk[q] == OPEN:  # a shorter way to an open cell: to a lower f
+                _unlink(hk, nk, pk, q, _f(gk, q, w, tr, tc))
+            else:
+                sk[q] = OPEN
+                tk[used] = q
+                used += 1
+                size += 1
+            gk[q] = du
+            _link(hk, nk, pk, q, _f(gk, q, w, tr, tc))
+    info[k, 0], info[k, 1], info[k, 2] = size, used, f
+    return gk[v]
+
+
+@njit(cache=True)
+def reset(rec, w):
+    """Make a record clean again: undo every cell the searches touched (and empty the buckets
+    of the cells still open)."""
+    g, state, head, nxt, prv, touched, info = rec
+    for k in range(info.shape[0]):
+        tr, tc = info[k, 3], info[k, 4]
+        for i in range(info[k, 1]):
+            v = touched[k, i]
+            if state[k, v] == OPEN:
+                head[k, _f(g[k], v, w, tr, tc)] = -1
+            g[k, v] = np.inf
+            state[k, v] = UNSEEN
+        info[k, 0] = info[k, 1] = 0
