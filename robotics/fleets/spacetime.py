@@ -267,6 +267,8 @@ def _path_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:
 #: map, 10-35 ns a cell against 1-2 µs an expansion, measured on the two warehouse maps; so a
 #: search pays for it only once it has done about as much work)
 PRUNE_AFTER = 0.02
+#: search nodes a search first makes room for (one that needs more runs again, with 4x)
+ROOM = 4096
 
 
 @dataclass(frozen=True)
@@ -329,7 +331,7 @@ def spacetime_astar(
         records = (fields.record, _NO_REVERSE()) if diagonal else (_NO_LAZY(), fields.record)
         mission = (tr, tc, tmap, _rest(grid, phases, fields, index, diagonal), records,
                    index[phases.goal])
-        n, cap = k.GROW, 4096
+        n, cap = k.GROW, ROOM
         while n == k.GROW:
             n, expansions, rows, cols = k.search(
                 res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0],

@@ -131,3 +131,17 @@ def test_deterministic():
     runs = [spacetime_astar(CORRIDOR, (1, 2), [(0, 4), (0, 0)], dwell=1, reservations=res)
             for _ in range(3)]
     assert runs[0] == runs[1] == runs[2]
+
+
+def test_a_search_that_outgrows_its_room_runs_again_to_the_same_path(monkeypatch):
+    from robotics import maps
+    from robotics.fleets import spacetime
+
+    grid = maps.random_warehouse(30, 30, seed=2)
+    free = grid.free_cells()
+    others = {f"r{i}": astar(grid, free[i], free[-1 - i]).cells for i in range(6)}
+    res = Reservations(others)
+    roomy = spacetime_astar(grid, free[40], [free[-40]], reservations=res)
+    monkeypatch.setattr(spacetime, "ROOM", 2)  # room for two nodes: it grows 2 -> 8 -> 32 ...
+    assert spacetime_astar(grid, free[40], [free[-40]], reservations=res) == roomy
+    assert roomy.expansions > 32
