@@ -15,7 +15,7 @@ every other robot's start and goal).
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -160,8 +160,15 @@ def _targeted(
             of_robot.setdefault(name, []).append(i)
     alive = [True] * len(conflicts)
     left = len(conflicts)
+    def most_first() -> Iterator[str]:
+        """The robots in conflicts, the most first (ties: the smaller name); sorted only if
+        the first cannot be replanned."""
+        first = min(count, key=lambda n: (-count[n], n))
+        yield first
+        yield from (n for n in sorted(count, key=lambda n: (-count[n], n)) if n != first)
+
     while left:
-        for name in sorted(count, key=lambda n: (-count[n], n)):
+        for name in most_first():
             old = res.remove(name)
             try:
                 paths[name] = replan(name, res)

@@ -238,9 +238,12 @@ class Reservations:
         dense = self._dense.get(grid.shape)
         if dense is None:
             dense = np.full(grid.padded_free.size, k.NEVER, dtype=np.int64)
-            for (r, c), times in self._forever.items():
-                if -1 <= r <= grid.rows and -1 <= c <= grid.cols:
-                    dense[(r + 1) * grid.padded_width + c + 1] = min(times)
+            if self._forever:
+                cells = np.array(list(self._forever), dtype=np.int64)
+                held = np.array([min(times) for times in self._forever.values()])
+                r, c = cells[:, 0], cells[:, 1]
+                on = (r >= -1) & (r <= grid.rows) & (c >= -1) & (c <= grid.cols)
+                dense[(r[on] + 1) * grid.padded_width + c[on] + 1] = held[on]
             self._dense[grid.shape] = dense
         return dense
 

@@ -418,9 +418,14 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
                 continue
             if dr != 0 and dc != 0 and (not free[p + dr * width] or not free[p + dc]):
                 continue  # no corner cutting
+            if forever[q] <= t1 or (latest.size and t1 > latest[q]):
+                continue  # held for good, or the goal is out of reach from (q, t1)
             r1, c1 = r + dr, c + dc
             phase1 = _settle(phase + 1, r1, c1, tr, tc) if forced else _settle(phase, r1, c1,
                                                                                 tr, tc)
+            tk = min(t1, static_from)
+            if _closed_has(closed, ((tk * span + phase1) << CODE_BITS) | _code(r1, c1)):
+                continue  # the cheap tests first: the reservations' table is large
             if t < static_from:
                 if dr != 0 or dc != 0:
                     if swap and table_count(
@@ -435,11 +440,6 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
                     if following and not gone and table_count(
                             keys, counts, key(t1, ENTERED, r1, c1)) > 0:
                         continue  # a robot enters our cell right after
-            if forever[q] <= t1 or (latest.size and t1 > latest[q]):
-                continue  # held for good, or the goal is out of reach from (q, t1)
-            tk = min(t1, static_from)
-            if _closed_has(closed, ((tk * span + phase1) << CODE_BITS) | _code(r1, c1)):
-                continue
             if phase1 >= done:
                 h = _h(free, width, diagonal, fields, gmap, q)
             elif tr[phase1] < 0:

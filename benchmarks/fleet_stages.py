@@ -1,0 +1,161 @@
+"""The fleet pipeline's stages, this tree against another commit: CPU per stage, same fleets, one run.
+
+The seeded 1,000-robot test fleet of `robotics.workloads:warehouse_fleet` on the 500 x 500
+random warehouse and its 200-robot fleet on the MovingAI warehouse map run through
+`robotics.plan_tasks` under the recommended config (`robotics.task_workload.RECOMMENDED`) in
+two worker processes: one imports this tree, the other a `git archive` of ``--base`` (unpacked
+once under the temporary folder, its compiled kernels cached there). The workers take turns,
+the order alternating from run to run, each after one untimed warm-up run. Per stage the CPU
+seconds of every run are kept (`robotics.fleets.stages.Stage.cpu_seconds`: the machine may be
+shared) and the energy of the `energy` meter (without RAPL an estimate from CPU time, labelled);
+ratios base / this tree are per run. Both versions must plan the same paths, find the same
+conflicts and repair the same robots (a digest of each run), or the script stops.
+
+Run: ``.venv/bin/python benchmarks/fleet_stages.py --base REV [--runs 5]
+[--fleets warehouse-500:1000,warehouse-10-20-10-2-1:200]``; writes
+``benchmarks/results/fleet_stages.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from results import console_table, ratio, record, spread
+from rich.console import Console
+
+ROOT = Path(__file__).resolve().parents[1]
+AFTER_ASSIGNMENT = ("planning", "conflict detection", "repair", "verification")
+TOTAL = "the four stages"
+
+
+def worker(map_name: str, robots: int) -> None:
+    """Answer every ``run`` line on stdin with one JSON line: each stage's CPU seconds and
+    joules, and a digest of what the pipeline produced."""
+    from robotics.fleets.tasks import plan_tasks
+    from robotics.task_workload import RECOMMENDED, TEST_SEED, TaskFleet, fleet_map
+
+    fleet = TaskFleet(map_name, robots, TEST_SEED + robots)
+    starts, goals = fleet.tasks()
+    grid = fleet_map(map_name)
+
+    def run() -> dict[str, Any]:
+        plan = plan_tasks(grid, starts, goals, config=RECOMMENDED)
+        made = repr((sorted(plan.plan.paths.items()), plan.plan.conflicts_before,
+                     plan.plan.repaired, plan.plan.strategy, plan.conflicts))
+        return {"stages": {s.name: [s.cpu_seconds, s.joules or 0.0] for s in plan.stages},
+                "energy": plan.stages[0].source,
+                "digest": hashlib.sha256(made.encode()).hexdigest()}
+
+    run()  # compiled kernels loaded, caches warm
+    print("ready", flush=True)
+    for line in sys.stdin:
+        if line.strip() == "run":
+            print(json.dumps(run()), flush=True)
+
+
+def base_tree(rev: str) -> Path:
+    """``rev``'s files, unpacked once under the temporary folder."""
+    commit = subprocess.run(["git", "rev-parse", "--short", rev], cwd=ROOT, check=True,
+                            capture_output=True, text=True).stdout.strip()
+    where = Path(tempfile.gettempdir()) / f"approxkit-base-{commit}"
+    if not (where / "robotics").is_dir():
+        where.mkdir(parents=True, exist_ok=True)
+        archive = subprocess.run(["git", "archive", commit], cwd=ROOT, check=True,
+                                 capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(where)], input=archive, check=True)
+    return where
+
+
+def start(tree: Path, map_name: str, robots: int) -> subprocess.Popen[str]:
+    env = {**os.environ, "PYTHONPATH": str(tree),
+           "MOVINGAI_DATA": os.environ.get("MOVINGAI_DATA")
+           or str(ROOT.parent / "shared" / "data" / "movingai")}
+    proc = subprocess.Popen([sys.executable, __file__, "--worker", map_name, str(robots)],
+                            cwd=tree, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            text=True)
+    assert proc.stdout is not None
+    if proc.stdout.readline().strip() != "ready":
+        raise SystemExit(f"the worker on {tree} did not start")
+    return proc
+
+
+def ask(proc: subprocess.Popen[str]) -> dict[str, Any]:
+    assert proc.stdin is not None and proc.stdout is not None
+    proc.stdin.write("run\n")
+    proc.stdin.flush()
+    answer: dict[str, Any] = json.loads(proc.stdout.readline())
+    return answer
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--base", help="the commit to compare with (required)")
+    parser.add_argument("--runs", type=int, default=5, help="interleaved runs (at least 3)")
+    parser.add_argument("--fleets", default="warehouse-500:1000,warehouse-10-20-10-2-1:200",
+                        help="MAP:ROBOTS,... (maps of robotics.task_workload.fleet_map)")
+    parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.worker:
+        worker(args.worker[0], int(args.worker[1]))
+        return
+    if not args.base:
+        parser.error("--base REV is required: the commit to compare this tree with")
+    if args.runs < 3:
+        parser.error(f"--runs {args.runs}: at least 3 runs are needed for a spread")
+    console = Console(width=150)
+    trees = {"base": base_tree(args.base), "this tree": ROOT}
+    rows: list[dict[str, Any]] = []
+    energy = ""
+    for item in args.fleets.split(","):
+        map_name, robots = item.split(":")
+        console.print(f"{map_name}, {robots} robots: starting the workers ...")
+        procs = {name: start(tree, map_name, int(robots)) for name, tree in trees.items()}
+        runs: dict[str, list[dict[str, Any]]] = {name: [] for name in trees}
+        for i in range(args.runs):
+            for name in list(trees)[i % 2:] + list(trees)[:i % 2]:
+                runs[name].append(ask(procs[name]))
+        for proc in procs.values():
+            proc.communicate("")
+        digests = {r["digest"] for name in trees for r in runs[name]}
+        if len(digests) != 1:
+            raise SystemExit(f"{map_name}/{robots}: the two versions planned differently")
+        energy = runs["this tree"][0]["energy"]
+        stages = list(runs["this tree"][0]["stages"])
+        part: list[dict[str, Any]] = []
+        for stage in [*stages, TOTAL]:
+            parts = AFTER_ASSIGNMENT if stage == TOTAL else (stage,)
+
+            def per_run(name: str, what: int, parts: tuple[str, ...] = parts,
+                        runs: dict[str, list[dict[str, Any]]] = runs) -> list[float]:
+                return [sum(r["stages"][p][what] for p in parts) for r in runs[name]]
+
+            before, after = per_run("base", 0), per_run("this tree", 0)
+            part.append({"fleet": f"{map_name}, {int(robots):,} robots", "stage": stage,
+                         "base CPU ms": spread([1e3 * s for s in before]),
+                         "this tree CPU ms": spread([1e3 * s for s in after]),
+                         "base / this tree": ratio(before, after),
+                         "base J": spread(per_run("base", 1)),
+                         "this tree J": spread(per_run("this tree", 1)),
+                         "same results": "yes"})
+        console.print(console_table(f"{map_name}, {robots} robots", part, {}))
+        rows += part
+    meta = {"base": subprocess.run(["git", "rev-parse", "--short", args.base], cwd=ROOT,
+                                   check=True, capture_output=True, text=True).stdout.strip(),
+            "energy": energy,
+            "formats": {"base CPU ms": ".1f", "this tree CPU ms": ".1f",
+                        "base / this tree": ".1f", "base J": ".3f", "this tree J": ".3f"},
+            "units": {"base / this tree": "×"}}
+    console.print(f"energy: {energy}")
+    console.print(f"wrote {record('fleet_stages', rows, meta)}")
+
+
+if __name__ == "__main__":
+    main()
