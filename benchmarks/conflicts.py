@@ -1,12 +1,13 @@
-"""Conflict detection: vectorised `robotics.find_conflicts`, checked against a pairwise reference.
+"""Conflict detection: compiled `robotics.find_conflicts`, checked against a pairwise reference.
 
 Fleets are seeded random walks (wait or one 4-connected step per time step) on an open
 256 x 256 floor, every robot starting on a random cell. The reference checks every pair of
 robots, comparing their whole (steps x 2) arrays with numpy at once per pair; both must find
 the same conflicts. The reference is a correctness check, not a peer, so it is not timed.
-Target: 1,000 robots x 1,000 steps checked in <= 0.2 s. Input as arrays and as lists of tuples,
-and the other options, are timed interleaved in each run (CPU time of this process, since the
-machine is shared); ratios are per run.
+Target: 1,000 robots x 1,000 steps checked in <= 0.2 s. Input as a `TimedPaths` (the flat form
+the fleet pipeline hands on), as arrays and as lists of tuples, and the other options, are timed
+interleaved in each run (CPU time of this process, since the machine is shared); ratios are per
+run.
 
 Run: ``.venv/bin/python benchmarks/conflicts.py [--runs 5] [--check-1000]``
 (writes benchmarks/results/conflicts_sizes.json and conflicts_options.json).
@@ -23,6 +24,7 @@ from results import console_table, interleaved, ratio, record, spread
 from rich.console import Console
 
 from robotics import find_conflicts
+from robotics.fleets.paths import TimedPaths
 
 TARGET_S = 0.2
 #: CPU seconds of this process: on a machine shared with other work, wall time measures the others
@@ -76,19 +78,25 @@ def main() -> None:
             checked = "same conflicts"
         else:
             checked = "not run (--check-1000)"
-        t = interleaved({"arrays": partial(find_conflicts, arrays),
+        flat = TimedPaths.of(arrays)
+        t = interleaved({"flat": partial(find_conflicts, flat),
+                         "arrays": partial(find_conflicts, arrays),
                          "lists": partial(find_conflicts, lists)}, args.runs, CLOCK)
         rows.append({"robots × steps": f"{robots:,} × {steps:,}", "conflicts": len(found),
+                     "TimedPaths s": spread(t["flat"]),
                      "arrays s": spread(t["arrays"]), "lists of tuples s": spread(t["lists"]),
+                     "arrays / TimedPaths": ratio(t["arrays"], t["flat"]),
                      "lists / arrays": ratio(t["lists"], t["arrays"]),
                      "pairwise reference": checked,
                      "arrays vs 0.2 s target": spread([x / TARGET_S for x in t["arrays"]])
                      if robots == 1000 else None})
     show(console, "Conflict detection, vertex + swap", rows)
     print(record("conflicts_sizes", rows, {
-        "runs": args.runs, "clock": "CPU seconds of the process", "formats": {"arrays s": ".3f", "lists of tuples s": ".3f",
-                                       "lists / arrays": ".1f", "arrays vs 0.2 s target": ".2f"},
-        "units": {"lists / arrays": "×"}}))
+        "runs": args.runs, "clock": "CPU seconds of the process",
+        "formats": {"TimedPaths s": ".4f", "arrays s": ".4f", "lists of tuples s": ".3f",
+                    "arrays / TimedPaths": ".1f", "lists / arrays": ".1f",
+                    "arrays vs 0.2 s target": ".3f"},
+        "units": {"arrays / TimedPaths": "×", "lists / arrays": "×"}}))
 
     arrays = random_walks(1000, 1000)
     options = {
@@ -110,8 +118,8 @@ def main() -> None:
                      "vs 0.2 s target": spread([x / TARGET_S for x in t[key]])})
     show(console, "1,000 robots x 1,000 steps, other options (arrays)", rows)
     print(record("conflicts_options", rows, {
-        "runs": args.runs, "clock": "CPU seconds of the process", "formats": {"seconds": ".3f", "vs default options": ".2f",
-                                       "vs 0.2 s target": ".2f"},
+        "runs": args.runs, "clock": "CPU seconds of the process",
+        "formats": {"seconds": ".4f", "vs default options": ".2f", "vs 0.2 s target": ".3f"},
         "units": {"vs default options": "×"}}))
 
 

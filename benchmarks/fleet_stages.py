@@ -1,15 +1,18 @@
-"""The fleet pipeline's stages, this tree against another commit: CPU per stage, same fleets, one run.
+"""The fleet pipeline's stages after the assignment, this tree against another commit: CPU per
+stage, the same robots and tasks, one run.
 
 The seeded 1,000-robot test fleet of `robotics.workloads:warehouse_fleet` on the 500 x 500
-random warehouse and its 200-robot fleet on the MovingAI warehouse map run through
-`robotics.plan_tasks` under the recommended config (`robotics.task_workload.RECOMMENDED`) in
-two worker processes: one imports this tree, the other a `git archive` of ``--base`` (unpacked
-once under the temporary folder, its compiled kernels cached there). The workers take turns,
-the order alternating from run to run, each after one untimed warm-up run. Per stage the CPU
-seconds of every run are kept (`robotics.fleets.stages.Stage.cpu_seconds`: the machine may be
-shared) and the energy of the `energy` meter (without RAPL an estimate from CPU time, labelled);
-ratios base / this tree are per run. Both versions must plan the same paths, find the same
-conflicts and repair the same robots (a digest of each run), or the script stops.
+random warehouse and its 200-robot fleet on the MovingAI warehouse map, with the tasks assigned
+once by this tree's exact `robotics.assign`, run through `robotics.plan_tasks` in two worker
+processes: one imports this tree, the other a `git archive` of ``--base`` (unpacked once under
+the temporary folder, its compiled kernels cached there). Both are handed that assignment (the
+worker replaces the assignment step of its `robotics.fleets.tasks` by it, whatever the step is
+called at that commit), so the four stages after it get the same problem in both. The workers
+take turns, the order alternating from run to run, each after one untimed warm-up run. Per
+stage the CPU seconds of every run are kept (`robotics.fleets.stages.Stage.cpu_seconds`: the
+machine may be shared) and the energy of the `energy` meter (without RAPL an estimate from CPU
+time, labelled); ratios base / this tree are per run. Both versions must plan the same paths,
+find the same conflicts and repair the same robots (a digest of each run), or the script stops.
 
 Run: ``.venv/bin/python benchmarks/fleet_stages.py --base REV [--runs 5]
 [--fleets warehouse-500:1000,warehouse-10-20-10-2-1:200]``; writes
@@ -32,22 +35,35 @@ from results import console_table, ratio, record, spread
 from rich.console import Console
 
 ROOT = Path(__file__).resolve().parents[1]
+MOVINGAI = Path(os.environ.get("MOVINGAI_DATA") or ROOT.parent / "shared" / "data" / "movingai")
 AFTER_ASSIGNMENT = ("planning", "conflict detection", "repair", "verification")
 TOTAL = "the four stages"
 
 
-def worker(map_name: str, robots: int) -> None:
+def worker(tasks: str) -> None:
     """Answer every ``run`` line on stdin with one JSON line: each stage's CPU seconds and
-    joules, and a digest of what the pipeline produced."""
-    from robotics.fleets.tasks import plan_tasks
-    from robotics.task_workload import RECOMMENDED, TEST_SEED, TaskFleet, fleet_map
+    joules, and a digest of what the pipeline produced. ``tasks`` is a JSON file of the map,
+    the starts and each robot's assigned task."""
+    import numpy as np
 
-    fleet = TaskFleet(map_name, robots, TEST_SEED + robots)
-    starts, goals = fleet.tasks()
-    grid = fleet_map(map_name)
+    import robotics.fleets.tasks as pipeline
+    from robotics.task_workload import fleet_map
+
+    problem = json.loads(Path(tasks).read_text())
+    grid = fleet_map(problem["map"])
+    starts = [tuple(c) for c in problem["starts"]]
+    goals = [tuple(c) for c in problem["goals"]]
+    n = len(starts)
+    fixed = {i: i for i in range(n)}  # robot i's task is goals[i]
+    if hasattr(pipeline, "assign_tasks"):  # the lazy exact assignment (from 0485196 on)
+        pipeline.assign_tasks = lambda *a, **kw: pipeline.Assignment(  # type: ignore[attr-defined]
+            fixed, dict.fromkeys(fixed, 0.0), robots=n, unreachable=[], costs=np.zeros((n, n)))
+    else:  # cost matrix + solve (before)
+        pipeline.cost_matrix = lambda *a, **kw: np.zeros((n, n))  # type: ignore[attr-defined]
+        pipeline.solve = lambda costs: pipeline.Assignment(fixed, costs)  # type: ignore[attr-defined]
 
     def run() -> dict[str, Any]:
-        plan = plan_tasks(grid, starts, goals, config=RECOMMENDED)
+        plan = pipeline.plan_tasks(grid, starts, goals)
         made = repr((sorted(plan.plan.paths.items()), plan.plan.conflicts_before,
                      plan.plan.repaired, plan.plan.strategy, plan.conflicts))
         return {"stages": {s.name: [s.cpu_seconds, s.joules or 0.0] for s in plan.stages},
@@ -59,6 +75,19 @@ def worker(map_name: str, robots: int) -> None:
     for line in sys.stdin:
         if line.strip() == "run":
             print(json.dumps(run()), flush=True)
+
+
+def assigned(map_name: str, robots: int, folder: Path) -> Path:
+    """The fleet's starts and each robot's task by this tree's exact assignment, as a file."""
+    from robotics import assign
+    from robotics.task_workload import TEST_SEED, TaskFleet, fleet_map
+
+    starts, goals = TaskFleet(map_name, robots, TEST_SEED + robots).tasks()
+    pairs = assign(fleet_map(map_name), starts, goals)
+    path = folder / f"{map_name}-{robots}.json"
+    path.write_text(json.dumps({"map": map_name, "starts": starts,
+                                "goals": [goals[pairs[i]] for i in range(robots)]}))
+    return path
 
 
 def base_tree(rev: str) -> Path:
@@ -74,11 +103,9 @@ def base_tree(rev: str) -> Path:
     return where
 
 
-def start(tree: Path, map_name: str, robots: int) -> subprocess.Popen[str]:
-    env = {**os.environ, "PYTHONPATH": str(tree),
-           "MOVINGAI_DATA": os.environ.get("MOVINGAI_DATA")
-           or str(ROOT.parent / "shared" / "data" / "movingai")}
-    proc = subprocess.Popen([sys.executable, __file__, "--worker", map_name, str(robots)],
+def start(tree: Path, tasks: Path) -> subprocess.Popen[str]:
+    env = {**os.environ, "PYTHONPATH": str(tree), "MOVINGAI_DATA": str(MOVINGAI)}
+    proc = subprocess.Popen([sys.executable, __file__, "--worker", str(tasks)],
                             cwd=tree, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             text=True)
     assert proc.stdout is not None
@@ -101,10 +128,10 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5, help="interleaved runs (at least 3)")
     parser.add_argument("--fleets", default="warehouse-500:1000,warehouse-10-20-10-2-1:200",
                         help="MAP:ROBOTS,... (maps of robotics.task_workload.fleet_map)")
-    parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
-        worker(args.worker[0], int(args.worker[1]))
+        worker(args.worker)
         return
     if not args.base:
         parser.error("--base REV is required: the commit to compare this tree with")
@@ -112,12 +139,14 @@ def main() -> None:
         parser.error(f"--runs {args.runs}: at least 3 runs are needed for a spread")
     console = Console(width=150)
     trees = {"base": base_tree(args.base), "this tree": ROOT}
+    folder = Path(tempfile.mkdtemp(prefix="fleet_stages_"))
     rows: list[dict[str, Any]] = []
     energy = ""
     for item in args.fleets.split(","):
         map_name, robots = item.split(":")
-        console.print(f"{map_name}, {robots} robots: starting the workers ...")
-        procs = {name: start(tree, map_name, int(robots)) for name, tree in trees.items()}
+        console.print(f"{map_name}, {robots} robots: assigning, starting the workers ...")
+        tasks = assigned(map_name, int(robots), folder)
+        procs = {name: start(tree, tasks) for name, tree in trees.items()}
         runs: dict[str, list[dict[str, Any]]] = {name: [] for name in trees}
         for i in range(args.runs):
             for name in list(trees)[i % 2:] + list(trees)[:i % 2]:
@@ -128,9 +157,8 @@ def main() -> None:
         if len(digests) != 1:
             raise SystemExit(f"{map_name}/{robots}: the two versions planned differently")
         energy = runs["this tree"][0]["energy"]
-        stages = list(runs["this tree"][0]["stages"])
         part: list[dict[str, Any]] = []
-        for stage in [*stages, TOTAL]:
+        for stage in [*AFTER_ASSIGNMENT, TOTAL]:
             parts = AFTER_ASSIGNMENT if stage == TOTAL else (stage,)
 
             def per_run(name: str, what: int, parts: tuple[str, ...] = parts,
