@@ -15,10 +15,15 @@ Two exact methods, the same optimum:
 Where a fleet pipeline's energy goes the assignment is an approximation site (stable id,
 named in configs and docs):
 
-- ``robotics.fleets.assign.assign_tasks:gap`` (param ``value:g``, 0 <= g < 1): the lazy
-  method stops once its matching costs at most 1 + g times its proven lower bound on the
-  optimum, instead of proving it optimal: fewer exact costs and solves, total cost within
-  g of the optimum (a guarantee, not an estimate).
+- ``robotics.fleets.assign.assign_tasks:gap`` (param ``value:g``, 0 <= g < 1): the solver's
+  stopping rule. The lazy method stops once its matching costs at most 1 + g times its
+  proven lower bound on the optimum, instead of proving it optimal: fewer exact costs and
+  solves, total cost within g of the optimum (a guarantee, not an estimate).
+- ``robotics.fleets.assign.assign_tasks:estimate`` (param ``value:k``, k >= 1): the cost
+  model. Exact costs only for each robot's and task's k nearest pairs (small searches);
+  every other pair keeps its lower bound (Manhattan / octile, frontiers, landmarks), also
+  where the solve chooses it: no exact costs where the duals ask for them, no certificate.
+  The assignment's ``cost`` is then the model's (a lower bound on the true total).
 """
 
 from __future__ import annotations
@@ -48,6 +53,8 @@ PRICED = 4  # pairs per row that join the solve per pricing (partial pricing)
 REACH = 2.0  # a row costs its bounded pairs up to this times its chosen pair's bound
 TOL = 1e-9  # float slack of the duals (octile costs a + b sqrt 2; 4-connected: integers)
 ak.declare(GAP, "param", tuple(ak.Value(g) for g in (0.005, 0.01, 0.02, 0.05)))
+ESTIMATE = "robotics.fleets.assign.assign_tasks:estimate"
+ak.declare(ESTIMATE, "param", tuple(ak.Value(k) for k in (8, 16)))
 
 
 class Assignment(Mapping[int, int]):
@@ -167,9 +174,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
        Hungarian method's on `cost_matrix`.
 
     The searches are timed as ``stage("cost matrix")``, the rest as ``stage("assignment
-    solve")``. Under ``:rounds`` at ``value:r`` (`ROUNDS`, approximate) step 3 runs at most
-    r times: the chosen pairs still only bounded keep their bound as their cost. Unreachable
-    pairs are reported, never assigned; with more robots than goals in a component some
+    solve")``. Under ``:gap`` / ``:estimate`` (`GAP`, `ESTIMATE`, approximate; see the
+    module docstring) it stops early. Unreachable pairs are reported, never assigned; with more robots than goals in a component some
     robots stay unassigned. Raises `InvalidCellError` for a bad cell.
     """
     rows = np.array([grid.check_cell(s, f"start {i}") for i, s in enumerate(starts)],
@@ -179,6 +185,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
     timer: StageTimer = stage if stage is not None else (lambda name: nullcontext())
     knob = ak.active(GAP)
     gap = _gap(knob.x) if isinstance(knob, ak.Value) else None
+    knob = ak.active(ESTIMATE)
+    near = _near(knob.x) if isinstance(knob, ak.Value) else None
     with timer("cost matrix"):
         labels = component_labels(grid)
         robot_part, goal_part = labels[rows[:, 0], rows[:, 1]], labels[cols[:, 0], cols[:, 1]]
@@ -190,8 +198,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         swap = robots.size > tasks.size
         a, b = (tasks, robots) if swap else (robots, tasks)
         lazy = _Lazy(grid, (cols if swap else rows)[a], (rows if swap else cols)[b], diagonal,
-                     timer)
-        match, match_cost = lazy.run(gap)
+                     timer, NEAR if near is None else near)
+        match, match_cost = lazy.run(gap, estimate=near is not None)
         for r, c, cost in zip(a, b[match], match_cost, strict=True):
             robot, goal = (int(c), int(r)) if swap else (int(r), int(c))
             pairs[robot], costs[robot] = goal, float(cost)
@@ -199,6 +207,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         found.append((b[j], a[i], lazy.cost) if swap else (a[i], b[j], lazy.cost))
     if gap is not None:
         ak.record(GAP, executed=1, skipped=0)
+    if near is not None:
+        ak.record(ESTIMATE, executed=1, skipped=0)
     with timer("assignment solve"):
         n, m = len(rows), len(cols)
         ri, gj, cost = (np.concatenate(x) for x in zip(*found, strict=True)) if found else (
@@ -208,6 +218,13 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
             (int(i), int(j)) for i, j in np.argwhere(robot_part[:, None] != goal_part[None, :])]
         return Assignment(pairs, costs, robots=n, unreachable=unreachable,
                           costs=csr_matrix((cost, (ri, gj)), shape=(n, m)))
+
+
+def _near(x: float) -> int:
+    if not (float(x).is_integer() and x >= 1):
+        raise OptionError(f"estimate {x!r} nearest pairs costed exactly is not allowed; "
+                          "allowed: an integer >= 1")
+    return int(x)
 
 
 def _gap(x: float) -> float:
@@ -225,7 +242,7 @@ class _Lazy:
     row i's search settled at least."""
 
     def __init__(self, grid: GridMap, rows: np.ndarray, cols: np.ndarray, diagonal: bool,
-                 stage: StageTimer) -> None:
+                 stage: StageTimer, near: int = 8) -> None:
         self.grid, self.rows, self.cols, self.diagonal, self.stage = (grid, rows, cols,
                                                                       diagonal, stage)
         self.n, self.m = len(rows), len(cols)
@@ -234,7 +251,7 @@ class _Lazy:
         self.bound_keys, self.bound_cost = np.zeros(0, dtype=np.int64), np.zeros(0)
         self.row_floor, self.col_floor = np.zeros(self.n), np.zeros(self.m)
         self.at_rows, self.at_cols = np.zeros((self.n, 0)), np.zeros((self.m, 0))
-        self.counts = np.full(self.n, min(NEAR, self.m), dtype=np.int64)
+        self.counts = np.full(self.n, min(near, self.m), dtype=np.int64)
         self.u, self.v = np.zeros(self.n), np.zeros(self.m)
         self.priced = np.full(self.n, -np.inf)  # u of each row when its pairs were last priced
         self.col_of_row = np.full(self.n, -1, dtype=np.int64)
@@ -242,19 +259,22 @@ class _Lazy:
         with stage("cost matrix"):
             self._search_rows(np.arange(self.n), counts=self.counts)
             s, t, c, self.col_floor = sparse_costs(grid, self.cols_at, self.rows_at,
-                                                   counts=np.full(self.m, min(NEAR, self.n)),
+                                                   counts=np.full(self.m, min(near, self.n)),
                                                    diagonal=diagonal)
             self.keys, self.cost = _merged(self.keys, self.cost, t * self.m + s, c)
 
-    def run(self, gap: float | None) -> tuple[np.ndarray, np.ndarray]:
+    def run(self, gap: float | None, *,
+            estimate: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """The matching (row -> column) and its pairs' exact costs: optimal when ``gap`` is
-        None, else within ``gap`` (relative) of the optimum."""
+        None, else within ``gap`` (relative) of the optimum. With ``estimate`` the optimum of
+        the cost model as it stands after step 2, with the model's costs (bounds where no
+        search reached the pair)."""
         while True:
             match, match_cost = self._optimum()
             with self.stage("assignment solve"):
                 chosen = np.arange(self.n) * self.m + match
                 bounded = np.flatnonzero(~_members(chosen, self.keys))
-            if bounded.size == 0:
+            if bounded.size == 0 or estimate:
                 return match, match_cost
             with self.stage("cost matrix"):
                 self._search_rows(bounded, listed=self._reach(bounded, match_cost[bounded]))

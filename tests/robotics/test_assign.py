@@ -13,7 +13,7 @@ from hypothesis.extra import numpy as hnp
 import approxkit as ak
 from robotics import GridMap, InvalidCellError, OptionError, assign, cost_matrix, maps
 from robotics.fleets import assign as lazy
-from robotics.fleets.assign import GAP, assign_tasks, solve
+from robotics.fleets.assign import ESTIMATE, GAP, assign_tasks, solve
 from tests.robotics.test_astar import reference_distances
 
 
@@ -166,6 +166,43 @@ def test_a_crowded_fleet_stops_only_within_the_gap(seed: int) -> None:
         with ak.use(ak.Config({GAP: ak.Value(gap)})):
             result = assign_tasks(grid, starts, goals)
         assert optimum <= sum(exact[i, j] for i, j in result.items()) <= (1 + gap) * optimum
+
+
+@settings(max_examples=40, deadline=None)
+@given(fleets_on_warehouses(), st.sampled_from([1, 2, 8]))
+def test_an_estimate_serves_as_many_robots_at_costs_that_bound_the_true_ones(problem, k) -> None:
+    grid, starts, goals, diagonal = problem
+    dense = solve(cost_matrix(grid, starts, goals, diagonal=diagonal))
+    with ak.use(ak.Config({ESTIMATE: ak.Value(k)})) as run:
+        result = assign_tasks(grid, starts, goals, diagonal=diagonal)
+    exact = cost_matrix(grid, starts, goals, diagonal=diagonal)
+    assert len(result) == len(dense) and len(set(result.values())) == len(result)
+    true = sum(exact[i, j] for i, j in result.items())
+    assert result.cost <= true + 1e-9 and true >= dense.cost - 1e-9
+    assert result.cost <= dense.cost + 1e-9  # the optimum of a model below the true costs
+    assert run.stats[ESTIMATE].executed == 1
+
+
+def test_an_estimate_keeps_bounds_where_the_exact_method_would_search() -> None:
+    below = 0
+    for seed in range(3):
+        grid = maps.random_warehouse(80, 80, seed=seed, clutter=0.1)
+        free = grid.free_cells()
+        cells = [free[i] for i in np.random.default_rng(seed).choice(len(free), 300,
+                                                                      replace=False)]
+        exact = cost_matrix(grid, cells[:150], cells[150:])
+        with ak.use(ak.Config({ESTIMATE: ak.Value(2)})):
+            result = assign_tasks(grid, cells[:150], cells[150:])
+        below += result.cost < sum(exact[i, j] for i, j in result.items())
+    assert below > 0
+
+
+def test_a_bad_estimate_is_a_typed_error() -> None:
+    grid = GridMap.from_ascii("...")
+    for bad in (0, 1.5, -2):
+        with ak.use(ak.Config({ESTIMATE: ak.Value(bad)})), pytest.raises(OptionError,
+                                                                         match="estimate"):
+            assign_tasks(grid, [(0, 0)], [(0, 2)])
 
 
 def test_a_bad_gap_is_a_typed_error() -> None:
