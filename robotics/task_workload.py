@@ -39,9 +39,10 @@ MOVINGAI_DIR = Path(os.environ.get("MOVINGAI_DATA")
                     or Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai")
 SITES = (GAP, ESTIMATE)
 #: The config `approxkit profile robotics.workloads:warehouse_fleet --max-error 0.01`
-#: recommends (docs/benchmarks.md, which also says why a later rerun's modulo:0.98 was not
-#: taken); the reproduction and benchmarks/fleet_pipeline.py use it.
-RECOMMENDED = ak.Config({GAP: "value:0.01"})
+#: recommends (docs/benchmarks.md: the study, its train and test errors); under ``:estimate``
+#: the ``:gap`` stopping rule never comes into play (the estimate stops before it), so this
+#: runs as ``estimate=value:8`` alone. The reproduction and benchmarks/fleet_pipeline.py use it.
+RECOMMENDED = ak.Config({ESTIMATE: "value:8", GAP: "value:0.01"})
 
 
 @cache
