@@ -10,7 +10,10 @@ robots and tasks on 2n distinct free cells):
   every robot and task, lower bounds elsewhere, a sparse Hungarian method whose LP duals
   prove the optimum, exact costs only for the pairs the duals cannot rule out.
 
-Both reach the same optimal total cost (checked). Runs interleave (each repeat times both,
+Both reach the same optimal total cost (checked); they may pick different ones of equally
+cheap assignments, and the ``after repair`` columns show what that alone does to the path
+cost after repair (`robotics.plan_tasks` with ``method="dense"`` / ``"lazy"``: planning,
+detection, repair as in the pipeline). Runs interleave (each repeat times both,
 alternating which goes first, after a warm-up); CPU time of this process (all threads),
 median and range over the repeats, and the per-run ratio. The machine may be shared:
 compare the ratios of one run.
@@ -31,6 +34,7 @@ from typing import Any
 from rich.console import Console
 
 from robotics.fleets.assign import Assignment, assign_tasks, cost_matrix, solve
+from robotics.fleets.tasks import plan_tasks
 from robotics.planning.grid import Cell, GridMap
 from robotics.task_workload import TEST_SEED, WAREHOUSE, TaskFleet, fleet_map
 
@@ -78,15 +82,17 @@ def main() -> None:
         if cost["dense"] != cost["lazy"]:
             raise SystemExit(f"{n} robots: lazy cost {cost['lazy']} is not the optimum "
                              f"{cost['dense']}")
+        after = {name: plan_tasks(grid, starts, goals, method=name).cost for name in METHODS}
         row = {"robots": n, "dense exact CPU s": spread(cpu["dense"]),
                "lazy exact CPU s": spread(cpu["lazy"]),
                "dense / lazy": ratio(cpu["dense"], cpu["lazy"]),
-               "optimal cost": int(cost["dense"])}
+               "optimal cost": int(cost["dense"]), "dense: after repair": after["dense"],
+               "lazy: after repair": after["lazy"]}
         rows.append(row)
         console.print(f"{n:,} robots: dense {row['dense exact CPU s']['median']:.3f} s, lazy "
                       f"{row['lazy exact CPU s']['median']:.3f} s "
                       f"({row['dense / lazy']['median']:.2f}x), cost {row['optimal cost']:,} "
-                      "both")
+                      f"both; after repair {after['dense']:,} dense, {after['lazy']:,} lazy")
     formats = {"dense exact CPU s": ".3f", "lazy exact CPU s": ".3f", "dense / lazy": ".2f"}
     path = record("lazy_assignment", rows, {"formats": formats, "units": {"dense / lazy": "×"}})
     console.print(f"wrote {path}")

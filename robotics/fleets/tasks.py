@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import approxkit as ak
 import energy
-from robotics.errors import TaskError
-from robotics.fleets.assign import Assignment, assign_tasks, check_distinct
+from robotics.errors import OptionError, TaskError
+from robotics.fleets.assign import Assignment, assign_tasks, check_distinct, cost_matrix, solve
 from robotics.fleets.conflicts import Conflict, find_conflicts
 from robotics.fleets.fleet import FleetPlan, Robot, plan_independent
 from robotics.fleets.paths import TimedPaths
@@ -38,6 +38,7 @@ from robotics.planning.grid import Cell, GridMap
 STAGES = ("cost matrix", "assignment solve", "planning", "conflict detection", "repair",
           "verification")
 KINDS = ("vertex", "swap")
+METHODS = ("lazy", "dense")  # the exact assignments `plan_tasks` can run
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -93,8 +94,13 @@ def plan_tasks(
     repair: bool = True,
     diagonal: bool = False,
     meter: energy.Meter | None = None,
+    method: str = "lazy",
 ) -> TaskPlan:
     """Assign the robots at ``starts`` to the tasks at ``goals`` (one each), plan, repair.
+
+    ``method`` is the exact assignment: ``"lazy"`` (`assign_tasks`, the fastest, where the
+    assignment's sites apply) or ``"dense"`` (`cost_matrix` + `solve`, the reference; same
+    optimal total, possibly another of equally cheap assignments).
 
     There may be more tasks than robots (the cheapest set is served), not fewer. Robots move
     one cell per step (``diagonal``: also diagonally) and stay on their task's cell. Raises
@@ -106,8 +112,18 @@ def plan_tasks(
     goals = [grid.check_cell(g, f"task {j}") for j, g in enumerate(goals)]
     _check_tasks(starts, goals)
     stages = StageMeter(meter)
+    if method not in METHODS:
+        raise OptionError(f"assignment method {method!r} is not allowed; allowed: "
+                          f"{', '.join(METHODS)}")
     with ak.use(config) if config is not None else nullcontext():
-        assignment = assign_tasks(grid, starts, goals, diagonal=diagonal, stage=stages.stage)
+        if method == "lazy":
+            assignment = assign_tasks(grid, starts, goals, diagonal=diagonal,
+                                      stage=stages.stage)
+        else:
+            with stages.stage("cost matrix"):
+                costs = cost_matrix(grid, starts, goals, diagonal=diagonal)
+            with stages.stage("assignment solve"):
+                assignment = solve(costs)
     _check_served(assignment, starts, goals)
     width = len(str(len(starts) - 1))
     names = tuple(f"robot{i:0{width}d}" for i in range(len(starts)))

@@ -17,6 +17,7 @@ import energy
 from robotics import (
     GridMap,
     InvalidCellError,
+    OptionError,
     TaskError,
     cost_matrix,
     find_conflicts,
@@ -96,6 +97,20 @@ def test_a_stage_entered_again_adds_to_the_stage_of_that_name() -> None:
     assert (first.name, second.name) == ("cost matrix", "assignment solve")
     assert (first.seconds, first.cpu_seconds, first.joules) == (3.0, 1.5, 6.0)
     assert (second.seconds, second.cpu_seconds, second.joules) == (1.0, 0.5, 2.0)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 30))
+def test_the_dense_method_reaches_the_same_optimum_through_the_same_stages(seed, n) -> None:
+    grid = maps.random_warehouse(30, 36, seed=seed % 7)
+    starts, goals = tasks(grid, n, seed)
+    lazy = plan_tasks(grid, starts, goals)
+    dense = plan_tasks(grid, starts, goals, method="dense")
+    assert lazy.assignment.cost == dense.assignment.cost == lazy.plan.cost_before
+    assert tuple(s.name for s in dense.stages) == STAGES and dense.conflicts == []
+    assert isinstance(dense.assignment.costs, np.ndarray)  # the dense matrix
+    with pytest.raises(OptionError, match="assignment method 'greedy' is not allowed"):
+        plan_tasks(grid, starts, goals, method="greedy")
 
 
 def test_without_repair_the_conflicts_are_reported_not_removed() -> None:
