@@ -24,8 +24,6 @@ class Rule:
 
 
 _P = "approxkit.perforation.xǁLoopPerforationǁ"
-_FAST_OFF = ("switches the fast path off: the general path keeps the same iterations and counts "
-             "them with C-level tallies (slower, same numbers)")
 _RANDOM_TIE = "random() equals the rate with probability 0 (a 2**-53 grid)"
 _TRUNCATE_COPY = ("copies a sized sequence into a list first: the same items (a list that grows "
                   "during a truncated loop is not part of truncate's contract)")
@@ -36,14 +34,11 @@ _ENDS = ("permit changes only how a loop that runs to its end is counted (by tal
 _W = "robotics.planning.astar.xǁ_Workspaceǁ"
 _PLAN = "robotics.planning.astar.x__plan"
 _C = "robotics.fleets.conflicts."
-_F = "robotics.fleets.conflicts.xǁ_Fleetǁ"
 _CLEAN = "the marks were just zeroed: generation 2 starts as clean as 1"
 _RESHAPE = "numpy reads any negative size as 'the rest'"
 _PAST_END = "the slice already reaches the last element: one past the end is the same slice"
 _SAME_LENGTH = "the sequences zipped come from one array or index set: always one length"
 _ZIP_DEFAULT = "zip's default is strict=False"
-_WIDER = "a wider padded area or stride: cell ids and keys stay distinct and ordered"
-_BOUNDARY = "differs only for a key space of exactly 2**62 keys"
 _S = "robotics.fleets.safety."
 _PICKLE = "any pickle protocol reads back the same objects"
 _REWRAP = "Config(config) of a Config is an equal config"
@@ -56,32 +51,7 @@ RULES: tuple[Rule, ...] = (
     # approxkit/perforation.py
     Rule("approxkit.perforation.xǁ_Tallyǁwrap", "strict=False", ("strict=None", "self._counter, )"),
          "zip's default is strict=False"),
-    Rule(f"{_P}__init__", "else 0.0", ("else 1.0",),
-         "`_rate` is read only for global modulo and random knobs, which are rate knobs"),
     Rule(f"{_P}__init__", "self._global = False", ("self._global = None",), "None is false like False"),
-    Rule(f"{_P}apply", 'size = getattr(iterable, "__len__", None)',
-         ("size = None", "getattr(None,", '"XX__len__XX"', '"__LEN__"'), _FAST_OFF),
-    Rule(f"{_P}apply", "None if permit else size", ("permit, None)", "(permit) or True"), _FAST_OFF),
-    Rule(f"{_P}apply", "type(iterable) in _IMMUTABLE", ("type(None) in _IMMUTABLE",),
-         "a tuple or range goes the `compress` way instead of slices: the same items"),
-    Rule(f"{_P}apply", "if offsets is not None", ("(offsets is not None) and False",),
-         "a list goes the `compress` way instead of slices: the same items and counts"),
-    Rule(f"{_P}apply", "items: Any = iterable", ("items: Any = None",), _FAST_OFF),
-    Rule(f"{_P}apply", 'size = getattr(items, "__len__", None)',
-         ("size = None", "getattr(None,", '"XX__len__XX"', '"__LEN__"'), _FAST_OFF),
-    Rule(f"{_P}apply", "if kind is list or kind is tuple or kind is range:",
-         ("kind is tuple and kind is range", "kind is list and kind is tuple"),
-         "a list, tuple or range then has its length read by __len__ instead of len(): the same m"),
-    Rule(f"{_P}apply", "return self._apply(iterable, permit, None)", ("self._apply(iterable, None, None)",),
-         "permit is False on this path (a permitted loop left above), and None is false too"),
-    Rule(f"{_P}apply", "if slices is not None", ("(slices is not None) and False",),
-         "a list goes the `compress` way instead of slices: the same items and counts"),
-    Rule(f"{_P}apply", "(kind is tuple or kind is range)", ("(kind is tuple and kind is range)",),
-         "a tuple or range goes the `compress` way instead of slices: the same items"),
-    Rule(f"{_P}_grown", "len(items) > m", ("len(items) >= m",),
-         "a list that did not grow yields nothing from its (empty) rest either way"),
-    Rule(f"{_P}_apply", "(self._rng.random(m) >= knob.rate)", ("(self._rng.random(m) > knob.rate)",),
-         _RANDOM_TIE),
     Rule(f"{_P}_random_chunks", ">= rate", ("> rate",), _RANDOM_TIE),
     Rule(f"{_P}_truncate", 'hasattr(iterable, "__len__") and hasattr(iterable, "__getitem__")',
          ("and False", '"__len__") or hasattr', "hasattr(None,", '"XX__len__XX"', '"__LEN__"',
@@ -97,10 +67,6 @@ RULES: tuple[Rule, ...] = (
     Rule("approxkit.knobs.x__parse_random", "partition(", ("rpartition(",),
          "a well-formed seed=N holds one '=': both split it alike and reject the rest alike"),
     # approxkit/runtime.py
-    Rule("approxkit.runtime.xǁRunǁloop", "loop = self.loops.get(site_id)", ("loop = None", "get(None)"),
-         "`perforate` looks the loop up first: `Run.loop` is called only for a site without one"),
-    Rule("approxkit.runtime.x_perforate", "loop = run.loops.get(site_id)", ("loop = None", "get(None)"),
-         "`Run.loop` finds or makes the same `LoopPerforation` (the lookup saves a call)"),
     Rule("approxkit.runtime.x_perforate", "permit: bool = False", ("permit: bool = True",), _ENDS),
     Rule("approxkit.runtime.xǁRunǁcounted", "fallbacks=c.fallbacks,", (),
          "a loop site has no fallbacks (they are counted on endorse sites): 0 either way"),
@@ -196,8 +162,6 @@ RULES: tuple[Rule, ...] = (
     Rule("robotics.planning.astar.x_search", "counts[OPEN_SCAN] = c[3:6]", ("c[3:7]",), _PAST_END),
     Rule(_PLAN, "ws.ints[4:6, :n]", ("ws.ints[4:7, :n]",), _PAST_END),
     # robotics/fleets/conflicts.py
-    Rule(f"{_C}x_find_conflicts", "found += _vertex(fleet, names)", ("found = _vertex",),
-         "`found` is empty before: = and += agree"),
     Rule(f"{_C}x_has_conflicts", 'set(kinds) <= {"vertex", "swap"} or len(paths) > SMALL_FLEET',
          ('set(kinds) < {"vertex"', '"XXvertexXX"', '"VERTEX"', '"XXswapXX"', '"SWAP"', ">= SMALL_FLEET"),
          "sends more cases to `find_conflicts`, which gives the same answer (slower)"),
@@ -206,41 +170,6 @@ RULES: tuple[Rule, ...] = (
     Rule(f"{_C}x_has_conflicts", "zip(p, p[1:], strict=False)", ("strict=None", "p[1:], )"), _ZIP_DEFAULT),
     Rule(f"{_C}x__passes_a_kept_goal", "t >= kept[0]", ("t > kept[0]",),
          "at its arrival time a robot is on its goal in its own path: the timed check found that already"),
-    Rule(f"{_C}x__as_array", "arr = arr.astype(np.int64, copy=False)", ("copy=None", "copy=True", "np.int64, )"),
-         "a copy or not, the array is only read"),
-    Rule(f"{_C}x__as_array", "dtype=np.float64)", ("dtype=None)",), "float64 is numpy's default dtype"),
-    Rule(f"{_C}x__as_array", ".reshape(-1, 2)", (".reshape(-2, 2)",), _RESHAPE),
-    Rule(f"{_C}x__as_array", "astype(np.int64", ("arr.astype(None, copy=False)", "flat.astype(None)"),
-         "float paths are copied into the fleet's int64 array (find_conflicts) or compared as "
-         "numbers, where 1.0 == 1 (has_conflicts): the same conflicts, with int cells"),
-    Rule(f"{_F}__init__", "[len(a) for a in arrays], dtype=np.int64)", ("dtype=None)", "arrays], )"),
-         "numpy's default integer is int64 here (64-bit Linux)"),
-    Rule(f"{_F}__init__", "+ 1 + 2 * pad", ("+ 2 + 2 * pad", "+ 1 + 3 * pad"), _WIDER),
-    Rule(f"{_F}__init__", "self.span = span = self.area + 1", ("self.area + 2",), _WIDER),
-    Rule(f"{_F}__init__", "max(1, (n - 1).bit_length())", ("max(2,", "(n + 1).bit_length()"),
-         "more bits for the robot field than it needs"),
-    Rule(f"{_F}__init__", "(steps * span) << shift >= 2**62", ("> 2**62",), _BOUNDARY),
-    Rule(f"{_F}__init__", "ids = self.ids if stay else", ("(stay) and False",),
-         "with stay every robot exists at every step: np.where keeps every id"),
-    Rule(f"{_F}cell", "strict=True))", ("strict=None", "strict=False", "tolist(), ))"), _SAME_LENGTH),
-    Rule(f"{_F}lookup", 'query, side="left")', ("query, )",), "searchsorted's default side is left"),
-    Rule(f"{_C}x__vertex", "for dr in range(0, pad + 1)", ("range(pad + 1)",), "the same range"),
-    Rule(f"{_C}x__vertex", "prefix + dr * fleet.width + dc", ("dr * fleet.width - dc", "prefix - dr * fleet.width"),
-         "the mirrored half of the square: each pair is still found once, from its other robot"),
-    Rule(f"{_C}x__vertex", "strict=True,", ("strict=None,", "strict=False,", ")"), _SAME_LENGTH),
-    Rule(f"{_C}x__moves", "both = exists[:-1] & exists[1:]", ("exists[:+1]",),
-         "every robot exists at t = 0, and existing at t+1 implies existing at t"),
-    Rule(f"{_C}x__moves", "u, v, strict=True)", ("strict=None)", "strict=False)", "u, v, )"), _SAME_LENGTH),
-    Rule(f"{_C}x__moves", "width = int(large.max()) + 1", ("+ 2",), _WIDER),
-    Rule(f"{_C}x__moves", "(fleet.steps * (none + 1)) << fleet.shift) >= 2**62",
-         ("(none - 1)", "(none + 2)", "> 2**62"), _BOUNDARY),
-    Rule(f"{_C}x__edge_ids", "(fleet.steps * (fleet.span**2 + 1)) << fleet.shift) < 2**62",
-         ("span**2 - 1", "span**3", "span**2 + 2", "<= 2**62", "< 2 * 62"),
-         "moves the switch to dense cell ranks (the same conflicts) by a few keys, or to fleets "
-         "that could still be packed"),
-    Rule(f"{_C}x__run_pairs", "same &= ~skip[1:]", ("same = ~skip[1:]",),
-         "more run members, but pairs form only within runs of equal keys, and a skipped member "
-         "is the last of its run"),
     # robotics/fleets/safety.py
     Rule(f"{_S}x_verify_packed", "protocol=pickle.HIGHEST_PROTOCOL)", ("protocol=None)", "verdicts, )"), _PICKLE),
     Rule(f"{_S}x_verify_range", "protocol=pickle.HIGHEST_PROTOCOL)", ("protocol=None)", "drawn.drawn), )"),
@@ -259,7 +188,6 @@ RULES: tuple[Rule, ...] = (
     Rule(f"{_R}x_repair_paths", "verify: bool = True", ("verify: bool = False",),
          "the final check raises only on an internal error (a repaired plan that still conflicts), "
          "which no test reaches: left out, the same plans"),
-    Rule(f"{_R}x_repair_paths", "np.array(p, dtype=np.int64)", ("dtype=None", "np.array(p, )"), _INT64),
     Rule(f"{_R}x_repair_paths", "len(before) <= SMALL_FLEET", ("len(before) < SMALL_FLEET",),
          "16 robots go to the full search instead of the cheap check: the same conflicts"),
     Rule(f"{_R}x_repair_paths", "clearance=clearance, at_goal=at_goal):", ("clearance=clearance, ):",),
@@ -268,16 +196,12 @@ RULES: tuple[Rule, ...] = (
     Rule(f"{_R}x_repair_paths", "first = []", ("first = None",),
          "None and [] are both false, and the early return reports [] itself"),
     Rule(f"{_R}x__targeted", "alive[i] = False", ("alive[i] = None",), "None is false like False"),
-    Rule(f"{_R}x__check_repairable", "np.array([cell], dtype=np.int64)", ("dtype=None", "np.array([cell], )"),
-         _INT64),
     Rule(f"{_R}x__check_repairable", 'kinds=("vertex",), clearance=clearance)',
          ("find_conflicts(arrays, clearance=clearance)",),
          "one-cell paths have no moves: vertex and swap conflicts are the vertex ones"),
     Rule(f"{_R}x_repair_paths", 'list[str](), "independent"', ('"XXindependentXX"', '"INDEPENDENT"'),
          "never returned from here: with conflicts, either a robot is replanned (targeted) or a "
          "fallback names itself"),
-    Rule(f"{_R}x_repair_paths", "remaining = conflicts_of(paths) if verify else []",
-         ("remaining = None", "(verify) and False", "(verify) or True"), _INTERNAL),
     Rule(f"{_R}x_repair_paths", "internal error: the repaired plan still has conflicts",
          ("RuntimeError(None)", "remaining[1]"), _INTERNAL),
 )
