@@ -137,7 +137,7 @@ def solve(costs: np.ndarray) -> Assignment:
 def assign(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
            diagonal: bool = False) -> Assignment:
     """Assign robots (at ``starts``) to ``goals``, one goal each, minimising total path cost
-    (`assign_tasks`: exactly optimal unless a config puts ``:local`` in force). Raises
+    (`assign_tasks`: exactly optimal unless a config puts ``:gap`` or ``:estimate`` in force). Raises
     `InvalidCellError` for a start or goal off the map or blocked, `TaskError` for two robots
     on one cell.
     """
