@@ -41,7 +41,8 @@ def _f(g, v, w, tr, tc):
 
 
 @njit(inline="always")
-def _link(head, nxt, prv, v, f):
+def link(head, nxt, prv, v, f):
+    """Put ``v`` at the front of bucket ``f`` of a bucket queue of doubly linked lists."""
     nxt[v] = head[f]
     prv[v] = -1
     if head[f] != -1:
@@ -50,7 +51,8 @@ def _link(head, nxt, prv, v, f):
 
 
 @njit(inline="always")
-def _unlink(head, nxt, prv, v, f):
+def unlink(head, nxt, prv, v, f):
+    """Take ``v`` out of bucket ``f`` (its ``nxt``/``prv`` are left stale: `link` sets them)."""
     if prv[v] == -1:
         head[f] = nxt[v]
     else:
@@ -69,7 +71,7 @@ def start(rec, w, sources, towards):
         g[k, s] = 0.0
         state[k, s] = OPEN
         f = _f(g[k], s, w, tr, tc)
-        _link(head[k], nxt[k], prv[k], s, f)
+        link(head[k], nxt[k], prv[k], s, f)
         touched[k, 0] = s
         info[k, 0], info[k, 1], info[k, 2], info[k, 3], info[k, 4] = 1, 1, f, tr, tc
 
@@ -85,7 +87,7 @@ def distance(free, w, rec, k, v):
         while hk[f] == -1:
             f += 1
         u = hk[f]
-        _unlink(hk, nk, pk, u, f)
+        unlink(hk, nk, pk, u, f)
         size -= 1
         sk[u] = FINAL
         du = gk[u] + 1.0
@@ -93,14 +95,14 @@ def distance(free, w, rec, k, v):
             if not free[q] or sk[q] == FINAL or du >= gk[q]:
                 continue
             if sk[q] == OPEN:  # a shorter way to an open cell: to a lower f
-                _unlink(hk, nk, pk, q, _f(gk, q, w, tr, tc))
+                unlink(hk, nk, pk, q, _f(gk, q, w, tr, tc))
             else:
                 sk[q] = OPEN
                 tk[used] = q
                 used += 1
                 size += 1
             gk[q] = du
-            _link(hk, nk, pk, q, _f(gk, q, w, tr, tc))
+            link(hk, nk, pk, q, _f(gk, q, w, tr, tc))
     info[k, 0], info[k, 1], info[k, 2] = size, used, f
     return gk[v]
 

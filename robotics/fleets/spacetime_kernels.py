@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from robotics.fleets.reverse_kernels import distance as reverse_distance
+from robotics.fleets.reverse_kernels import link, unlink
 from robotics.planning.field_kernels import SQRT2, lazy_distance
 
 EMPTY = -1
@@ -278,7 +279,7 @@ def latest_times(free, width, forever, goal, diagonal):
     for v in range(top, -1, -1):  # the held and the cells behind them, latest first
         while head[v] != -1:
             p = head[v]
-            _unlink(head, nxt, prv, p, v)
+            unlink(head, nxt, prv, p, v)
             for s in range(steps):
                 q = p + moves[s]
                 if free[q] and latest[q] != NEVER:
@@ -287,29 +288,14 @@ def latest_times(free, width, forever, goal, diagonal):
 
 
 @njit(inline="always")
-def _unlink(head, nxt, prv, p, v):
-    if prv[p] == -1:
-        head[v] = nxt[p]
-    else:
-        nxt[prv[p]] = nxt[p]
-    if nxt[p] != -1:
-        prv[nxt[p]] = prv[p]
-    nxt[p] = prv[p] = -1
-
-
-@njit(inline="always")
 def _raise(latest, head, nxt, prv, q, v):
     """Raise ``latest[q]`` to ``v`` (moving it to bucket v) when that is higher."""
     if v <= latest[q]:
         return
     if latest[q] >= 0:
-        _unlink(head, nxt, prv, q, latest[q])
+        unlink(head, nxt, prv, q, latest[q])
     latest[q] = v
-    nxt[q] = head[v]
-    prv[q] = -1
-    if head[v] != -1:
-        prv[head[v]] = q
-    head[v] = q
+    link(head, nxt, prv, q, v)
 
 
 @njit(cache=True)

@@ -18,6 +18,18 @@ CORRIDOR = GridMap.from_ascii(
 )
 
 
+def exact_paths(grid, robots):
+    """Each robot's exact independent path through its waypoints (tuned A* leg by leg)."""
+    paths = {}
+    for r in robots:
+        cells, here = [r.start], r.start
+        for w in r.waypoints:
+            cells += astar(grid, here, w).cells[1:]
+            here = w
+        paths[r.name] = cells
+    return paths
+
+
 def is_timed_path(grid, cells, start):
     """Starts at start; each step is a wait or one 4-connected move onto a free cell."""
     if cells[0] != start:
@@ -67,14 +79,7 @@ def test_without_reservations_arrival_is_the_sum_of_exact_legs(scenario):
 )
 def test_path_avoids_every_reserved_conflict(scenario, kinds, clearance, at_goal):
     *others, robot = scenario.robots
-    # the others follow their exact independent paths
-    paths = {}
-    for r in others:
-        cells, here = [r.start], r.start
-        for w in r.waypoints:
-            cells += astar(scenario.grid, here, w).cells[1:]
-            here = w
-        paths[r.name] = cells
+    paths = exact_paths(scenario.grid, others)  # the others follow their exact independent paths
     res = Reservations(paths, at_goal=at_goal, clearance=clearance, kinds=kinds)
     try:
         found = spacetime_astar(scenario.grid, robot.start, robot.waypoints, dwell=robot.dwell,

@@ -9,11 +9,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robotics import GridMap, NoPathError, astar
+from robotics import GridMap, NoPathError
 from robotics.fleets import spacetime
 from robotics.fleets import spacetime_kernels as k
 from robotics.fleets.spacetime import Reservations, spacetime_astar
 from robotics.testing import fleets, grids
+from tests.robotics.test_spacetime import exact_paths
 
 NEVER = k.NEVER
 
@@ -70,13 +71,7 @@ def test_latest_times_are_the_brute_force_bound(grid, data, diagonal):
        st.integers(0, 1))
 def test_pruning_from_the_first_expansion_finds_the_same_paths(scenario, at_goal, clearance):
     *others, robot = scenario.robots
-    paths = {}
-    for r in others:
-        cells, here = [r.start], r.start
-        for w in r.waypoints:
-            cells += astar(scenario.grid, here, w).cells[1:]
-            here = w
-        paths[r.name] = cells
+    paths = exact_paths(scenario.grid, others)
     res = Reservations(paths, at_goal=at_goal, clearance=clearance,
                        blocked=[scenario.robots[0].start] if at_goal == "vanish" else ())
     outcomes = []
