@@ -19,11 +19,19 @@ named in configs and docs):
   stopping rule. The lazy method stops once its matching costs at most 1 + g times its
   proven lower bound on the optimum, instead of proving it optimal: fewer exact costs and
   solves, total cost within g of the optimum (a guarantee, not an estimate).
-- ``robotics.fleets.assign.assign_tasks:estimate`` (param ``value:k``, k >= 1): the cost
+- ``robotics.fleets.assign.assign_tasks:estimate`` (param ``value:k``, k >= 0): the cost
   model. Exact costs only for each robot's and task's k nearest pairs (small searches);
   every other pair keeps its lower bound (Manhattan / octile, frontiers, landmarks), also
   where the solve chooses it: no exact costs where the duals ask for them, no certificate.
-  The assignment's ``cost`` is then the model's (a lower bound on the true total).
+  The assignment's ``cost`` is then the model's (a lower bound on the true total), and
+  ``bounded`` names the robots whose pair only has its bound.
+  ``value:0`` is the cheap end: no searches at all. Every pair costs its bound from the
+  Manhattan / octile distance and the map's landmarks (`map_landmarks`: exact fields of 64
+  landmarks, searched once per map and kept with it, so the first fleet on a map pays for
+  them, ~1 s on the 500 x 500 warehouse, and every later one gets them for a look-up); the
+  solve starts on each robot's and task's `BOUNDED` nearest pairs, rows it cannot match
+  (Hall's condition fails) get bounded pairs to their `WIDE` nearest free goals, and column
+  generation adds every pair whose bound undercuts the duals: the optimum of the bounds.
 """
 
 from __future__ import annotations
@@ -34,6 +42,7 @@ from contextlib import AbstractContextManager, nullcontext
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse import csr_matrix
+from scipy.spatial import cKDTree
 
 import approxkit as ak
 from robotics.errors import OptionError, TaskError
@@ -41,6 +50,7 @@ from robotics.fleets import assign_kernels as kernels
 from robotics.planning.fields import (
     component_labels,
     field_matrix,
+    map_landmarks,
     pairs_below,
     sparse_costs,
 )
@@ -52,9 +62,11 @@ LANDMARKS = 16  # landmark fields for the bounds, once more pairs than robots ne
 PRICED = 4  # pairs per row that join the solve per pricing (partial pricing)
 REACH = 2.0  # a row costs its bounded pairs up to this times its chosen pair's bound
 TOL = 1e-9  # float slack of the duals (octile costs a + b sqrt 2; 4-connected: integers)
+BOUNDED = 8  # under ``:estimate=value:0``: nearest pairs per robot and per goal at their bound
+WIDE = 4  # ... and the free goals a robot the solve cannot match gets, at their bound
 ak.declare(GAP, "param", tuple(ak.Value(g) for g in (0.005, 0.01, 0.02, 0.05)))
 ESTIMATE = "robotics.fleets.assign.assign_tasks:estimate"
-ak.declare(ESTIMATE, "param", tuple(ak.Value(k) for k in (8, 16)))
+ak.declare(ESTIMATE, "param", tuple(ak.Value(k) for k in (0, 8, 16)))
 
 
 class Assignment(Mapping[int, int]):
@@ -64,16 +76,22 @@ class Assignment(Mapping[int, int]):
       it was given (`cost_matrix`: exact, inf where unreachable; estimates under a config);
       from `assign_tasks` a sparse matrix (scipy ``csr_matrix``) of just the exact costs its
       searches found: a pair not stored there was never costed (not "cost 0");
-    - ``cost``: the total cost of the assigned pairs (by ``costs``);
+    - ``cost``: the total cost of the assigned pairs (by ``costs``; under ``:estimate`` the
+      cost model's), ``pair_costs`` each robot's;
+    - ``bounded``: the robots whose pair's cost in ``cost`` is a lower bound, not its exact
+      cost (only under ``:estimate``: the solve chose a pair no search costed);
     - ``unreachable``: every (robot, goal) pair with no path;
     - ``unassigned``: robots that got no goal (more robots than goals, or none reachable).
     """
 
     def __init__(self, pairs: dict[int, int], pair_costs: Mapping[int, float], *, robots: int,
-                 unreachable: list[tuple[int, int]], costs: np.ndarray | csr_matrix) -> None:
+                 unreachable: list[tuple[int, int]], costs: np.ndarray | csr_matrix,
+                 bounded: Sequence[int] = ()) -> None:
         self._pairs = dict(sorted(pairs.items()))
         self.costs = costs
-        self.cost = float(sum(pair_costs[i] for i in self._pairs))
+        self.pair_costs = {i: float(pair_costs[i]) for i in self._pairs}
+        self.cost = float(sum(self.pair_costs.values()))
+        self.bounded: list[int] = sorted(bounded)
         self.unreachable = unreachable
         self.unassigned: list[int] = [i for i in range(robots) if i not in self._pairs]
 
@@ -95,7 +113,7 @@ class Assignment(Mapping[int, int]):
 
     def __repr__(self) -> str:
         return (f"Assignment({self._pairs}, cost={self.cost}, unassigned={self.unassigned}, "
-                f"unreachable={len(self.unreachable)} pairs)")
+                f"unreachable={len(self.unreachable)} pairs, bounded={len(self.bounded)})")
 
 
 def cost_matrix(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
@@ -192,6 +210,7 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         robot_part, goal_part = labels[rows[:, 0], rows[:, 1]], labels[cols[:, 0], cols[:, 1]]
     pairs: dict[int, int] = {}
     costs: dict[int, float] = {}
+    bounded: list[int] = []
     found: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     for part in np.intersect1d(robot_part, goal_part):
         robots, tasks = np.flatnonzero(robot_part == part), np.flatnonzero(goal_part == part)
@@ -199,10 +218,12 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         a, b = (tasks, robots) if swap else (robots, tasks)
         lazy = _Lazy(grid, (cols if swap else rows)[a], (rows if swap else cols)[b], diagonal,
                      timer, NEAR if near is None else near)
-        match, match_cost = lazy.run(gap, estimate=near is not None)
-        for r, c, cost in zip(a, b[match], match_cost, strict=True):
+        match, match_cost, exact = lazy.run(gap, estimate=near is not None)
+        for r, c, cost, known in zip(a, b[match], match_cost, exact, strict=True):
             robot, goal = (int(c), int(r)) if swap else (int(r), int(c))
             pairs[robot], costs[robot] = goal, float(cost)
+            if not known:
+                bounded.append(robot)
         i, j = lazy.keys // b.size, lazy.keys % b.size
         found.append((b[j], a[i], lazy.cost) if swap else (a[i], b[j], lazy.cost))
     if gap is not None:
@@ -217,13 +238,13 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         unreachable = [] if single else [
             (int(i), int(j)) for i, j in np.argwhere(robot_part[:, None] != goal_part[None, :])]
         return Assignment(pairs, costs, robots=n, unreachable=unreachable,
-                          costs=csr_matrix((cost, (ri, gj)), shape=(n, m)))
+                          costs=csr_matrix((cost, (ri, gj)), shape=(n, m)), bounded=bounded)
 
 
 def _near(x: float) -> int:
-    if not (float(x).is_integer() and x >= 1):
+    if not (float(x).is_integer() and x >= 0):
         raise OptionError(f"estimate {x!r} nearest pairs costed exactly is not allowed; "
-                          "allowed: an integer >= 1")
+                          "allowed: an integer >= 0 (0: no searches, bounds only)")
     return int(x)
 
 
@@ -239,7 +260,10 @@ class _Lazy:
     side) to ``cols``. A pair is a key ``i * len(cols) + j``; ``keys`` / ``cost`` (sorted,
     unique) are the exact costs found so far, ``bound_keys`` / ``bound_cost`` the pairs the
     column generation added with their lower bound; ``counts[i]`` how many nearest columns
-    row i's search settled at least."""
+    row i's search settled at least. With ``near`` 0 nothing is searched: the pairs start
+    as each row's and column's `BOUNDED` nearest (by Manhattan / Chebyshev distance) at
+    their bounds from the map's landmarks (`map_landmarks`), and rows the solve cannot match
+    get bounded pairs to free columns instead of searches."""
 
     def __init__(self, grid: GridMap, rows: np.ndarray, cols: np.ndarray, diagonal: bool,
                  stage: StageTimer, near: int = 8) -> None:
@@ -256,6 +280,11 @@ class _Lazy:
         self.priced = np.full(self.n, -np.inf)  # u of each row when its pairs were last priced
         self.col_of_row = np.full(self.n, -1, dtype=np.int64)
         self.row_of_col = np.full(self.m, -1, dtype=np.int64)
+        self.searches = near > 0
+        if not self.searches:
+            with stage("cost matrix"):
+                self._bound_nearest()
+            return
         with stage("cost matrix"):
             self._search_rows(np.arange(self.n), counts=self.counts)
             s, t, c, self.col_floor = sparse_costs(grid, self.cols_at, self.rows_at,
@@ -264,18 +293,19 @@ class _Lazy:
             self.keys, self.cost = _merged(self.keys, self.cost, t * self.m + s, c)
 
     def run(self, gap: float | None, *,
-            estimate: bool = False) -> tuple[np.ndarray, np.ndarray]:
-        """The matching (row -> column) and its pairs' exact costs: optimal when ``gap`` is
-        None, else within ``gap`` (relative) of the optimum. With ``estimate`` the optimum of
-        the cost model as it stands after step 2, with the model's costs (bounds where no
-        search reached the pair)."""
+            estimate: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The matching (row -> column), its pairs' exact costs and which of them are exact
+        (all): optimal when ``gap`` is None, else within ``gap`` (relative) of the optimum.
+        With ``estimate`` the optimum of the cost model as it stands after step 2, with the
+        model's costs (bounds where no search reached the pair, there ``False``)."""
         while True:
             match, match_cost = self._optimum()
             with self.stage("assignment solve"):
                 chosen = np.arange(self.n) * self.m + match
-                bounded = np.flatnonzero(~_members(chosen, self.keys))
+                exact = _members(chosen, self.keys)
+                bounded = np.flatnonzero(~exact)
             if bounded.size == 0 or estimate:
-                return match, match_cost
+                return match, match_cost, exact
             with self.stage("cost matrix"):
                 self._search_rows(bounded, listed=self._reach(bounded, match_cost[bounded]))
             if gap is not None:
@@ -283,7 +313,7 @@ class _Lazy:
                     exact = self.cost[np.searchsorted(self.keys, chosen)]
                 # the optimum on the bounds is a lower bound on the true optimum
                 if exact.sum() <= (1.0 + gap) * match_cost.sum():
-                    return match, exact
+                    return match, exact, np.ones(self.n, dtype=bool)
 
     def _reach(self, rows: np.ndarray, chosen: np.ndarray) -> list[np.ndarray]:
         """For each of ``rows``, the bounded pairs a search should settle: those whose
@@ -311,7 +341,7 @@ class _Lazy:
                 match = self.col_of_row.copy()
                 match_cost = cost[np.searchsorted(keys, np.arange(self.n) * self.m + match)]
                 i, j, bound = self._below(keys)
-            if i.size > self.n and self.at_rows.shape[1] == 0:
+            if i.size > self.n and self.at_rows.shape[1] == 0 and self.searches:
                 with self.stage("cost matrix"):
                     self._landmarks()
                 with self.stage("assignment solve"):
@@ -346,9 +376,44 @@ class _Lazy:
         self.keys, self.cost = _merged(self.keys, self.cost, which[s] * self.m + t, c)
         self.row_floor[which] = np.maximum(self.row_floor[which], floor)
 
+    def _bound_nearest(self) -> None:
+        """No searches (``near`` 0): the map's landmark fields at the rows and columns, and
+        every row's and column's `BOUNDED` nearest pairs at their bounds."""
+        fields = map_landmarks(self.grid, diagonal=self.diagonal)
+        at_rows, at_cols = fields[self.rows_at], fields[self.cols_at]
+        reach = np.isfinite(at_rows[0])  # the landmarks of this component
+        self.at_rows = np.ascontiguousarray(at_rows[:, reach], dtype=np.float64)
+        self.at_cols = np.ascontiguousarray(at_cols[:, reach], dtype=np.float64)
+        norm = np.inf if self.diagonal else 1
+        _, j = cKDTree(self.cols).query(self.rows, k=min(BOUNDED, self.m), p=norm)
+        _, i = cKDTree(self.rows).query(self.cols, k=min(BOUNDED, self.n), p=norm)
+        j, i = j.reshape(self.n, -1), i.reshape(self.m, -1)
+        rows = np.concatenate([np.repeat(np.arange(self.n), j.shape[1]), i.ravel()])
+        cols = np.concatenate([j.ravel(), np.repeat(np.arange(self.m), i.shape[1])])
+        self._add_bounds(rows, cols)
+
+    def _add_bounds(self, i: np.ndarray, j: np.ndarray) -> None:
+        """Pairs (``i``, ``j``) join the solve's set at their lower bounds: the largest of
+        the Manhattan (octile) distance and the landmark bounds."""
+        d = np.abs(self.rows[i] - self.cols[j])
+        bound = (d.max(axis=1) + (np.sqrt(2.0) - 1.0) * d.min(axis=1) if self.diagonal
+                 else d.sum(axis=1).astype(np.float64))
+        if self.at_rows.shape[1]:
+            bound = np.maximum(bound, np.abs(self.at_rows[i] - self.at_cols[j]).max(axis=1))
+        self.bound_keys, self.bound_cost = _merged(self.bound_keys, self.bound_cost,
+                                                   i * self.m + j, bound)
+
     def _widen(self, short: np.ndarray) -> None:
         """Rows ``short`` cannot all be matched on the pairs so far (Hall's condition
-        fails): each searches on, to twice its nearest columns."""
+        fails): each searches on, to twice its nearest columns. Without searches the rows
+        left free get their `WIDE` nearest free columns at their bounds instead."""
+        if not self.searches:
+            short = short[self.col_of_row[short] < 0]
+            free = np.flatnonzero(self.row_of_col < 0)
+            _, j = cKDTree(self.cols[free]).query(self.rows[short], k=min(WIDE, free.size),
+                                                  p=np.inf if self.diagonal else 1)
+            self._add_bounds(np.repeat(short, j.size // short.size), free[j.ravel()])
+            return
         if np.all(self.counts[short] >= self.m):
             raise AssertionError("rows reaching every column have no matching")
         self.counts[short] = np.minimum(2 * self.counts[short], self.m)

@@ -46,21 +46,26 @@ def refit(indptr, cols, cost, u, v, row_of_col, col_of_row, tol):
 
 
 @njit(cache=True)
-def augment(indptr, cols, cost, u, v, row_of_col, col_of_row, start, reached):
+def workspace(n, m):
+    """Scratch arrays for `augment`, clean (``dist`` inf, ``pred`` -1, ``done`` False): ``(dist,
+    pred, done, order, touched, rows, row_dist)``; `augment` leaves them clean again."""
+    return (np.full(m, np.inf), np.full(m, -1, dtype=np.int64), np.zeros(m, dtype=np.bool_),
+            np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64),
+            np.empty(n + 1, dtype=np.int64), np.empty(n + 1))
+
+
+@njit(cache=True)
+def augment(indptr, cols, cost, u, v, row_of_col, col_of_row, start, reached, work):
     """Match free row ``start`` along a shortest augmenting path of reduced costs, and move
     the duals (see the module docstring). Returns True; False when no free column can be
     reached, and then ``reached`` (a bool per row) marks the rows the search reached: a set
-    of rows with fewer columns than rows among its pairs (Hall's condition fails)."""
-    m = v.size
-    dist = np.full(m, np.inf)
-    pred = np.full(m, -1, dtype=np.int64)
-    done = np.zeros(m, dtype=np.bool_)
-    order = np.empty(m, dtype=np.int64)
-    rows = np.empty(indptr.size, dtype=np.int64)
-    row_dist = np.empty(indptr.size)
+    of rows with fewer columns than rows among its pairs (Hall's condition fails). ``work``
+    is a clean `workspace`, left clean (only the columns the search touched are reset)."""
+    dist, pred, done, order, touched, rows, row_dist = work
     heap = [(0.0, np.int64(-1))]
     heap.pop()
     finished = 0
+    n_touched = 0
     n_rows = 0
     i, di = np.int64(start), 0.0
     sink = -1
@@ -73,6 +78,9 @@ def augment(indptr, cols, cost, u, v, row_of_col, col_of_row, start, reached):
                 continue
             d = di + max(cost[e] - u[i] - v[j], 0.0)
             if d < dist[j]:
+                if dist[j] == np.inf:
+                    touched[n_touched] = j
+                    n_touched += 1
                 dist[j] = d
                 pred[j] = i
                 heapq.heappush(heap, (d, j))
@@ -85,6 +93,7 @@ def augment(indptr, cols, cost, u, v, row_of_col, col_of_row, start, reached):
         if j < 0:
             for k in range(n_rows):
                 reached[rows[k]] = True
+            _clean(dist, pred, done, touched, n_touched)
             return False
         done[j] = True
         order[finished] = j
@@ -106,17 +115,26 @@ def augment(indptr, cols, cost, u, v, row_of_col, col_of_row, start, reached):
         col_of_row[i] = j
         row_of_col[j] = i
         if i == start:
+            _clean(dist, pred, done, touched, n_touched)
             return True
         j = previous
+
+
+@njit(inline="always")
+def _clean(dist, pred, done, touched, n_touched):
+    for k in range(n_touched):
+        j = touched[k]
+        dist[j], pred[j], done[j] = np.inf, -1, False
 
 
 @njit(cache=True)
 def augment_free(indptr, cols, cost, u, v, row_of_col, col_of_row, reached):
     """`augment` every free row; returns how many could not be matched (``reached`` marks
     the rows of their searches)."""
+    work = workspace(col_of_row.size, v.size)
     failed = 0
     for i in range(col_of_row.size):
         if col_of_row[i] < 0 and not augment(indptr, cols, cost, u, v, row_of_col, col_of_row,
-                                             i, reached):
+                                             i, reached, work):
             failed += 1
     return failed

@@ -32,6 +32,8 @@ from robotics.planning.grid import Cell, GridMap
 PARALLEL_MIN_CELLS = 1_000_000
 #: side of the squares `pairs_below` buckets its targets in (cells)
 BUCKET = 16
+#: landmarks whose exact fields `map_landmarks` keeps with a map
+MAP_LANDMARKS = 64
 
 
 def default_workers() -> int:
@@ -178,6 +180,25 @@ def pairs_below(sources: np.ndarray, targets: np.ndarray, limit_sources: np.ndar
         f64(limit_sources), f64(limit_targets), float(tol), bool(diagonal), order, ptr,
         buckets, BUCKET)
     return out_i[:used], out_j[:used], out_b[:used]
+
+
+def map_landmarks(grid: GridMap, *, diagonal: bool = False) -> np.ndarray:
+    """Exact fields of `MAP_LANDMARKS` landmarks (free cells drawn with a fixed seed) at every
+    padded cell, padded cells x landmarks (inf where a landmark cannot reach): searched once
+    per map and move model and kept with the map (like `component_labels`), so that every set
+    of robots and tasks on it gets landmark (ALT) bounds without a search of its own.
+    float32 on 4-connected grids (integer costs: exact), float64 on octile ones."""
+    def make() -> np.ndarray:
+        free = np.flatnonzero(grid.padded_free)
+        chosen = np.random.default_rng(0).choice(free.size, min(MAP_LANDMARKS, free.size),
+                                                 replace=False)
+        fields = np.full((grid.padded_free.size, chosen.size), np.inf,
+                         dtype=np.float64 if diagonal else np.float32)
+        fields[free] = field_matrix(grid, free[np.sort(chosen)], free, diagonal=diagonal)
+        return fields
+
+    fields: np.ndarray = _scratch(grid, f"landmarks_{'octile' if diagonal else 'grid'}", make)
+    return fields
 
 
 def component_labels(grid: GridMap) -> np.ndarray:

@@ -168,8 +168,8 @@ def test_a_crowded_fleet_stops_only_within_the_gap(seed: int) -> None:
         assert optimum <= sum(exact[i, j] for i, j in result.items()) <= (1 + gap) * optimum
 
 
-@settings(max_examples=40, deadline=None)
-@given(fleets_on_warehouses(), st.sampled_from([1, 2, 8]))
+@settings(max_examples=60, deadline=None)
+@given(fleets_on_warehouses(), st.sampled_from([0, 1, 2, 8]))
 def test_an_estimate_serves_as_many_robots_at_costs_that_bound_the_true_ones(problem, k) -> None:
     grid, starts, goals, diagonal = problem
     dense = solve(cost_matrix(grid, starts, goals, diagonal=diagonal))
@@ -177,10 +177,48 @@ def test_an_estimate_serves_as_many_robots_at_costs_that_bound_the_true_ones(pro
         result = assign_tasks(grid, starts, goals, diagonal=diagonal)
     exact = cost_matrix(grid, starts, goals, diagonal=diagonal)
     assert len(result) == len(dense) and len(set(result.values())) == len(result)
+    assert all(np.isfinite(exact[i, j]) for i, j in result.items())  # valid pairs only
+    for i, j in result.items():  # exact where it says so, a lower bound where it says bound
+        if i in result.bounded:
+            assert result.pair_costs[i] <= exact[i, j] + 1e-9
+        else:
+            assert result.pair_costs[i] == pytest.approx(exact[i, j], abs=1e-9)
     true = sum(exact[i, j] for i, j in result.items())
     assert result.cost <= true + 1e-9 and true >= dense.cost - 1e-9
     assert result.cost <= dense.cost + 1e-9  # the optimum of a model below the true costs
     assert run.stats[ESTIMATE].executed == 1
+
+
+def test_the_bounds_only_estimate_searches_nothing_and_says_every_pair_is_a_bound() -> None:
+    grid = maps.random_warehouse(60, 60, seed=4)
+    free = grid.free_cells()
+    cells = [free[i] for i in np.random.default_rng(4).choice(len(free), 120, replace=False)]
+    with ak.use(ak.Config({ESTIMATE: ak.Value(0)})):
+        assign_tasks(grid, cells[:60], cells[60:])  # the map's landmark fields, once
+        with mock.patch.multiple(lazy, sparse_costs=mock.DEFAULT, field_matrix=mock.DEFAULT) as m:
+            result = assign_tasks(grid, cells[:60], cells[60:])
+    assert not m["sparse_costs"].called and not m["field_matrix"].called
+    assert len(result) == 60 and result.costs.nnz == 0 and result.bounded == list(range(60))
+
+
+def test_the_bounds_only_estimate_beats_manhattan_with_the_maps_landmarks() -> None:
+    """The landmark bounds lift the model above the Manhattan distances' optimum, and its
+    assignment is nearer the true optimum than the Manhattan one."""
+    above = nearer = 0
+    for seed in range(3):
+        grid = maps.random_warehouse(80, 80, seed=seed)
+        free = grid.free_cells()
+        cells = [free[i] for i in np.random.default_rng(seed).choice(len(free), 200,
+                                                                      replace=False)]
+        starts, goals = np.array(cells[:100]), np.array(cells[100:])
+        manhattan = solve(np.abs(starts[:, None] - goals[None]).sum(axis=2).astype(float))
+        exact = cost_matrix(grid, cells[:100], cells[100:])
+        with ak.use(ak.Config({ESTIMATE: ak.Value(0)})):
+            result = assign_tasks(grid, cells[:100], cells[100:])
+        above += result.cost > manhattan.cost + 1e-9
+        true = [sum(exact[i, j] for i, j in a.items()) for a in (result, manhattan)]
+        nearer += true[0] < true[1]
+    assert above == 3 and nearer >= 2
 
 
 def test_an_estimate_keeps_bounds_where_the_exact_method_would_search() -> None:
@@ -199,7 +237,7 @@ def test_an_estimate_keeps_bounds_where_the_exact_method_would_search() -> None:
 
 def test_a_bad_estimate_is_a_typed_error() -> None:
     grid = GridMap.from_ascii("...")
-    for bad in (0, 1.5, -2):
+    for bad in (-1, 1.5, -2):
         with ak.use(ak.Config({ESTIMATE: ak.Value(bad)})), pytest.raises(OptionError,
                                                                          match="estimate"):
             assign_tasks(grid, [(0, 0)], [(0, 2)])

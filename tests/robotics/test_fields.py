@@ -18,6 +18,7 @@ from robotics.planning.fields import (
     component_labels,
     distance_field,
     field_matrix,
+    map_landmarks,
     pairs_below,
 )
 from robotics.testing import grids
@@ -208,3 +209,20 @@ def test_pairs_below_are_exactly_those_whose_bound_is_below_the_limits(
                 expected[(p, q)] = bound
     assert dict(zip(zip(i.tolist(), j.tolist(), strict=True), b.tolist(), strict=True)) == \
         pytest.approx(expected)
+
+
+@given(grids(max_size=14, density=0.4), st.booleans())
+def test_map_landmarks_are_exact_fields_kept_with_the_map(grid: GridMap, diagonal: bool) -> None:
+    with mock.patch.object(fields, "MAP_LANDMARKS", 5):
+        kept = map_landmarks(grid, diagonal=diagonal)
+        assert map_landmarks(grid, diagonal=diagonal) is kept  # searched once per map
+    assert kept.shape == (grid.padded_free.size, min(5, len(grid.free_cells())))
+    reference = python_dijkstra if diagonal else python_bfs
+    seen = set()
+    for column in kept.T:
+        inner = column.reshape(grid.rows + 2, grid.cols + 2)[1:-1, 1:-1]
+        source = tuple(int(x) for x in np.argwhere(inner == 0)[0])  # the landmark itself
+        seen.add(source)
+        assert np.all(np.isinf(np.delete(column, np.flatnonzero(grid.padded_free))))
+        np.testing.assert_allclose(inner, reference(grid, source), rtol=1e-7)
+    assert len(seen) == kept.shape[1]  # distinct landmarks
