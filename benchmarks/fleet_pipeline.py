@@ -10,6 +10,14 @@ run, and the per-run ratios exact / recommended, are kept (median, min, max); en
 `energy` meter's (on a machine without RAPL an estimate from CPU time, labelled). The machine
 may be shared: compare the ratios of one run.
 
+Quality, per fleet (these and the MovingAI map's test fleets of 50 and 200 robots): the
+assignment's true total (the exact costs of the pairs it chose, `robotics.cost_matrix`)
+against the optimum before repair, and the path cost after repair against the exact
+pipeline's (repair's waits depend on which of near-optimal assignments is chosen, so both are
+shown). The recommended config's landmark fields (`robotics.planning.fields.map_landmarks`)
+are searched once per map and kept with it: the warm-up run pays for them; their one-time
+CPU cost on a fresh copy of the map is printed and recorded.
+
 Run: ``.venv/bin/python benchmarks/fleet_pipeline.py`` (``--robots 50,200,1000``,
 ``--repeat 3``, ``--config JSON``); writes ``benchmarks/results/fleet_pipeline.json``, which
 ``benchmarks/render_docs.py`` turns into the table in docs/benchmarks.md.
@@ -19,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -26,9 +35,20 @@ from rich.console import Console
 
 import approxkit as ak
 import energy
-from robotics.fleets.tasks import STAGES, TaskPlan
+from robotics.fleets.assign import assign_tasks, cost_matrix
+from robotics.fleets.tasks import STAGES, TaskPlan, plan_tasks
+from robotics.planning import maps
+from robotics.planning.fields import map_landmarks
 from robotics.reproduce.pipeline import interleaved_plans, summary
-from robotics.task_workload import RECOMMENDED, TEST_SEED, WAREHOUSE, TaskFleet
+from robotics.task_workload import (
+    MOVINGAI,
+    RECOMMENDED,
+    TEST_SEED,
+    WAREHOUSE,
+    TaskFleet,
+    fleet_map,
+    movingai_skipped,
+)
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from results import MIN_RUNS, console_table, ratio, record, spread  # noqa: E402
@@ -55,6 +75,26 @@ def rows_of(robots: int, plans: dict[str, list[TaskPlan]]) -> list[dict[str, Any
                      "exact J": spread(e_j), "recommended J": spread(a_j),
                      "energy ratio": ratio(e_j, a_j)})
     return rows
+
+
+def before_repair(fleet: TaskFleet, config: ak.Config) -> dict[str, Any]:
+    """The optimum and the ``config`` assignment's true total on ``fleet``, before repair."""
+    grid = fleet_map(fleet.map)
+    starts, goals = fleet.tasks()
+    exact = cost_matrix(grid, starts, goals)
+    optimum = assign_tasks(grid, starts, goals).cost
+    with ak.use(config):
+        chosen = assign_tasks(grid, starts, goals)
+    true = float(sum(exact[i, j] for i, j in chosen.items()))
+    return {"optimum before repair": int(optimum), "recommended before repair": int(true),
+            "before repair %": 100 * (true / optimum - 1)}
+
+
+def landmark_seconds() -> float:
+    """CPU seconds of the 500 x 500 warehouse's landmark fields on a fresh copy of the map."""
+    c0 = time.process_time()
+    map_landmarks(maps.random_warehouse(500, 500, seed=0))
+    return time.process_time() - c0
 
 
 def main() -> None:
@@ -85,7 +125,8 @@ def main() -> None:
                 f"{run.approx_conflicts_before}, after repair {run.exact_conflicts} / "
                 f"{run.approx_conflicts}")
         console.print(line)
-        outcomes.append({"robots": n, "fleet": str(fleet), "exact cost": run.exact_cost,
+        outcomes.append({"robots": n, "fleet": str(fleet), **before_repair(fleet, config),
+                         "exact cost": run.exact_cost,
                          "recommended cost": run.approx_cost,
                          "cost increase %": 100 * run.cost_increase,
                          "exact makespan": run.exact_makespan,
@@ -93,13 +134,34 @@ def main() -> None:
                          "conflicts after repair": run.approx_conflicts,
                          "conflicts before repair (exact / recommended)":
                              f"{run.exact_conflicts_before} / {run.approx_conflicts_before}"})
+    for n in [] if movingai_skipped() else [50, 200]:
+        fleet = TaskFleet(MOVINGAI, n, TEST_SEED + n)
+        starts, goals = fleet.tasks()
+        exact, approx = (plan_tasks(fleet_map(MOVINGAI), starts, goals, config=c)
+                         for c in (None, config))
+        outcomes.append({"robots": n, "fleet": str(fleet), **before_repair(fleet, config),
+                         "exact cost": exact.cost, "recommended cost": approx.cost,
+                         "cost increase %": 100 * (approx.cost / exact.cost - 1),
+                         "exact makespan": exact.makespan,
+                         "recommended makespan": approx.makespan,
+                         "conflicts after repair": len(approx.conflicts),
+                         "conflicts before repair (exact / recommended)":
+                             f"{len(exact.plan.conflicts_before or [])} / "
+                             f"{len(approx.plan.conflicts_before or [])}"})
+    for row in outcomes:
+        console.print(f"{row['fleet']}: before repair {row['recommended before repair']:,} vs "
+                      f"optimum {row['optimum before repair']:,} ({row['before repair %']:+.2f}%);"
+                      f" after repair {row['recommended cost']:,} vs exact {row['exact cost']:,} "
+                      f"({row['cost increase %']:+.2f}%); conflicts {row['conflicts after repair']}")
+    once = landmark_seconds()
+    console.print(f"landmark fields of the 500 x 500 warehouse, once per map: {once:.2f} s CPU")
     source = meter.status().reason
     console.print(f"energy: {source}; config: {config.to_json(indent=None)}")
     units = {"time ratio": "×", "energy ratio": "×"}
     formats = {"exact s": ".4f", "recommended s": ".4f", "exact J": ".3f",
                "recommended J": ".3f", "time ratio": ".1f", "energy ratio": ".1f"}
     console.print(f"wrote {record('fleet_pipeline', rows, {'config': config.to_dict(), 'energy': source, 'formats': formats, 'units': units})}")
-    console.print(f"wrote {record('fleet_pipeline_quality', outcomes, {'config': config.to_dict(), 'formats': {'cost increase %': '+.2f'}})}")
+    console.print(f"wrote {record('fleet_pipeline_quality', outcomes, {'config': config.to_dict(), 'landmark fields once per map, CPU s': round(once, 3), 'formats': {'cost increase %': '+.2f', 'before repair %': '+.2f'}})}")
 
 
 if __name__ == "__main__":
