@@ -169,10 +169,10 @@ def _decorate(fn: F, *, discover: bool, namespace: str | None = None) -> F:
         _NAMESPACES[fn.__code__, fn.__module__] = prefix
     if discover:
         found = _discover(fn, prefix)
-        exact_fn, approx_fn, counting_fn = found.exact, found.approximate, found.counting
+        versions = found.exact, found.approximate, found.counting, found.observed
         found_sites = found.sites
     else:
-        exact_fn = approx_fn = counting_fn = fn
+        versions = fn, fn, fn, fn
         found_sites = _explicit_sites(fn, prefix)
     _refuse_generators_that_endorse(fn, found_sites)
     if not discover and not any(s.kind == ENDORSE for s in found_sites):
@@ -181,19 +181,21 @@ def _decorate(fn: F, *, discover: bool, namespace: str | None = None) -> F:
         found_sites += (Site(site_id_for(prefix, fn.__qualname__, "endorse"), ENDORSE, where),)
     for site in found_sites:
         REGISTRY.add(site, fn.__module__)
-    wrapped = _wrapper(fn, function_id, exact_fn, approx_fn, counting_fn)
+    wrapped = _wrapper(fn, function_id, *versions)
     wrapped.__approxkit_function__ = function_id  # type: ignore[attr-defined]
     return wrapped  # type: ignore[return-value]
 
 
 _WRAPPER = """
-def factory({p}get, {p}exact, {p}approx, {p}counting, {p}id, {p}failure, {p}rerun):
+def factory({p}get, {p}exact, {p}approx, {p}counting, {p}observed, {p}id, {p}failure, {p}rerun):
     {async_}def wrapper({params}):
         {p}run = {p}get()
         if {p}run is None:
             return {await_}{p}exact({args})
         if {p}run.exact:
-            return {counted}
+            if {p}run.observed:
+                return {observed}
+            return {await_}{p}counting({args})
         try:
             return {await_}{p}approx({args})
         except {p}failure as {p}caught:
@@ -203,11 +205,13 @@ def factory({p}get, {p}exact, {p}approx, {p}counting, {p}id, {p}failure, {p}reru
 
 
 def _wrapper(fn: FunctionType, function_id: str, exact_fn: Callable[..., Any],
-             approx_fn: Callable[..., Any], counting_fn: Callable[..., Any]) -> Callable[..., Any]:
+             approx_fn: Callable[..., Any], counting_fn: Callable[..., Any],
+             observed_fn: Callable[..., Any]) -> Callable[..., Any]:
     """The decorated function: it runs ``exact_fn`` with no config active, ``counting_fn``
-    (through `Run.call`) under an all-exact config, else ``approx_fn``, re-run exactly after
-    an endorse failure. Made with ``fn``'s own parameters (defaults copied), so a call costs
-    no packing into ``*args, **kwargs`` and back."""
+    directly under an all-exact config (``observed_fn`` through `Run.call` when the run
+    observes its sites, see `Run.observed`), else ``approx_fn``, re-run exactly after an
+    endorse failure. Made with ``fn``'s own parameters (defaults copied), so a call costs no
+    packing into ``*args, **kwargs`` and back."""
     code = fn.__code__
     names = code.co_varnames
     n_pos, n_posonly, n_kwonly = code.co_argcount, code.co_posonlyargcount, code.co_kwonlyargcount
@@ -224,15 +228,15 @@ def _wrapper(fn: FunctionType, function_id: str, exact_fn: Callable[..., Any],
         prefix += "_"
     is_async = inspect.iscoroutinefunction(fn)
     forwarded = ", ".join(args)
-    counted = (f"await {prefix}counting({forwarded})" if is_async  # not timed by Run.call
-               else f"{prefix}run.call({prefix}id, {prefix}counting, {forwarded})")
-    source = _WRAPPER.format(p=prefix, params=", ".join(params), args=forwarded, counted=counted,
+    observed = (f"await {prefix}observed({forwarded})" if is_async  # not timed by Run.call
+                else f"{prefix}run.call({prefix}id, {prefix}observed, {forwarded})")
+    source = _WRAPPER.format(p=prefix, params=", ".join(params), args=forwarded, observed=observed,
                              async_="async " if is_async else "", await_="await " if is_async else "")
     namespace: dict[str, Any] = {}
     exec(compile(source, f"<approxkit wrapper of {fn.__qualname__}>", "exec"), namespace)  # noqa: S102
     rerun = _rerun_exactly_async if is_async else _rerun_exactly
-    wrapper = namespace["factory"](runtime.CURRENT.get, exact_fn, approx_fn, counting_fn, function_id,
-                                   EndorseFailure, rerun)
+    wrapper = namespace["factory"](runtime.CURRENT.get, exact_fn, approx_fn, counting_fn, observed_fn,
+                                   function_id, EndorseFailure, rerun)
     wrapper.__defaults__ = fn.__defaults__
     wrapper.__kwdefaults__ = fn.__kwdefaults__
     return functools.update_wrapper(wrapper, fn)

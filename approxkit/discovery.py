@@ -1,9 +1,10 @@
-"""Reading a decorated function's source: its sites, and two compiled versions of it.
+"""Reading a decorated function's source: its sites, and compiled versions of it.
 
 The *exact* version has every ``ak.loop(x, ...)`` replaced by ``x``, ``ak.param(name, d)`` by
 ``d`` and ``ak.endorse(v, ...)`` by ``v``, so with no config active it runs the user's own code
 at full speed. The *approximate* version routes each site through the runtime (helpers passed in
-as closure cells, so the module's globals are not touched). Both keep the original file and
+as closure cells, so the module's globals are not touched); the versions run under an
+all-exact config route only some of them (see `Discovered`). All keep the original file and
 line numbers for tracebacks.
 """
 
@@ -202,13 +203,15 @@ def _target_name(target: ast.expr) -> str:
 
 
 EXACT: frozenset[str] = frozenset()
-COUNTING = frozenset({"loop", "param"})
+COUNTING = frozenset({"loop"})
+OBSERVED = frozenset({"loop", "param"})
 APPROXIMATE = frozenset(API_NAMES)
 
 
 class _Rewriter(ast.NodeTransformer):
     """Builds one version: the site calls named in ``routes`` go through the runtime, the
-    others are stripped (`EXACT` strips all, `COUNTING` all but endorse, `APPROXIMATE` all)."""
+    others are stripped (`EXACT` strips all, `COUNTING` all but loops, `OBSERVED` all but
+    loops and params, `APPROXIMATE` none)."""
 
     def __init__(self, analysis: _Analysis, routes: frozenset[str]) -> None:
         self.analysis = analysis
@@ -315,14 +318,17 @@ def _helper_call(name: str, site_id: str, *args: ast.expr) -> ast.Call:
 
 @dataclass(frozen=True)
 class Discovered:
-    """A function's sites and its versions; ``counting`` runs under a config whose knobs are
-    all exact: loops and params go through the runtime (counted, observable), endorse checks
-    are skipped."""
+    """A function's sites and its versions. Under a config whose knobs are all exact,
+    ``counting`` runs: its loops go through the runtime (counted), its params are their
+    defaults (no exact config gives one a value) and its endorse checks are skipped (an exact
+    value needs none); ``observed`` is ``counting`` with its params going through the runtime
+    too, for a run that watches every site look-up (`approxkit.runtime.Run.observed`)."""
 
     sites: tuple[Site, ...]
     exact: FunctionType
     approximate: FunctionType
     counting: FunctionType
+    observed: FunctionType
 
 
 def function_node(fn: FunctionType) -> ast.FunctionDef | ast.AsyncFunctionDef:
@@ -373,21 +379,20 @@ def discover(fn: FunctionType, api: Mapping[str, Callable[..., Any]],
     node = function_node(fn)
     sites = tuple(_Analysis(node, fn, api, namespace).sites.values())
 
-    def version(routes: frozenset[str]) -> FunctionType:
-        copy = copy_module.deepcopy(node)
-        # the root itself is not a nested scope
-        _Rewriter(_Analysis(copy, fn, api, namespace), routes).generic_visit(copy)
-        return _compile(fn, copy, helpers if routes else {})
+    present = frozenset(site.kind for site in sites) & APPROXIMATE
+    built: dict[frozenset[str], FunctionType] = {}
 
-    exact, approximate = version(EXACT), version(APPROXIMATE)
-    kinds = {site.kind for site in sites}
-    if not kinds & {LOOP, PARAM}:
-        counting = exact
-    elif ENDORSE not in kinds:
-        counting = approximate
-    else:
-        counting = version(COUNTING)
-    return Discovered(sites, exact, approximate, counting)
+    def version(routes: frozenset[str]) -> FunctionType:
+        routed = routes & present  # versions that route the same sites are one
+        made = built.get(routed)
+        if made is None:
+            copy = copy_module.deepcopy(node)
+            # the root itself is not a nested scope
+            _Rewriter(_Analysis(copy, fn, api, namespace), routed).generic_visit(copy)
+            made = built[routed] = _compile(fn, copy, helpers if routed else {})
+        return made
+
+    return Discovered(sites, version(EXACT), version(APPROXIMATE), version(COUNTING), version(OBSERVED))
 
 
 def _owner_class(qualname: str) -> str:

@@ -76,7 +76,7 @@ def memoize(fn: F | None = None, /, *, site: str | None = None, maxsize: int = 4
                 return func(*args, **kwargs)
             knob: Knob | None = run.knobs.get(site_id)
             if not isinstance(knob, Memo):
-                return run.call(site_id, func, *args, **kwargs) if run.exact else func(*args, **kwargs)
+                return run.call(site_id, func, *args, **kwargs) if run.observed else func(*args, **kwargs)
             counts = run.counts(site_id)
             try:
                 key = (quantise(args, knob.tolerance),

@@ -84,7 +84,7 @@ def precision(fn: F | None = None, /, *, site: str | None = None, args: Iterable
                 return func(*a, **kw)
             knob = run.knobs.get(site_id)
             if not isinstance(knob, Bits):
-                return run.call(site_id, func, *a, **kw) if run.exact else func(*a, **kw)
+                return run.call(site_id, func, *a, **kw) if run.observed else func(*a, **kw)
             bound = signature.bind(*a, **kw)
             for name, value in bound.arguments.items():
                 if not names or name in names:

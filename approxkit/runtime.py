@@ -21,7 +21,7 @@ _EXACT = Exact()
 T = TypeVar("T")
 
 
-@dataclass
+@dataclass(slots=True)
 class SiteStats:
     """What one site did during a run (`Run.stats` hands out copies: changing one changes nothing)."""
 
@@ -64,24 +64,28 @@ class Run:
 
     Per-site state is made on first use, so activating a config costs little. ``exact`` is
     True when every knob is exact: such a run still counts, but endorse checks are skipped
-    (an exact value needs no check)."""
+    (an exact value needs no check) and params are their defaults. ``observed`` is True for
+    an all-exact run of a subclass that watches every site (`approxkit.explore.hotspots`):
+    only then do the calls of approximable functions, memo and precision sites go through
+    `call` and params through ``knobs``; a plain run makes them directly."""
 
-    __slots__ = ("config", "knobs", "exact", "loops", "_counts", "_memo")
+    __slots__ = ("config", "knobs", "exact", "observed", "loops", "_counts", "_memo")
 
     def __init__(self, config: Config) -> None:
         self.config = config
         self.knobs: Mapping[str, Knob] = config.knobs
         self.exact = config.is_exact
+        self.observed = self.exact and type(self) is not Run
         self.loops = loops = Loops()
         loops.knobs = self.knobs
         self._counts: dict[str, SiteStats] = {}
         self._memo: dict[str, OrderedDict[Any, Any]] = {}
 
     def call(self, site_id: str, fn: Callable[..., T], /, *args: Any, **kwargs: Any) -> T:
-        """``fn(*args, **kwargs)``, run exactly for ``site_id`` in an all-exact run: the call of
-        a memo or precision site, or the body of an approximable function (site id: the
-        function's id). A hook: `approxkit.explore.hotspots` times these. Runs that approximate
-        call such functions directly (no cost added to them)."""
+        """``fn(*args, **kwargs)``, run exactly for ``site_id`` in an observed run (see
+        `observed`): the call of a memo or precision site, or the body of an approximable
+        function (site id: the function's id). A hook: `approxkit.explore.hotspots` times
+        these. Other runs call such functions directly (no cost added to them)."""
         return fn(*args, **kwargs)
 
     def counts(self, site_id: str) -> SiteStats:
@@ -189,11 +193,14 @@ def record(
     run = _get()
     if run is None:
         return
-    c = run._counts.get(site_id) or run.counts(site_id)
+    c = run._counts.get(site_id)
+    if c is None:
+        c = run.counts(site_id)
     c.executed += executed
     c.skipped += skipped
-    c.hits += hits
-    c.misses += misses
+    if hits or misses:  # a loop site records neither: two additions saved on every call
+        c.hits += hits
+        c.misses += misses
     c.entries += entries
 
 

@@ -526,6 +526,81 @@ def test_an_all_exact_config_counts_loops_but_skips_checks():
     assert run.stats[f"{site}:items"].executed == 3 and checked == []
 
 
+def loop_param_endorse(checked):
+    """A function with a loop, a param and an endorse whose check notes what it saw, and a
+    memo site it calls."""
+
+    @ak.memoize(site="tests.observed:memo")
+    def square(x):
+        return x * x
+
+    def f(xs):
+        w = ak.param("w", 2, levels=(3,))
+        out = [square(x) * w for x in ak.loop(xs, "items")]
+        return ak.endorse(out, check=lambda v: checked.append(v) or True)
+
+    return approximable(f)
+
+
+def test_a_plain_all_exact_run_calls_its_functions_directly_and_still_counts(monkeypatch):
+    """The all-exact fast path: no `Run.call` in between, params are their defaults, no check
+    runs, and every loop entry and iteration is counted as before."""
+    checked = []
+    f = loop_param_endorse(checked)
+    site = f.__approxkit_function__
+    monkeypatch.setattr(ak.Run, "call", lambda *a, **k: pytest.fail("Run.call on a plain run"))
+    with ak.use({f"{site}:items": "exact", f"{site}:w": "exact"}) as run:
+        assert not run.observed
+        assert f([1, 2, 3]) == [2, 8, 18]
+        assert f(xs=[4]) == [32]
+    counted = run.stats[f"{site}:items"]
+    assert (counted.executed, counted.skipped, counted.entries) == (4, 0, 2)
+    assert checked == []
+
+
+class Watching(ak.Run):
+    """A run that watches its sites, like hotspots' instrumented run: calls and look-ups noted."""
+
+    __slots__ = ("seen",)
+
+    def __init__(self, config):
+        super().__init__(config)
+        self.seen = []
+        knobs, seen = dict(self.knobs), self.seen
+
+        class Looked(dict):
+            def get(self, site_id, default=None):
+                seen.append(("look", site_id))
+                return knobs.get(site_id, default)
+
+        self.knobs = Looked(knobs)
+
+    def call(self, site_id, fn, /, *args, **kwargs):
+        self.seen.append(("call", site_id))
+        return fn(*args, **kwargs)
+
+
+def test_an_observed_run_sees_every_call_and_param_look_up():
+    """A `Run` subclass (hotspots) under an all-exact config sees the function's call and
+    its memo's through `Run.call`, and its param's look-up; loops still count, no check runs."""
+    from approxkit.runtime import CURRENT
+
+    checked = []
+    f = loop_param_endorse(checked)
+    site = f.__approxkit_function__
+    run = Watching(ak.Config({f"{site}:items": "exact"}))
+    assert run.observed
+    token = CURRENT.set(run)
+    try:
+        assert f([1, 2]) == [2, 8]
+    finally:
+        CURRENT.reset(token)
+    assert ("call", site) in run.seen and ("look", f"{site}:w") in run.seen
+    assert ("call", "tests.observed:memo") in run.seen
+    assert run.stats[f"{site}:items"].executed == 2 and checked == []
+    assert not Watching(ak.Config({f"{site}:items": "modulo:0.5"})).observed  # approximates
+
+
 def signatures(log):
     """Functions of every parameter kind, each returning what it was given; ``log`` records the
     default objects they saw (a mutable default is passed on, not copied)."""

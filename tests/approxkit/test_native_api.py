@@ -151,7 +151,7 @@ def test_counted_adds_what_a_loop_ran_to_what_was_recorded_for_its_site():
 
 
 def test_an_all_exact_run_passes_every_argument_through():
-    """All-exact runs call the counting version through `Run.call`: keywords included."""
+    """All-exact runs call the counting version (directly): keywords included."""
     total = moved(moved_total)
     with ak.use({"pkg.old_home.moved_total:for_x": "exact"}) as run:
         assert total(xs=[1, 2, 3]) == 6
