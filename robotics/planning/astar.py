@@ -283,7 +283,7 @@ def astar_batch(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
     src = np.array([grid.index_of(c, f"start {q}") for q, c in enumerate(starts)], dtype=np.int64)
     dst = np.array([grid.index_of(c, f"goal {q}") for q, c in enumerate(goals)], dtype=np.int64)
     run = ak.current_run()
-    if run is not None and run.exact:  # like `astar`'s calls in an all-exact run (hotspots)
+    if run is not None and run.observed:  # like `astar`'s calls in an observed run (hotspots)
         return run.call(FUNCTION_ID, _batch, grid, src, dst, bool(diagonal))
     return _batch(grid, src, dst, bool(diagonal))
 

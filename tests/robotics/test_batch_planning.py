@@ -146,18 +146,30 @@ def test_a_robot_without_a_path_is_named_in_a_batch():
         plan_independent(GridMap(blocked), robots)
 
 
-def test_in_an_all_exact_run_a_batch_is_timed_as_astar_is(monkeypatch):
-    from approxkit.runtime import Run
+def test_in_an_observed_run_a_batch_is_timed_as_astar_is():
+    """hotspots' instrumented run (a `Run` subclass under an all-exact config) times both
+    through `Run.call`; a plain all-exact run calls them directly."""
+    from approxkit.runtime import CURRENT, Run
 
     seen = []
 
-    def call(self, site_id, fn, /, *args, **kwargs):
-        seen.append(site_id)
-        return fn(*args, **kwargs)
+    class Timed(Run):
+        __slots__ = ()
 
-    monkeypatch.setattr(Run, "call", call)
+        def call(self, site_id, fn, /, *args, **kwargs):
+            seen.append(site_id)
+            return fn(*args, **kwargs)
+
     grid, queries = warehouse_queries(n=3)
+    starts, goals = [s for s, _ in queries], [g for _, g in queries]
     with ak.use({}):
         astar(grid, *queries[0])
-        astar_batch(grid, [s for s, _ in queries], [g for _, g in queries])
+        astar_batch(grid, starts, goals)
+    assert seen == []
+    token = CURRENT.set(Timed(ak.Config({})))
+    try:
+        astar(grid, *queries[0])
+        astar_batch(grid, starts, goals)
+    finally:
+        CURRENT.reset(token)
     assert len(seen) == 2 and seen[0] == seen[1] == astar.__approxkit_function__
