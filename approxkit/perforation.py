@@ -76,8 +76,9 @@ MAX_SLICES = 8
 Slices = tuple[tuple[slice, slice], ...]
 
 #: What a Modulo loop needs, made once per rate: p, q, the keep pattern, its slices (None when
-#: a period keeps more than `MAX_SLICES`).
-Plan = tuple[int, int, bytes, Slices | None]
+#: a period keeps more than `MAX_SLICES`), and the one slice that is the selection when a
+#: period keeps one iteration (a stride: ``slice(0, None, q)``; else None).
+Plan = tuple[int, int, bytes, Slices | None, slice | None]
 
 
 @lru_cache(maxsize=256)
@@ -85,10 +86,11 @@ def _modulo_plan(rate: float) -> Plan:
     p, q = _fraction(rate)
     pattern = modulo_pattern(rate)
     if q - p > MAX_SLICES:
-        return p, q, pattern, None
+        return p, q, pattern, None, None
     offsets = np.flatnonzero(np.frombuffer(pattern, dtype=np.uint8)).tolist()
     k = len(offsets)
-    return p, q, pattern, tuple((slice(j, None, k), slice(o, None, q)) for j, o in enumerate(offsets))
+    slices = tuple((slice(j, None, k), slice(o, None, q)) for j, o in enumerate(offsets))
+    return p, q, pattern, slices, slices[0][1] if k == 1 else None
 
 
 def _sliced(seq: list[Any] | tuple[Any, ...] | range, kept_count: int, plan: Plan) -> Iterable[Any]:
@@ -97,11 +99,11 @@ def _sliced(seq: list[Any] | tuple[Any, ...] | range, kept_count: int, plan: Pla
     extended-slice assignment (the kept items are period-major, so offset j's slice, its last
     period included when that is partial, fills exactly the positions j, j + k, ... of the
     result); by ``compress`` when the plan has no slices."""
-    slices = plan[3]
+    slices, stride = plan[3], plan[4]
+    if stride is not None:
+        return seq[stride]
     if slices is None:
         return _compress(seq, _cycle(plan[2]))
-    if len(slices) == 1:
-        return seq[slices[0][1]]
     kept: list[Any] = [None] * kept_count
     for into, source in slices:
         kept[into] = seq[source]
@@ -245,15 +247,15 @@ class LoopPerforation:
         kind = type(items)
         if kind is list:
             m = len(items)
-            p, q, pattern, slices = fast
+            p, q, pattern, slices, stride = fast
             skipped = (m * p) // q
             self.entries += 1
             self._executed += m - skipped
             self._skipped += skipped
+            if stride is not None:
+                return items[stride], m, self
             if slices is None:  # the first m items: what the list gains is for `more`
                 return _compress(_islice(items, m), _cycle(pattern)), m, self
-            if len(slices) == 1:
-                return items[slices[0][1]], m, self
             kept: list[Any] = [None] * (m - skipped)
             for into, source in slices:
                 kept[into] = items[source]
@@ -279,7 +281,7 @@ class LoopPerforation:
         n = len(items)
         fast = self._fast
         if fast is not None:  # loop-scope modulo: the pattern goes on from iteration m
-            p, q, pattern, _ = fast
+            p, q, pattern, _, _ = fast
             skipped = (n * p) // q - (m * p) // q
             self._executed += n - m - skipped
             self._skipped += skipped

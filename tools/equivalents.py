@@ -72,7 +72,7 @@ RULES: tuple[Rule, ...] = (
          "a loop site has no fallbacks (they are counted on endorse sites): 0 either way"),
     Rule("approxkit.runtime.xǁuseǁ__init__", "isinstance(config, Config)", ("and False",),
          "Config(config) of a Config is an equal config"),
-    Rule("approxkit.runtime.x_record", "run._counts.get(site_id) or", ("run._counts.get(None) or",),
+    Rule("approxkit.runtime.x_record", "c = run._counts.get(site_id)", ("run._counts.get(None)",),
          "`run.counts(site_id)` finds or makes the same SiteStats (the lookup saves a call)"),
     # approxkit/approximable.py
     Rule("approxkit.approximable.x__frame_site", "sys._getframe(2)", ("sys._getframe(3)",),

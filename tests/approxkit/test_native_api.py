@@ -91,7 +91,8 @@ def test_record_adds_only_what_it_is_given_and_counted_copies_every_count():
         assert ak.active(NATIVE) == ak.Modulo(0.5) and ak.active("pkg.nowhere:x") == ak.Exact()
         ak.record(NATIVE, executed=2)
         assert ak.counted(NATIVE) == ak.SiteStats(executed=2, entries=1)
-        ak.record(NATIVE, hits=3, misses=1, entries=0)
+        ak.record(NATIVE, hits=3, entries=0)  # hits alone, misses alone, both
+        ak.record(NATIVE, misses=1, entries=0)
         ak.record(NATIVE, hits=2, misses=5, entries=0)
         assert ak.counted(NATIVE) == ak.SiteStats(executed=2, hits=5, misses=6, entries=1)
         fallback = f"{__name__}.sums_checked:endorse"
