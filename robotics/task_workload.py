@@ -39,10 +39,12 @@ MOVINGAI_DIR = Path(os.environ.get("MOVINGAI_DATA")
                     or Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai")
 SITES = (GAP, ESTIMATE)
 #: The config `approxkit profile robotics.workloads:warehouse_fleet --max-error 0.01`
-#: recommends (docs/benchmarks.md: the study, its train and test errors); under ``:estimate``
-#: the ``:gap`` stopping rule never comes into play (the estimate stops before it), so this
-#: runs as ``estimate=value:8`` alone. The reproduction and benchmarks/fleet_pipeline.py use it.
-RECOMMENDED = ak.Config({ESTIMATE: "value:8", GAP: "value:0.01"})
+#: recommends (docs/benchmarks.md: the study, its train and test errors): the cost model's
+#: cheap end, ``estimate=value:0`` (no searches: every pair at its bound from the map's
+#: landmarks); under ``:estimate`` the ``:gap`` stopping rule never comes into play (the
+#: estimate stops before it), so this runs as ``estimate=value:0`` alone. The reproduction
+#: and benchmarks/fleet_pipeline.py use it.
+RECOMMENDED = ak.Config({ESTIMATE: "value:0", GAP: "value:0.005"})
 
 
 @cache

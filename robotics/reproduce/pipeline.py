@@ -41,9 +41,10 @@ PAPER_FRAMING = (
     "the work: the assignment is where the energy goes. So the exact assignment is made lazy "
     "first (exact costs only where its LP duals need them: the same optimum as the dense cost "
     "matrix and Hungarian method, for a fraction of the searches), then approximated where "
-    "it still costs: the recommended cost model keeps exact costs only for each robot's and "
-    "task's nearest pairs and lower bounds elsewhere. The planner stays exact, repair removes "
-    "every conflict and verification checks the result.")
+    "it still costs: the recommended cost model searches nothing, every pair costs its lower "
+    "bound from the Manhattan distance and the map's landmark fields (searched once per map). "
+    "The planner stays exact, repair removes every conflict and verification checks the "
+    "result.")
 ASSIGNMENT = ("cost matrix", "assignment solve")  # the stages the assignment's sites approximate
 
 
