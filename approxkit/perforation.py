@@ -26,6 +26,7 @@ so neither the kept items nor the loop entry is wrapped in anything run per iter
 from __future__ import annotations
 
 import itertools
+import sys
 import zlib
 from collections.abc import Iterable, Iterator
 from functools import lru_cache
@@ -66,19 +67,25 @@ def skipped_of(m: int, rate: float) -> int:
     return (m * p) // q
 
 
-#: Modulo over a list, tuple or range selects by slicing when a period keeps at most this many
-#: iterations (one slice per kept offset, interleaved by extended-slice assignment); otherwise
-#: by ``compress``, whose cost per skipped item matters less when most items run.
-MAX_SLICES = 8
+#: Modulo over a list, tuple or range of m items selects by slicing (one slice per kept offset
+#: of a period, interleaved by extended-slice assignment) when a period keeps at most
+#: `MAX_SLICES` iterations and m is at least `SLICE_ITEMS` times that many; otherwise by
+#: ``compress``. Measured (CPython 3.11, this repository's machine): a slice costs about what
+#: ``compress`` spends scanning 12-16 items, and then about 5 ns a kept item where ``compress``
+#: spends about 7 ns on every item, kept or not; so at 0.83 (17 of every 100 kept) over 2,000
+#: items slicing takes 2.6 µs and ``compress`` 14 µs, over 200 items 1.8 µs and 2.4 µs.
+MAX_SLICES = 128
+SLICE_ITEMS = 16
 
 #: Per kept offset j of a period (of k): the slice of the result it fills and the slice of the
 #: sequence that fills it, ``(slice(j, None, k), slice(offset_j, None, q))``.
 Slices = tuple[tuple[slice, slice], ...]
 
 #: What a Modulo loop needs, made once per rate: p, q, the keep pattern, its slices (None when
-#: a period keeps more than `MAX_SLICES`), and the one slice that is the selection when a
-#: period keeps one iteration (a stride: ``slice(0, None, q)``; else None).
-Plan = tuple[int, int, bytes, Slices | None, slice | None]
+#: a period keeps more than `MAX_SLICES`), the one slice that is the selection when a period
+#: keeps one iteration (a stride: ``slice(0, None, q)``; else None), and the fewest items
+#: selected by slicing (see `SLICE_ITEMS`; never, without slices).
+Plan = tuple[int, int, bytes, Slices | None, slice | None, int]
 
 
 @lru_cache(maxsize=256)
@@ -86,23 +93,23 @@ def _modulo_plan(rate: float) -> Plan:
     p, q = _fraction(rate)
     pattern = modulo_pattern(rate)
     if q - p > MAX_SLICES:
-        return p, q, pattern, None, None
+        return p, q, pattern, None, None, sys.maxsize
     offsets = np.flatnonzero(np.frombuffer(pattern, dtype=np.uint8)).tolist()
     k = len(offsets)
     slices = tuple((slice(j, None, k), slice(o, None, q)) for j, o in enumerate(offsets))
-    return p, q, pattern, slices, slices[0][1] if k == 1 else None
+    return p, q, pattern, slices, slices[0][1] if k == 1 else None, SLICE_ITEMS * k
 
 
 def _sliced(seq: list[Any] | tuple[Any, ...] | range, kept_count: int, plan: Plan) -> Iterable[Any]:
-    """The ``kept_count`` kept items of ``seq`` in C, at a cost per kept item only: one slice
-    when a period keeps one iteration, else one slice per kept offset, interleaved by
-    extended-slice assignment (the kept items are period-major, so offset j's slice, its last
-    period included when that is partial, fills exactly the positions j, j + k, ... of the
-    result); by ``compress`` when the plan has no slices."""
+    """The ``kept_count`` kept items of ``seq`` in C: one slice when a period keeps one
+    iteration, else one slice per kept offset, interleaved by extended-slice assignment (the
+    kept items are period-major, so offset j's slice, its last period included when that is
+    partial, fills exactly the positions j, j + k, ... of the result); by ``compress`` where
+    slicing would cost more (see `SLICE_ITEMS`)."""
     slices, stride = plan[3], plan[4]
     if stride is not None:
         return seq[stride]
-    if slices is None:
+    if slices is None or len(seq) < plan[5]:
         return _compress(seq, _cycle(plan[2]))
     kept: list[Any] = [None] * kept_count
     for into, source in slices:
@@ -247,17 +254,17 @@ class LoopPerforation:
         kind = type(items)
         if kind is list:
             m = len(items)
-            p, q, pattern, slices, stride = fast
+            p, q, pattern, slices, stride, sliced_from = fast
             skipped = (m * p) // q
             self.entries += 1
             self._executed += m - skipped
             self._skipped += skipped
             if stride is not None:
                 return items[stride], m, self
-            if slices is None:  # the first m items: what the list gains is for `more`
+            if m < sliced_from:  # the first m items: what the list gains is for `more`
                 return _compress(_islice(items, m), _cycle(pattern)), m, self
             kept: list[Any] = [None] * (m - skipped)
-            for into, source in slices:
+            for into, source in slices:  # type: ignore[union-attr]  # sliced_from: slices
                 kept[into] = items[source]
             return kept, m, self
         if kind is not range and kind is not tuple:
@@ -281,7 +288,7 @@ class LoopPerforation:
         n = len(items)
         fast = self._fast
         if fast is not None:  # loop-scope modulo: the pattern goes on from iteration m
-            p, q, pattern, _, _ = fast
+            p, q, pattern = fast[:3]
             skipped = (n * p) // q - (m * p) // q
             self._executed += n - m - skipped
             self._skipped += skipped

@@ -12,13 +12,13 @@ from hypothesis import strategies as st
 
 import approxkit as ak
 from approxkit import perforation
-from approxkit.perforation import MAX_SLICES, LoopPerforation, modulo_pattern
+from approxkit.perforation import SLICE_ITEMS, LoopPerforation, modulo_pattern
 from tests.approxkit.test_perforation import KNOBS
 
 # a deque is sized but not sliced: selected by compress, counted by its length
 SOURCES = {"list": list, "tuple": tuple, "range": lambda r: r, "deque": deque}
 rates = st.one_of(st.floats(0, 1, exclude_max=True), st.integers(1, 999).map(lambda k: k / 1000),
-                  st.sampled_from([0.5, 0.75, 0.88, 0.2, 1 / 3, 0.9]))
+                  st.sampled_from([0.5, 0.75, 0.88, 0.2, 1 / 3, 0.9, 0.83]))  # 0.83: 17 slices
 
 
 def general(rate: float, lengths: list[int]) -> tuple[list[list[int]], int, int]:
@@ -67,13 +67,13 @@ def worklist_reference(rate: float, first: int, limit: int) -> tuple[list[int], 
 @pytest.mark.parametrize("rate", [0.5, 0.88, 0.33, 0.75])
 def test_a_list_growing_while_it_is_perforated_is_followed_and_counted(rate):
     # 0.5 and 0.75 keep one offset per period (one slice), 0.88 three (interleaved slices),
-    # 0.33 = 33/100 keeps more than MAX_SLICES offsets (selected by compress)
+    # 0.33 = 33/100 keeps 67, too many to slice 60 items (selected by compress)
     p, q = ak.Modulo(rate).fraction.as_integer_ratio()
-    assert (q - p > MAX_SLICES) == (rate == 0.33) and len(modulo_pattern(rate)) == q
+    assert (60 < SLICE_ITEMS * (q - p)) == (rate == 0.33) and len(modulo_pattern(rate)) == q
     site = f"{__name__}.worklist:for_x"
     with ak.use({site: ak.Modulo(rate)}) as run:
-        seen = worklist(30, 120)
-    reference, total = worklist_reference(rate, 30, 120)
+        seen = worklist(60, 240)
+    reference, total = worklist_reference(rate, 60, 240)
     assert seen == reference and max(seen) >= 1000
     assert (run.stats[site].executed, run.stats[site].skipped) == (len(seen), total - len(seen))
 
