@@ -6,7 +6,9 @@
    (target: at most 1 µs added per call).
 3. Perforation of a loop whose body is cheap (about 50 ns) over a list and over a range, with
    the config in force around 10 calls (target: at least 80 % of the ideal speedup
-   1/(1 - rate) at 0.5, 0.75 and 0.88); activating a config is timed on its own.
+   1/(1 - rate) at 0.5, 0.75 and 0.88), beside the same iterations selected by hand (the
+   fastest of three ways in each run, `by_hand`) and the body alone over the kept items
+   selected beforehand (what no selection can beat); activating a config is timed on its own.
 4. Perforation of a loop whose body dominates (a few µs), over a list and a generator, beside
    two hand-written skips (target: at least 90 % of the ideal speedup).
 
@@ -18,11 +20,14 @@ Run: ``.venv/bin/python benchmarks/overhead.py`` (``--quick`` for fewer runs).
 from __future__ import annotations
 
 import argparse
+import collections
 import heapq
+import itertools
 import math
+import operator
 import statistics
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -171,29 +176,39 @@ def hand_slice_cheap(xs: Sequence[int], n: int) -> int:
     return total
 
 
-def by_hand(rate: float) -> Callable[[Sequence[int]], int]:
-    """The cheap loop over exactly the iterations ``Modulo(rate)`` keeps, selected by hand: one
-    slice per kept offset of a period, interleaved (what approxkit does, without its calls
-    and checks): the floor of any selection by slicing."""
+def cheap_body(kept: Iterable[int]) -> int:
+    """The cheap loop's body over items already selected (what every by-hand version runs)."""
+    total = 0
+    for x in kept:
+        total += (x * x) % 7 + x
+    return total
+
+
+def by_hand(rate: float, m: int) -> dict[str, Callable[[Sequence[int]], int]]:
+    """The cheap loop over exactly the iterations ``Modulo(rate)`` keeps of an ``m``-item
+    list, selected by hand without approxkit, in each way CPython selects at C speed (the
+    benchmark takes the fastest in each run): by slicing (one slice when a period keeps one
+    iteration, else one per kept offset, interleaved), by ``operator.itemgetter`` over the
+    kept indices, and by ``itertools.compress`` over a keep mask (both made beforehand, for
+    this length)."""
     pattern = modulo_pattern(rate)
     q = len(pattern)
     offsets = [i for i, keep in enumerate(pattern) if keep]
     k = len(offsets)
+    indices = [i for i in range(m) if pattern[i % q]]
+    getter = operator.itemgetter(*indices)
+    mask = (pattern * (m // q + 1))[:m]
 
-    def loop(xs: Sequence[int]) -> int:
-        kept: Sequence[Any]
+    def slices(xs: Sequence[int]) -> int:
         if k == 1:
-            kept = xs[::q]
-        else:
-            m = len(xs)
-            kept = [None] * (m - m * (q - k) // q)
-            for j, offset in enumerate(offsets):
-                kept[j::k] = xs[offset::q]
-        total = 0
-        for x in kept:
-            total += (x * x) % 7 + x
-        return total
-    return loop
+            return cheap_body(xs[::q])
+        kept: list[Any] = [None] * len(indices)
+        for j, offset in enumerate(offsets):
+            kept[j::k] = xs[offset::q]
+        return cheap_body(kept)
+
+    return {"slices": slices, "itemgetter": lambda xs: cheap_body(getter(xs)),
+            "compress": lambda xs: cheap_body(itertools.compress(xs, mask))}
 
 
 CHEAP = f"{__name__}.cheap:for_x"
@@ -218,17 +233,24 @@ def cheap_rows(m: int, runs: int) -> list[dict]:
         def exact(source: Callable[[], Sequence[int]]) -> Callable[[], object]:
             return lambda: [cheap(source()) for _ in range(CALLS)]
 
-        hand = by_hand(rate)
+        hands = by_hand(rate, m)
+        pattern = modulo_pattern(rate)
+        kept = [x for i, x in enumerate(data) if pattern[i % len(pattern)]]
         with ak.use(config):
-            assert cheap(data) == hand(data)  # the same iterations
+            assert all(cheap(data) == hand(data) == cheap_body(kept) for hand in hands.values())
         t = timed({
             "exact list": exact(lambda: data),
             "exact range": exact(lambda: range(m)),
             "ak list": under(lambda: data),
             "ak range": under(lambda: range(m)),
             "slice": lambda n=n: [hand_slice_cheap(data, n) for _ in range(CALLS)],
-            "by hand": lambda hand=hand: [hand(data) for _ in range(CALLS)],
+            **{f"by hand, {way}": lambda hand=hand: [hand(data) for _ in range(CALLS)]
+               for way, hand in hands.items()},
+            "selected": lambda kept=kept: [cheap_body(kept) for _ in range(CALLS)],
         }, runs)
+        best = [min(times) for times in zip(*(t[f"by hand, {way}"] for way in hands), strict=True)]
+        fastest = collections.Counter(min(hands, key=lambda way, i=i: t[f"by hand, {way}"][i])
+                                      for i in range(runs)).most_common(1)[0][0]
         body_ns = statistics.median(t["exact list"]) / (m * CALLS) * 1e9
         for source in ("list", "range"):
             speedup = ratio(t[f"exact {source}"], t[f"ak {source}"])
@@ -242,7 +264,11 @@ def cheap_rows(m: int, runs: int) -> list[dict]:
                 "target ≥ 80 %": "ok" if of_ideal["median"] >= 0.8 else "MISSED",
                 "hand-written slice 1/n, list": ratio(t["exact list"], t["slice"])
                 if source == "list" else None,
-                "same iterations by hand, list": ratio(t["exact list"], t["by hand"])
+                "same iterations by hand, list (fastest way)": ratio(t["exact list"], best)
+                if source == "list" else None,
+                "fastest way": fastest if source == "list" else None,
+                "approxkit of by hand": ratio(best, t["ak list"]) if source == "list" else None,
+                "kept items given, no selection": ratio(t["exact list"], t["selected"])
                 if source == "list" else None,
             })
     return rows
@@ -324,12 +350,13 @@ def heavy_rows(m: int, runs: int) -> list[dict]:
 # -- output -------------------------------------------------------------------------------------
 FORMATS = {"ratio to undecorated": ".3f", "ms per 40 queries": ".2f", "µs per query": ".2f",
            "added µs per call": ".2f", "ideal": ".2f", "approxkit": ".2f", "of ideal": ".0%",
-           "hand-written slice 1/n, list": ".2f", "same iterations by hand, list": ".2f",
+           "hand-written slice 1/n, list": ".2f", "same iterations by hand, list (fastest way)": ".2f",
+           "approxkit of by hand": ".0%", "kept items given, no selection": ".2f",
            "approxkit, list": ".2f",
            "approxkit, generator": ".2f", "generator of attainable": ".0%",
            "hand-written `continue` 1/n": ".2f", "hand-written slice 1/n": ".2f"}
 UNITS = {"ideal": "×", "approxkit": "×", "hand-written slice 1/n, list": "×",
-         "same iterations by hand, list": "×",
+         "same iterations by hand, list (fastest way)": "×", "kept items given, no selection": "×",
          "approxkit, list": "×", "approxkit, generator": "×",
          "hand-written `continue` 1/n": "×", "hand-written slice 1/n": "×"}
 
