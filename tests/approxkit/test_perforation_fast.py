@@ -69,7 +69,7 @@ def test_a_list_growing_while_it_is_perforated_is_followed_and_counted(rate):
     # 0.5 and 0.75 keep one offset per period (one slice), 0.88 three (interleaved slices),
     # 0.33 = 33/100 keeps 67, too many to slice 60 items (selected by compress)
     p, q = ak.Modulo(rate).fraction.as_integer_ratio()
-    assert (60 < SLICE_ITEMS * (q - p)) == (rate == 0.33) and len(modulo_pattern(rate)) == q
+    assert (SLICE_ITEMS * (q - p) > 60) == (rate == 0.33) and len(modulo_pattern(rate)) == q
     site = f"{__name__}.worklist:for_x"
     with ak.use({site: ak.Modulo(rate)}) as run:
         seen = worklist(60, 240)
