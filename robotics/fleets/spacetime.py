@@ -270,7 +270,7 @@ def _path_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:
 #: map, 10-35 ns a cell against 1-2 µs an expansion, measured on the two warehouse maps; so a
 #: search pays for it only once it has done about as much work)
 PRUNE_AFTER = 0.02
-#: search nodes a search first makes room for (one that needs more runs again, with 4x)
+#: search nodes a search first makes room for (one that needs more goes on in 4x the room)
 ROOM = 4096
 
 
@@ -334,14 +334,17 @@ def spacetime_astar(
         records = (fields.record, _NO_REVERSE()) if diagonal else (_NO_LAZY(), fields.record)
         mission = (tr, tc, tmap, _rest(grid, phases, fields, index, diagonal), records,
                    index[phases.goal])
-        n, cap = k.GROW, ROOM
-        while n == k.GROW:
-            n, expansions, rows, cols = k.search(
+        room, expansions = k.room(ROOM, grid.padded_free.size), 0
+        while True:
+            n, work, rows, cols = k.search(
                 res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0],
                 start[1], diagonal, -1 if max_time is None else int(max_time),
-                int(PRUNE_AFTER * grid.padded_free.size), cap,
+                int(PRUNE_AFTER * grid.padded_free.size), room,
             )
-            cap *= 4  # a search that needed more room: again, with room for more
+            expansions += work
+            if n != k.GROW:
+                break
+            room = k.grown(room, 4)  # the search goes on where it stopped, with more room
     if n == k.START_UNUSABLE:
         raise NoPathError(f"no conflict-free path from {start} through {wps}: start unusable")
     if n < 0:

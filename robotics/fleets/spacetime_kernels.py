@@ -232,8 +232,8 @@ def _closed_has(closed: np.ndarray, key: int) -> bool:
 
 
 @njit(cache=True)
-def latest_times(free, width, forever, goal, diagonal):
-    """``latest[p]``: the latest time a robot may be on padded cell ``p`` and still reach
+def latest_times(free, width, forever, goal, diagonal, latest):
+    """Fill ``latest`` (one entry per padded cell): ``latest[p]``: the latest time a robot may be on padded cell ``p`` and still reach
     ``goal`` (and stay there) against the cells held for good alone (``forever``: the time each
     is held from; `NEVER` if not), -1 where it never can, `NEVER` where no hold is in the way.
 
@@ -245,7 +245,7 @@ def latest_times(free, width, forever, goal, diagonal):
     bucket queue of doubly linked lists: each cell moves to a higher bucket when it improves).
     """
     n = free.size
-    latest = np.full(n, -1, dtype=np.int64)
+    latest[:] = -1
     moves = np.array([-width, 1, width, -1, -width + 1, width + 1, width - 1, -width - 1])
     steps = 8 if diagonal else 4
     top = 0  # the largest finite value: a hold's time - 1
@@ -299,8 +299,41 @@ def _raise(latest, head, nxt, prv, q, v):
 
 
 @njit(cache=True)
+def room(cap, cells):
+    """A search's room for ``cap`` nodes on a padded map of ``cells``: ``(rows, cols, times,
+    phases, parents, f, heap, closed, latest, state)``; ``closed`` is a hash set of at least
+    2 * ``cap`` slots (at most half full), ``latest`` is filled when the pruning begins and
+    ``state`` holds (nodes, heap size, expansions, pruning) between the calls of one search."""
+    size = 16
+    while size < 2 * cap:
+        size *= 2
+    return (np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64),
+            np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64),
+            np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.float64),
+            np.empty(cap, dtype=np.int64), np.full(size, EMPTY, dtype=np.int64),
+            np.empty(cells, dtype=np.int64), np.zeros(4, dtype=np.int64))
+
+
+@njit(cache=True)
+def grown(old, factor):
+    """``old`` with room for ``factor`` times the nodes, everything in it kept (``closed``
+    hashed again), so the search goes on where it stopped."""
+    nr, nc, nt, nph, npar, nf, heap, closed, latest, state = old
+    nodes, size = state[0], state[1]
+    new = room(nr.size * factor, 0)
+    for a, b in ((nr, new[0]), (nc, new[1]), (nt, new[2]), (nph, new[3]), (npar, new[4])):
+        b[:nodes] = a[:nodes]
+    new[5][:nodes] = nf[:nodes]
+    new[6][:size] = heap[:size]
+    for key in closed:
+        if key != EMPTY:
+            _closed_add(new[7], key)
+    return new[:8] + (latest, state)
+
+
+@njit(cache=True)
 def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diagonal: bool,
-           max_time: int, prune_after: int, cap: int) -> tuple[int, int, np.ndarray, np.ndarray]:
+           max_time: int, prune_after: int, room) -> tuple[int, int, np.ndarray, np.ndarray]:
     """Space-time A* from (sr, sc) through the mission's phase targets on the padded ``free``
     mask; ``max_time < 0``: no bound on the arrival.
 
@@ -322,10 +355,12 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     fails does) it prunes the states from which the goal is out of reach against the cells
     held for good (`latest_times`): no state on a path to the goal is lost and the others keep
     their order (node numbers only skip), so the path is the same; a failing search ends early.
-    Room is made for ``cap`` search nodes (arrays that grew inside the loop would cost
-    reference counting on every iteration); a search that needs more returns `GROW`: run it
-    again with a larger ``cap`` (the same search: the same result).
-    Returns (number of cells or `NO_PATH` / `START_UNUSABLE` / `GROW`, expansions, rows, cols).
+    The nodes live in ``room`` (`room`; arrays that grew inside the loop would cost reference
+    counting on every iteration): before an expansion that might not fit, the search saves
+    where it is in ``room`` and returns `GROW`; called again with `grown` room it goes on from
+    there (no work is done twice).
+    Returns (number of cells or `NO_PATH` / `START_UNUSABLE` / `GROW`, the expansions of this
+    call, rows, cols).
     """
     keys, counts, forever, stay, swap, following, exact_tag, static_from = table
     tr, tc, tmap, rest, fields, gmap = mission
@@ -333,52 +368,48 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     gr, gc = tr[done - 1], tc[done - 1]
     gp = (gr + 1) * width + gc + 1
     empty = np.empty(0, dtype=np.int64)
+    nr, nc, nt, nph, npar, nf, heap, closed, latest, state = room
+    cap = nr.size
     ef = 0
     if stay:
         if forever[gp] != NEVER:
             return NO_PATH, 0, empty, empty  # the goal is held for good: no place to stay
         ef = last_held(keys, counts, gr, gc, static_from) + 1
-    phase0 = _settle(0, sr, sc, tr, tc)
-    p0 = (sr + 1) * width + sc + 1
-    h0 = _h(free, width, diagonal, fields, gmap, p0) if phase0 >= done else (
-        rest[phase0] if tr[phase0] < 0
-        else _h(free, width, diagonal, fields, tmap[phase0], p0) + rest[phase0 + 1])
-    usable = forever[p0] > 0 and table_count(keys, counts, key(0, VERTEX, sr, sc)) == 0
-    if usable and following and not (phase0 == done and not stay):
-        usable = table_count(keys, counts, key(0, ENTERED, sr, sc)) == 0
-    if not usable or h0 == np.inf:
-        return START_UNUSABLE, 0, empty, empty
-    nr = np.empty(cap, dtype=np.int64)
-    nc = np.empty(cap, dtype=np.int64)
-    nt = np.empty(cap, dtype=np.int64)
-    nph = np.empty(cap, dtype=np.int64)
-    npar = np.empty(cap, dtype=np.int64)
-    nf = np.empty(cap, dtype=np.float64)
-    nr[0], nc[0], nt[0], nph[0], npar[0], nf[0] = sr, sc, 0, phase0, -1, max(h0, float(ef))
-    nodes = 1
-    heap = np.empty(cap, dtype=np.int64)
-    heap[0] = 0
-    size = 1
-    room = 16
-    while room < 2 * cap:
-        room *= 2
-    closed = np.full(room, EMPTY, dtype=np.int64)  # at most cap states: at most half full
+    nodes, size, expansions, pruning = state[0], state[1], state[2], state[3] != 0
+    before = expansions
+    if nodes == 0:  # a new search, not one that goes on in grown room
+        phase0 = _settle(0, sr, sc, tr, tc)
+        p0 = (sr + 1) * width + sc + 1
+        h0 = _h(free, width, diagonal, fields, gmap, p0) if phase0 >= done else (
+            rest[phase0] if tr[phase0] < 0
+            else _h(free, width, diagonal, fields, tmap[phase0], p0) + rest[phase0 + 1])
+        usable = forever[p0] > 0 and table_count(keys, counts, key(0, VERTEX, sr, sc)) == 0
+        if usable and following and not (phase0 == done and not stay):
+            usable = table_count(keys, counts, key(0, ENTERED, sr, sc)) == 0
+        if not usable or h0 == np.inf:
+            return START_UNUSABLE, 0, empty, empty
+        nr[0], nc[0], nt[0], nph[0], npar[0], nf[0] = sr, sc, 0, phase0, -1, max(h0, float(ef))
+        nodes = 1
+        heap[0] = 0
+        size = 1
     span = done + 1
-    expansions = 0
     steps = 9 if diagonal else 5
-    latest = np.empty(0, dtype=np.int64)  # `latest_times`, after ``prune_after`` expansions
     while size > 0:
+        if nodes + steps > cap:  # the next expansion might not fit: save, ask for room
+            state[0], state[1], state[2], state[3] = nodes, size, expansions, pruning
+            return GROW, expansions - before, empty, empty
         node = _pop(heap, size, nf, nt)
         size -= 1
         r, c, t, phase = nr[node], nc[node], nt[node], nph[node]
-        if latest.size and t > latest[(r + 1) * width + c + 1]:
+        if pruning and t > latest[(r + 1) * width + c + 1]:
             continue  # a dead state made before the pruning began
         tk = min(t, static_from)
         if not _closed_add(closed, ((tk * span + phase) << CODE_BITS) | _code(r, c)):
             continue
         expansions += 1
-        if expansions >= prune_after and not latest.size:
-            latest = latest_times(free, width, forever, gp, diagonal)
+        if expansions >= prune_after and not pruning:
+            latest_times(free, width, forever, gp, diagonal, latest)
+            pruning = True
         if phase == done and r == gr and c == gc and (not stay or t >= ef):
             n = 0
             k = node
@@ -391,7 +422,7 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
             for i in range(n - 1, -1, -1):
                 rows[i], cols[i] = nr[k], nc[k]
                 k = npar[k]
-            return n, expansions, rows, cols
+            return n, expansions - before, rows, cols
         if max_time >= 0 and t >= max_time:
             continue
         p = (r + 1) * width + c + 1
@@ -404,7 +435,7 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
                 continue
             if dr != 0 and dc != 0 and (not free[p + dr * width] or not free[p + dc]):
                 continue  # no corner cutting
-            if forever[q] <= t1 or (latest.size and t1 > latest[q]):
+            if forever[q] <= t1 or (pruning and t1 > latest[q]):
                 continue  # held for good, or the goal is out of reach from (q, t1)
             r1, c1 = r + dr, c + dc
             phase1 = _settle(phase + 1, r1, c1, tr, tc) if forced else _settle(phase, r1, c1,
@@ -434,12 +465,10 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
                 h = _h(free, width, diagonal, fields, tmap[phase1], q) + rest[phase1 + 1]
             if h == np.inf:
                 continue
-            if nodes == cap:
-                return GROW, expansions, empty, empty
             nr[nodes], nc[nodes], nt[nodes], nph[nodes], npar[nodes] = r1, c1, t1, phase1, node
             nf[nodes] = max(t1 + h, float(ef))
             _push(heap, size, nodes, nf, nt)
             size += 1
             nodes += 1
-    return NO_PATH, expansions, empty, empty
+    return NO_PATH, expansions - before, empty, empty
 

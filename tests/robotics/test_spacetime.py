@@ -138,15 +138,27 @@ def test_deterministic():
     assert runs[0] == runs[1] == runs[2]
 
 
-def test_a_search_that_outgrows_its_room_runs_again_to_the_same_path(monkeypatch):
+def test_a_search_that_outgrows_its_room_goes_on_where_it_stopped(monkeypatch):
     from robotics import maps
     from robotics.fleets import spacetime
+    from robotics.fleets import spacetime_kernels as k
 
     grid = maps.random_warehouse(30, 30, seed=2)
     free = grid.free_cells()
     others = {f"r{i}": astar(grid, free[i], free[-1 - i]).cells for i in range(6)}
     res = Reservations(others)
     roomy = spacetime_astar(grid, free[40], [free[-40]], reservations=res)
+    calls = []
+
+    def search(*args):
+        found = original(*args)
+        calls.append(found[:2])
+        return found
+
+    original = k.search
+    monkeypatch.setattr(k, "search", search)
     monkeypatch.setattr(spacetime, "ROOM", 2)  # room for two nodes: it grows 2 -> 8 -> 32 ...
     assert spacetime_astar(grid, free[40], [free[-40]], reservations=res) == roomy
-    assert roomy.expansions > 32
+    assert roomy.expansions > 32 and len(calls) > 3
+    assert [n for n, _ in calls[:-1]] == [k.GROW] * (len(calls) - 1)
+    assert sum(work for _, work in calls) == roomy.expansions  # no expansion done twice

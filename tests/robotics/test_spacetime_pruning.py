@@ -60,8 +60,9 @@ def test_latest_times_are_the_brute_force_bound(grid, data, diagonal):
     dense = np.full(grid.padded_free.size, NEVER, dtype=np.int64)
     for (r, c), t in forever.items():
         dense[(r + 1) * grid.padded_width + c + 1] = t
+    out = np.full(grid.padded_free.size, 7, dtype=np.int64)  # filled over, whatever it held
     got = k.latest_times(grid.padded_free, grid.padded_width, dense, grid.cell_index(goal),
-                         diagonal)
+                         diagonal, out)
     want = brute_latest(grid, forever, goal, diagonal)
     assert {p: int(got[grid.cell_index(p)]) for p in cells} == want
 
