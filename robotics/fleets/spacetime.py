@@ -334,7 +334,7 @@ def spacetime_astar(
         records = (fields.record, _NO_REVERSE()) if diagonal else (_NO_LAZY(), fields.record)
         mission = (tr, tc, tmap, _rest(grid, phases, fields, index, diagonal), records,
                    index[phases.goal])
-        room, expansions = k.room(ROOM, grid.padded_free.size), 0
+        room, expansions = k.room(ROOM, _latest(grid)), 0
         while True:
             n, work, rows, cols = k.search(
                 res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0],
@@ -354,6 +354,15 @@ def spacetime_astar(
             + " against the reservations"
         )
     return SpacetimePath(list(zip(rows.tolist(), cols.tolist(), strict=True)), expansions)
+
+
+def _latest(grid: GridMap) -> np.ndarray:
+    """The calling thread's array for `robotics.fleets.spacetime_kernels.latest_times` on
+    ``grid`` (one per padded cell; made once: a fresh one per search would cost page faults)."""
+    latest: np.ndarray | None = getattr(grid._local, "latest", None)
+    if latest is None:
+        latest = grid._local.latest = np.empty(grid.padded_free.size, dtype=np.int64)
+    return latest
 
 
 def _distances(grid: GridMap, sources: np.ndarray, aims: np.ndarray,

@@ -299,11 +299,12 @@ def _raise(latest, head, nxt, prv, q, v):
 
 
 @njit(cache=True)
-def room(cap, cells):
-    """A search's room for ``cap`` nodes on a padded map of ``cells``: ``(rows, cols, times,
-    phases, parents, f, heap, closed, latest, state)``; ``closed`` is a hash set of at least
-    2 * ``cap`` slots (at most half full), ``latest`` is filled when the pruning begins and
-    ``state`` holds (nodes, heap size, expansions, pruning) between the calls of one search."""
+def room(cap, latest):
+    """A search's room for ``cap`` nodes: ``(rows, cols, times, phases, parents, f, heap,
+    closed, latest, state)``; ``closed`` is a hash set of at least 2 * ``cap`` slots (at most
+    half full), ``latest`` (one entry per padded cell, reused from search to search) is filled
+    when the pruning begins and ``state`` holds (nodes, heap size, expansions, pruning)
+    between the calls of one search."""
     size = 16
     while size < 2 * cap:
         size *= 2
@@ -311,7 +312,7 @@ def room(cap, cells):
             np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64),
             np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.float64),
             np.empty(cap, dtype=np.int64), np.full(size, EMPTY, dtype=np.int64),
-            np.empty(cells, dtype=np.int64), np.zeros(4, dtype=np.int64))
+            latest, np.zeros(4, dtype=np.int64))
 
 
 @njit(cache=True)
@@ -320,7 +321,7 @@ def grown(old, factor):
     hashed again), so the search goes on where it stopped."""
     nr, nc, nt, nph, npar, nf, heap, closed, latest, state = old
     nodes, size = state[0], state[1]
-    new = room(nr.size * factor, 0)
+    new = room(nr.size * factor, latest)
     for a, b in ((nr, new[0]), (nc, new[1]), (nt, new[2]), (nph, new[3]), (npar, new[4])):
         b[:nodes] = a[:nodes]
     new[5][:nodes] = nf[:nodes]
@@ -328,7 +329,7 @@ def grown(old, factor):
     for key in closed:
         if key != EMPTY:
             _closed_add(new[7], key)
-    return new[:8] + (latest, state)
+    return new[:9] + (state,)
 
 
 @njit(cache=True)
