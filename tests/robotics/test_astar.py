@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from numba import njit
 from scipy.ndimage import label as label_components
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -16,7 +17,15 @@ from scipy.sparse.csgraph import dijkstra
 import approxkit as ak
 from approxkit.errors import ApproxkitError
 from robotics import GridMap, InvalidCellError, NoPathError, OptionError, astar, load_scen, maps
-from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, is_valid_path, search
+from robotics.planning import astar_kernels
+from robotics.planning.astar import (
+    NEIGHBOURS,
+    OPEN_SCAN,
+    WEIGHT,
+    astar_batch,
+    is_valid_path,
+    search,
+)
 from robotics.planning.fields import distance_field as field
 from tests.robotics.movingai_data import need_data
 
@@ -268,7 +277,6 @@ LOOP_KNOBS = st.one_of(
 def test_native_perforation_runs_the_same_iterations_as_approxkit_loops(lengths, knob, before):
     """Kernel loops keep exactly the iterations approxkit's loops keep, for any rate, after
     ``before`` iterations a global count has already seen (the record's base)."""
-    from robotics.planning import astar_kernels
     from robotics.planning.astar import encode_knob
 
     @ak.approximable
@@ -291,11 +299,8 @@ def test_native_perforation_runs_the_same_iterations_as_approxkit_loops(lengths,
     assert np.array_equal(got, expected)
 
 
-@ak.approximable
-def reference_textbook(grid, start, goal, diagonal):
-    """The textbook planner in plain Python with approxkit loop sites (``:scan``,
-    ``:neighbours``): the kernel's moves, order, heuristic and FIFO ties. Returns (cells or
-    None, cost, expansions)."""
+def planner_rules(grid, goal, diagonal):
+    """The kernels' heuristic and moves (in their order, no corner cutting), in plain Python."""
     rows, cols = grid.blocked.shape
     free = ~grid.blocked
 
@@ -316,6 +321,22 @@ def reference_textbook(grid, start, goal, diagonal):
                      (-1, -1, up and left)) if on and ok(r + dr, c + dc)]
         return out
 
+    return h, moves
+
+
+def traced(parent, start, goal):
+    path = [goal]
+    while path[-1] != start:
+        path.append(parent[path[-1]])
+    return path[::-1]
+
+
+@ak.approximable
+def reference_textbook(grid, start, goal, diagonal):
+    """The textbook planner in plain Python with approxkit loop sites (``:scan``,
+    ``:neighbours``): the kernel's moves, order, heuristic and FIFO ties. Returns (cells or
+    None, cost, expansions)."""
+    h, moves = planner_rules(grid, goal, diagonal)
     g, f, parent = {start: 0.0}, {start: h(start)}, {start: start}
     open_list, closed, expansions = [start], set(), 0
     while open_list:
@@ -329,10 +350,7 @@ def reference_textbook(grid, start, goal, diagonal):
         closed.add(u)
         expansions += 1
         if u == goal:
-            path = [u]
-            while path[-1] != start:
-                path.append(parent[path[-1]])
-            return path[::-1], g[u], expansions
+            return traced(parent, start, goal), g[u], expansions
         for v, c in ak.loop(moves(*u), "neighbours"):
             ng = g[u] + c
             if v not in g:
@@ -344,6 +362,116 @@ def reference_textbook(grid, start, goal, diagonal):
 
 
 REFERENCE = f"{__name__}.{reference_textbook.__qualname__}"
+
+
+class TextbookHeap:
+    """A binary heap of (f, g, item) sifted the textbook way: an entry moves past those
+    strictly better (smaller f, or equal f and larger g); equal ones keep their places."""
+
+    def __init__(self) -> None:
+        self.heap: list[tuple] = []
+
+    @staticmethod
+    def better(a, b):
+        return a[0] < b[0] or (a[0] == b[0] and a[1] > b[1])
+
+    def push(self, entry):
+        heap = self.heap
+        heap.append(entry)
+        k = len(heap) - 1
+        while k > 0 and self.better(entry, heap[(k - 1) // 2]):
+            heap[k] = heap[(k - 1) // 2]
+            k = (k - 1) // 2
+        heap[k] = entry
+
+    def pop(self):
+        heap = self.heap
+        top, last = heap[0], heap.pop()
+        if heap:
+            k = 0
+            while 2 * k + 1 < len(heap):
+                c = 2 * k + 1
+                if c + 1 < len(heap) and self.better(heap[c + 1], heap[c]):
+                    c += 1
+                if not self.better(heap[c], last):
+                    break
+                heap[k] = heap[c]
+                k = c
+            heap[k] = last
+        return top
+
+
+def reference_tuned(grid, start, goal, diagonal):
+    """The tuned planner in plain Python: `TextbookHeap` with lazy deletion. Returns (cells or
+    None, cost, expansions)."""
+    h, moves = planner_rules(grid, goal, diagonal)
+    g, parent, closed, expansions, heap = {start: 0.0}, {start: start}, set(), 0, TextbookHeap()
+    heap.push((h(start), 0.0, start))
+    while heap.heap:
+        _, gu, u = heap.pop()
+        if u in closed or gu > g[u]:
+            continue  # a stale entry
+        closed.add(u)
+        expansions += 1
+        if u == goal:
+            return traced(parent, start, goal), g[u], expansions
+        for v, c in moves(*u):
+            ng = gu + c
+            if v in g and (v in closed or ng >= g[v]):
+                continue
+            g[v], parent[v] = ng, u
+            heap.push((ng + h(v), ng, v))
+    return None, math.inf, expansions
+
+
+@njit
+def kernel_heap_order(ops):
+    """Run ``ops`` on the tuned kernel's heap: (f, g) pushes an entry numbered in push order,
+    f < 0 pops; returns the numbers popped."""
+    hf, hg, hv = np.empty(len(ops)), np.empty(len(ops)), np.empty(len(ops), dtype=np.int64)
+    size, pushed, out = 0, 0, []
+    for f, g in ops:
+        if f < 0:
+            if size:
+                out.append(hv[0])
+                size = astar_kernels._pop(hf, hg, hv, size)
+        else:
+            size = astar_kernels._push(hf, hg, hv, size, f, g, pushed)
+            pushed += 1
+    return out
+
+
+@given(st.lists(st.tuples(st.integers(-1, 3), st.integers(0, 2)), max_size=60))
+def test_the_kernel_heap_breaks_ties_like_a_textbook_heap(ops):
+    """Many equal (f, g) entries: the kernel's heap pops them in the order a textbook binary
+    heap does, which is what fixes the tuned planner's paths."""
+    ops = [(float(f), float(g)) for f, g in ops]
+    heap, want, pushed = TextbookHeap(), [], 0
+    for f, g in ops:
+        if f < 0:
+            if heap.heap:
+                want.append(heap.pop()[2])
+        else:
+            heap.push((f, g, pushed))
+            pushed += 1
+    assert list(kernel_heap_order(np.array(ops, dtype=np.float64).reshape(-1, 2))) == want
+
+
+@given(st.lists(grid_and_query(max_side=12), min_size=1, max_size=3), st.booleans())
+def test_tuned_kernel_expands_like_a_python_planner_with_a_textbook_heap(cases, diagonal):
+    """Path, cost and expansions of the compiled tuned planner and of `astar_batch` equal those
+    of a plain-Python planner on `TextbookHeap`: the same ties broken the same way, so the same
+    paths (a faster heap must keep them)."""
+    want = [reference_tuned(grid, start, goal, diagonal) for grid, start, goal in cases]
+    got = []
+    for grid, start, goal in cases:
+        res = search(grid, start, goal, diagonal=diagonal)
+        got.append((res.path.cells, res.path.cost, res.expansions) if res.path
+                   else (None, math.inf, res.expansions))
+        batch = astar_batch(grid, [start], [goal], diagonal=diagonal)
+        assert batch.expansions.tolist() == [res.expansions]
+        assert batch.cells.tolist() == [list(c) for c in got[-1][0] or []]
+    assert got == want
 
 
 @given(st.lists(grid_and_query(max_side=10), min_size=1, max_size=3), st.booleans(),
