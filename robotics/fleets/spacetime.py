@@ -82,28 +82,32 @@ class Reservations:
         for cell in blocked:
             self.block(cell)
         if paths:
-            self._reserve(paths if isinstance(paths, TimedPaths) else TimedPaths(
-                list(paths), *_flat([_path_array(name, p) for name, p in paths.items()])))
+            flat = paths if isinstance(paths, TimedPaths) else TimedPaths(
+                list(paths), *_flat([_path_array(name, p) for name, p in paths.items()]))
+            self._reserve(flat.names, flat.cells, flat.offsets)
 
-    def _reserve(self, flat: TimedPaths) -> None:
-        """Reserve the paths of robots not reserved yet, all in one go."""
-        self._check_new(flat)
-        lengths = flat.lengths
-        for name in flat.names:
-            self._paths[name] = flat[name]
+    def _reserve(self, names: Sequence[str], cells: np.ndarray, offsets: np.ndarray) -> None:
+        """Reserve the paths of robots ``names`` (not reserved yet), all in one go: path i is
+        ``cells[offsets[i]:offsets[i + 1]]`` (`TimedPaths`' layout, without its checks, which
+        the callers have made)."""
+        lengths = np.diff(offsets)
+        self._check_new(names, cells, offsets, lengths)
+        bounds = offsets.tolist()
+        for i, name in enumerate(names):
+            self._paths[name] = cells[bounds[i]:bounds[i + 1]]
         self._lengths.update(lengths.tolist())
         self._longest = max(self._longest, int(lengths.max()))
         if self.at_goal == "stay":
-            for cell, t in zip(flat.cells[flat.offsets[1:] - 1].tolist(), (lengths - 1).tolist(),
+            for cell, t in zip(cells[offsets[1:] - 1].tolist(), (lengths - 1).tolist(),
                                strict=True):
                 self._hold((cell[0], cell[1]), t, +1)
-        self._table(self._path_keys(flat.cells, lengths), +1)
+        self._table(self._path_keys(cells, lengths), +1)
 
     # --- changing them ---------------------------------------------------------------------------
     def add(self, name: str, path: Sequence[Cell] | np.ndarray) -> None:
         """Reserve robot ``name``'s timed ``path`` (a name not reserved yet)."""
         arr = _path_array(name, path)
-        self._reserve(TimedPaths([name], arr, np.array([0, len(arr)])))
+        self._reserve((name,), arr, np.array([0, len(arr)]))
 
     def remove(self, name: str) -> np.ndarray:
         """Release robot ``name``'s path; returns it as an (steps, 2) array."""
@@ -174,8 +178,9 @@ class Reservations:
             return 0
         return k.table_count(self._keys, self._counts, k.key(t, tag, r, c))
 
-    def _check_new(self, flat: TimedPaths) -> None:
-        for name in flat.names:
+    def _check_new(self, names: Sequence[str], cells: np.ndarray, offsets: np.ndarray,
+                   lengths: np.ndarray) -> None:
+        for name in names:
             if name in self._paths:
                 raise FleetError(f"robot {name!r} already has a reserved path")
         k_ = self.clearance
@@ -183,9 +188,10 @@ class Reservations:
         def fits(a: np.ndarray) -> bool:
             return bool(a.min() - k_ >= -k.OFF and a.max() + k_ < k.OFF)
 
-        if int(flat.lengths.max()) < k.MAX_TIME and fits(flat.cells):
+        if int(lengths.max()) < k.MAX_TIME and fits(cells):
             return  # the usual case, checked for all paths at once
-        bad = next(n for n, a in flat.items() if len(a) >= k.MAX_TIME or not fits(a))
+        bad = next(n for i, n in enumerate(names) if lengths[i] >= k.MAX_TIME
+                   or not fits(cells[offsets[i]:offsets[i + 1]]))
         raise FleetError(
             f"path of robot {bad!r} cannot be reserved: allowed are fewer than "
             f"{k.MAX_TIME} steps on cells within +-{k.OFF - k_ - 1}"
