@@ -340,7 +340,7 @@ def spacetime_astar(
         records = (fields.record, _NO_REVERSE()) if diagonal else (_NO_LAZY(), fields.record)
         mission = (tr, tc, tmap, _rest(grid, phases, fields, index, diagonal), records,
                    index[phases.goal])
-        room, expansions = k.room(ROOM, _latest(grid)), 0
+        room, expansions = _room(grid), 0
         while True:
             n, work, rows, cols = k.search(
                 res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0],
@@ -362,13 +362,16 @@ def spacetime_astar(
     return SpacetimePath(list(zip(rows.tolist(), cols.tolist(), strict=True)), expansions)
 
 
-def _latest(grid: GridMap) -> np.ndarray:
-    """The calling thread's array for `robotics.fleets.spacetime_kernels.latest_times` on
-    ``grid`` (one per padded cell; made once: a fresh one per search would cost page faults)."""
-    latest: np.ndarray | None = getattr(grid._local, "latest", None)
-    if latest is None:
-        latest = grid._local.latest = np.empty(grid.padded_free.size, dtype=np.int64)
-    return latest
+def _room(grid: GridMap) -> tuple[np.ndarray, ...]:
+    """The calling thread's room for `ROOM` nodes of a search on ``grid``
+    (`robotics.fleets.spacetime_kernels.room`), made once and reused: making it anew for
+    every search (its `latest_times` array has one entry per cell) cost more than a small
+    search. A search that grows it works in a grown copy; this one stays as it is."""
+    room: tuple[np.ndarray, ...] | None = getattr(grid._local, "room", None)
+    if room is None or room[0].size != ROOM:
+        room = grid._local.room = k.room(ROOM, np.empty(grid.padded_free.size, dtype=np.int64))
+    room[-1][:] = 0  # a new search
+    return room
 
 
 def _distances(grid: GridMap, sources: np.ndarray, aims: np.ndarray,

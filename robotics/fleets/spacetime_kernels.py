@@ -302,9 +302,10 @@ def _raise(latest, head, nxt, prv, q, v):
 def room(cap, latest):
     """A search's room for ``cap`` nodes: ``(rows, cols, times, phases, parents, f, heap,
     closed, latest, state)``; ``closed`` is a hash set of at least 2 * ``cap`` slots (at most
-    half full), ``latest`` (one entry per padded cell, reused from search to search) is filled
-    when the pruning begins and ``state`` holds (nodes, heap size, expansions, pruning)
-    between the calls of one search."""
+    half full), ``latest`` (one entry per padded cell) is filled when the pruning begins and
+    ``state`` holds (nodes, heap size, expansions, pruning) between the calls of one search
+    (zeros: a new search). The room may be reused from search to search (`search` clears
+    ``closed`` when it starts one)."""
     size = 16
     while size < 2 * cap:
         size *= 2
@@ -378,7 +379,8 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
         ef = last_held(keys, counts, gr, gc, static_from) + 1
     nodes, size, expansions, pruning = state[0], state[1], state[2], state[3] != 0
     before = expansions
-    if nodes == 0:  # a new search, not one that goes on in grown room
+    if nodes == 0:  # a new search (in room that a search before may have used), not one
+        closed[:] = EMPTY  # that goes on in grown room
         phase0 = _settle(0, sr, sc, tr, tc)
         p0 = (sr + 1) * width + sc + 1
         h0 = _h(free, width, diagonal, fields, gmap, p0) if phase0 >= done else (

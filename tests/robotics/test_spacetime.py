@@ -162,3 +162,5 @@ def test_a_search_that_outgrows_its_room_goes_on_where_it_stopped(monkeypatch):
     assert roomy.expansions > 32 and len(calls) > 3
     assert [n for n, _ in calls[:-1]] == [k.GROW] * (len(calls) - 1)
     assert sum(work for _, work in calls) == roomy.expansions  # no expansion done twice
+    # the room is kept for the next search, after one that grew it: that search starts afresh
+    assert spacetime_astar(grid, free[40], [free[-40]], reservations=res) == roomy
