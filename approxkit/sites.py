@@ -197,11 +197,17 @@ def resolve_target(target: str | ModuleType | Any) -> tuple[str, Any]:
         meta = getattr(target, "__approxkit_function__", None)
         if meta is not None:
             return meta, target
+        from approxkit.workload import Workload
+
+        if isinstance(target, Workload):  # its sites: see `sites`
+            return getattr(target.run, "__module__", None) or "", target
         name = getattr(target, "__qualname__", None)
         module = getattr(target, "__module__", None)
         if name and module:
             return f"{module}.{name}", target
-        raise TargetError(f"target {target!r} is neither a module nor a function")
+        raise TargetError(
+            f"target is of type {type(target).__name__}, not a module, a function or an ak.Workload"
+        )
     module_name, sep, attr = target.partition(":")
     if not module_name or (sep and not attr):
         raise TargetError(f"target {target!r} is malformed; expected 'module' or 'module:function'")
@@ -224,12 +230,20 @@ def resolve_target(target: str | ModuleType | Any) -> tuple[str, Any]:
         if not hasattr(obj, part):
             raise TargetError(f"module {module_name!r} has no attribute {attr!r} (target {target!r})")
         obj = getattr(obj, part)
-    return resolve_target(obj)
+    try:
+        return resolve_target(obj)
+    except TargetError as exc:
+        raise TargetError(f"{exc} (target {target!r})") from None
 
 
 def sites(target: str | ModuleType | Any) -> list[Site]:
-    """Every site of a module (and its submodules) or of one function, sorted by id."""
+    """Every site of a module (and its submodules), of one function, or of an ak.Workload
+    (the sites it names, else those of the module that defines its ``run``), sorted by id."""
+    from approxkit.workload import Workload
+
     prefix, obj = resolve_target(target)
+    if isinstance(obj, Workload) and obj.sites is not None:
+        return sorted((REGISTRY.get(s) for s in obj.sites), key=lambda s: s.id)
     if isinstance(obj, ModuleType):
         _import_submodules(obj)
     return REGISTRY.under(prefix)

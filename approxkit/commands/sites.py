@@ -1,4 +1,4 @@
-"""``approxkit sites TARGET [--json]``: the approximation sites of a module or function."""
+"""``approxkit sites TARGET [--json]``: the approximation sites of a module, a function or a workload."""
 
 from __future__ import annotations
 
@@ -9,14 +9,14 @@ from approxkit.cli import EXIT_OK, Command
 
 
 def _configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("target", metavar="TARGET", help="a module or module:function")
+    parser.add_argument("target", metavar="TARGET", help="a module, module:function or module:workload (or ./file.py, ./file.py:name)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
 
 def _run(args: argparse.Namespace) -> int:
-    from rich.console import Console
     from rich.table import Table
 
+    from approxkit.render.cli_output import stdout_console
     from approxkit.sites import sites
 
     found = sites(args.target)
@@ -27,7 +27,7 @@ def _run(args: argparse.Namespace) -> int:
             for s in found
         ], indent=2))
         return EXIT_OK
-    console = Console()
+    console = stdout_console()
     if not found:
         console.print(f"no approximation sites in {args.target}")
         return EXIT_OK

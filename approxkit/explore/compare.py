@@ -87,6 +87,10 @@ def compare_stores(path_a: str | Path, path_b: str | Path, study_a: int | None =
     for key in ("n_train", "n_test", "repeats", "min_window_s"):
         if row_a.settings.get(key) != row_b.settings.get(key):
             warnings.append(f"different {key}: {row_a.settings.get(key)} and {row_b.settings.get(key)}")
+    for name, row in (("A", row_a), ("B", row_b)):
+        if row.finished is None:
+            warnings.append(f"study {name} ({row.id}) is incomplete: it was interrupted or is "
+                            "still running; rerun its profile command to finish it")
     if row_a.meter.get("name") != row_b.meter.get("name"):
         warnings.append(f"different meters: {row_a.meter.get('name')} and {row_b.meter.get('name')}")
     return Comparison(

@@ -159,6 +159,14 @@ def _trip_text(trips: dict[int, int] | object, mean: float | None) -> str:
     return f"about {mean:.1f} iterations per entry" if mean else "its trip count"
 
 
+#: A repeated case's measured window over ``min_window_s`` (calls calibrated with 20 %
+#: headroom; on this 2-core shared machine the stored windows averaged 1.5x at load ~6).
+WINDOW_OVERSHOOT = 1.3
+#: Calibrating a repeated case's calls per window, in ``min_window_s`` (growing tries, the
+#: last one at least a window long).
+CALIBRATION_WINDOWS = 1.5
+
+
 @dataclass(frozen=True)
 class Estimate:
     """What a search will cost before it starts: versions and seconds (timing and quality;
@@ -176,11 +184,20 @@ def seconds_per_version(
     report: Hotspots, repeats: int, min_window_s: float, test_cases: int = 0,
 ) -> float:
     """One version's cost from the exact case times: judging (one run per case), warm-up (an
-    exact and an approximate run) and ``repeats`` sweeps of an exact and an approximate window
-    per case (each at least ``min_window_s``); test cases, when they are measured too, at the
-    train cases' mean time. Approximate runs are counted as long as exact ones."""
+    exact and an approximate run), calibrating the calls per window of each role and
+    ``repeats`` sweeps of an exact and an approximate window per case; test cases, when they
+    are measured too, at the train cases' mean time. Approximate runs are counted as long as
+    exact ones. A case shorter than ``min_window_s`` is repeated: its windows come out longer
+    than the minimum (`WINDOW_OVERSHOOT`) and calibrating costs about `CALIBRATION_WINDOWS`
+    of them; a longer case is one call per window and per calibration."""
     def cost(case_seconds: Sequence[float]) -> float:
-        return sum(3 * t + 2 * repeats * max(t, min_window_s) for t in case_seconds)
+        total = 0.0
+        for t in case_seconds:
+            short = t < min_window_s
+            window = WINDOW_OVERSHOOT * min_window_s if short else t
+            calibration = CALIBRATION_WINDOWS * min_window_s if short else t
+            total += 3 * t + 2 * calibration + 2 * repeats * window
+        return total
 
     train = cost(report.case_seconds)
     mean = sum(report.case_seconds) / max(1, len(report.case_seconds))

@@ -21,7 +21,12 @@ def _signed(delta: Delta, scale: float, unit: str) -> str:
     if delta.interval is None:
         return text
     low, high = delta.interval
-    return f"{text} [{scale * low:+.2f}–{scale * high:+.2f}]"
+    return f"{text}\n[{scale * low:+.2f}–{scale * high:+.2f}]"
+
+
+def _two_lines(text: str) -> str:
+    """A number over its ``[low–high]`` interval, so narrow columns never cut an interval."""
+    return text.replace(" [", "\n[", 1)
 
 
 def _short(config_key: str) -> str:
@@ -41,16 +46,17 @@ def comparison_table(c: Comparison, name_a: str, name_b: str) -> Table:
     )
     table.add_column("version", overflow="fold", style="bold")
     table.add_column("cases")
-    for name in ("speedup A", "speedup B", "Δ speedup [95 %]", "energy saving A",
-                 "energy saving B", "Δ saving (points) [95 %]", "mean error A", "mean error B"):
-        table.add_column(name, justify="right", no_wrap=name.startswith(("speedup", "energy")))
+    for name in ("speedup\nA", "speedup\nB", "Δ speedup\n[95 %]", "energy\nsaving A",
+                 "energy\nsaving B", "Δ saving\n(points)\n[95 %]", "mean\nerror A", "mean\nerror B"):
+        table.add_column(name, justify="right", no_wrap=True)
     for m in c.matches:
         table.add_row(
             escape(_short(m.config)), m.split,
-            fmt_speedup(m.a.speedup, m.a.speedup_interval), fmt_speedup(m.b.speedup, m.b.speedup_interval),
+            _two_lines(fmt_speedup(m.a.speedup, m.a.speedup_interval)),
+            _two_lines(fmt_speedup(m.b.speedup, m.b.speedup_interval)),
             _signed(m.speedup, 1.0, "×"),
-            fmt_saving(m.a.energy_saving, m.a.energy_saving_interval),
-            fmt_saving(m.b.energy_saving, m.b.energy_saving_interval),
+            _two_lines(fmt_saving(m.a.energy_saving, m.a.energy_saving_interval)),
+            _two_lines(fmt_saving(m.b.energy_saving, m.b.energy_saving_interval)),
             _signed(m.energy_saving, 100.0, ""),
             fmt_error(m.a.mean_error), fmt_error(m.b.mean_error),
         )

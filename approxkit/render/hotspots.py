@@ -39,8 +39,9 @@ def hotspots_table(report: Hotspots, max_rows: int | None = None) -> Table:
     for s in rows:
         table.add_row(
             escape(s.site), s.kind, _share_text(s),
-            "-" if s.joules is None else f"{s.joules:.3g}",
-            f"{s.entries:,}" if s.ran else "-", f"{s.iterations:,}" if s.ran else "-",
+            "-" if s.joules is None or not s.ran else f"{s.joules:.3g}",
+            f"{s.entries:,}" if s.entries else "-",
+            f"{s.iterations:,}" if s.kind == "loop" and s.entries else "-",
             fmt_seconds(s.seconds_per_iteration), _pct(s.potential), escape(s.where),
             style=None if s.ran else "dim",
         )

@@ -90,7 +90,8 @@ def caption(study: Study) -> str:
         f"{s.get('repeats')} interleaved repeats, windows >= {s.get('min_window_s')} s); "
         "[..] = 95 % bootstrap interval over repeats",
         energy_provenance(study),
-        f"★ recommended (objective {study.goal.objective}, max error {study.goal.max_error}, "
+        f"★ recommended (objective {study.goal.objective}, "
+        f"{'no max error' if study.goal.max_error is None else f'max error {study.goal.max_error:g}'}, "
         f"max failed {100 * study.goal.max_failed:.0f} %), • Pareto front; both decided on the "
         "train cases",
         "cannot pay: a level that skips nothing at the loop's real trip count, a site that never "

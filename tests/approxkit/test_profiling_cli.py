@@ -11,6 +11,7 @@ import json
 import os
 import re
 import shutil
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
@@ -48,6 +49,9 @@ def test_hotspots_shows_shares_counts_and_a_site_that_never_ran(folder: Path) ->
     assert point_loop["trips"] == {"300": 16}
     assert data["sites"][0]["site"] == "kmeans.kmeans_step:for_i"  # the largest share first
     assert not sites["kmeans.kmeans_step:for_e"]["ran"] and data["sites"][-1]["site"].endswith("for_e")
+    # entered once per step, its body never ran: no time, so no joules either
+    (row,) = [line for line in run.stdout.splitlines() if "kmeans.kmeans_step:for_e" in line]
+    assert [cell.strip() for cell in row.split("│")[2:7]] == ["loop", "never ran", "-", "16", "0"]
 
 
 def test_profile_a_file_leaves_out_what_does_not_matter_and_recommends_on_train(folder: Path) -> None:
@@ -75,6 +79,25 @@ def test_profile_a_file_leaves_out_what_does_not_matter_and_recommends_on_train(
     assert all(m["mean_error"]["delta"] == 0 for m in matches)
 
 
+def test_compare_shows_every_difference_with_its_whole_interval_and_says_a_study_is_incomplete(
+        folder: Path) -> None:
+    run = cli("profile", "blur:workload", "--sites", "blur.blur:for_dx,blur.blur:for_dy",
+              "--levels", "modulo:0.5", "--strategy", "grid", "--repeat", "2", "--min-window", "0.001",
+              "--meter", "model", "--no-progress", "--db", "two.sqlite", cwd=folder)
+    assert run.returncode == 0, run.stderr
+    with sqlite3.connect(folder / "two.sqlite") as db:  # as if the second run was interrupted
+        db.execute("update studies set finished = null")
+    same = cli("compare", "two.sqlite", "two.sqlite", "--json", "two.json", cwd=folder)
+    assert same.returncode == 0, same.stderr
+    matches = json.loads((folder / "two.json").read_text())["matches"]
+    assert len(matches) == 6  # 3 versions x train and test
+    for m in matches:
+        for key, scale in (("speedup", 1.0), ("energy_saving", 100.0)):
+            low, high = m[key]["interval"]
+            assert f"[{scale * low:+.2f}–{scale * high:+.2f}]" in same.stdout, (key, same.stdout)
+    assert "study A (1) is incomplete" in same.stdout and "study B (1) is incomplete" in same.stdout
+
+
 def test_profile_notes_a_level_that_skips_nothing_and_without_a_bound_recommends_nothing(
         folder: Path) -> None:
     run = cli("profile", "blur:workload", "--levels", "modulo:0.125,modulo:0.5", "--db", "b.sqlite",
@@ -83,6 +106,7 @@ def test_profile_notes_a_level_that_skips_nothing_and_without_a_bound_recommends
     assert "levels that cannot pay" in run.stdout
     assert "for_dx=modulo:0.125: skips nothing at trip count 7; try modulo:0.125:global" in run.stdout
     assert "no version is recommended: no error bound was given; give --max-error" in run.stdout
+    assert "★ recommended (objective energy, no max error, max failed 0 %)" in run.stdout
 
 
 def test_a_grid_above_the_budget_switches_to_greedy_and_says_so(folder: Path) -> None:

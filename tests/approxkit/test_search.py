@@ -121,3 +121,30 @@ def test_plan_enforces_the_default_budget_only_for_auto() -> None:
     assert auto.estimate.versions == 15 and auto.estimate.seconds > 0
     asked = plan_study(fx.counting, space, meter=meter, strategy="grid", min_share=None)
     assert asked.budget is None
+
+
+def test_the_estimate_covers_the_windows_a_study_actually_measures(tmp_path) -> None:
+    """The plan counts every window a real study stores for a version, each longer than
+    ``min_window_s`` (its calls are calibrated with headroom), and calibrating each case and
+    role: windows counted at exactly ``min_window_s`` underestimated real studies 2.3x.
+    (Counts, not timings: how much longer a window runs depends on the machine's load.)"""
+    import sqlite3
+
+    from approxkit.explore.plan import CALIBRATION_WINDOWS, WINDOW_OVERSHOOT
+
+    space = build_space(fx.counting, None, ("modulo:0.5",))
+    settings: dict[str, Any] = {"repeats": 2, "min_window_s": 0.01}
+    plan = plan_study(fx.counting, space, meter=energy.NullMeter(), strategy="grid",
+                      min_share=None, **settings)
+    store = tmp_path / "s.sqlite"
+    explore(fx.counting, space=plan.space, strategy="grid", meter="none", objective="time",
+            store=store, **settings)
+    with sqlite3.connect(store) as db:
+        per_evaluation = db.execute(
+            "select count(*), count(distinct case_index || role) from measurements "
+            "group by evaluation_id").fetchall()
+    assert len(per_evaluation) == 3  # two sites at one level, alone and together
+    for windows, calibrations in per_evaluation:
+        assert (windows, calibrations) == (2 * 2 * 2, 2 * 2)  # repeats x cases x roles; cases x roles
+        least = 0.01 * (WINDOW_OVERSHOOT * windows + CALIBRATION_WINDOWS * calibrations)
+        assert plan.estimate.seconds_per_version >= least

@@ -53,11 +53,30 @@ def folder(tmp_path: Path) -> Path:
     return tmp_path
 
 
-@pytest.mark.parametrize("target", ["sums", "./sums.py", "sums.py", "./sums.py:total", "sums:total"])
+@pytest.mark.parametrize("target", ["sums", "./sums.py", "sums.py", "./sums.py:total", "sums:total",
+                                    "./sums.py:workload", "sums:workload"])
 def test_sites_finds_a_module_of_the_current_folder_or_a_file(folder, target):
     result = cli("sites", target, "--json", cwd=folder)
     assert result.returncode == 0, result.stderr
     assert [s["id"] for s in json.loads(result.stdout)] == ["sums.total:for_x"]
+
+
+def test_sites_of_a_workload_are_the_sites_it_names(folder):
+    (folder / "named.py").write_text(MODULE + '\nnamed = ak.Workload("n", run=run, cases=[[1]], '
+                                     'quality=quality, sites=["sums.total:for_x"])\n'
+                                     'import sums\n')
+    result = cli("sites", "named:named", "--json", cwd=folder)
+    assert result.returncode == 0, result.stderr
+    assert [s["id"] for s in json.loads(result.stdout)] == ["sums.total:for_x"]
+
+
+def test_sites_of_an_attribute_that_is_no_function_names_its_type_in_one_line(folder):
+    (folder / "number.py").write_text("workload = 3\n")
+    result = cli("sites", "./number.py:workload", cwd=folder)
+    assert result.returncode == 2
+    assert result.stderr.strip() == (
+        "approxkit: error: target is of type int, not a module, a function or an ak.Workload "
+        "(target './number.py:workload')")
 
 
 def test_a_file_inside_a_package_keeps_its_dotted_module_name(folder):
