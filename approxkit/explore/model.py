@@ -212,5 +212,6 @@ def _costlier_levels(versions: Sequence[VersionResult], goal: Goal) -> dict[tupl
         (site, knob), = v.config.items()
         what = "memo look-ups cost more than the calls they save" if str(knob).startswith("memo") \
             else "costs more than exact"
-        out[(site, str(knob))] = f"{what} ({gain:.2f}x alone)"
+        measure = "energy" if goal.objective == "energy" and v.train.energy_saving is not None else "time"
+        out[(site, str(knob))] = f"{what} (alone: {1 / gain:.2f}x exact's {measure})"
     return out

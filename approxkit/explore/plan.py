@@ -61,8 +61,12 @@ class Budget:
 
     def __str__(self) -> str:
         if self.versions is not None:
-            return f"{self.versions} versions"
-        return fmt_duration(self.seconds or 0.0)
+            return f"{self.versions} version{'' if self.versions == 1 else 's'}"
+        seconds = self.seconds or 0.0  # as given, not rounded as an estimate is
+        for unit, size in (("h", 3600), ("min", 60)):
+            if seconds >= size and seconds % size == 0:
+                return f"{seconds / size:g} {unit}"
+        return f"{seconds:g} s"
 
 
 def fmt_duration(seconds: float) -> str:

@@ -12,7 +12,11 @@ def load_workload(ref: str) -> Workload:
     """The `Workload` named ``module:attribute``; a `TargetError` says what is wrong."""
     module_name, sep, attr = ref.partition(":")
     if not sep or not module_name or not attr:
-        raise TargetError(f"workload {ref!r} is malformed; expected 'module:attribute'")
+        example = f"{module_name or 'module'}:{attr or 'workload'}"
+        raise TargetError(
+            f"workload {ref!r} is malformed; expected 'module:attribute' naming an ak.Workload, "
+            f"e.g. {example!r}"
+        )
     module = import_target(module_name, ref)
     obj: object = module
     for part in attr.split("."):

@@ -37,7 +37,7 @@ def study_table(study: Study) -> Table:
     )
     table = Table(title=title, caption=escape(caption(study)), caption_justify="left")
     table.add_column("", no_wrap=True)
-    table.add_column("version", no_wrap=True)
+    table.add_column("version", overflow="fold")
     if both:
         table.add_column("cases", no_wrap=True)
     table.add_column("speedup\n[95 %]", justify="right", no_wrap=True)
@@ -49,7 +49,7 @@ def study_table(study: Study) -> Table:
     table.add_column("verdict", overflow="fold", min_width=40 if any(v.verdicts for v in study.versions) else 8)
     noted = any(v.notes for v in study.versions)
     if noted:
-        table.add_column("cannot pay", overflow="fold", max_width=30)
+        table.add_column("cannot pay", overflow="fold", min_width=20, max_width=30)
     for v in study.versions:
         splits = [m for m in (v.train, v.test) if m is not None] if both else [v.metrics]
 

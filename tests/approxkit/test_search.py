@@ -67,6 +67,7 @@ def test_memo_slower_than_exact_is_noted_and_not_recommended() -> None:
     (version,) = study.versions
     assert version.speedup is not None and version.speedup < 1
     assert version.notes and "memo look-ups cost more than the calls they save" in version.notes[0]
+    assert f"(alone: {1 / version.speedup:.2f}x exact's time)" in version.notes[0]  # the measure named
     assert study.recommended is None
 
 
@@ -94,6 +95,11 @@ def test_a_budget_of_versions_stops_the_search_and_says_so() -> None:
 ])
 def test_budget_text(text: str, versions: int | None, seconds: float | None) -> None:
     assert Budget.parse(text) == Budget(versions, seconds)
+
+
+def test_a_budget_says_what_it_is_in_words() -> None:
+    assert [str(Budget.parse(t)) for t in ("1", "200", "90s", "1.5m", "15m", "2h", "0.5s")] == [
+        "1 version", "200 versions", "90 s", "90 s", "15 min", "2 h", "0.5 s"]
 
 
 @pytest.mark.parametrize("text", ["", "abc", "0", "-3", "2.5", "0s", "10d", "5 versions"])
