@@ -107,10 +107,10 @@ def plan_lines(plan: Plan, min_share: float | None) -> list[str]:
         row = report.site(dim.site)
         share = "not timed" if row is None or row.share is None else f"{100 * row.share:.1f} %"
         shares.append(f"{dim.site} ({share})")
-    rule = "sites named with --sites" if min_share is None else (
-        f"sites (those the workload names, or taking >= {100 * min_share:g} % of the exact "
-        "run's time)")
-    lines.append(f"approxkit: exploring {len(plan.space.dimensions)} {rule}: {', '.join(shares)}")
+    rule = "named with --sites" if min_share is None else (
+        f"(those the workload names, or taking >= {100 * min_share:g} % of the exact run's time)")
+    n = len(plan.space.dimensions)
+    lines.append(f"approxkit: exploring {n} site{'' if n == 1 else 's'} {rule}: {', '.join(shares)}")
     if plan.left_out:
         lines.append(f"approxkit: left out: {left_out_text(list(plan.left_out))}; "
                      "name them with --sites (or lower --min-share) to explore them anyway")

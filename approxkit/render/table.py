@@ -94,9 +94,11 @@ def caption(study: Study) -> str:
         f"{'no max error' if study.goal.max_error is None else f'max error {study.goal.max_error:g}'}, "
         f"max failed {100 * study.goal.max_failed:.0f} %), • Pareto front; both decided on the "
         "train cases",
-        "cannot pay: a level that skips nothing at the loop's real trip count, a site that never "
-        "ran, or a level that alone costs more than exact; such versions are never recommended",
     ]
+    if any(v.notes for v in study.versions):
+        lines.append("cannot pay: a level that skips nothing at the loop's real trip count, a site "
+                     "that never ran, or a level that alone costs more than exact; such versions "
+                     "are never recommended")
     return "\n".join(lines)
 
 

@@ -59,10 +59,11 @@ def test_profile_a_file_leaves_out_what_does_not_matter_and_recommends_on_train(
               "--max-error", "0.2", "--db", "k.sqlite", "--csv", "k.csv", *FAST, cwd=folder)
     assert run.returncode == 0, run.stderr
     out = run.stdout
-    assert ("exploring 1 sites (those the workload names, or taking >= 2 % of the exact run's "
+    assert ("exploring 1 site (those the workload names, or taking >= 2 % of the exact run's "
             "time): kmeans.kmeans_step:for_i") in out
     assert "left out: " in out and "kmeans.kmeans_step:for_e (never ran)" in out
     assert "grid search: 2 versions, estimated" in out
+    assert "cannot pay" not in out  # no version has a note: neither a column nor its legend
     assert "recommended under max error 0.2 (chosen on the 4 train cases)" in out
     assert "; train: speedup" in out and "; test (4 cases): speedup" in out
     rows = list(csv.DictReader((folder / "k.csv").open()))
