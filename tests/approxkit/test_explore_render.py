@@ -26,6 +26,7 @@ def test_multi_site_study_renders_short_labels_and_a_plot(tmp_path: Path) -> Non
     table = text_of(study_table(study))
     assert "a=modulo:0.2, b=modulo:0.6" in table
     assert "estimated: test counter of work units" in table
+    assert "cannot pay" not in table  # no version has a note: neither the column nor its legend
     assert "★" in table and "recommended under max error 0.31 (chosen on the 2 train cases): b=modulo:0.6" in recommendation_text(study)
     png = plot_study(study, tmp_path / "multi.png")
     assert png.read_bytes()[:4] == b"\x89PNG"
