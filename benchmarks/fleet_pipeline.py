@@ -14,8 +14,9 @@ Quality, per fleet (these and the MovingAI map's test fleets of 50 and 200 robot
 assignment's true total (the exact costs of the pairs it chose, `robotics.cost_matrix`)
 against the optimum before repair, and the path cost after repair against the exact
 pipeline's (repair's waits depend on which of near-optimal assignments is chosen, so both are
-shown). The recommended config's landmark fields (`robotics.planning.fields.map_landmarks`)
-are searched once per map and kept with it: the warm-up run pays for them; their one-time
+shown). The map's landmark fields (`robotics.planning.fields.map_landmarks`), which the exact
+and the recommended assignment both bound with, are searched once per map and kept with it:
+the warm-up run pays for them; their one-time
 CPU cost on a fresh copy of the map is printed and recorded.
 
 Run: ``.venv/bin/python benchmarks/fleet_pipeline.py`` (``--robots 50,200,1000``,

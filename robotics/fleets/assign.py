@@ -4,9 +4,12 @@ Two exact methods, the same optimum:
 
 - `assign` / `assign_tasks` (what `robotics.plan_tasks` runs): a lazy method that searches
   only where the optimum needs exact costs — small searches around every robot and goal,
-  lower bounds (Manhattan / octile, landmarks) for every other pair, a sparse Hungarian
+  lower bounds (Manhattan / octile, the map's landmarks) for every other pair, a sparse Hungarian
   method with its LP duals (`robotics.fleets.assign_kernels`), and exact costs for the
   pairs the duals cannot rule out (see `assign_tasks`). The duals prove the result optimal.
+  The landmark bounds come from `robotics.planning.fields.map_landmarks`: exact fields of 64
+  landmarks, searched once per map and kept with it (the first fleet on a map pays for them,
+  ~1 s on the 500 x 500 warehouse; every later one gets them for a look-up).
 - `cost_matrix` + `solve`: the dense method, one whole-map search per goal (the fastest
   exact ones, `robotics.planning.fields.field_matrix`) and the Hungarian method on the
   full matrix (scipy's `linear_sum_assignment`): the reference the lazy method is tested
@@ -26,9 +29,7 @@ named in configs and docs):
   The assignment's ``cost`` is then the model's (a lower bound on the true total), and
   ``bounded`` names the robots whose pair only has its bound.
   ``value:0`` is the cheap end: no searches at all. Every pair costs its bound from the
-  Manhattan / octile distance and the map's landmarks (`map_landmarks`: exact fields of 64
-  landmarks, searched once per map and kept with it, so the first fleet on a map pays for
-  them, ~1 s on the 500 x 500 warehouse, and every later one gets them for a look-up); the
+  Manhattan / octile distance and the map's landmarks; the
   solve starts on each robot's and task's `BOUNDED` nearest pairs, rows it cannot match
   (Hall's condition fails) get bounded pairs to their `WIDE` nearest free goals, and column
   generation adds every pair whose bound undercuts the duals: the optimum of the bounds.
@@ -58,7 +59,6 @@ from robotics.planning.grid import Cell, GridMap
 
 GAP = "robotics.fleets.assign.assign_tasks:gap"
 NEAR = 8  # nearest pairs per robot and per goal costed exactly first
-LANDMARKS = 16  # landmark fields for the bounds, once more pairs than robots need them
 PRICED = 4  # pairs per row that join the solve per pricing (partial pricing)
 REACH = 2.0  # a row costs its bounded pairs up to this times its chosen pair's bound
 TOL = 1e-9  # float slack of the duals (octile costs a + b sqrt 2; 4-connected: integers)
@@ -175,7 +175,7 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
     smaller side's cells ("rows") are assigned to the other side's ("columns"). The method
     works on a cost model C that is exact on the pairs searched so far and a lower bound on
     every other pair (the largest of the Manhattan / octile distance, the floors the
-    searches leave and, once many pairs need them, `LANDMARKS` landmark bounds):
+    searches leave and the map's landmark bounds, `map_landmarks`):
 
     1. every row and every column gets the exact costs of its `NEAR` nearest pairs from
        searches that stop there (`sparse_costs`); every pair a search did not settle costs
@@ -274,13 +274,14 @@ class _Lazy:
         self.keys, self.cost = np.zeros(0, dtype=np.int64), np.zeros(0)
         self.bound_keys, self.bound_cost = np.zeros(0, dtype=np.int64), np.zeros(0)
         self.row_floor, self.col_floor = np.zeros(self.n), np.zeros(self.m)
-        self.at_rows, self.at_cols = np.zeros((self.n, 0)), np.zeros((self.m, 0))
         self.counts = np.full(self.n, min(near, self.m), dtype=np.int64)
         self.u, self.v = np.zeros(self.n), np.zeros(self.m)
         self.priced = np.full(self.n, -np.inf)  # u of each row when its pairs were last priced
         self.col_of_row = np.full(self.n, -1, dtype=np.int64)
         self.row_of_col = np.full(self.m, -1, dtype=np.int64)
         self.searches = near > 0
+        with stage("cost matrix"):
+            self._landmarks()
         if not self.searches:
             with stage("cost matrix"):
                 self._bound_nearest()
@@ -341,12 +342,6 @@ class _Lazy:
                 match = self.col_of_row.copy()
                 match_cost = cost[np.searchsorted(keys, np.arange(self.n) * self.m + match)]
                 i, j, bound = self._below(keys)
-            if i.size > self.n and self.at_rows.shape[1] == 0 and self.searches:
-                with self.stage("cost matrix"):
-                    self._landmarks()
-                with self.stage("assignment solve"):
-                    self.priced[:] = -np.inf
-                    i, j, bound = self._below(keys)
             if i.size == 0:
                 return match, match_cost
             self.bound_keys, self.bound_cost = _merged(self.bound_keys, self.bound_cost,
@@ -377,13 +372,8 @@ class _Lazy:
         self.row_floor[which] = np.maximum(self.row_floor[which], floor)
 
     def _bound_nearest(self) -> None:
-        """No searches (``near`` 0): the map's landmark fields at the rows and columns, and
-        every row's and column's `BOUNDED` nearest pairs at their bounds."""
-        fields = map_landmarks(self.grid, diagonal=self.diagonal)
-        at_rows, at_cols = fields[self.rows_at], fields[self.cols_at]
-        reach = np.isfinite(at_rows[0])  # the landmarks of this component
-        self.at_rows = np.ascontiguousarray(at_rows[:, reach], dtype=np.float64)
-        self.at_cols = np.ascontiguousarray(at_cols[:, reach], dtype=np.float64)
+        """No searches (``near`` 0): every row's and column's `BOUNDED` nearest pairs at
+        their bounds."""
         norm = np.inf if self.diagonal else 1
         _, j = cKDTree(self.cols).query(self.rows, k=min(BOUNDED, self.m), p=norm)
         _, i = cKDTree(self.rows).query(self.cols, k=min(BOUNDED, self.n), p=norm)
@@ -441,17 +431,13 @@ class _Lazy:
         return i[keep], j[keep], bound[keep]
 
     def _landmarks(self) -> None:
-        """Exact fields of `LANDMARKS` cells spread over the rows and columns (farthest
-        first by Manhattan distance): landmark bounds for `_below`."""
-        cells = np.concatenate([self.rows, self.cols])
-        at = np.concatenate([self.rows_at, self.cols_at])
-        chosen = [0]
-        gap = np.abs(cells - cells[0]).sum(axis=1)
-        for _ in range(min(LANDMARKS, len(cells)) - 1):
-            chosen.append(int(np.argmax(gap)))
-            gap = np.minimum(gap, np.abs(cells - cells[chosen[-1]]).sum(axis=1))
-        fields = field_matrix(self.grid, at[chosen], at, diagonal=self.diagonal)
-        self.at_rows, self.at_cols = fields[:self.n], fields[self.n:]
+        """The map's landmark fields (`map_landmarks`, searched once per map) at the rows and
+        columns: landmark (ALT) bounds for `_below`, a look-up, no search per fleet."""
+        fields = map_landmarks(self.grid, diagonal=self.diagonal)
+        at_rows, at_cols = fields[self.rows_at], fields[self.cols_at]
+        reach = np.isfinite(at_rows[0])  # the landmarks of this component
+        self.at_rows = np.ascontiguousarray(at_rows[:, reach], dtype=np.float64)
+        self.at_cols = np.ascontiguousarray(at_cols[:, reach], dtype=np.float64)
 
 
 def _merged(keys: np.ndarray, cost: np.ndarray, more: np.ndarray,

@@ -124,12 +124,11 @@ def fleets_on_warehouses(draw):
 
 @settings(max_examples=120, deadline=None)
 @given(fleets_on_warehouses(), st.sampled_from([1, 2, 8]), st.sampled_from([1, 4]),
-       st.sampled_from([1.0, 2.0]), st.sampled_from([2, 16]))
-def test_the_lazy_method_finds_the_dense_hungarian_optimum(problem, near, priced, reach,
-                                                           landmarks) -> None:
+       st.sampled_from([1.0, 2.0]))
+def test_the_lazy_method_finds_the_dense_hungarian_optimum(problem, near, priced, reach) -> None:
     grid, starts, goals, diagonal = problem
     dense = solve(cost_matrix(grid, starts, goals, diagonal=diagonal))
-    with mock.patch.multiple(lazy, NEAR=near, PRICED=priced, REACH=reach, LANDMARKS=landmarks):
+    with mock.patch.multiple(lazy, NEAR=near, PRICED=priced, REACH=reach):
         result = assign_tasks(grid, starts, goals, diagonal=diagonal)
     exact = cost_matrix(grid, starts, goals, diagonal=diagonal)
     assert len(result) == len(dense)  # as many robots served
