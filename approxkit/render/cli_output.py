@@ -126,6 +126,6 @@ def plan_lines(plan: Plan, min_share: float | None) -> list[str]:
     lines.append(
         f"approxkit: {plan.strategy.name} search: {'up to ' if plan.strategy.name != 'grid' else ''}"
         f"{est.versions:,} version{'' if est.versions == 1 else 's'}, estimated {fmt_duration(est.seconds)} (timing and quality; "
-        f"constraint checks not included){budget}"
+        f"constraint checks not included; longer on a loaded machine){budget}"
     )
     return lines
