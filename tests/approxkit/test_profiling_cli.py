@@ -55,11 +55,14 @@ def test_hotspots_shows_shares_counts_and_a_site_that_never_ran(folder: Path) ->
 
 
 def test_profile_a_file_leaves_out_what_does_not_matter_and_recommends_on_train(folder: Path) -> None:
+    # the share threshold well away from the small loops' ~1 %, so that a loaded machine's
+    # timing cannot lift one of them over it (for_i takes ~98 %)
     run = cli("profile", "./kmeans.py:workload", "--levels", "modulo:0.5,modulo:0.75",
-              "--max-error", "0.2", "--db", "k.sqlite", "--csv", "k.csv", *FAST, cwd=folder)
+              "--max-error", "0.2", "--min-share", "0.25", "--db", "k.sqlite", "--csv", "k.csv",
+              *FAST, cwd=folder)
     assert run.returncode == 0, run.stderr
     out = run.stdout
-    assert ("exploring 1 site (those the workload names, or taking >= 2 % of the exact run's "
+    assert ("exploring 1 site (those the workload names, or taking >= 25 % of the exact run's "
             "time): kmeans.kmeans_step:for_i") in out
     assert "left out: " in out and "kmeans.kmeans_step:for_e (never ran)" in out
     assert "grid search: 2 versions, estimated" in out
