@@ -32,6 +32,11 @@ class Goal:
     max_error: float | None = None
     max_failed: float = 0.0
 
+    def measure(self, m: Metrics) -> str:
+        """What ``m``'s cost is measured in: "energy", or "time" (the objective, or no joules
+        measured: a time-only meter)."""
+        return "energy" if self.objective == "energy" and m.energy_saving is not None else "time"
+
     def cost(self, m: Metrics) -> float | None:
         """Approximate over exact cost (1 = as costly as exact, lower is better)."""
         if self.objective == "energy" and m.energy_saving is not None:
@@ -152,6 +157,15 @@ class Study:
         return self.finished is not None
 
     @property
+    def measure(self) -> str:
+        """What the study minimises in fact: its objective, or time where it asked for energy
+        but no version has joules (a time-only meter)."""
+        if self.goal.objective == "energy" and self.versions and all(
+                self.goal.measure(v.train) == "time" for v in self.versions):
+            return "time"
+        return self.goal.objective
+
+    @property
     def front(self) -> list[VersionResult]:
         return [v for v in self.versions if v.on_front]
 
@@ -212,6 +226,5 @@ def _costlier_levels(versions: Sequence[VersionResult], goal: Goal) -> dict[tupl
         (site, knob), = v.config.items()
         what = "memo look-ups cost more than the calls they save" if str(knob).startswith("memo") \
             else "costs more than exact"
-        measure = "energy" if goal.objective == "energy" and v.train.energy_saving is not None else "time"
-        out[(site, str(knob))] = f"{what} (alone: {1 / gain:.2f}x exact's {measure})"
+        out[(site, str(knob))] = f"{what} (alone: {1 / gain:.2f}x exact's {goal.measure(v.train)})"
     return out

@@ -195,8 +195,8 @@ def check_settings(
 ) -> None:
     if objective not in OBJECTIVES:
         raise ExploreError(f"objective {objective!r} is unknown; allowed: {', '.join(OBJECTIVES)}")
-    if max_error is not None and not max_error >= 0:
-        raise ExploreError(f"max error {max_error!r} is not allowed; allowed: a number >= 0")
+    if max_error is not None and not 0 <= max_error < float("inf"):
+        raise ExploreError(f"max error {max_error!r} is not allowed; allowed: a finite number >= 0")
     if not 0 <= max_failed <= 1:
         raise ExploreError(f"max failed {max_failed!r} is not allowed; allowed: a fraction 0..1")
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:

@@ -83,8 +83,7 @@ def study_figure(study: Study) -> Figure:
 
 def _front_panel(ax: Axes, study: Study) -> None:
     goal = study.goal
-    cost_name = "energy" if goal.objective == "energy" and any(
-        v.train.energy_saving is not None for v in study.versions) else "time"
+    cost_name = study.measure
     groups: dict[str, list[tuple[float, float]]] = {"front": [], "other": [], "rejected": []}
     best: tuple[float, float] | None = None
     for v in study.versions:

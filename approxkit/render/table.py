@@ -83,6 +83,13 @@ def verdict_text(version: VersionResult) -> str:
     return "accepted" if version.verdicts else "-"
 
 
+def _objective(study: Study) -> str:
+    """The objective as minimised: the one asked for, or time with the reason."""
+    if study.measure == study.goal.objective:
+        return study.goal.objective
+    return f"{study.measure}: no energy measured"
+
+
 def caption(study: Study) -> str:
     s = study.settings
     lines = [
@@ -90,7 +97,7 @@ def caption(study: Study) -> str:
         f"{s.get('repeats')} interleaved repeats, windows >= {s.get('min_window_s')} s); "
         "[..] = 95 % bootstrap interval over repeats",
         energy_provenance(study),
-        f"★ recommended (objective {study.goal.objective}, "
+        f"★ recommended (objective {_objective(study)}, "
         f"{'no max error' if study.goal.max_error is None else f'max error {study.goal.max_error:g}'}, "
         f"max failed {100 * study.goal.max_failed:.0f} %), • Pareto front; both decided on the "
         "train cases",

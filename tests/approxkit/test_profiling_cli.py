@@ -110,7 +110,9 @@ def test_profile_notes_a_level_that_skips_nothing_and_without_a_bound_recommends
     assert "levels that cannot pay" in run.stdout
     assert "for_dx=modulo:0.125: skips nothing at trip count 7; try modulo:0.125:global" in run.stdout
     assert "no version is recommended: no error bound was given; give --max-error" in run.stdout
-    assert "★ recommended (objective energy, no max error, max failed 0 %)" in run.stdout
+    # energy was asked for, but a time-only meter measures no joules: the legend says so
+    assert "★ recommended (objective time: no energy measured, no max error, max failed 0 %)" \
+        in run.stdout
 
 
 def test_a_grid_above_the_budget_switches_to_greedy_and_says_so(folder: Path) -> None:
@@ -133,6 +135,7 @@ def test_a_grid_above_the_budget_switches_to_greedy_and_says_so(folder: Path) ->
     (["profile", "kmeans:workload", "--min-share", "x"], "invalid float value: 'x'"),
     (["profile", "kmeans:workload", "--strategy", "annealing"], "invalid choice: 'annealing'"),
     (["profile", "kmeans:workload", "--max-error", "-1"], "max error -1.0 is not allowed"),
+    (["profile", "kmeans:workload", "--max-error", "inf"], "max error inf is not allowed"),
     (["hotspots", "kmeans:workload", "--meter", "abacus"], "unknown meter 'abacus'"),
     (["hotspots", "kmeans:workload", "--cases", "all"], "invalid choice: 'all'"),
     (["hotspots", "kmeans"], "malformed; expected 'module:attribute' naming an ak.Workload, e.g. 'kmeans:workload'"),
