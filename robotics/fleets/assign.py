@@ -52,6 +52,7 @@ from robotics.planning.fields import (
     component_labels,
     field_matrix,
     map_landmarks,
+    pair_bounds,
     pairs_below,
     sparse_costs,
 )
@@ -266,7 +267,7 @@ class _Lazy:
     get bounded pairs to free columns instead of searches."""
 
     def __init__(self, grid: GridMap, rows: np.ndarray, cols: np.ndarray, diagonal: bool,
-                 stage: StageTimer, near: int = 8) -> None:
+                 stage: StageTimer, near: int = NEAR) -> None:
         self.grid, self.rows, self.cols, self.diagonal, self.stage = (grid, rows, cols,
                                                                       diagonal, stage)
         self.n, self.m = len(rows), len(cols)
@@ -282,11 +283,9 @@ class _Lazy:
         self.searches = near > 0
         with stage("cost matrix"):
             self._landmarks()
-        if not self.searches:
-            with stage("cost matrix"):
+            if not self.searches:
                 self._bound_nearest()
-            return
-        with stage("cost matrix"):
+                return
             self._search_rows(np.arange(self.n), counts=self.counts)
             s, t, c, self.col_floor = sparse_costs(grid, self.cols_at, self.rows_at,
                                                    counts=np.full(self.m, min(near, self.n)),
@@ -383,13 +382,9 @@ class _Lazy:
         self._add_bounds(rows, cols)
 
     def _add_bounds(self, i: np.ndarray, j: np.ndarray) -> None:
-        """Pairs (``i``, ``j``) join the solve's set at their lower bounds: the largest of
-        the Manhattan (octile) distance and the landmark bounds."""
-        d = np.abs(self.rows[i] - self.cols[j])
-        bound = (d.max(axis=1) + (np.sqrt(2.0) - 1.0) * d.min(axis=1) if self.diagonal
-                 else d.sum(axis=1).astype(np.float64))
-        if self.at_rows.shape[1]:
-            bound = np.maximum(bound, np.abs(self.at_rows[i] - self.at_cols[j]).max(axis=1))
+        """Pairs (``i``, ``j``) join the solve's set at their lower bounds (`pair_bounds`)."""
+        bound = pair_bounds(self.rows, self.cols, i, j, at_sources=self.at_rows,
+                            at_targets=self.at_cols, diagonal=self.diagonal)
         self.bound_keys, self.bound_cost = _merged(self.bound_keys, self.bound_cost,
                                                    i * self.m + j, bound)
 

@@ -266,6 +266,20 @@ def _grid_distance(dr, dc, diagonal):
 
 
 @njit(cache=True)
+def pair_bounds(src, tgt, i, j, at_sources, at_targets, diagonal):
+    """The lower bound of every listed pair (``i[q]``, ``j[q]``): the largest of the Manhattan
+    (octile) distance and the landmark bounds, as `below` bounds a pair (no floors)."""
+    out = np.empty(i.size)
+    for q in range(i.size):
+        a, b = i[q], j[q]
+        best = _grid_distance(abs(src[a, 0] - tgt[b, 0]), abs(src[a, 1] - tgt[b, 1]), diagonal)
+        for lm in range(at_sources.shape[1]):
+            best = max(best, abs(at_sources[a, lm] - at_targets[b, lm]))
+        out[q] = best
+    return out
+
+
+@njit(cache=True)
 def below(src, tgt, floor_src, floor_tgt, at_sources, at_targets, limit_src, limit_tgt, tol,
           diagonal, order, ptr, buckets, size):
     """Every pair (i, j) whose lower bound on the cost from cell ``src[i]`` to cell ``tgt[j]``

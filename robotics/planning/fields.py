@@ -182,6 +182,21 @@ def pairs_below(sources: np.ndarray, targets: np.ndarray, limit_sources: np.ndar
     return out_i[:used], out_j[:used], out_b[:used]
 
 
+def pair_bounds(sources: np.ndarray, targets: np.ndarray, i: np.ndarray, j: np.ndarray, *,
+                at_sources: np.ndarray, at_targets: np.ndarray,
+                diagonal: bool = False) -> np.ndarray:
+    """The lower bound on the path cost of each pair (``sources[i[q]]``, ``targets[j[q]]``):
+    the largest of the Manhattan (octile) distance and the landmark (ALT) bounds, the same
+    bound `pairs_below` prices with (``at_sources`` / ``at_targets``: the landmarks' exact
+    fields at the cells, cells x landmarks)."""
+    return k.pair_bounds(np.ascontiguousarray(sources, dtype=np.int64).reshape(-1, 2),
+                         np.ascontiguousarray(targets, dtype=np.int64).reshape(-1, 2),
+                         np.ascontiguousarray(i, dtype=np.int64),
+                         np.ascontiguousarray(j, dtype=np.int64),
+                         np.ascontiguousarray(at_sources, dtype=np.float64),
+                         np.ascontiguousarray(at_targets, dtype=np.float64), bool(diagonal))
+
+
 def map_landmarks(grid: GridMap, *, diagonal: bool = False) -> np.ndarray:
     """Exact fields of `MAP_LANDMARKS` landmarks (free cells drawn with a fixed seed) at every
     padded cell, padded cells x landmarks (inf where a landmark cannot reach): searched once
