@@ -112,7 +112,7 @@ class SearchResult:
 
 class _Workspace:
     """Per-grid, per-thread scratch arrays (layout in `robotics.planning.astar_kernels`), valid for one
-    query where ``seen == gen``."""
+    query where ``seen == gen`` (`astar_kernels.astar_grid`: where a cell's word holds ``gen``)."""
 
     def __init__(self, n: int) -> None:
         self.cells = n
@@ -124,13 +124,25 @@ class _Workspace:
         size = max(capacity, self.cells)
         self.ints = np.zeros((6, size), dtype=np.int64)
         self.floats = np.empty((3, size), dtype=np.float64)
+        self.words = np.zeros(self.cells, dtype=np.int64)  # `astar_grid`'s cells
+        self.keys = np.empty(size, dtype=np.int64)  # `astar_grid`'s heap keys
         self.heap_capacity = size
+        self.gen = 0
+
+    def integer(self, diagonal: bool) -> bool:
+        """Whether exact tuned searches here run on `astar_kernels.astar_grid` (4-connected,
+        and every g fits its bits)."""
+        return not diagonal and self.cells <= k.G_MASK
+
+    def restart(self) -> None:
+        """Clear every query's marks and count generations from 0 again."""
+        self.ints[0] = 0
+        self.words[:] = 0
         self.gen = 0
 
     def next_gen(self) -> int:
         if self.gen >= _MAX_GEN:
-            self.ints[0] = 0
-            self.gen = 0
+            self.restart()
         self.gen += 1
         return self.gen
 
@@ -230,12 +242,19 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
         if k.RANDOM in (nb[0], sc[0]):
             seed = _call_seed((neighbours, open_scan), (nb_entries, sc_entries))
     ws = workspace(grid)
+    integer = tuned and weight == 1.0 and not approximate and ws.integer(diagonal)
     kernel = k.astar_heap if tuned else k.astar_scan
     while True:
-        n, expansions, ne, ns, se, ss, scans = kernel(
-            grid.padded_free, ws.ints, ws.floats, ws.heap_capacity, grid.padded_width, s, t,
-            diagonal, float(weight), nb, sc, seed, ws.next_gen(),
-        )
+        if integer:  # the same search on one word per cell (`astar_kernels.astar_grid`)
+            n, expansions, ne = k.astar_grid(
+                grid.padded_free, ws.words, ws.keys, ws.ints[3], ws.heap_capacity,
+                grid.padded_width, s, t, ws.next_gen(), ws.ints[4], ws.ints[5])
+            ns = se = ss = scans = 0
+        else:
+            n, expansions, ne, ns, se, ss, scans = kernel(
+                grid.padded_free, ws.ints, ws.floats, ws.heap_capacity, grid.padded_width, s,
+                t, diagonal, float(weight), nb, sc, seed, ws.next_gen(),
+            )
         if n >= 0:
             break
         ws.grow(2 * ws.heap_capacity)  # the lazy-deletion heap overflowed: grow it, search again
@@ -246,7 +265,8 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
             ak.record(OPEN_SCAN, executed=se, skipped=ss, entries=scans)
     if not n:
         return None, expansions, counts
-    return Path._of(ws.ints[4:6, :n].T.copy(), ws.floats.item(0, t), expansions), expansions, counts
+    cost = float(n - 1) if integer else ws.floats.item(0, t)
+    return Path._of(ws.ints[4:6, :n].T.copy(), cost, expansions), expansions, counts
 
 
 @dataclass(frozen=True, slots=True)
@@ -313,11 +333,11 @@ def _run_batch(grid: GridMap, src: np.ndarray, dst: np.ndarray,
     done = executed = 0
     while done < src.size:
         if ws.gen + src.size - done >= _MAX_GEN:
-            ws.ints[0] = 0
-            ws.gen = 0
+            ws.restart()
         answered, lengths, expansions, ne, rows, cols = k.astar_batch(
-            grid.padded_free, ws.ints, ws.floats, ws.heap_capacity, grid.padded_width,
-            src[done:], dst[done:], diagonal, ws.gen + 1)
+            grid.padded_free, ws.ints, ws.floats, ws.words, ws.keys, ws.heap_capacity,
+            grid.padded_width, src[done:], dst[done:], diagonal, ws.integer(diagonal),
+            ws.gen + 1)
         ws.gen += answered
         parts.append((lengths, expansions, rows, cols))
         executed += ne

@@ -393,10 +393,117 @@ nb_executed, nb_skipped, scan_executed, scan_skipped, scans)``; path_length 0 me
 """)
 
 
+# -- exact tuned A* on 4-connected grids: integer costs, one word per cell --------------------------
+#: bits of g in a cell's word and in a heap key (paths shorter than 2**28 steps)
+G_BITS = 28
+G_MASK = (1 << G_BITS) - 1
+CLOSED_BIT = 1 << 31
+DIR_SHIFT = G_BITS  # the move that reached the cell (0-3: N, E, S, W), bits 28-30
+
+
+@njit(inline="always")
+def _push_key(keys, hv, size, key, v):
+    """`_push` on one int64 key per entry (f above the complement of g: the same order)."""
+    k = size
+    while k > 0:
+        p = (k - 1) >> 1
+        if keys[p] <= key:
+            break
+        keys[k] = keys[p]
+        hv[k] = hv[p]
+        k = p
+    keys[k] = key
+    hv[k] = v
+    return size + 1
+
+
+@njit(inline="always")
+def _pop_key(keys, hv, size):
+    """`_pop` on one int64 key per entry."""
+    size -= 1
+    lk = keys[size]
+    lv = hv[size]
+    k = 0
+    while True:
+        c = 2 * k + 1
+        if c >= size:
+            break
+        ck = keys[c]
+        if c + 1 < size and keys[c + 1] < ck:
+            c += 1
+            ck = keys[c]
+        if lk <= ck:
+            break
+        keys[k] = ck
+        hv[k] = hv[c]
+        k = c
+    keys[k] = lk
+    hv[k] = lv
+    return size
+
+
 @njit(cache=True)
-def astar_batch(free, ints, floats, cap, w, sources, targets, diagonal, gen):
-    """Exact `astar_heap` for every query ``sources[q] -> targets[q]`` in one call, query q
-    with generation ``gen + q``: the paths one after another, so a fleet pays one call.
+def astar_grid(free, cells, keys, hv, cap, w, s, t, gen, out_r, out_c):
+    """Exact tuned A* on a 4-connected grid (moves cost 1, Manhattan heuristic, weight 1):
+    the same expansions, ties and paths as `astar_heap` there, at about a third of its time.
+
+    Everything a search knows of a cell is one int64 word, ``cells[v] = gen << 32 |
+    closed << 31 | move << 28 | g`` (the move that reached it, from which the path is traced),
+    so a relaxation touches one cache line per neighbour instead of one per array (the
+    workspace of a 500 x 500 map outgrows the CPU's cache). A heap entry is one int64 key,
+    ``f << 28 | (2**28 - 1 - g)``: smaller f first, then larger g, compared at once, and the
+    heap moves entries exactly as `_push` / `_pop` do, so equal (f, g) entries keep their
+    order. Returns ``(path_length, expansions, moves_relaxed)`` (path written to ``out_r``,
+    ``out_c``); path_length 0 means no path, -1 that the heap (``cap`` entries) overflowed.
+    """
+    base = gen << 32
+    tr = t // w
+    tc = t % w
+    step = (-w, 1, w, -1)
+    cells[s] = base
+    size = _push_key(keys, hv, 0, (abs(s // w - tr) + abs(s % w - tc)) << G_BITS | G_MASK, s)
+    expansions = relaxed = 0
+    while size > 0:
+        u = hv[0]
+        gtop = G_MASK - (keys[0] & G_MASK)
+        size = _pop_key(keys, hv, size)
+        word = cells[u]
+        gu = word & G_MASK
+        if word & CLOSED_BIT or gtop > gu:
+            continue  # a stale entry: expanded already, or reached more cheaply since
+        cells[u] = word | CLOSED_BIT
+        expansions += 1
+        if u == t:
+            n = gu + 1
+            v = t
+            for i in range(n - 1, -1, -1):
+                out_r[i] = v // w - 1
+                out_c[i] = v % w - 1
+                v -= step[(cells[v] >> DIR_SHIFT) & 3]
+            return n, expansions, relaxed
+        ng = gu + 1
+        for d in range(4):
+            v = u + step[d]
+            if not free[v]:
+                continue
+            relaxed += 1
+            word = cells[v]
+            if word >> 32 == gen and (word & CLOSED_BIT or ng >= word & G_MASK):
+                continue
+            if size == cap:
+                return -1, expansions, relaxed
+            cells[v] = base | d << DIR_SHIFT | ng
+            f = ng + abs(v // w - tr) + abs(v % w - tc)
+            size = _push_key(keys, hv, size, f << G_BITS | (G_MASK - ng), v)
+    return 0, expansions, relaxed
+
+
+@njit(cache=True)
+def astar_batch(free, ints, floats, cells, keys, cap, w, sources, targets, diagonal, integer,
+                gen):
+    """Exact `astar_heap` for every query ``sources[q] -> targets[q]`` in one call (with
+    ``integer``, on a 4-connected grid, `astar_grid`: the same search), query q with
+    generation ``gen + q``: the paths one after another, so a fleet pays one call.
 
     Returns ``(done, lengths, expansions, executed, rows, cols)``: the queries answered (fewer
     than all when query ``done``'s heap overflowed: grow it and go on from there), each one's
@@ -410,8 +517,13 @@ def astar_batch(free, ints, floats, cap, w, sources, targets, diagonal, gen):
     cols = np.empty(1024, dtype=np.int64)
     used = executed = 0
     for q in range(n):
-        m, ex, ne, _, _, _, _ = astar_heap(free, ints, floats, cap, w, sources[q], targets[q],
-                                           diagonal, 1.0, EXACT_KNOB, EXACT_KNOB, 0, gen + q)
+        if not integer:
+            m, ex, ne, _, _, _, _ = astar_heap(free, ints, floats, cap, w, sources[q],
+                                               targets[q], diagonal, 1.0, EXACT_KNOB,
+                                               EXACT_KNOB, 0, gen + q)
+        else:
+            m, ex, ne = astar_grid(free, cells, keys, ints[3], cap, w, sources[q], targets[q],
+                                   gen + q, ints[4], ints[5])
         if m < 0:
             return q, lengths[:q], expansions[:q], executed, rows[:used], cols[:used]
         lengths[q], expansions[q] = m, ex
