@@ -10,7 +10,7 @@ plan is then made conflict-free by `robotics.fleets.repair`.
 from __future__ import annotations
 
 import operator
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass, field
 
@@ -19,7 +19,7 @@ import numpy as np
 import approxkit as ak
 from robotics.errors import FleetError, NoPathError
 from robotics.fleets.conflicts import Conflict, check_options, find_conflicts
-from robotics.fleets.paths import TimedPaths
+from robotics.fleets.paths import PathLists, TimedPaths
 from robotics.fleets.repair import repair_paths
 from robotics.planning.astar import astar, astar_batch, no_path, planner_is_exact
 from robotics.planning.grid import Cell, GridMap
@@ -78,6 +78,9 @@ class Scenario:
 class FleetPlan:
     """Timed paths (robot name -> one cell per step from t = 0) and how they were made.
 
+    ``paths`` and ``paths_before`` map names to lists of cells (a fleet planned in one call
+    gives a `robotics.fleets.paths.PathLists`, which makes each list when it is read).
+
     ``paths_before`` are the independently planned paths; with ``repair=True``
     ``conflicts_before`` are their conflicts, ``repaired`` the robots replanned (in order) and
     ``strategy`` one of ``independent``, ``targeted``, ``prioritised-conflicting``,
@@ -86,9 +89,9 @@ class FleetPlan:
     independent planning per robot, ``repair_expansions`` those of space-time A*.
     """
 
-    paths: dict[str, list[Cell]]
+    paths: Mapping[str, list[Cell]]
     at_goal: str
-    paths_before: dict[str, list[Cell]]
+    paths_before: Mapping[str, list[Cell]]
     expansions: dict[str, int]
     conflicts_before: list[Conflict] | None = None
     repaired: tuple[str, ...] = ()
@@ -98,7 +101,8 @@ class FleetPlan:
     costs: dict[str, int] = field(init=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "costs", {n: len(p) - 1 for n, p in self.paths.items()})
+        object.__setattr__(self, "costs", self.paths.steps() if isinstance(self.paths, PathLists)
+                           else {n: len(p) - 1 for n, p in self.paths.items()})
 
     @property
     def cost(self) -> int:
@@ -108,7 +112,10 @@ class FleetPlan:
     @property
     def cost_before(self) -> int:
         """Total path steps of the independent plan."""
-        return sum(len(p) - 1 for p in self.paths_before.values())
+        before = self.paths_before
+        if isinstance(before, PathLists):
+            return sum(before.steps().values())
+        return sum(len(p) - 1 for p in before.values())
 
     @property
     def makespan(self) -> int:
@@ -153,7 +160,8 @@ def plan_fleet(
                                replace_lost=repair)
     paths = planned.paths
     if not repair:
-        return FleetPlan(paths=paths, at_goal=at_goal, paths_before=dict(paths),
+        return FleetPlan(paths=paths, at_goal=at_goal,
+                         paths_before=paths if isinstance(paths, PathLists) else dict(paths),
                          expansions=planned.expansions)
     fixed = repair_paths(grid, robots, paths, kinds=kinds, clearance=clearance, at_goal=at_goal,
                          diagonal=diagonal, timed=planned.timed)
@@ -165,11 +173,11 @@ def plan_fleet(
 
 @dataclass(frozen=True)
 class Independent:
-    """Independently planned paths: as lists (``paths``) and, when planned in one call, flat
-    (``timed``), the expansions per robot and the robots whose approximate planner lost a
-    path (planned exactly)."""
+    """Independently planned paths: as lists (``paths``; a `PathLists` of ``timed`` when
+    planned in one call) and, when planned in one call, flat (``timed``), the expansions per
+    robot and the robots whose approximate planner lost a path (planned exactly)."""
 
-    paths: dict[str, list[Cell]]
+    paths: Mapping[str, list[Cell]]
     timed: TimedPaths | None
     expansions: dict[str, int]
     lost: tuple[str, ...] = ()
@@ -252,7 +260,7 @@ def _batched_legs(grid: GridMap, robots: Sequence[Robot], diagonal: bool) -> Ind
             parts += pieces
             lengths.append(sum(len(p) for p in pieces))
         timed = TimedPaths(names, np.concatenate(parts), np.concatenate([[0], np.cumsum(lengths)]))
-    return Independent(timed.lists(), timed, expansions)
+    return Independent(PathLists(timed), timed, expansions)
 
 
 def _independent(

@@ -45,6 +45,8 @@ class TimedPaths(Mapping[str, np.ndarray]):
         is not allowed), in the order of the names; a `TimedPaths` is taken as it is."""
         if isinstance(paths, TimedPaths):
             return paths
+        if isinstance(paths, PathLists):
+            return paths.timed()
         if not isinstance(paths, Mapping):
             raise FleetError(f"paths {paths!r} are not a mapping of robot name to cells")
         for name in paths:
@@ -106,11 +108,61 @@ class TimedPaths(Mapping[str, np.ndarray]):
             cells[offsets[i]:offsets[i + 1]] = arr
         return TimedPaths(self.names, cells, offsets)
 
-    def lists(self) -> dict[str, list[Cell]]:
-        """The paths as lists of ``(row, col)`` tuples (`robotics.FleetPlan.paths`' form)."""
-        cells = list(zip(self.cells[:, 0].tolist(), self.cells[:, 1].tolist(), strict=True))
-        off = self.offsets.tolist()
-        return {name: cells[off[i]:off[i + 1]] for i, name in enumerate(self.names)}
+
+class PathLists(Mapping[str, list[Cell]]):
+    """Robot name -> its path as a list of ``(row, col)`` tuples (`robotics.FleetPlan.paths`'
+    form), each list made from a `TimedPaths` when it is first read: a fleet planned in one
+    compiled call and handed on flat (conflicts, reservations, verification) is never turned
+    into tuples cell by cell (about 0.1 us a cell, and the garbage collections the tuples cause)
+    unless someone reads its paths. Paths in ``changed`` (a few replanned robots) replace the
+    flat ones. Equal to any mapping of the same names to the same lists."""
+
+    __slots__ = ("_flat", "_changed", "_made", "_timed")
+
+    def __init__(self, flat: TimedPaths, changed: Mapping[str, list[Cell]] | None = None) -> None:
+        self._flat = flat
+        self._changed = dict(changed or {})
+        for name in self._changed:
+            if name not in flat._index:
+                raise FleetError(f"robot {name!r} has no path to replace")
+        self._made: dict[str, list[Cell]] = {}
+        self._timed: TimedPaths | None = None if self._changed else flat
+
+    def __getitem__(self, name: str) -> list[Cell]:
+        path = self._changed.get(name) or self._made.get(name)
+        if path is None:
+            arr = self._flat[name]
+            path = self._made[name] = list(zip(arr[:, 0].tolist(), arr[:, 1].tolist(),
+                                               strict=True))
+        return path
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._flat._index
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._flat.names)
+
+    def __len__(self) -> int:
+        return len(self._flat)
+
+    def __repr__(self) -> str:
+        return repr(dict(self.items()))
+
+    def replaced(self, new: Mapping[str, list[Cell]]) -> PathLists:
+        """These paths with the robots of ``new`` (known names) given those instead."""
+        return PathLists(self._flat, {**self._changed, **new}) if new else self
+
+    def steps(self) -> dict[str, int]:
+        """Each robot's number of steps (cells - 1), without making its list."""
+        out = dict(zip(self._flat.names, (self._flat.lengths - 1).tolist(), strict=True))
+        out.update((name, len(path) - 1) for name, path in self._changed.items())
+        return out
+
+    def timed(self) -> TimedPaths:
+        """The same paths flat (the replaced ones copied in once)."""
+        if self._timed is None:
+            self._timed = self._flat.replaced(self._changed)
+        return self._timed
 
 
 def _as_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:

@@ -23,7 +23,7 @@ import numpy as np
 
 from robotics.errors import NoPathError, RepairError
 from robotics.fleets.conflicts import SMALL_FLEET, Conflict, find_conflicts, has_conflicts
-from robotics.fleets.paths import TimedPaths
+from robotics.fleets.paths import PathLists, TimedPaths
 from robotics.fleets.spacetime import Reservations, spacetime_astar
 from robotics.planning.grid import Cell, GridMap
 
@@ -48,7 +48,7 @@ class Repair:
     """A repaired plan: the paths, the conflicts of the plan before, the robots replanned (in
     order), the strategy that succeeded and the space-time A* expansions it took."""
 
-    paths: dict[str, list[Cell]]
+    paths: Mapping[str, list[Cell]]
     conflicts_before: list[Conflict]
     repaired: tuple[str, ...] = ()
     strategy: str = "independent"
@@ -58,7 +58,7 @@ class Repair:
 def repair_paths(
     grid: GridMap,
     robots: Sequence[Mission],
-    before: dict[str, list[Cell]],
+    before: Mapping[str, list[Cell]],
     *,
     kinds: tuple[str, ...],
     clearance: int,
@@ -89,7 +89,7 @@ def repair_paths(
     else:
         first = conflicts_of(timed if timed is not None else before)
     if not first:
-        return Repair(paths=dict(before), conflicts_before=[])
+        return Repair(paths=_replaced(before, {}), conflicts_before=[])
     _check_repairable(robots, clearance, at_goal)
     by_name = {r.name: r for r in robots}
     work = [0]
@@ -106,9 +106,11 @@ def repair_paths(
         return Reservations(paths, at_goal=at_goal, clearance=clearance, kinds=kinds,
                             blocked=blocked)
 
-    paths, repaired, strategy = dict(before), list[str](), "independent"
-    left = _targeted(first, paths, repaired, reservations(timed if timed is not None else paths),
-                     replan)
+    replanned: dict[str, list[Cell]] = {}
+    repaired, strategy = list[str](), "independent"
+    left = _targeted(first, replanned, repaired,
+                     reservations(timed if timed is not None else before), replan)
+    paths = _replaced(before, replanned)
     if repaired:
         strategy = "targeted"
     if left:
@@ -138,6 +140,12 @@ def repair_paths(
                   strategy=strategy, expansions=work[0])
 
 
+def _replaced(before: Mapping[str, list[Cell]],
+              new: dict[str, list[Cell]]) -> Mapping[str, list[Cell]]:
+    """``before`` with the paths of ``new`` instead (a copy; a `PathLists` is not converted)."""
+    return before.replaced(new) if isinstance(before, PathLists) else {**before, **new}
+
+
 def _targeted(
     conflicts: list[Conflict],
     paths: dict[str, list[Cell]],
@@ -147,7 +155,8 @@ def _targeted(
 ) -> int:
     """Replan the robot in the most conflicts (ties: the smaller name) around all the others,
     until no conflict is left or no conflicting robot can be replanned; returns the number of
-    conflicts left. ``paths`` and ``repaired`` are updated in place, ``res`` holds ``paths``.
+    conflicts left. The new paths go into ``paths``, their robots into ``repaired``; ``res``
+    holds the current paths of all robots.
 
     A replanned path conflicts with no other path (the reservations hold them all), so the
     conflicts left are exactly the old ones without the replanned robot: they are dropped by

@@ -300,12 +300,31 @@ def astar_batch(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
         raise OptionError(f"{len(starts)} starts but {len(goals)} goals; allowed: one goal per start")
     if diagonal is not False and diagonal is not True and type(diagonal) is not np.bool_:
         raise OptionError(f"diagonal {diagonal!r} is not allowed; allowed: True or False")
-    src = np.array([grid.index_of(c, f"start {q}") for q, c in enumerate(starts)], dtype=np.int64)
-    dst = np.array([grid.index_of(c, f"goal {q}") for q, c in enumerate(goals)], dtype=np.int64)
+    src, dst = _indices(grid, starts, "start"), _indices(grid, goals, "goal")
     run = ak.current_run()
     if run is not None and run.observed:  # like `astar`'s calls in an observed run (hotspots)
         return run.call(FUNCTION_ID, _batch, grid, src, dst, bool(diagonal))
     return _batch(grid, src, dst, bool(diagonal))
+
+
+def _indices(grid: GridMap, cells: Sequence[Cell], what: str) -> np.ndarray:
+    """The `GridMap.padded_free` indices of free ``cells``, checked all at once; cell by cell
+    (`GridMap.index_of`, whose error names ``what`` q and the cell) when one is not."""
+    if isinstance(cells, np.ndarray):
+        arr = cells
+    elif all(type(c) is tuple and len(c) == 2 and type(c[0]) is int and type(c[1]) is int
+             for c in cells):  # no bools, floats, numpy scalars: those get `index_of`'s words
+        arr = np.array(cells, dtype=np.int64).reshape(-1, 2)
+    else:
+        arr = np.zeros(0)
+    if arr.ndim == 2 and arr.shape[1] == 2 and arr.dtype.kind in "iu":
+        r, c = arr[:, 0].astype(np.int64), arr[:, 1].astype(np.int64)
+        at = (r + 1) * grid.padded_width + c + 1
+        if ((r >= 0) & (r < grid.rows) & (c >= 0) & (c < grid.cols)).all() and \
+                grid.padded_free[at].all():
+            return at
+    return np.array([grid.index_of(c, f"{what} {q}") for q, c in enumerate(cells)],
+                    dtype=np.int64)
 
 
 def _batch(grid: GridMap, src: np.ndarray, dst: np.ndarray, diagonal: bool) -> PathBatch:

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -13,6 +15,7 @@ from robotics import GridMap, InvalidCellError, NoPathError, OptionError, Robot,
 from robotics.fleets import fleet
 from robotics.fleets.assign import GAP
 from robotics.fleets.fleet import plan_independent
+from robotics.fleets.paths import PathLists
 from robotics.planning.astar import NEIGHBOURS, WEIGHT, astar_batch, planner_is_exact, workspace
 from tests.robotics.test_astar import grid_and_query, open_grid_and_queries
 
@@ -94,6 +97,15 @@ def test_bad_batches_are_refused():
         astar_batch(grid, [queries[0][0], queries[1][0]], [queries[0][1], (99, 0)])
     with pytest.raises(OptionError, match="diagonal 1 is not allowed"):
         astar_batch(grid, [queries[0][0]], [queries[0][1]], diagonal=1)
+    wall = tuple(int(v) for v in np.argwhere(grid.blocked)[0])
+    for bad, words in (((0, -1), "is off the map"), ((-1, 0), "is off the map"),
+                       ((0, grid.cols), "is off the map"), (wall, "is blocked"),
+                       ((0.5, 1), "is not a \\(row, col\\) pair of integers"),
+                       ((True, 1), "is not a \\(row, col\\) pair of integers")):
+        with pytest.raises(InvalidCellError, match=f"start 1 {re.escape(str(bad))} {words}"):
+            astar_batch(grid, [queries[0][0], bad], [queries[0][1], queries[1][1]])
+    as_array = astar_batch(grid, np.array([s for s, _ in queries]), [g for _, g in queries])
+    assert batched(as_array) == one_by_one(grid, queries, False)
     empty = astar_batch(grid, [], [])
     assert empty.cells.shape == (0, 2) and empty.offsets.tolist() == [0]
 
@@ -132,7 +144,7 @@ def test_a_fleet_planned_in_one_call_is_the_fleet_planned_robot_by_robot(
     assert together.lost == alone.lost
     assert (together.timed is not None) == (config is None)  # only the exact planner is batched
     if together.timed is not None:
-        assert together.timed.lists() == together.paths
+        assert PathLists(together.timed) == together.paths
 
 
 def test_a_robot_without_a_path_is_named_in_a_batch():

@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from robotics import FleetError, find_conflicts
-from robotics.fleets.paths import TimedPaths
+from robotics.fleets.paths import PathLists, TimedPaths
 from tests.robotics.test_conflicts import ALL, fleet_paths
 
 
@@ -21,7 +21,7 @@ def test_flat_paths_are_the_mapping_and_replace_like_a_dict(paths, data):
     flat = TimedPaths.of(paths)
     assert list(flat) == sorted(paths) and len(flat) == len(paths)
     assert as_lists(flat) == {n: [tuple(c) for c in p] for n, p in paths.items()}
-    assert flat.lists() == as_lists(flat)
+    assert PathLists(flat) == as_lists(flat)
     assert flat.lengths.tolist() == [len(paths[n]) for n in flat.names]
     new = data.draw(st.dictionaries(st.sampled_from(sorted(paths) or ["x"]),
                                     st.lists(st.tuples(st.integers(-3, 3), st.integers(-3, 3)),
@@ -35,6 +35,34 @@ def test_flat_paths_are_the_mapping_and_replace_like_a_dict(paths, data):
     assert unsorted.by_name().names == flat.names
     assert as_lists(unsorted.by_name()) == as_lists(flat) == as_lists(unsorted)
     assert find_conflicts(unsorted, kinds=ALL) == find_conflicts(paths, kinds=ALL)
+
+
+@given(fleet_paths, st.data())
+def test_path_lists_are_the_flat_paths_as_lists_made_when_read(paths, data):
+    flat = TimedPaths.of(paths)
+    lazy = PathLists(flat)
+    assert lazy == as_lists(paths) and as_lists(paths) == lazy and len(lazy) == len(paths)
+    assert list(lazy) == list(flat.names) and all(n in lazy for n in paths) and "?" not in lazy
+    assert lazy.steps() == {n: len(p) - 1 for n, p in paths.items()}
+    assert TimedPaths.of(lazy) is flat and lazy.replaced({}) is lazy
+    for name in paths:
+        assert lazy[name] is lazy[name]  # made once
+        assert all(type(v) is int for cell in lazy[name] for v in cell)
+    new = data.draw(st.dictionaries(st.sampled_from(sorted(paths) or ["x"]),
+                                    st.lists(st.tuples(st.integers(-3, 3), st.integers(-3, 3)),
+                                             min_size=1, max_size=5)))
+    new = {n: p for n, p in new.items() if n in paths}
+    changed = lazy.replaced(new)
+    want = {**as_lists(paths), **new}
+    assert changed == want and dict(changed.items()) == want
+    assert changed.steps() == {n: len(p) - 1 for n, p in want.items()}
+    assert as_lists(TimedPaths.of(changed)) == want
+    assert find_conflicts(changed, kinds=ALL) == find_conflicts(want, kinds=ALL)
+    assert lazy == as_lists(paths)  # the first one is unchanged
+    with pytest.raises(KeyError):
+        lazy["?"]
+    with pytest.raises(FleetError, match="robot '\\?' has no path to replace"):
+        lazy.replaced({"?": [(0, 0)]})
 
 
 def test_sorted_paths_are_not_copied():
