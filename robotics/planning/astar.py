@@ -310,6 +310,7 @@ def astar_batch(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
 def _indices(grid: GridMap, cells: Sequence[Cell], what: str) -> np.ndarray:
     """The `GridMap.padded_free` indices of free ``cells``, checked all at once; cell by cell
     (`GridMap.index_of`, whose error names ``what`` q and the cell) when one is not."""
+    arr: np.ndarray
     if isinstance(cells, np.ndarray):
         arr = cells
     elif all(type(c) is tuple and len(c) == 2 and type(c[0]) is int and type(c[1]) is int
