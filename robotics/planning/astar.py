@@ -310,15 +310,13 @@ def astar_batch(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
 def _indices(grid: GridMap, cells: Sequence[Cell], what: str) -> np.ndarray:
     """The `GridMap.padded_free` indices of free ``cells``, checked all at once; cell by cell
     (`GridMap.index_of`, whose error names ``what`` q and the cell) when one is not."""
-    arr: np.ndarray
+    arr = None
     if isinstance(cells, np.ndarray):
         arr = cells
     elif all(type(c) is tuple and len(c) == 2 and type(c[0]) is int and type(c[1]) is int
              for c in cells):  # no bools, floats, numpy scalars: those get `index_of`'s words
         arr = np.array(cells, dtype=np.int64).reshape(-1, 2)
-    else:
-        arr = np.zeros(0)
-    if arr.ndim == 2 and arr.shape[1] == 2 and arr.dtype.kind in "iu":
+    if arr is not None and arr.ndim == 2 and arr.shape[1] == 2 and arr.dtype.kind in "iu":
         r, c = arr[:, 0].astype(np.int64), arr[:, 1].astype(np.int64)
         at = (r + 1) * grid.padded_width + c + 1
         if ((r >= 0) & (r < grid.rows) & (c >= 0) & (c < grid.cols)).all() and \
