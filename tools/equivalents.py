@@ -133,7 +133,7 @@ RULES: tuple[Rule, ...] = (
     Rule(f"{_W}grow", "np.empty((3, size), dtype=np.float64)", ("dtype=None", "(3, size), )", "(4, size)"),
          "float64 is numpy's default dtype; a fourth row is never read"),
     Rule(f"{_W}grow", "self.gen = 0", ("self.gen = 1",), _CLEAN),
-    Rule(f"{_W}next_gen", "self.gen = 0", ("self.gen = 1",), _CLEAN),
+    Rule(f"{_W}restart", "self.gen = 0", ("self.gen = 1",), _CLEAN),
     Rule(f"{_W}next_gen", "self.gen >= _MAX_GEN", ("self.gen > _MAX_GEN",),
          "the marks are int64: one generation past the limit cannot overflow them"),
     Rule(f"{_W}next_gen", "self.gen += 1", ("self.gen -= 1", "self.gen += 2"),
