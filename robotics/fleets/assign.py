@@ -49,11 +49,11 @@ import approxkit as ak
 from robotics.errors import OptionError, TaskError
 from robotics.fleets import assign_kernels as kernels
 from robotics.planning.fields import (
+    best_pairs_below,
     component_labels,
     field_matrix,
     map_landmarks,
     pair_bounds,
-    pairs_below,
     sparse_costs,
 )
 from robotics.planning.grid import Cell, GridMap
@@ -405,25 +405,23 @@ class _Lazy:
         self._search_rows(short, counts=self.counts[short])
 
     def _below(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The pairs outside ``keys`` whose lower bound is below u_i + v_j, and the bounds.
-        Only rows whose u grew since they were last looked at in full can have new ones:
-        v only falls, and bounds and costs only rise."""
+        """The pairs outside ``keys`` whose lower bound is below u_i + v_j, each row's
+        `PRICED` most below (partial pricing), and their bounds. Only rows whose u grew
+        since they were last looked at in full can have new ones: v only falls, and bounds
+        and costs only rise."""
         rows = np.flatnonzero(self.u > self.priced + TOL)
-        i, j, bound = pairs_below(self.rows[rows], self.cols, self.u[rows], self.v,
-                                  floor_sources=self.row_floor[rows],
-                                  floor_targets=self.col_floor, at_sources=self.at_rows[rows],
-                                  at_targets=self.at_cols, diagonal=self.diagonal, tol=TOL)
-        i = rows[i]
-        new = ~_members(i * self.m + j, keys)
-        i, j, bound = i[new], j[new], bound[new]
-        # partial pricing: each row's `PRICED` pairs most below its duals join at a time
-        order = np.lexsort((bound - self.u[i] - self.v[j], i))
-        i, j, bound = i[order], j[order], bound[order]
-        first = np.searchsorted(i, i)
-        keep = np.arange(i.size) - first < PRICED
+        start = np.searchsorted(keys, rows * self.m)
+        length = np.searchsorted(keys, (rows + 1) * self.m) - start
+        ptr = np.concatenate([[0], np.cumsum(length)])
+        known = keys[np.arange(ptr[-1]) + np.repeat(start - ptr[:-1], length)] % self.m
+        i, j, bound, more = best_pairs_below(
+            self.rows[rows], self.cols, self.u[rows], self.v, best=PRICED,
+            floor_sources=self.row_floor[rows], floor_targets=self.col_floor,
+            at_sources=self.at_rows[rows], at_targets=self.at_cols, leave_out=(ptr, known),
+            diagonal=self.diagonal, tol=TOL)
         self.priced[rows] = self.u[rows]
-        self.priced[i[~keep]] = -np.inf  # pairs left out: look at these rows again
-        return i[keep], j[keep], bound[keep]
+        self.priced[rows[more]] = -np.inf  # pairs left out: look at these rows again
+        return rows[i], j, bound
 
     def _landmarks(self) -> None:
         """The map's landmark fields (`map_landmarks`, searched once per map) at the rows and

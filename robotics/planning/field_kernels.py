@@ -281,7 +281,7 @@ def pair_bounds(src, tgt, i, j, at_sources, at_targets, diagonal):
 
 @njit(cache=True)
 def below(src, tgt, floor_src, floor_tgt, at_sources, at_targets, limit_src, limit_tgt, tol,
-          diagonal, order, ptr, buckets, size):
+          diagonal, order, ptr, buckets, size, best, skip_ptr, skip):
     """Every pair (i, j) whose lower bound on the cost from cell ``src[i]`` to cell ``tgt[j]``
     is below ``limit_src[i] + limit_tgt[j] - tol``: the bound is the largest of
     ``floor_src[i]``, ``floor_tgt[j]``, the Manhattan (octile) distance and the landmark (ALT)
@@ -292,13 +292,24 @@ def below(src, tgt, floor_src, floor_tgt, at_sources, at_targets, limit_src, lim
     ``order[ptr[b]:ptr[b + 1]]`` lie in square b), so a source looks only at the squares
     whose distance (at least the row and the column offset to the square) is below its
     limit plus the square's largest target limit.
-    The landmarks are looked at only where the cheaper bounds fall short. Returns ``(i, j,
-    bound, used)``.
+    The landmarks are looked at only where the cheaper bounds fall short.
+
+    With ``best`` > 0 only each source's ``best`` pairs most below (least ``bound -
+    limit_src[i] - limit_tgt[j]``; ties in scan order) are kept, in that order, leaving out
+    the targets ``skip[skip_ptr[i]:skip_ptr[i + 1]]`` of source i (``skip_ptr`` empty: none);
+    a pair that cannot be among them is dropped as soon as its bound so far shows it.
+    Returns ``(i, j, bound, used, more)``: ``more[i]`` is True where source i had more pairs
+    below than it kept.
     """
     out_i = np.empty(1024, dtype=np.int64)
     out_j = np.empty(1024, dtype=np.int64)
     out_b = np.empty(1024)
     used = 0
+    more = np.zeros(src.shape[0], dtype=np.bool_)
+    left_out = np.zeros(tgt.shape[0], dtype=np.bool_)
+    kept_j = np.empty(max(best, 1), dtype=np.int64)
+    kept_b = np.empty(max(best, 1))
+    kept_r = np.empty(max(best, 1))
     top = limit_tgt.max() if limit_tgt.size else 0.0
     rows = (ptr.size - 1) // buckets
     square_top = np.full(ptr.size - 1, -np.inf)  # each square's largest target limit
@@ -309,6 +320,10 @@ def below(src, tgt, floor_src, floor_tgt, at_sources, at_targets, limit_src, lim
         reach = limit_src[i] + top - tol
         if reach <= floor_src[i]:
             continue
+        if skip_ptr.size:
+            for q in range(skip_ptr[i], skip_ptr[i + 1]):
+                left_out[skip[q]] = True
+        kept = 0
         sr, sc, row = src[i, 0], src[i, 1], at_sources[i]
         r0, r1 = max(0.0, (sr - reach) // size), min(rows - 1.0, (sr + reach) // size)
         c0, c1 = max(0.0, (sc - reach) // size), min(buckets - 1.0, (sc + reach) // size)
@@ -323,19 +338,49 @@ def below(src, tgt, floor_src, floor_tgt, at_sources, at_targets, limit_src, lim
                     continue
                 for q in range(ptr[cell], ptr[cell + 1]):
                     j = order[q]
+                    if left_out[j]:
+                        continue
                     limit = limit_src[i] + limit_tgt[j] - tol
-                    best = max(floor_src[i], floor_tgt[j],
-                               _grid_distance(abs(sr - tgt[j, 0]), abs(sc - tgt[j, 1]), diagonal))
+                    bound = max(floor_src[i], floor_tgt[j],
+                                _grid_distance(abs(sr - tgt[j, 0]), abs(sc - tgt[j, 1]),
+                                               diagonal))
+                    # the least reduced bound kept so far decides whether this pair can join
+                    worst = kept_r[kept - 1] if best > 0 and kept == best else np.inf
                     lm = 0
-                    while best < limit and lm < row.size:
-                        best = max(best, abs(row[lm] - at_targets[j, lm]))
+                    while bound < limit and lm < row.size and (
+                            bound - limit_src[i] - limit_tgt[j] < worst or not more[i]):
+                        bound = max(bound, abs(row[lm] - at_targets[j, lm]))
                         lm += 1
-                    if best < limit:
+                    if bound >= limit:
+                        continue
+                    if best == 0:
                         out_i, out_j, out_b = (_grow(out_i, used), _grow(out_j, used),
                                                _grow(out_b, used))
-                        out_i[used], out_j[used], out_b[used] = i, j, best
+                        out_i[used], out_j[used], out_b[used] = i, j, bound
                         used += 1
-    return out_i, out_j, out_b, used
+                        continue
+                    reduced = bound - limit_src[i] - limit_tgt[j]
+                    if lm < row.size or reduced >= worst:
+                        more[i] = True  # below (or maybe below), not among the best
+                        continue
+                    if kept == best:
+                        more[i] = True  # the last kept one drops out
+                        kept -= 1
+                    at = kept
+                    while at > 0 and kept_r[at - 1] > reduced:
+                        kept_j[at], kept_b[at], kept_r[at] = kept_j[at - 1], kept_b[at - 1], \
+                            kept_r[at - 1]
+                        at -= 1
+                    kept_j[at], kept_b[at], kept_r[at] = j, bound, reduced
+                    kept += 1
+        for q in range(kept):
+            out_i, out_j, out_b = _grow(out_i, used), _grow(out_j, used), _grow(out_b, used)
+            out_i[used], out_j[used], out_b[used] = i, kept_j[q], kept_b[q]
+            used += 1
+        if skip_ptr.size:
+            for q in range(skip_ptr[i], skip_ptr[i + 1]):
+                left_out[skip[q]] = False
+    return out_i, out_j, out_b, used, more
 
 
 @njit(cache=True)

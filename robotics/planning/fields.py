@@ -165,21 +165,58 @@ def pairs_below(sources: np.ndarray, targets: np.ndarray, limit_sources: np.ndar
     landmark (ALT) bounds of the landmarks whose exact fields at the cells are
     ``at_sources`` / ``at_targets`` (cells x landmarks). A source looks only at the targets
     near enough (bucketed in squares of `BUCKET` cells), so small limits cost little."""
+    i, j, bound, _ = _below(sources, targets, limit_sources, limit_targets, floor_sources,
+                            floor_targets, at_sources, at_targets, diagonal, tol, 0, None)
+    return i, j, bound
+
+
+def best_pairs_below(sources: np.ndarray, targets: np.ndarray, limit_sources: np.ndarray,
+                     limit_targets: np.ndarray, *, best: int, floor_sources: np.ndarray,
+                     floor_targets: np.ndarray, at_sources: np.ndarray, at_targets: np.ndarray,
+                     leave_out: tuple[np.ndarray, np.ndarray] | None = None,
+                     diagonal: bool = False, tol: float = 0.0,
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Of `pairs_below`'s pairs, each source's ``best`` (>= 1) most below its limits (least
+    ``bound - limit_sources[i] - limit_targets[j]``; ties in `pairs_below`'s order), sorted
+    by source and then by that: what partial pricing of an assignment takes, found without
+    listing (or bounding with every landmark) the pairs that cannot be among them.
+    ``leave_out`` (``ptr``, ``targets``; CSR) names the targets of each source to pass over
+    (pairs already known). Returns ``(i, j, bound, more)``; ``more[i]``: source i had more
+    pairs below than it got."""
+    if isinstance(best, bool) or not isinstance(best, int) or best < 1:
+        raise OptionError(f"best {best!r} pairs per source is not allowed; allowed: an "
+                          "integer >= 1")
+    return _below(sources, targets, limit_sources, limit_targets, floor_sources, floor_targets,
+                  at_sources, at_targets, diagonal, tol, best, leave_out)
+
+
+def _below(sources: np.ndarray, targets: np.ndarray, limit_sources: np.ndarray,
+           limit_targets: np.ndarray, floor_sources: np.ndarray, floor_targets: np.ndarray,
+           at_sources: np.ndarray, at_targets: np.ndarray, diagonal: bool, tol: float,
+           best: int, leave_out: tuple[np.ndarray, np.ndarray] | None,
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`pairs_below` / `best_pairs_below` (``best`` 0: all pairs): the targets bucketed for
+    `robotics.planning.field_kernels.below`."""
     def f64(a: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(a, dtype=np.float64)
 
-    src = np.ascontiguousarray(sources, dtype=np.int64).reshape(-1, 2)
-    tgt = np.ascontiguousarray(targets, dtype=np.int64).reshape(-1, 2)
+    def i64(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a, dtype=np.int64)
+
+    src = i64(sources).reshape(-1, 2)
+    tgt = i64(targets).reshape(-1, 2)
     extent = np.concatenate([src, tgt]).max(axis=0) + 1 if len(src) and len(tgt) else (1, 1)
     rows, buckets = (int(x) // BUCKET + 1 for x in extent)
     square = (tgt[:, 0] // BUCKET) * buckets + tgt[:, 1] // BUCKET
     order = np.argsort(square, kind="stable")
     ptr = np.searchsorted(square[order], np.arange(rows * buckets + 1))
-    out_i, out_j, out_b, used = k.below(
+    skip_ptr, skip = ((i64(leave_out[0]), i64(leave_out[1])) if leave_out is not None else
+                      (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)))
+    out_i, out_j, out_b, used, more = k.below(
         src, tgt, f64(floor_sources), f64(floor_targets), f64(at_sources), f64(at_targets),
         f64(limit_sources), f64(limit_targets), float(tol), bool(diagonal), order, ptr,
-        buckets, BUCKET)
-    return out_i[:used], out_j[:used], out_b[:used]
+        buckets, BUCKET, int(best), skip_ptr, skip)
+    return out_i[:used], out_j[:used], out_b[:used], more
 
 
 def pair_bounds(sources: np.ndarray, targets: np.ndarray, i: np.ndarray, j: np.ndarray, *,
