@@ -14,8 +14,6 @@ the rows whose pair stopped being tight to be matched again (`refit`), not a new
 
 from __future__ import annotations
 
-import heapq
-
 import numpy as np
 from numba import njit
 
@@ -47,11 +45,14 @@ def refit(indptr, cols, cost, u, v, row_of_col, col_of_row, tol):
 
 @njit(cache=True)
 def workspace(n, m):
-    """Scratch arrays for `augment`, clean (``dist`` inf, ``pred`` -1, ``done`` False): ``(dist,
-    pred, done, order, touched, rows, row_dist)``; `augment` leaves them clean again."""
+    """Scratch arrays for `augment`, clean (``dist`` inf, ``pred`` -1, ``done`` False, ``at``
+    -1): ``(dist, pred, done, order, touched, rows, row_dist, heap, at)``; `augment` leaves
+    them clean again. ``heap`` / ``at`` are its queue: a binary heap of columns and each
+    column's place in it."""
     return (np.full(m, np.inf), np.full(m, -1, dtype=np.int64), np.zeros(m, dtype=np.bool_),
             np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64),
-            np.empty(n + 1, dtype=np.int64), np.empty(n + 1))
+            np.empty(n + 1, dtype=np.int64), np.empty(n + 1), np.empty(m, dtype=np.int64),
+            np.full(m, -1, dtype=np.int64))
 
 
 @njit(cache=True)
@@ -61,9 +62,8 @@ def augment(indptr, cols, cost, u, v, row_of_col, col_of_row, start, reached, wo
     reached, and then ``reached`` (a bool per row) marks the rows the search reached: a set
     of rows with fewer columns than rows among its pairs (Hall's condition fails). ``work``
     is a clean `workspace`, left clean (only the columns the search touched are reset)."""
-    dist, pred, done, order, touched, rows, row_dist = work
-    heap = [(0.0, np.int64(-1))]
-    heap.pop()
+    dist, pred, done, order, touched, rows, row_dist, heap, at = work
+    size = 0
     finished = 0
     n_touched = 0
     n_rows = 0
@@ -81,20 +81,24 @@ def augment(indptr, cols, cost, u, v, row_of_col, col_of_row, start, reached, wo
                 if dist[j] == np.inf:
                     touched[n_touched] = j
                     n_touched += 1
+                    at[j] = size
+                    heap[size] = j
+                    size += 1
                 dist[j] = d
                 pred[j] = i
-                heapq.heappush(heap, (d, j))
-        j = -1
-        while heap:
-            d, j = heapq.heappop(heap)
-            if not done[j] and d == dist[j]:
-                break
-            j = -1
-        if j < 0:
+                _sift_up(heap, at, dist, at[j])
+        if size == 0:
             for k in range(n_rows):
                 reached[rows[k]] = True
-            _clean(dist, pred, done, touched, n_touched)
+            _clean(dist, pred, done, at, touched, n_touched)
             return False
+        j = heap[0]
+        size -= 1
+        at[j] = -1
+        if size:
+            heap[0] = heap[size]
+            at[heap[0]] = 0
+            _sift_down(heap, at, dist, size)
         done[j] = True
         order[finished] = j
         finished += 1
@@ -115,16 +119,55 @@ def augment(indptr, cols, cost, u, v, row_of_col, col_of_row, start, reached, wo
         col_of_row[i] = j
         row_of_col[j] = i
         if i == start:
-            _clean(dist, pred, done, touched, n_touched)
+            _clean(dist, pred, done, at, touched, n_touched)
             return True
         j = previous
 
 
 @njit(inline="always")
-def _clean(dist, pred, done, touched, n_touched):
+def _before(a, b, dist):
+    """Whether column ``a`` leaves the queue before ``b``: the nearer first, ties by index."""
+    return dist[a] < dist[b] or (dist[a] == dist[b] and a < b)
+
+
+@njit(inline="always")
+def _sift_up(heap, at, dist, k):
+    j = heap[k]
+    while k > 0:
+        parent = (k - 1) >> 1
+        if not _before(j, heap[parent], dist):
+            break
+        heap[k] = heap[parent]
+        at[heap[k]] = k
+        k = parent
+    heap[k] = j
+    at[j] = k
+
+
+@njit(inline="always")
+def _sift_down(heap, at, dist, size):
+    k = 0
+    j = heap[0]
+    while True:
+        child = 2 * k + 1
+        if child >= size:
+            break
+        if child + 1 < size and _before(heap[child + 1], heap[child], dist):
+            child += 1
+        if not _before(heap[child], j, dist):
+            break
+        heap[k] = heap[child]
+        at[heap[k]] = k
+        k = child
+    heap[k] = j
+    at[j] = k
+
+
+@njit(inline="always")
+def _clean(dist, pred, done, at, touched, n_touched):
     for k in range(n_touched):
         j = touched[k]
-        dist[j], pred[j], done[j] = np.inf, -1, False
+        dist[j], pred[j], done[j], at[j] = np.inf, -1, False, -1
 
 
 @njit(cache=True)
