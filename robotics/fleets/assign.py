@@ -29,10 +29,13 @@ named in configs and docs):
   The assignment's ``cost`` is then the model's (a lower bound on the true total), and
   ``bounded`` names the robots whose pair only has its bound.
   ``value:0`` is the cheap end: no searches at all. Every pair costs its bound from the
-  Manhattan / octile distance and the map's landmarks; the
-  solve starts on each robot's and task's `BOUNDED` nearest pairs, rows it cannot match
-  (Hall's condition fails) get bounded pairs to their `WIDE` nearest free goals, and column
-  generation adds every pair whose bound undercuts the duals: the optimum of the bounds.
+  Manhattan / octile distance and the map's landmarks, and the assignment is the optimum
+  of the bounds: where a component has at most `DENSE_PAIRS` pairs, by the Hungarian
+  method on every pair's bound (`bound_matrix`); above, the solve starts on each robot's
+  and task's `BOUNDED` nearest pairs (free rows first matched by augmenting row reduction,
+  `robotics.fleets.assign_kernels.reduce_rows`), rows it cannot match (Hall's condition
+  fails) get bounded pairs to their `WIDE` nearest free goals, and column generation adds
+  each row's `PRICED` pairs whose bounds undercut the duals most, until none does.
 """
 
 from __future__ import annotations
@@ -50,6 +53,7 @@ from robotics.errors import OptionError, TaskError
 from robotics.fleets import assign_kernels as kernels
 from robotics.planning.fields import (
     best_pairs_below,
+    bound_matrix,
     component_labels,
     field_matrix,
     map_landmarks,
@@ -65,6 +69,11 @@ REACH = 2.0  # a row costs its bounded pairs up to this times its chosen pair's 
 TOL = 1e-9  # float slack of the duals (octile costs a + b sqrt 2; 4-connected: integers)
 BOUNDED = 8  # under ``:estimate=value:0``: nearest pairs per robot and per goal at their bound
 WIDE = 4  # ... and the free goals a robot the solve cannot match gets, at their bound
+#: under ``:estimate=value:0``, components of at most this many pairs (rows x columns) are
+#: solved whole, on every pair's bound (`bound_matrix` + scipy's Hungarian method): faster
+#: there than column generation (measured on the 500 x 500 warehouse: 1.7 against 5 ms at
+#: 200 robots); above it the column generation's sparse solve is
+DENSE_PAIRS = 400_000
 ak.declare(GAP, "param", tuple(ak.Value(g) for g in (0.005, 0.01, 0.02, 0.05)))
 ESTIMATE = "robotics.fleets.assign.assign_tasks:estimate"
 ak.declare(ESTIMATE, "param", tuple(ak.Value(k) for k in (0, 8, 16)))
@@ -281,8 +290,13 @@ class _Lazy:
         self.col_of_row = np.full(self.n, -1, dtype=np.int64)
         self.row_of_col = np.full(self.m, -1, dtype=np.int64)
         self.searches = near > 0
+        self.dense: np.ndarray | None = None  # every pair's bound, where small enough
         with stage("cost matrix"):
             self._landmarks()
+            if not self.searches and self.n * self.m <= DENSE_PAIRS:
+                self.dense = bound_matrix(rows, cols, at_sources=self.at_rows,
+                                          at_targets=self.at_cols, diagonal=diagonal)
+                return
             if not self.searches:
                 self._bound_nearest()
                 return
@@ -328,7 +342,12 @@ class _Lazy:
     def _optimum(self) -> tuple[np.ndarray, np.ndarray]:
         """The optimal matching on the cost model and its pairs' costs (step 2), from the
         duals and matching of the last call (only the rows whose pair changed are matched
-        again)."""
+        again). With every pair's bound at hand (`DENSE_PAIRS`), the Hungarian method on
+        them all."""
+        if self.dense is not None:
+            with self.stage("assignment solve"):
+                _, match = linear_sum_assignment(self.dense)
+                return match, self.dense[np.arange(self.n), match]
         while True:
             with self.stage("assignment solve"):
                 keys, cost = _merged(self.keys, self.cost, self.bound_keys, self.bound_cost)
@@ -358,6 +377,8 @@ class _Lazy:
             self.v[:], self.row_of_col[:], self.col_of_row[:] = 0.0, -1, -1
             self.priced[:] = -np.inf  # v rose: every row may have pairs below again
             kernels.refit(*args, TOL)
+        if not self.searches:
+            kernels.reduce_rows(*args, TOL)
         reached = np.zeros(self.n, dtype=bool)
         kernels.augment_free(*args, reached)
         return np.flatnonzero(reached)

@@ -181,3 +181,59 @@ def augment_free(indptr, cols, cost, u, v, row_of_col, col_of_row, reached):
                                              i, reached, work):
             failed += 1
     return failed
+
+
+@njit(cache=True)
+def reduce_rows(indptr, cols, cost, u, v, row_of_col, col_of_row, tol):
+    """Jonker and Volgenant's augmenting row reduction: match free rows cheaply before
+    `augment_free` searches for the rest. A free row takes its least ``cost - v`` column,
+    lowering that column's ``v`` until its second least ties (a tie: it takes the second),
+    and the row that held the column is free again (next, when ``v`` moved; else later).
+    Every matched pair stays tight and every pair's reduced cost >= -``tol``; ``v`` only
+    falls, on columns that get matched. Each free row is looked at about twice (a bounded
+    auction with no increment); rows with one pair are left to `augment_free`. Returns how
+    many rows are still free."""
+    n = col_of_row.size
+    size = n + 1  # a ring: each row is in it at most once (while free)
+    queue = np.empty(size, dtype=np.int64)
+    tail = 0
+    for i in range(n):
+        if col_of_row[i] < 0:
+            queue[tail] = i
+            tail += 1
+    head, budget = 0, 2 * tail
+    while head != tail and budget > 0:
+        budget -= 1
+        i = queue[head]
+        head = (head + 1) % size
+        u1, u2, j1, j2 = np.inf, np.inf, -1, -1
+        for e in range(indptr[i], indptr[i + 1]):
+            reduced = cost[e] - v[cols[e]]
+            if reduced < u1:
+                u2, j2, u1, j1 = u1, j1, reduced, cols[e]
+            elif reduced < u2:
+                u2, j2 = reduced, cols[e]
+        if j2 < 0:
+            continue  # one pair: left to `augment_free`
+        lower = u1 < u2 - tol
+        owner = row_of_col[j1]
+        u[i] = u1
+        if lower:
+            v[j1] -= u2 - u1
+            u[i] = u2
+        elif owner >= 0:
+            j1, owner = j2, row_of_col[j2]
+            u[i] = u2
+        col_of_row[i], row_of_col[j1] = j1, i
+        if owner >= 0:
+            col_of_row[owner] = -1
+            if lower:  # its column moved away from it: look at it next
+                head = (head - 1) % size
+                queue[head] = owner
+            else:
+                queue[tail] = owner
+                tail = (tail + 1) % size
+    free = 0
+    for i in range(n):
+        free += col_of_row[i] < 0
+    return free

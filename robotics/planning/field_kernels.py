@@ -280,6 +280,24 @@ def pair_bounds(src, tgt, i, j, at_sources, at_targets, diagonal):
 
 
 @njit(cache=True)
+def bound_matrix(src, tgt, at_sources, at_targets, diagonal):
+    """`pair_bounds` of every pair, sources x targets (float64). The landmark fields may be
+    integers (4-connected costs): then the inner loop runs on SIMD lanes."""
+    out = np.empty((src.shape[0], tgt.shape[0]))
+    lms = at_sources.shape[1]
+    for i in range(src.shape[0]):
+        a = at_sources[i]
+        for j in range(tgt.shape[0]):
+            b = at_targets[j]
+            gap = abs(a[0] - b[0]) if lms else a.dtype.type(0)
+            for lm in range(1, lms):
+                gap = max(gap, abs(a[lm] - b[lm]))
+            out[i, j] = max(_grid_distance(abs(src[i, 0] - tgt[j, 0]),
+                                           abs(src[i, 1] - tgt[j, 1]), diagonal), gap)
+    return out
+
+
+@njit(cache=True)
 def below(src, tgt, floor_src, floor_tgt, at_sources, at_targets, limit_src, limit_tgt, tol,
           diagonal, order, ptr, buckets, size, best, skip_ptr, skip):
     """Every pair (i, j) whose lower bound on the cost from cell ``src[i]`` to cell ``tgt[j]``

@@ -234,6 +234,23 @@ def pair_bounds(sources: np.ndarray, targets: np.ndarray, i: np.ndarray, j: np.n
                          np.ascontiguousarray(at_targets, dtype=np.float64), bool(diagonal))
 
 
+def bound_matrix(sources: np.ndarray, targets: np.ndarray, *, at_sources: np.ndarray,
+                 at_targets: np.ndarray, diagonal: bool = False) -> np.ndarray:
+    """`pair_bounds` of every pair, sources x targets: the dense lower-bound matrix, for
+    problems small enough to solve whole. On 4-connected grids the landmark fields (integer
+    costs) are compared as integers, several times faster; the bounds are the same."""
+    src = np.ascontiguousarray(sources, dtype=np.int64).reshape(-1, 2)
+    tgt = np.ascontiguousarray(targets, dtype=np.int64).reshape(-1, 2)
+    at_s, at_t = np.asarray(at_sources), np.asarray(at_targets)
+    exact_ints = (not diagonal and at_s.size + at_t.size > 0
+                  and np.isfinite(at_s).all() and np.isfinite(at_t).all()
+                  and max(np.abs(at_s).max(initial=0), np.abs(at_t).max(initial=0)) < 2**31)
+    kind = np.int32 if exact_ints else np.float64
+    out: np.ndarray = k.bound_matrix(src, tgt, np.ascontiguousarray(at_s, dtype=kind),
+                                     np.ascontiguousarray(at_t, dtype=kind), bool(diagonal))
+    return out
+
+
 def map_landmarks(grid: GridMap, *, diagonal: bool = False) -> np.ndarray:
     """Exact fields of `MAP_LANDMARKS` landmarks (free cells drawn with a fixed seed) at every
     padded cell, padded cells x landmarks (inf where a landmark cannot reach): searched once

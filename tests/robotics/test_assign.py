@@ -14,6 +14,7 @@ import approxkit as ak
 from robotics import GridMap, InvalidCellError, OptionError, assign, cost_matrix, maps
 from robotics.fleets import assign as lazy
 from robotics.fleets.assign import ESTIMATE, GAP, assign_tasks, solve
+from robotics.planning.fields import component_labels, map_landmarks
 from tests.robotics.test_astar import reference_distances
 
 
@@ -186,6 +187,42 @@ def test_an_estimate_serves_as_many_robots_at_costs_that_bound_the_true_ones(pro
     assert result.cost <= true + 1e-9 and true >= dense.cost - 1e-9
     assert result.cost <= dense.cost + 1e-9  # the optimum of a model below the true costs
     assert run.stats[ESTIMATE].executed == 1
+
+
+def bounds_reference(grid: GridMap, starts: list, goals: list, diagonal: bool) -> np.ndarray:
+    """Every pair's lower bound, by numpy: the largest of the Manhattan (octile) distance and
+    the map's landmark bounds of the landmarks in the pair's component (inf across
+    components)."""
+    fields = map_landmarks(grid, diagonal=diagonal)
+    at = lambda cells: fields[(np.array(cells)[:, 0] + 1) * (grid.cols + 2)  # noqa: E731
+                              + np.array(cells)[:, 1] + 1]
+    a, b = at(starts).astype(float), at(goals).astype(float)
+    both = np.isfinite(a)[:, None, :] & np.isfinite(b)[None, :, :]
+    a, b = np.where(np.isfinite(a), a, 0.0), np.where(np.isfinite(b), b, 0.0)
+    d = np.abs(np.array(starts)[:, None, :] - np.array(goals)[None, :, :])
+    grid_d = (d.max(axis=2) + (math.sqrt(2) - 1) * d.min(axis=2)) if diagonal else d.sum(axis=2)
+    gap = np.where(both, np.abs(a[:, None, :] - b[None, :, :]), 0.0)
+    labels = component_labels(grid)
+    same = (labels[tuple(np.array(starts).T)][:, None] ==
+            labels[tuple(np.array(goals).T)][None, :])
+    return np.where(same, np.maximum(grid_d, gap.max(axis=2, initial=0.0)), np.inf)
+
+
+@settings(max_examples=80, deadline=None)
+@given(fleets_on_warehouses(), st.sampled_from([0, 10**9]), st.sampled_from([1, 4]))
+def test_the_bounds_only_estimate_is_the_optimum_of_every_pairs_bound(problem, dense,
+                                                                      priced) -> None:
+    """Whole (``DENSE_PAIRS`` above the problem) or by column generation (below it), the
+    cheap end's assignment is the least-total-bound one over all pairs."""
+    grid, starts, goals, diagonal = problem
+    reference = solve(bounds_reference(grid, starts, goals, diagonal))
+    with mock.patch.multiple(lazy, DENSE_PAIRS=dense, PRICED=priced), \
+            ak.use(ak.Config({ESTIMATE: ak.Value(0)})):
+        result = assign_tasks(grid, starts, goals, diagonal=diagonal)
+    assert len(result) == len(reference) and len(set(result.values())) == len(result)
+    assert result.cost == pytest.approx(reference.cost, abs=1e-6)
+    bounds = bounds_reference(grid, starts, goals, diagonal)
+    assert result.cost == pytest.approx(sum(bounds[i, j] for i, j in result.items()), abs=1e-6)
 
 
 def test_the_bounds_only_estimate_searches_nothing_and_says_every_pair_is_a_bound() -> None:

@@ -9,16 +9,19 @@ from unittest import mock
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robotics import GridMap, InvalidCellError, OptionError, maps
 from robotics.planning import fields
 from robotics.planning.fields import (
+    best_pairs_below,
+    bound_matrix,
     component_labels,
     distance_field,
     field_matrix,
     map_landmarks,
+    pair_bounds,
     pairs_below,
 )
 from robotics.testing import grids
@@ -209,6 +212,72 @@ def test_pairs_below_are_exactly_those_whose_bound_is_below_the_limits(
                 expected[(p, q)] = bound
     assert dict(zip(zip(i.tolist(), j.tolist(), strict=True), b.tolist(), strict=True)) == \
         pytest.approx(expected)
+
+
+def _landmarks_at(grid: GridMap, cells: list, landmarks: list, diagonal: bool) -> np.ndarray:
+    """The landmarks' exact fields at the cells, cells x landmarks."""
+    fields_at = [distance_field(grid, lm, diagonal=diagonal) for lm in landmarks]
+    return np.array([[f[c] for f in fields_at] for c in cells]).reshape(len(cells), -1)
+
+
+@given(grids(max_size=30, density=0.3), st.data(), st.booleans(), st.integers(1, 4))
+def test_best_pairs_below_are_each_sources_pairs_most_below_but_the_known_ones(
+        grid: GridMap, data: st.DataObject, diagonal: bool, best: int) -> None:
+    free = grid.free_cells()
+    cells = st.lists(st.sampled_from(free), min_size=1, max_size=12)
+    sources = _one_component(grid, data.draw(cells))
+    targets = _one_component(grid, sources[:1] + data.draw(cells))
+    landmarks = _one_component(grid, sources[:1] + data.draw(cells))
+    at_s, at_t = (_landmarks_at(grid, c, landmarks, diagonal) for c in (sources, targets))
+    values = st.floats(0, 30, allow_nan=False)
+    limit_s = np.array(data.draw(st.lists(values, min_size=len(sources), max_size=len(sources))))
+    limit_t = -np.array(data.draw(st.lists(values, min_size=len(targets), max_size=len(targets))))
+    floor_s = np.zeros(len(sources))
+    floor_t = np.array(data.draw(st.lists(values, min_size=len(targets), max_size=len(targets))))
+    known = [sorted(data.draw(st.sets(st.integers(0, len(targets) - 1)))) for _ in sources]
+    ptr = np.concatenate([[0], np.cumsum([len(k) for k in known])])
+    args = (np.array(sources), np.array(targets), limit_s, limit_t)
+    kw = dict(floor_sources=floor_s, floor_targets=floor_t, at_sources=at_s, at_targets=at_t,
+              diagonal=diagonal, tol=1e-9)
+    i, j, b, more = best_pairs_below(*args, best=best, leave_out=(
+        ptr, np.array([t for k in known for t in k], dtype=np.int64)), **kw)
+    all_i, all_j, all_b = pairs_below(*args, **kw)
+    below = {(p, q): x for p, q, x in zip(all_i, all_j, all_b, strict=True)
+             if q not in known[p]}
+    got = list(zip(i.tolist(), j.tolist(), strict=True))
+    assert len(set(got)) == len(got) and all(pair in below for pair in got)
+    assert b.tolist() == pytest.approx([below[pair] for pair in got])
+    assert i.tolist() == sorted(i.tolist())  # by source
+    for p in range(len(sources)):
+        mine = [(below[(p, q)] - limit_s[p] - limit_t[q], q) for pp, q in got if pp == p]
+        rest = [x - limit_s[p] - limit_t[q] for (pp, q), x in below.items()
+                if pp == p and (p, q) not in got]
+        assert len(mine) == min(best, len(mine) + len(rest))
+        assert [r for r, _ in mine] == sorted(r for r, _ in mine)  # most below first
+        assert all(r >= mine[-1][0] for r in rest)  # none left out is further below
+        assert bool(more[p]) == bool(rest)
+
+
+@settings(max_examples=300)
+@given(grids(max_size=14, density=0.4), st.data(), st.booleans())
+def test_the_bound_matrix_is_every_pairs_bound(grid: GridMap, data: st.DataObject,
+                                               diagonal: bool) -> None:
+    free = grid.free_cells()
+    cells = st.lists(st.sampled_from(free), min_size=1, max_size=6)
+    sources = _one_component(grid, data.draw(cells))
+    targets = _one_component(grid, sources[:1] + data.draw(cells))
+    landmarks = targets + data.draw(st.lists(st.sampled_from(sources), max_size=2))
+    at_s, at_t = (_landmarks_at(grid, c, landmarks, diagonal) for c in (sources, targets))
+    dense = bound_matrix(np.array(sources), np.array(targets), at_sources=at_s,
+                         at_targets=at_t, diagonal=diagonal)
+    i, j = np.repeat(np.arange(len(sources)), len(targets)), np.tile(np.arange(len(targets)),
+                                                                     len(sources))
+    each = pair_bounds(np.array(sources), np.array(targets), i, j, at_sources=at_s,
+                       at_targets=at_t, diagonal=diagonal)
+    assert dense.dtype == np.float64 and np.array_equal(dense.ravel(), each)
+    exact = np.array([[distance_field(grid, a, diagonal=diagonal)[b] for b in targets]
+                      for a in sources])
+    assert np.allclose(dense, exact)  # a landmark on every target: every bound is exact
 
 
 @given(grids(max_size=14, density=0.4), st.booleans())
