@@ -131,36 +131,34 @@ def _before(a, b, dist):
 
 
 @njit(inline="always")
-def _sift_up(heap, at, dist, k):
-    j = heap[k]
-    while k > 0:
-        parent = (k - 1) >> 1
-        if not _before(j, heap[parent], dist):
-            break
-        heap[k] = heap[parent]
-        at[heap[k]] = k
-        k = parent
+def _put(heap, at, k, j):
     heap[k] = j
     at[j] = k
 
 
 @njit(inline="always")
+def _sift_up(heap, at, dist, k):
+    """Move the column at place ``k`` up to where it belongs (its distance fell)."""
+    j = heap[k]
+    while k > 0 and _before(j, heap[(k - 1) >> 1], dist):
+        _put(heap, at, k, heap[(k - 1) >> 1])
+        k = (k - 1) >> 1
+    _put(heap, at, k, j)
+
+
+@njit(inline="always")
 def _sift_down(heap, at, dist, size):
-    k = 0
-    j = heap[0]
-    while True:
+    """Move the column at the top down to where it belongs (after the first left)."""
+    k, j = 0, heap[0]
+    while 2 * k + 1 < size:
         child = 2 * k + 1
-        if child >= size:
-            break
         if child + 1 < size and _before(heap[child + 1], heap[child], dist):
             child += 1
         if not _before(heap[child], j, dist):
             break
-        heap[k] = heap[child]
-        at[heap[k]] = k
+        _put(heap, at, k, heap[child])
         k = child
-    heap[k] = j
-    at[j] = k
+    _put(heap, at, k, j)
 
 
 @njit(inline="always")
