@@ -423,10 +423,13 @@ def _compile(fn: FunctionType, node: ast.FunctionDef | ast.AsyncFunctionDef,
     freevars = fn.__code__.co_freevars
     helper_cells = {HELPERS[name]: impl for name, impl in helpers.items()}
     params = [ast.arg(name) for name in (*freevars, *helper_cells)]
+    # the function's own name stays what it was: the module's (a recursive call reaches the
+    # decorated function), not a cell of the factory that the def below would make
+    own_name: list[ast.stmt] = [] if node.name in freevars else [ast.Global([node.name])]
     factory = ast.FunctionDef(
         name="__approxkit_factory__",
         args=ast.arguments(posonlyargs=[], args=params, kwonlyargs=[], kw_defaults=[], defaults=[]),
-        body=[node, ast.Return(ast.Name(node.name, ast.Load()))],
+        body=[*own_name, node, ast.Return(ast.Name(node.name, ast.Load()))],
         decorator_list=[],
     )
     body: ast.stmt = factory

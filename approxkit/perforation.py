@@ -38,6 +38,8 @@ import numpy as np
 from approxkit.knobs import Knob, Modulo, Random, RateKnob, Truncate, rate_fraction
 
 _FIRST = itemgetter(0)
+_NO_SPARE: list[Any] = []
+_refcount = sys.getrefcount
 _RANDOM_CHUNK = 1024
 _compress, _cycle, _islice = itertools.compress, itertools.cycle, itertools.islice
 
@@ -190,10 +192,16 @@ class LoopPerforation:
     list by its length when its loop has run (a list that grew meanwhile is followed, see
     `more`). Made once per site and run, so construction is kept cheap: what a knob needs is
     cached per rate.
+
+    Interleaving slices into a new list allocates it and frees it again on every entry (about
+    a quarter of the selection's cost over a list of 2,000 at 0.88), so the list the last
+    entry returned is kept (``_spares``) and refilled by the next entry of the same length,
+    unless something still holds it (the loop of a recursive call or of another thread, a
+    caller of `apply`); `release` lets it go when the run ends.
     """
 
     __slots__ = ("knob", "entries", "_rate", "_executed", "_skipped", "_global_seen",
-                 "_global", "_tallies", "_pattern", "_shared", "_fast", "_rng")
+                 "_global", "_tallies", "_pattern", "_shared", "_fast", "_rng", "_spares")
 
     def __init__(self, site_id: str, knob: Knob) -> None:
         self.knob = knob
@@ -203,6 +211,7 @@ class LoopPerforation:
         self._global = False
         # the common case (modulo, loop scope) has a fast path in `enter`
         self._fast: Plan | None = None
+        self._spares: list[list[Any]] = [_NO_SPARE]  # not empty: the first pop raises nothing
         if not isinstance(knob, RateKnob):
             self._rate = 0.0
             return
@@ -218,6 +227,10 @@ class LoopPerforation:
         elif isinstance(knob, Random):
             self._rng = np.random.default_rng([knob.seed, zlib.crc32(site_id.encode())])
             self._shared = itertools.chain.from_iterable(self._random_chunks())
+
+    def release(self) -> None:
+        """Let go of the kept items held for reuse (the run is over)."""
+        self._spares.clear()
 
     # -- statistics ---------------------------------------------------------------------------
     def _tally(self) -> tuple[_Tally, _Tally]:
@@ -263,9 +276,19 @@ class LoopPerforation:
                 return items[stride], m, self
             if m < sliced_from:  # the first m items: what the list gains is for `more`
                 return _compress(_islice(items, m), _cycle(pattern)), m, self
-            kept: list[Any] = [None] * (m - skipped)
+            # the list an earlier entry returned is refilled when nothing holds it any more
+            # (see `_spares`): taken (an atomic pop, so no other thread takes it too), it is
+            # referenced only by `kept` and getrefcount's argument
+            spares = self._spares
+            try:
+                kept: list[Any] = spares.pop()
+            except IndexError:
+                kept = _NO_SPARE
+            if len(kept) != m - skipped or _refcount(kept) != 2:
+                kept = [None] * (m - skipped)
             for into, source in slices:  # type: ignore[union-attr]  # sliced_from: slices
                 kept[into] = items[source]
+            spares.append(kept)
             return kept, m, self
         if kind is not range and kind is not tuple:
             return self._enter(iterable)

@@ -147,6 +147,8 @@ class use:  # noqa: N801 - a context manager used like a function: ``with ak.use
 
     def __exit__(self, exc_type: object, exc: object, traceback: object) -> None:
         CURRENT.reset(self._token)
+        for loop in self.run.loops.values():  # the run's loops hold their last kept items
+            loop.release()
 
 
 @contextmanager

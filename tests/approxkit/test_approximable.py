@@ -149,6 +149,27 @@ def test_nested_functions_keep_their_closure():
     assert make_closure(10)([1]) == [10]
 
 
+@ak.approximable
+def tree_sum(tree: list) -> int:
+    """A recursive approximable function (its own name is the decorated function)."""
+    total = 0
+    for node in tree:
+        total += tree_sum(node) if isinstance(node, list) else node
+    return total
+
+
+def test_a_recursive_function_calls_itself_decorated():
+    tree = [[2, 3, [4, 5]], 1, 6, [7, 8], 9]
+    site = f"{M}.tree_sum:for_node"
+    assert tree_sum(tree) == 45
+    with ak.use({site: "modulo:0.5"}) as run:
+        assert tree_sum(tree) == (2 + 4) + 6 + 9  # each level keeps its items 0, 2, ...
+    assert run.stats[site].entries == 3  # the recursive calls were perforated too
+    with ak.use({site: "exact"}) as run:
+        assert tree_sum(tree) == 45
+    assert run.stats[site].entries == 4
+
+
 def test_param_takes_its_value_only_under_a_value_knob():
     site = f"{M}.weighted:weight"
     weighted_ = approximable(weighted)

@@ -2,7 +2,9 @@
 compress and their length) against the general path
 (the same knob over an unsized iterator, selected item by item and counted as it runs)."""
 
+import gc
 import math
+import weakref
 from collections import deque
 from fractions import Fraction
 
@@ -145,3 +147,53 @@ def test_the_values_kept_of_a_range_are_cached_within_a_bound_and_stay_right(ran
             assert cached == perforation._cached_values[0] <= bound
     finally:
         perforation.RANGE_CACHE_VALUES = saved
+
+
+# -- the list of kept items an entry refills (see LoopPerforation._spares) --------------------
+def kept_reference(rate: float, items: list) -> list:
+    pattern = modulo_pattern(rate)
+    return [x for i, x in enumerate(items) if pattern[i % len(pattern)]]
+
+
+@ak.approximable
+def nested(lists: list[list[int]], depth: int) -> list[list[int]]:
+    """What the loop over ``lists[depth]`` sees, level by level: each iteration's body first
+    recurses into the next level (whose entry of the same loop site comes while this one's
+    kept items are still being run)."""
+    seen: list[int] = []
+    inner: list[list[int]] = []
+    for x in lists[depth]:
+        if not inner and depth + 1 < len(lists):
+            inner = nested(lists, depth + 1)
+        seen.append(x)
+    return [seen, *inner]
+
+
+@pytest.mark.parametrize("rate", [0.88, 0.83, 0.6])  # 3, 17 and 2 slices interleaved
+def test_an_entry_never_refills_the_kept_items_a_running_loop_still_holds(rate):
+    p, q = ak.Modulo(rate).fraction.as_integer_ratio()
+    m = SLICE_ITEMS * (q - p) * 2  # long enough to be sliced
+    lists = [list(range(level * 10_000, level * 10_000 + m)) for level in range(4)]
+    with ak.use({f"{__name__}.nested:for_x": ak.Modulo(rate)}):
+        first = nested(lists, 0)
+        again = nested(lists, 0)  # the spare lists now exist: the same again
+    assert first == again == [kept_reference(rate, items) for items in lists]
+
+
+def test_the_kept_items_apply_gave_stay_the_callers_and_are_let_go_when_the_run_ends():
+    class Item:
+        pass
+
+    items = [Item() for _ in range(200)]
+    probe = weakref.ref(items[0])
+    with ak.use({f"{__name__}.nested:for_x": ak.Modulo(0.88)}) as run:
+        loop = run.loops[f"{__name__}.nested:for_x"]
+        held = loop.apply(items, False)  # not run yet
+        other = list(loop.apply(items[::-1], False))  # the same length: refills a spare list
+        assert list(held) == kept_reference(0.88, items)
+        assert other == kept_reference(0.88, items[::-1])
+        del held
+        assert list(loop.apply(items, False)) == kept_reference(0.88, items)
+    del items
+    gc.collect()
+    assert probe() is None  # the run's loop held its last kept items only while it was in force
