@@ -49,10 +49,33 @@ class Command:
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports a usage error in one line and exits 2."""
+    """argparse that reports a usage error in one line and exits 2, and that takes the word
+    after an option that needs a value as that value even when it starts with '-' (argparse
+    would stop at ``--budget -5m`` with "expected one argument", which names neither the
+    value nor what is allowed; the option's own check can)."""
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+    def parse_known_args(self, args: Sequence[str] | None = None,  # type: ignore[override]
+                         namespace: argparse.Namespace | None = None,
+                         ) -> tuple[argparse.Namespace, list[str]]:
+        return super().parse_known_args(self._dash_values(sys.argv[1:] if args is None else args),
+                                        namespace)
+
+    def _dash_values(self, args: Sequence[str]) -> list[str]:
+        """``--opt -x`` as ``--opt=-x`` when ``--opt`` takes one value and ``-x`` is not an
+        option of this parser (a missing value before another option is still an error)."""
+        options = self._option_string_actions
+        out: list[str] = []
+        for arg in args:
+            action = options.get(out[-1]) if out else None
+            if (action is not None and action.nargs is None and action.option_strings
+                    and arg.startswith("-") and arg.partition("=")[0] not in options and arg != "--"):
+                out[-1] = f"{out[-1]}={arg}"
+            else:
+                out.append(arg)
+        return out
 
 
 def output_path(text: str) -> Path:

@@ -28,7 +28,9 @@ from approxkit.workload import Workload
 
 @dataclass(frozen=True)
 class ProgressEvent:
-    """Sent before (``finished=False``) and after each evaluation of one version on one split."""
+    """Sent before (``finished=False``) and after each evaluation of one version on one split.
+    ``bound``: ``total`` is only an upper bound (a search that may finish sooner, such as
+    greedy, until the test cases start); else it is the number of evaluations planned."""
 
     done: int
     total: int
@@ -36,6 +38,7 @@ class ProgressEvent:
     split: str
     finished: bool
     reused: bool = False
+    bound: bool = False
 
 
 Progress = Callable[[ProgressEvent], None]
@@ -118,6 +121,7 @@ class Explorer:
         per_split = 2 if workload.has_separate_train and self.report_on == "all" else 1
         self._done = 0
         self._total = self.search.estimate(self.study.space) * per_split
+        self._bound = not getattr(search, "exhaustive", False)  # see `Strategy.estimate`
 
     def run(self) -> Study:
         """Search, decide the front, measure the chosen versions on the test cases, finish."""
@@ -131,9 +135,10 @@ class Explorer:
         if self.workload.has_separate_train:
             chosen = [v for v in study.versions
                       if self.report_on == "all" or v.on_front or v.recommended]
-            self._total = self._done + len(chosen)
+            self._total, self._bound = self._done + len(chosen), False
             for version in chosen:
                 self.evaluate(version.config, TEST)
+        self._bound = False
         self._report("done", TEST, finished=True, total=self._done)
         study.finished = self.ledger.finish()
         return study
@@ -205,4 +210,5 @@ class Explorer:
         if self.progress:
             self.progress(ProgressEvent(
                 self._done, self._total if total is None else total, label, split, finished, reused,
+                self._bound,
             ))

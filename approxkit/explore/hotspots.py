@@ -105,7 +105,11 @@ class Hotspots:
     n_cases: int
     seconds: float  # one plain exact sweep over the cases (fastest, interleaved with ...)
     seconds_instrumented: float  # ... the instrumented sweeps (fastest)
-    case_seconds: tuple[float, ...]  # each case alone, plain exact
+    case_seconds: tuple[float, ...]  # each case alone, plain exact (wall time)
+    case_cpu_seconds: tuple[float, ...]  # the same runs' CPU time (of this process)
+    #: wall time per CPU second over the sweeps (>= 1; about 1 on an idle machine, more when
+    #: other processes share the cores): what the study's runs will take per CPU second
+    contention: float
     joules: float | None
     energy_source: str
     estimated: bool | None
@@ -128,7 +132,8 @@ class Hotspots:
             "schema": "approxkit.hotspots", "schema_version": 1, "workload": self.workload,
             "split": self.split, "n_cases": self.n_cases, "seconds": self.seconds,
             "seconds_instrumented": self.seconds_instrumented, "overhead": self.overhead,
-            "case_seconds": list(self.case_seconds), "joules": self.joules,
+            "case_seconds": list(self.case_seconds), "case_cpu_seconds": list(self.case_cpu_seconds),
+            "contention": self.contention, "joules": self.joules,
             "energy_source": self.energy_source, "estimated": self.estimated,
             "sites": [s.to_dict() for s in self.sites],
         }
@@ -305,8 +310,8 @@ def hotspots(
             workload.run(case)
 
     baseline = energy.measure(sweep, meter=meter, repeats=repeats, min_window_s=min_window_s)
-    case_seconds = tuple(_case_seconds(workload, case) for case in cases)
-    run, sweeps, elapsed, plain, instrumented = _interleaved(workload, cases)
+    case_seconds, case_cpu_seconds = zip(*(_case_seconds(workload, case) for case in cases), strict=True)
+    run, sweeps, elapsed, plain, instrumented, contention = _interleaved(workload, cases)
     known = {s.id: s for s in workload_sites_or_none(workload)}
     ids = list(known) + sorted(set(run.tallies) - set(known))
     per_sweep = elapsed / sweeps
@@ -331,7 +336,8 @@ def hotspots(
     rows.sort(key=lambda r: (not r.ran, -(r.share if r.share is not None else -1.0), r.site))
     return Hotspots(
         workload=workload.name, split=split, n_cases=len(cases), seconds=plain,
-        seconds_instrumented=instrumented, case_seconds=case_seconds, joules=baseline.joules,
+        seconds_instrumented=instrumented, case_seconds=case_seconds,
+        case_cpu_seconds=case_cpu_seconds, contention=contention, joules=baseline.joules,
         energy_source=baseline.source, estimated=baseline.estimated, sites=tuple(rows),
     )
 
@@ -360,13 +366,16 @@ def _registered(site_id: str) -> Site | None:
 
 
 def _interleaved(workload: Workload, cases: Sequence[Any]
-                 ) -> tuple[_InstrumentedRun, int, float, float, float]:
+                 ) -> tuple[_InstrumentedRun, int, float, float, float, float]:
     """Plain and instrumented sweeps, alternating, until both have run `INSTRUMENTED_WINDOW_S`
-    (at least three of each): the run, the instrumented sweeps, their total seconds, and the
-    fastest plain and instrumented sweep (the least disturbed by other load on the machine)."""
+    (at least three of each): the run, the instrumented sweeps, their total seconds, the
+    fastest plain and instrumented sweep (the least disturbed by other load on the machine),
+    and the contention: wall time per CPU second over all the sweeps (at least 1: a workload
+    that computes on several threads uses more CPU than wall time, and is not scaled)."""
     run = _InstrumentedRun()
     plain: list[float] = []
     timed: list[float] = []
+    cpu_start = time.process_time()
     while len(timed) < 3 or sum(timed) < INSTRUMENTED_WINDOW_S or sum(plain) < INSTRUMENTED_WINDOW_S:
         start = time.perf_counter()
         for case in cases:
@@ -380,22 +389,26 @@ def _interleaved(workload: Workload, cases: Sequence[Any]
             timed.append(time.perf_counter() - start)
         finally:
             CURRENT.reset(token)
-    return run, len(timed), sum(timed), min(plain), min(timed)
+    cpu = time.process_time() - cpu_start
+    wall = sum(plain) + sum(timed)
+    contention = max(1.0, wall / cpu) if cpu > 0 else 1.0
+    return run, len(timed), sum(timed), min(plain), min(timed), contention
 
 
-def _case_seconds(workload: Workload, case: Any, window: float = 0.01) -> float:
-    """One case's exact run time: the median of five short windows."""
-    times = []
+def _case_seconds(workload: Workload, case: Any, window: float = 0.01) -> tuple[float, float]:
+    """One case's exact run time, wall and CPU: the medians of five short windows."""
+    walls, cpus = [], []
     for _ in range(5):
-        calls, start = 0, time.perf_counter()
+        calls, start, cpu_start = 0, time.perf_counter(), time.process_time()
         while True:
             workload.run(case)
             calls += 1
             elapsed = time.perf_counter() - start
             if elapsed >= window:
                 break
-        times.append(elapsed / calls)
-    return statistics.median(times)
+        walls.append(elapsed / calls)
+        cpus.append((time.process_time() - cpu_start) / calls)
+    return statistics.median(walls), statistics.median(cpus)
 
 
 def _with_potential(row: SiteHotspot, levels: Sequence[Knob]) -> SiteHotspot:

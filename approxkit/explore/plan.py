@@ -193,7 +193,13 @@ def seconds_per_version(
     are measured too, at the train cases' mean time. Approximate runs are counted as long as
     exact ones. A case shorter than ``min_window_s`` is repeated: its windows come out longer
     than the minimum (`WINDOW_OVERSHOOT`) and calibrating costs about `CALIBRATION_WINDOWS`
-    of them; a longer case is one call per window and per calibration."""
+    of them; a longer case is one call per window and per calibration.
+
+    The case times are CPU time, and the whole is scaled by the machine's contention as the
+    hotspot sweeps measured it (`Hotspots.contention`, wall per CPU second): a case times
+    faster in a short window than it runs on average when other processes share the cores,
+    and the windows calibrated once come out longer too (a k-means study estimated at 11 s
+    from wall-time case times took 26 s at load ~6 on 2 cores)."""
     def cost(case_seconds: Sequence[float]) -> float:
         total = 0.0
         for t in case_seconds:
@@ -203,9 +209,9 @@ def seconds_per_version(
             total += 3 * t + 2 * calibration + 2 * repeats * window
         return total
 
-    train = cost(report.case_seconds)
-    mean = sum(report.case_seconds) / max(1, len(report.case_seconds))
-    return train + cost([mean] * test_cases)
+    times = report.case_cpu_seconds
+    mean = sum(times) / max(1, len(times))
+    return (cost(times) + cost([mean] * test_cases)) * report.contention
 
 
 def choose_strategy(

@@ -3,7 +3,8 @@ storing and resuming are the study's job (``evaluate`` returns a stored result w
 
 Add a strategy by implementing `Strategy` (a ``name``, an upper bound ``estimate`` for the
 progress bar, and ``search``) and passing the object to `explore`, or registering it in
-`STRATEGIES`.
+`STRATEGIES`. A strategy that measures exactly its estimate says so with ``exhaustive = True``
+(the progress bar then shows it as the total, not as "up to").
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ class Grid:
     """Every combination of levels (each site exact or at one of its levels)."""
 
     name = "grid"
+    exhaustive = True  # it measures exactly `estimate` versions
 
     def estimate(self, space: Space) -> int:
         return space.grid_size

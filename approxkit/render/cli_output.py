@@ -54,16 +54,19 @@ class ProgressBar:
         if event.finished and event.label != "done":
             self.stored += 1
         verb = "stored" if event.reused else "measured" if event.finished else "measuring"
+        # a search that may finish sooner (greedy) has no total yet, only its upper bound
+        of = f" of up to {event.total}" if event.bound else f"/{event.total}"
         if self._plain is not None and event.finished:
             now = time.monotonic()
             if now - self._last_line >= PLAIN_EVERY_S or event.label == "done":
                 self._last_line = now
-                self._plain.print(f"approxkit: {event.done}/{event.total} evaluations "
+                self._plain.print(f"approxkit: {event.done}{of} evaluations "
                                   f"({event.split}), last {verb} {event.label}", highlight=False,
                                   soft_wrap=True)
         self._progress.update(
-            self._task, completed=event.done, total=event.total, split=event.split,
-            description=f"{verb} {event.label}",
+            self._task, completed=event.done, total=None if event.bound else event.total,
+            split=event.split,
+            description=f"{verb} {event.label}" + (f" (up to {event.total} evaluations)" if event.bound else ""),
         )
 
 
@@ -123,9 +126,11 @@ def plan_lines(plan: Plan, min_share: float | None) -> list[str]:
         lines.append(f"approxkit: {plan.switched}")
     est = plan.estimate
     budget = "" if plan.budget is None else f"; budget {plan.budget}, enforced"
+    load = (f"at this machine's load: {report.contention:.1f}x wall time per CPU second"
+            if report.contention >= 1.1 else "longer if the machine gets busier")
     lines.append(
         f"approxkit: {plan.strategy.name} search: {'up to ' if plan.strategy.name != 'grid' else ''}"
         f"{est.versions:,} version{'' if est.versions == 1 else 's'}, estimated {fmt_duration(est.seconds)} (timing and quality; "
-        f"constraint checks not included; longer on a loaded machine){budget}"
+        f"constraint checks not included; {load}){budget}"
     )
     return lines

@@ -96,6 +96,9 @@ MC = "approxkit.examples.montecarlo"
         (["profile", f"{MC}:workload", "--sites", f"{MC}.integrate:nope"], "unknown site id"),
         (["profile", f"{MC}:workload", "--meter", "abacus"], "unknown meter 'abacus'"),
         (["profile", f"{MC}:workload", "--repeat", "0"], "repeats 0"),
+        # a value starting with '-' is the option's value, refused by its own check
+        (["profile", f"{MC}:workload", "--budget", "-5m"],
+         "budget '-5m' is not allowed; allowed: a number of versions (e.g. 200) or a time"),
         (["report", "{tmp}/missing.sqlite"], "does not exist"),
     ],
 )

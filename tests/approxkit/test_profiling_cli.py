@@ -66,7 +66,8 @@ def test_profile_a_file_leaves_out_what_does_not_matter_and_recommends_on_train(
             "time): kmeans.kmeans_step:for_i") in out
     assert "left out: " in out and "kmeans.kmeans_step:for_e (never ran)" in out
     assert "grid search: 2 versions, estimated" in out
-    assert "constraint checks not included; longer on a loaded machine)" in out
+    assert re.search(r"constraint checks not included; (longer if the machine gets busier|at this "
+                     r"machine's load: \d+\.\dx wall time per CPU second)\)", out), out
     assert "recommended under max error 0.2 (chosen on the 4 train cases)" in out
     assert "; train: speedup" in out and "; test (4 cases): speedup" in out
     rows = list(csv.DictReader((folder / "k.csv").open()))

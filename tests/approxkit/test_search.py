@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import pytest
@@ -154,3 +155,55 @@ def test_the_estimate_covers_the_windows_a_study_actually_measures(tmp_path) -> 
         assert (windows, calibrations) == (2 * 2 * 2, 2 * 2)  # repeats x cases x roles; cases x roles
         least = 0.01 * (WINDOW_OVERSHOOT * windows + CALIBRATION_WINDOWS * calibrations)
         assert plan.estimate.seconds_per_version >= least
+
+
+class SharedCores:
+    """A stand-in for the ``time`` module of `approxkit.explore.hotspots`: each run of the
+    workload below advances its CPU clock by ``cpu`` and its wall clock by ``wall`` (a
+    process that gets ``cpu / wall`` of a core while other processes share the machine)."""
+
+    def __init__(self, cpu: float, wall: float) -> None:
+        self.cpu, self.wall, self.now, self.spent = cpu, wall, 0.0, 0.0
+
+    def perf_counter(self) -> float:
+        return self.now
+
+    def process_time(self) -> float:
+        return self.spent
+
+    def tick(self) -> None:
+        self.now += self.wall
+        self.spent += self.cpu
+
+
+@pytest.mark.parametrize("wall", [0.002, 0.005, 0.001, 0.0005])
+def test_the_estimate_counts_the_wall_time_a_loaded_machine_gives_each_cpu_second(monkeypatch, wall) -> None:
+    """A loaded machine (wall 2x or 5x the CPU time of each run) makes the estimate 2x or 5x the
+    same plan's on an idle one (wall = CPU); a workload that computes on two threads (CPU 2x
+    wall) is not scaled down. Clocks injected: no timing asserted."""
+    from approxkit.explore import hotspots as hotspots_module
+    from approxkit.explore.plan import seconds_per_version
+    from approxkit.render.cli_output import plan_lines
+
+    clock = SharedCores(cpu=0.001, wall=wall)
+    monkeypatch.setattr(hotspots_module, "time", clock)
+
+    def run(n: int) -> int:
+        clock.tick()
+        return n
+
+    workload = Workload("ticks", run=run, cases=[1, 2, 3], quality=lambda e, a, c: 0.0)
+    report = hotspots(workload, meter=energy.NullMeter())
+    assert report.case_cpu_seconds == pytest.approx((0.001,) * 3)
+    assert report.case_seconds == pytest.approx((wall,) * 3)
+    contention = max(1.0, wall / 0.001)
+    assert report.contention == pytest.approx(contention)
+    idle = dataclasses.replace(report, contention=1.0)
+    for settings in ((5, 0.1, 0), (2, 0.0005, 3)):  # short cases (windows) and long ones, test cases
+        assert seconds_per_version(report, *settings) == pytest.approx(
+            contention * seconds_per_version(idle, *settings))
+    plan = plan_study(workload, build_space(fx.counting, None, ("modulo:0.5",)),
+                      meter=energy.NullMeter(), strategy="grid", min_share=None)
+    expected = (f"at this machine's load: {contention:.1f}x wall time per CPU second"
+                if contention > 1 else "longer if the machine gets busier")
+    assert expected in plan_lines(plan, None)[-1]

@@ -285,3 +285,18 @@ def test_a_search_stopped_by_its_budget_reports_what_it_did_as_the_total() -> No
     assert len(study.versions) == 4 and study.stopped
     assert (events[-1].label, events[-1].done, events[-1].total) == ("done", 4, 4)
     assert {e.total for e in events[:-1]} == {15}  # the grid's 15 versions, as estimated
+
+
+def test_greedy_shows_its_estimate_as_an_upper_bound_until_the_test_cases_start() -> None:
+    """Greedy stops well before its cap (the grid would be 15 versions): its progress total is
+    "up to" that cap while it searches; the test cases' total is exact, and so is a grid's."""
+    events: list[ProgressEvent] = []
+    study = explore(SPLIT, strategy="greedy", progress=events.append, report_on="all", **FAST)
+    train = [e for e in events if e.split == "train"]
+    test = [e for e in events if e.split == "test"]
+    assert train and test and all(e.bound for e in train) and not any(e.bound for e in test)
+    assert len(study.versions) < train[-1].total
+    assert (events[-1].done, events[-1].total) == (2 * len(study.versions),) * 2
+    grid: list[ProgressEvent] = []
+    explore(SPLIT, strategy="grid", progress=grid.append, **FAST)
+    assert not any(e.bound for e in grid)
