@@ -11,13 +11,17 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import energy
 from approxkit.explore.errors import ExploreError
 from approxkit.explore.hotspots import Hotspots, hotspots
+from approxkit.explore.judging import cases_of
+from approxkit.explore.records import TRAIN
 from approxkit.explore.space import SAME_AS, Dimension, Space
 from approxkit.explore.strategies import Greedy, Grid, Strategy
 from approxkit.knobs import LOOP, MEMO, Modulo, Truncate
+from approxkit.runtime import exact
 from approxkit.workload import Workload
 
 #: Sites below this share of the exact run's time are left out unless named (--min-share).
@@ -184,34 +188,66 @@ class Estimate:
         return self.versions * self.seconds_per_version
 
 
+def short_case_windows(workload: Workload, report: Hotspots, meter: energy.Meter,
+                       min_window_s: float) -> tuple[float | None, ...]:
+    """Per train case, the wall time of one window measured as the study will measure it
+    (calibrated, then timed, under the machine's load now) when the case is shorter than
+    ``min_window_s``; None for a longer case (one call per window). Under load such windows
+    come out longer than on an idle machine, the more so the shorter they are (at load ~4 on 2
+    cores, 2.3x a 10 ms minimum but 1.3x a 100 ms one): measured, not modelled."""
+    cases = cases_of(workload, TRAIN)
+
+    def exact_call(case: Any) -> Any:
+        with exact():
+            return workload.run(case)
+
+    windows: list[float | None] = []
+    for case, t in zip(cases, report.case_seconds, strict=True):
+        if t >= min_window_s:
+            windows.append(None)
+            continue
+        m = energy.measure(exact_call, case, meter=meter, min_window_s=min_window_s, repeats=1, warmup=0)
+        windows.append(m.seconds * m.calls_per_window)
+    return tuple(windows)
+
+
 def seconds_per_version(
     report: Hotspots, repeats: int, min_window_s: float, test_cases: int = 0,
+    windows: Sequence[float | None] | None = None,
 ) -> float:
     """One version's cost from the exact case times: judging (one run per case), warm-up (an
     exact and an approximate run), calibrating the calls per window of each role and
     ``repeats`` sweeps of an exact and an approximate window per case; test cases, when they
     are measured too, at the train cases' mean time. Approximate runs are counted as long as
     exact ones. A case shorter than ``min_window_s`` is repeated: its windows come out longer
-    than the minimum (`WINDOW_OVERSHOOT`) and calibrating costs about `CALIBRATION_WINDOWS`
-    of them; a longer case is one call per window and per calibration.
+    than the minimum (``windows``, per train case, as `short_case_windows` measured them; else
+    `WINDOW_OVERSHOOT` times it) and calibrating costs about `CALIBRATION_WINDOWS` minimum
+    windows (as much more as the windows are); a longer case is one call per window and per
+    calibration.
 
-    The case times are CPU time, and the whole is scaled by the machine's contention as the
-    hotspot sweeps measured it (`Hotspots.contention`, wall per CPU second): a case times
-    faster in a short window than it runs on average when other processes share the cores,
-    and the windows calibrated once come out longer too (a k-means study estimated at 11 s
-    from wall-time case times took 26 s at load ~6 on 2 cores)."""
-    def cost(case_seconds: Sequence[float]) -> float:
+    A case's run in the study takes its CPU time times the machine's contention as the hotspot
+    sweeps measured it (`Hotspots.contention`, wall per CPU second): when other processes
+    share the cores a case runs longer than its short timing windows show (they often fall
+    between two of the other processes' turns)."""
+    contention = report.contention
+    default = WINDOW_OVERSHOOT * min_window_s
+    measured = list(windows) if windows is not None else [None] * len(report.case_cpu_seconds)
+
+    def cost(cases: Sequence[tuple[float, float | None]]) -> float:
         total = 0.0
-        for t in case_seconds:
+        for cpu, measured_window in cases:
+            t = cpu * contention
             short = t < min_window_s
-            window = WINDOW_OVERSHOOT * min_window_s if short else t
-            calibration = CALIBRATION_WINDOWS * min_window_s if short else t
+            window = (measured_window or default) if short else t
+            calibration = CALIBRATION_WINDOWS / WINDOW_OVERSHOOT * window if short else t
             total += 3 * t + 2 * calibration + 2 * repeats * window
         return total
 
-    times = report.case_cpu_seconds
-    mean = sum(times) / max(1, len(times))
-    return (cost(times) + cost([mean] * test_cases)) * report.contention
+    train = list(zip(report.case_cpu_seconds, measured, strict=True))
+    mean_cpu = sum(report.case_cpu_seconds) / max(1, len(train))
+    known = [w for w in measured if w is not None]
+    mean_window = sum(known) / len(known) if known else None
+    return cost(train) + cost([(mean_cpu, mean_window)] * test_cases)
 
 
 def choose_strategy(
@@ -272,7 +308,8 @@ def plan_study(
         space, left = select_sites(space, report, check_min_share(min_share), workload.sites or ())
     space = flag_levels(space, report)
     test_cases = len(workload.cases) if workload.has_separate_train and report_on == "all" else 0
-    per_version = seconds_per_version(report, repeats, min_window_s, test_cases)
+    windows = short_case_windows(workload, report, meter, min_window_s)
+    per_version = seconds_per_version(report, repeats, min_window_s, test_cases, windows)
     limit = budget if budget is not None else Budget.parse(DEFAULT_BUDGET)
     chosen, estimate, switched = choose_strategy(strategy, space, limit, per_version)
     enforced = limit if budget is not None or strategy == "auto" else None

@@ -131,9 +131,9 @@ def test_plan_enforces_the_default_budget_only_for_auto() -> None:
 
 
 def test_the_estimate_covers_the_windows_a_study_actually_measures(tmp_path) -> None:
-    """The plan counts every window a real study stores for a version, each longer than
-    ``min_window_s`` (its calls are calibrated with headroom), and calibrating each case and
-    role: windows counted at exactly ``min_window_s`` underestimated real studies 2.3x.
+    """The plan counts every window a real study stores for a version, each at least
+    ``min_window_s`` (one measured per case, as the study measures them), and calibrating each
+    case and role: windows counted at exactly ``min_window_s`` underestimated real studies 2.3x.
     (Counts, not timings: how much longer a window runs depends on the machine's load.)"""
     import sqlite3
 
@@ -153,7 +153,7 @@ def test_the_estimate_covers_the_windows_a_study_actually_measures(tmp_path) -> 
     assert len(per_evaluation) == 3  # two sites at one level, alone and together
     for windows, calibrations in per_evaluation:
         assert (windows, calibrations) == (2 * 2 * 2, 2 * 2)  # repeats x cases x roles; cases x roles
-        least = 0.01 * (WINDOW_OVERSHOOT * windows + CALIBRATION_WINDOWS * calibrations)
+        least = 0.01 * (windows + CALIBRATION_WINDOWS / WINDOW_OVERSHOOT * calibrations)
         assert plan.estimate.seconds_per_version >= least
 
 
@@ -178,11 +178,11 @@ class SharedCores:
 
 @pytest.mark.parametrize("wall", [0.002, 0.005, 0.001, 0.0005])
 def test_the_estimate_counts_the_wall_time_a_loaded_machine_gives_each_cpu_second(monkeypatch, wall) -> None:
-    """A loaded machine (wall 2x or 5x the CPU time of each run) makes the estimate 2x or 5x the
-    same plan's on an idle one (wall = CPU); a workload that computes on two threads (CPU 2x
-    wall) is not scaled down. Clocks injected: no timing asserted."""
+    """On a loaded machine (wall 2x or 5x the CPU time of each run) each run of a case counts 2x
+    or 5x what it does on an idle one (wall = CPU); a workload that computes on two threads
+    (CPU 2x wall) is not scaled down. Clocks injected: no timing asserted."""
     from approxkit.explore import hotspots as hotspots_module
-    from approxkit.explore.plan import seconds_per_version
+    from approxkit.explore.plan import CALIBRATION_WINDOWS, WINDOW_OVERSHOOT, seconds_per_version
     from approxkit.render.cli_output import plan_lines
 
     clock = SharedCores(cpu=0.001, wall=wall)
@@ -199,9 +199,18 @@ def test_the_estimate_counts_the_wall_time_a_loaded_machine_gives_each_cpu_secon
     contention = max(1.0, wall / 0.001)
     assert report.contention == pytest.approx(contention)
     idle = dataclasses.replace(report, contention=1.0)
-    for settings in ((5, 0.1, 0), (2, 0.0005, 3)):  # short cases (windows) and long ones, test cases
-        assert seconds_per_version(report, *settings) == pytest.approx(
-            contention * seconds_per_version(idle, *settings))
+    # cases longer than a window (and 3 test cases): every run of them takes `contention` x longer
+    assert seconds_per_version(report, 2, 0.0005, 3) == pytest.approx(
+        contention * seconds_per_version(idle, 2, 0.0005, 3))
+    # short cases: their windows are wall time, counted as measured (here: none, so 1.3x the
+    # minimum); the judging and warm-up runs (3 per case) take `contention` x longer
+    assert seconds_per_version(report, 5, 0.1) - seconds_per_version(idle, 5, 0.1) == pytest.approx(
+        3 * 3 * 0.001 * (contention - 1))
+    # windows measured twice as long as that count twice: 5 repeats x 2 roles, and calibrating 2 roles
+    default = WINDOW_OVERSHOOT * 0.1
+    longer = seconds_per_version(idle, 5, 0.1, windows=[2 * default] * 3)
+    assert longer - seconds_per_version(idle, 5, 0.1) == pytest.approx(
+        3 * default * (2 * 5 + 2 * CALIBRATION_WINDOWS / WINDOW_OVERSHOOT))
     plan = plan_study(workload, build_space(fx.counting, None, ("modulo:0.5",)),
                       meter=energy.NullMeter(), strategy="grid", min_share=None)
     expected = (f"at this machine's load: {contention:.1f}x wall time per CPU second"
