@@ -120,7 +120,10 @@ class Explorer:
         self._results: dict[str, VersionResult] = {}
         per_split = 2 if workload.has_separate_train and self.report_on == "all" else 1
         self._done = 0
-        self._total = self.search.estimate(self.study.space) * per_split
+        planned = self.search.estimate(self.study.space)
+        if budget is not None and budget.versions is not None:  # the search stops there
+            planned = min(planned, budget.versions)
+        self._total = planned * per_split
         self._bound = not getattr(search, "exhaustive", False)  # see `Strategy.estimate`
 
     def run(self) -> Study:

@@ -8,6 +8,7 @@ nothing; its never running rules it out; the exact case times estimate a version
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -57,6 +58,15 @@ class Budget:
         if number != int(number) or number < 1:
             raise ExploreError(f"budget {text!r} is not allowed; allowed: a whole number of versions >= 1")
         return cls(versions=int(number))
+
+    def cap(self, versions: int, seconds_per_version: float) -> int:
+        """How many of ``versions`` a search stopped at this budget measures at most (a time
+        budget lets a version start until it is spent)."""
+        if self.versions is not None:
+            return min(versions, self.versions)
+        if self.seconds is None or seconds_per_version <= 0:
+            return versions
+        return min(versions, math.ceil(self.seconds / seconds_per_version))
 
     def fits(self, versions: int, seconds: float | None) -> bool:
         if self.versions is not None:
@@ -313,4 +323,6 @@ def plan_study(
     limit = budget if budget is not None else Budget.parse(DEFAULT_BUDGET)
     chosen, estimate, switched = choose_strategy(strategy, space, limit, per_version)
     enforced = limit if budget is not None or strategy == "auto" else None
+    if enforced is not None:
+        estimate = Estimate(enforced.cap(estimate.versions, per_version), per_version)
     return Plan(space, chosen, estimate, enforced, report, tuple(left), switched)

@@ -35,11 +35,15 @@ def _short(config_key: str) -> str:
     return ", ".join(f"{site.rpartition(':')[2]}={knob}" for site, knob in config.items()) or "exact"
 
 
+def _versions(n: int) -> str:
+    return f"{n} version{'' if n == 1 else 's'}"
+
+
 def comparison_table(c: Comparison, name_a: str, name_b: str) -> Table:
     table = Table(
         title=f"A = study {c.a.id} of {escape(name_a)} ({escape(c.a.workload)}), "
               f"B = study {c.b.id} of {escape(name_b)} ({escape(c.b.workload)}): "
-              f"{len(c.matches)} matched versions",
+              f"{_versions(len({m.config for m in c.matches}))} matched",
         caption="B - A with a 95 % bootstrap interval (each study's repeat sweeps resampled on "
                 "their own); an interval that excludes 0 is a real difference",
         caption_justify="left",

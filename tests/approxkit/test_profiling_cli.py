@@ -96,6 +96,7 @@ def test_compare_shows_every_difference_with_its_whole_interval_and_says_a_study
     assert same.returncode == 0, same.stderr
     matches = json.loads((folder / "two.json").read_text())["matches"]
     assert len(matches) == 6  # 3 versions x train and test
+    assert "(blur:workload): 3 versions matched" in same.stdout  # versions, not their rows
     for m in matches:
         for key, scale in (("speedup", 1.0), ("energy_saving", 100.0)):
             low, high = m[key]["interval"]

@@ -120,6 +120,16 @@ def test_auto_picks_grid_when_it_fits_and_greedy_otherwise() -> None:
     assert chosen.name == "grid" and message is None  # asked for: not switched
 
 
+def test_the_estimate_counts_no_more_versions_than_the_budget_lets_the_search_measure() -> None:
+    space = build_space(fx.counting, None, fx.LEVELS)  # 15 grid versions
+    plan = plan_study(fx.counting, space, meter=energy.NullMeter(), strategy="auto",
+                      budget=Budget(versions=3), min_share=None)
+    assert plan.strategy.name == "greedy" and plan.estimate.versions == 3
+    assert Budget(versions=3).cap(15, 2.0) == 3 and Budget(versions=30).cap(15, 2.0) == 15
+    assert Budget(seconds=9.0).cap(15, 2.0) == 5  # the 5th version starts at 8 s, before 9 s
+    assert Budget(seconds=90.0).cap(15, 2.0) == 15
+
+
 def test_plan_enforces_the_default_budget_only_for_auto() -> None:
     space = build_space(fx.counting, None, fx.LEVELS)
     meter = energy.NullMeter()

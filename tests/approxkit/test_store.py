@@ -284,7 +284,7 @@ def test_a_search_stopped_by_its_budget_reports_what_it_did_as_the_total() -> No
                     progress=events.append, **FAST)
     assert len(study.versions) == 4 and study.stopped
     assert (events[-1].label, events[-1].done, events[-1].total) == ("done", 4, 4)
-    assert {e.total for e in events[:-1]} == {15}  # the grid's 15 versions, as estimated
+    assert {e.total for e in events[:-1]} == {4}  # the grid's 15 versions, capped by the budget
 
 
 def test_greedy_shows_its_estimate_as_an_upper_bound_until_the_test_cases_start() -> None:
