@@ -83,6 +83,15 @@ def test_computed_float_rates_are_read_as_small_fractions_in_bounded_memory(rate
     assert run.stats[SITE].skipped == 3000 * fraction.numerator // fraction.denominator
 
 
+@given(st.integers(0, 400), any_rates | rates, st.sampled_from(sorted(SOURCES)))
+def test_the_jth_iteration_modulo_runs_is_floor_j_over_one_minus_the_rate(m, rate, source):
+    """The order and spacing docs/guide.md states: the kept iterations are floor(j / (1 - r))."""
+    r = read_as(rate)
+    with ak.use({SITE: ak.Modulo(rate)}):
+        out = collect(SOURCES[source](m))
+    assert out == [math.floor(j / (1 - r)) for j in range(len(out))]
+
+
 def test_modulo_075_runs_every_fourth_iteration():
     with ak.use({SITE: "modulo:0.75"}):
         assert collect(range(13)) == [0, 4, 8, 12]
