@@ -331,9 +331,11 @@ def below(src, tgt, floor_src, floor_tgt, at_sources, at_targets, limit_src, lim
     top = limit_tgt.max() if limit_tgt.size else 0.0
     rows = (ptr.size - 1) // buckets
     square_top = np.full(ptr.size - 1, -np.inf)  # each square's largest target limit
+    band_top = np.full(rows, -np.inf)  # ... and each row of squares'
     for cell in range(ptr.size - 1):
         for q in range(ptr[cell], ptr[cell + 1]):
             square_top[cell] = max(square_top[cell], limit_tgt[order[q]])
+        band_top[cell // buckets] = max(band_top[cell // buckets], square_top[cell])
     for i in range(src.shape[0]):
         reach = limit_src[i] + top - tol
         if reach <= floor_src[i]:
@@ -344,12 +346,17 @@ def below(src, tgt, floor_src, floor_tgt, at_sources, at_targets, limit_src, lim
         kept = 0
         sr, sc, row = src[i, 0], src[i, 1], at_sources[i]
         r0, r1 = max(0.0, (sr - reach) // size), min(rows - 1.0, (sr + reach) // size)
-        c0, c1 = max(0.0, (sc - reach) // size), min(buckets - 1.0, (sc + reach) // size)
         for br in range(int(r0), int(r1) + 1):
+            # no target of a square is nearer than the square, nor of a row of squares than
+            # the row: the columns of squares left are those whose offset can still be below
+            dr = max(0, br * size - sr, sr - (br * size + size - 1))
+            across = limit_src[i] + band_top[br] - tol - (0 if diagonal else dr)
+            if max(floor_src[i], float(dr)) >= limit_src[i] + band_top[br] - tol:
+                continue
+            c0 = max(0.0, (sc - across) // size)
+            c1 = min(buckets - 1.0, (sc + across) // size)
             for bc in range(int(c0), int(c1) + 1):
                 cell = br * buckets + bc
-                # no target of the square is nearer than the square itself
-                dr = max(0, br * size - sr, sr - (br * size + size - 1))
                 dc = max(0, bc * size - sc, sc - (bc * size + size - 1))
                 if max(floor_src[i], _grid_distance(dr, dc, diagonal)) >= (
                         limit_src[i] + square_top[cell] - tol):
