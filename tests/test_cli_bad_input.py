@@ -35,6 +35,12 @@ CASES = {
                             "--robots 500 is more than the warehouse scene holds"),
     "verify --robots 0": ([*FLEET, "--scenarios", "1", "--robots", "0"], "fleet sizes of 1 or more"),
     "verify --max-listed -1": ([*FLEET, "--max-listed", "-1"], "--max-listed -1 is not allowed"),
+    "verify --scene without --scenarios": ([*FLEET, "--scene", "room"],
+                                           "--scene is only used with --scenarios N"),
+    "verify --robots without --scenarios": ([*FLEET, "--robots", "2"],
+                                            "--robots is only used with --scenarios N"),
+    "verify --seed without --scenarios": ([*FLEET, "--seed", "3"],
+                                          "--seed is only used with --scenarios N"),
 }
 
 

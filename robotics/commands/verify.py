@@ -14,6 +14,8 @@ import approxkit as ak
 from approxkit.cli import EXIT_OK, EXIT_REJECTED, Command, output_path
 
 SERIAL_SHARD = 32  # scenarios per progress step when verifying a drawn family in this process
+DEFAULT_SCENE = "warehouse"  # the scene of a drawn family (--scenarios) when --scene is not given
+FAMILY_OPTIONS = ("scene", "robots", "seed")  # options that only shape a drawn family
 
 
 def _configure(parser: argparse.ArgumentParser) -> None:
@@ -26,12 +28,13 @@ def _configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenarios", type=int, metavar="N",
                         help="verify a fresh seeded family of N scenarios instead of the "
                              "workload's own set (each shard drawn on the worker that checks it)")
-    parser.add_argument("--scene", default="warehouse", metavar="SCENE",
+    parser.add_argument("--scene", metavar="SCENE",
                         help="with --scenarios: warehouse (default), room, large-warehouse")
     parser.add_argument("--robots", default=None, metavar="K,..",
                         help="with --scenarios: fleet sizes to cycle through (default per scene: "
                              "2,3,4,5,6; room 2,4, its robots meet in pairs)")
-    parser.add_argument("--seed", type=int, default=0, help="with --scenarios: the family's seed")
+    parser.add_argument("--seed", type=int, metavar="N",
+                        help="with --scenarios: the family's seed (default 0)")
     parser.add_argument("--executor", metavar="SPEC",
                         help="where fleet verification runs, in shards: serial (default), "
                              "processes:N, local (a fresh Dask LocalCluster), local:N, "
@@ -67,8 +70,9 @@ def _run(args: argparse.Namespace) -> int:
                 with counting_bar("verifying fleet scenarios") as progress:
                     report = (constraint.report(config, executor=executor, progress=progress)
                               if args.scenarios is None else
-                              verify_family(config, args.scene, args.scenarios,
-                                            robots=_fleet_sizes(args.robots), seed=args.seed,
+                              verify_family(config, args.scene or DEFAULT_SCENE, args.scenarios,
+                                            robots=_fleet_sizes(args.robots),
+                                            seed=args.seed or 0,
                                             kinds=constraint.kinds, clearance=constraint.clearance,
                                             variant=constraint.variant, executor=executor,
                                             shard_size=DEFAULT_SHARD if executor else SERIAL_SHARD,
@@ -105,17 +109,23 @@ def _check_counts(args: argparse.Namespace) -> None:
     if args.max_listed < 0:
         raise ak.ApproxkitError(f"--max-listed {args.max_listed} is not allowed; allowed: 0 or more")
     if args.scenarios is None:
+        given = [f"--{name}" for name in FAMILY_OPTIONS if getattr(args, name) is not None]
+        if given:
+            raise ak.ApproxkitError(f"{given[0]} is only used with --scenarios N (a fresh family "
+                                    "of N scenarios); allowed: add --scenarios N, or leave "
+                                    f"{given[0]} out to verify the workload's own scenarios")
         return
     if args.scenarios < 1:
         raise ak.ApproxkitError(f"--scenarios {args.scenarios} is not allowed; allowed: 1 or more "
                                 "(a safety verdict needs at least one scenario)")
     from robotics.fleets.scenarios import SCENES
 
-    if args.scene in SCENES:
-        room = len(SCENES[args.scene]().free_cells()) // 2  # a start and a goal per robot
+    scene = args.scene or DEFAULT_SCENE
+    if scene in SCENES:
+        room = len(SCENES[scene]().free_cells()) // 2  # a start and a goal per robot
         too_many = [k for k in _fleet_sizes(args.robots) or () if k > room]
         if too_many:
-            raise ak.ApproxkitError(f"--robots {too_many[0]} is more than the {args.scene} scene "
+            raise ak.ApproxkitError(f"--robots {too_many[0]} is more than the {scene} scene "
                                     f"holds; allowed: 1 to {room}")
 
 
