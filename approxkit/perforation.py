@@ -269,8 +269,9 @@ class LoopPerforation:
             m = len(items)
             p, q, pattern, slices, stride, sliced_from = fast
             skipped = (m * p) // q
+            count = m - skipped
             self.entries += 1
-            self._executed += m - skipped
+            self._executed += count
             self._skipped += skipped
             if stride is not None:
                 return items[stride], m, self
@@ -284,8 +285,8 @@ class LoopPerforation:
                 kept: list[Any] = spares.pop()
             except IndexError:
                 kept = _NO_SPARE
-            if len(kept) != m - skipped or _refcount(kept) != 2:
-                kept = [None] * (m - skipped)
+            if len(kept) != count or _refcount(kept) != 2:
+                kept = [None] * count
             for into, source in slices:  # type: ignore[union-attr]  # sliced_from: slices
                 kept[into] = items[source]
             spares.append(kept)
