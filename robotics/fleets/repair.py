@@ -14,6 +14,7 @@ every other robot's start and goal).
 
 from __future__ import annotations
 
+import heapq
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -169,10 +170,15 @@ def _targeted(
             of_robot.setdefault(name, []).append(i)
     alive = [True] * len(conflicts)
     left = len(conflicts)
+    ranked = [(-n, name) for name, n in count.items()]  # a heap; entries older than a
+    heapq.heapify(ranked)  # robot's count are dropped when they come up
+
     def most_first() -> Iterator[str]:
         """The robots in conflicts, the most first (ties: the smaller name); sorted only if
         the first cannot be replanned."""
-        first = min(count, key=lambda n: (-count[n], n))
+        while -ranked[0][0] != count.get(ranked[0][1]):
+            heapq.heappop(ranked)
+        first = ranked[0][1]
         yield first
         yield from (n for n in sorted(count, key=lambda n: (-count[n], n)) if n != first)
 
@@ -195,7 +201,9 @@ def _targeted(
                 left -= 1
                 for other in conflicts[i].robots:
                     count[other] -= 1
-                    if not count[other]:
+                    if count[other]:
+                        heapq.heappush(ranked, (-count[other], other))
+                    else:
                         del count[other]
     return left
 
@@ -221,6 +229,9 @@ def _prioritised(
 
 def _check_repairable(robots: Sequence[Mission], clearance: int, at_goal: str) -> None:
     """Conflicts between starts (and, with "stay", between goals) can never be repaired."""
+    if not clearance and len({r.start for r in robots}) == len(robots) and (
+            at_goal != "stay" or len({r.goal for r in robots}) == len(robots)):
+        return  # no two on one cell (the usual case, seen without a search)
     names = [r.name for r in robots]
 
     def together(cells: list[Cell]) -> list[Conflict]:

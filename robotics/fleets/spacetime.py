@@ -26,6 +26,7 @@ states that can no longer reach the goal, which changes no path found.
 
 from __future__ import annotations
 
+import weakref
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -243,7 +244,7 @@ class Reservations:
         """`forever` as a padded array over ``grid`` (`robotics.planning.astar_kernels` layout), kept current."""
         dense = self._dense.get(grid.shape)
         if dense is None:
-            dense = np.full(grid.padded_free.size, k.NEVER, dtype=np.int64)
+            dense = _never_array(grid, self)
             if self._forever:
                 cells = np.array(list(self._forever), dtype=np.int64)
                 held = np.array([min(times) for times in self._forever.values()])
@@ -252,6 +253,20 @@ class Reservations:
                 dense[(r[on] + 1) * grid.padded_width + c[on] + 1] = held[on]
             self._dense[grid.shape] = dense
         return dense
+
+
+def _never_array(grid: GridMap, owner: Reservations) -> np.ndarray:
+    """A padded array of `NEVER` over ``grid`` for ``owner``: the one the grid's last
+    Reservations (in this thread) had once that is gone, filled again (~0.1 ms on the 500 x 500
+    map), else a new one (~1 ms of page faults there: more than a small repair's searches)."""
+    spare = getattr(grid._local, "forever", None)
+    if spare is not None and spare[1]() is None:
+        dense: np.ndarray = spare[0]
+        dense.fill(k.NEVER)
+    else:
+        dense = np.full(grid.padded_free.size, k.NEVER, dtype=np.int64)
+    grid._local.forever = (dense, weakref.ref(owner))
+    return dense
 
 
 def _has_code(r: int, c: int) -> bool:
