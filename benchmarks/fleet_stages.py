@@ -1,8 +1,8 @@
 """The fleet pipeline's stages after the assignment, this tree against another commit: CPU per
 stage, the same robots and tasks, one run.
 
-The seeded 1,000-robot test fleet of `robotics.workloads:warehouse_fleet` on the 500 x 500
-random warehouse and its 200-robot fleet on the MovingAI warehouse map, with the tasks assigned
+The seeded 1,000- and 200-robot test fleets of `robotics.workloads:warehouse_fleet` on the
+500 x 500 random warehouse and its 200-robot fleet on the MovingAI warehouse map, with the tasks assigned
 once by this tree's exact `robotics.assign`, run through `robotics.plan_tasks` in two worker
 processes: one imports this tree, the other a `git archive` of ``--base`` (unpacked once under
 the temporary folder, its compiled kernels cached there). Both are handed that assignment (the
@@ -15,7 +15,7 @@ time, labelled); ratios base / this tree are per run. Both versions must plan th
 find the same conflicts and repair the same robots (a digest of each run), or the script stops.
 
 Run: ``.venv/bin/python benchmarks/fleet_stages.py --base REV [--runs 5]
-[--fleets warehouse-500:1000,warehouse-10-20-10-2-1:200]``; writes
+[--fleets warehouse-500:1000,warehouse-500:200,warehouse-10-20-10-2-1:200]``; writes
 ``benchmarks/results/fleet_stages.json``.
 """
 
@@ -126,7 +126,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--base", help="the commit to compare with (required)")
     parser.add_argument("--runs", type=int, default=5, help="interleaved runs (at least 3)")
-    parser.add_argument("--fleets", default="warehouse-500:1000,warehouse-10-20-10-2-1:200",
+    parser.add_argument("--fleets", default="warehouse-500:1000,warehouse-500:200,warehouse-10-20-10-2-1:200",
                         help="MAP:ROBOTS,... (maps of robotics.task_workload.fleet_map)")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
