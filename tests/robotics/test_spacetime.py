@@ -123,6 +123,28 @@ def test_goal_held_forever_blocks_the_corridor():
     assert find_conflicts({"a": a, "b": found.cells}, at_goal="vanish") == []
 
 
+def test_a_grids_array_of_held_cells_is_reused_only_once_its_reservations_are_gone():
+    """Reservations of one grid and thread take over the padded array of held cells of the
+    last one when that is gone (cleared first), never while it is still in use."""
+    grid = GridMap(CORRIDOR.blocked.copy())
+    parked = Reservations({"a": [(0, 1), (0, 2)]})  # holds the gap (0, 2) for good
+    with pytest.raises(NoPathError):
+        spacetime_astar(grid, (1, 2), [(0, 4)], reservations=parked)
+    held = parked.compiled(grid)[2]
+    free = Reservations()  # while `parked` lives: an array of its own
+    assert free.compiled(grid)[2] is not held
+    assert spacetime_astar(grid, (1, 2), [(0, 4)], reservations=free).cells[-1] == (0, 4)
+    with pytest.raises(NoPathError):  # `parked` still holds the gap
+        spacetime_astar(grid, (1, 2), [(0, 4)], reservations=parked)
+    del free
+    parked_too = Reservations({"a": [(0, 1), (0, 2)]})
+    held = parked_too.compiled(grid)[2]
+    del parked_too
+    again = Reservations()  # takes over the array that held the gap, cleared
+    assert again.compiled(grid)[2] is held
+    assert spacetime_astar(grid, (1, 2), [(0, 4)], reservations=again).cells[-1] == (0, 4)
+
+
 def test_max_time_bounds_the_arrival():
     a = [(0, 1), (0, 1), (0, 1), (0, 1), (0, 2), (0, 3)]
     res = Reservations({"a": a}, at_goal="vanish")
