@@ -217,7 +217,8 @@ def short_case_windows(workload: Workload, report: Hotspots, meter: energy.Meter
             windows.append(None)
             continue
         m = energy.measure(exact_call, case, meter=meter, min_window_s=min_window_s, repeats=1, warmup=0)
-        windows.append(m.seconds * m.calls_per_window)
+        # its calibrated calls, or more when it came out short and was extended to the minimum
+        windows.append(max(m.seconds * m.calls_per_window, min_window_s))
     return tuple(windows)
 
 
