@@ -36,6 +36,18 @@ named in configs and docs):
   `robotics.fleets.assign_kernels.reduce_rows`), rows it cannot match (Hall's condition
   fails) get bounded pairs to their `WIDE` nearest free goals, and column generation adds
   each row's `PRICED` pairs whose bounds undercut the duals most, until none does.
+- ``robotics.fleets.assign.assign_tasks:verify`` (param ``value:r``, integer r >= 1): under
+  ``:estimate`` (ignored without it: the exact method verifies every chosen pair anyway),
+  r rounds of checking the pairs the solve chose: each chosen pair that still costs its
+  bound gets its exact cost (one exact A* search per pair, `astar_batch`), and the model
+  is solved again (the dense route: the Hungarian method on the updated matrix; the sparse
+  route: column generation warm from the last duals and matching). Where a round finds no
+  chosen pair at its bound the assignment is optimal on the true costs (the model is below
+  them everywhere and exact on the matching) and the rounds stop early; ``bounded`` names
+  the robots whose pair still has only its bound after the last round. The solve picks
+  exactly the pairs whose bounds are loosest, so a few rounds remove most of the bounds'
+  error (measured: docs/benchmarks.md). The site's exact level runs no rounds: the
+  estimate alone, as before.
 """
 
 from __future__ import annotations
@@ -51,6 +63,7 @@ from scipy.spatial import cKDTree
 import approxkit as ak
 from robotics.errors import OptionError, TaskError
 from robotics.fleets import assign_kernels as kernels
+from robotics.planning.astar import astar_batch
 from robotics.planning.fields import (
     best_pairs_below,
     bound_matrix,
@@ -77,6 +90,8 @@ DENSE_PAIRS = 400_000
 ak.declare(GAP, "param", tuple(ak.Value(g) for g in (0.005, 0.01, 0.02, 0.05)))
 ESTIMATE = "robotics.fleets.assign.assign_tasks:estimate"
 ak.declare(ESTIMATE, "param", tuple(ak.Value(k) for k in (0, 8, 16)))
+VERIFY = "robotics.fleets.assign.assign_tasks:verify"
+ak.declare(VERIFY, "param", tuple(ak.Value(r) for r in (1, 2, 4)))
 
 
 class Assignment(Mapping[int, int]):
@@ -215,6 +230,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
     gap = _gap(knob.x) if isinstance(knob, ak.Value) else None
     knob = ak.active(ESTIMATE)
     near = _near(knob.x) if isinstance(knob, ak.Value) else None
+    knob = ak.active(VERIFY)
+    rounds = _rounds(knob.x) if isinstance(knob, ak.Value) else 0
     with timer("cost matrix"):
         labels = component_labels(grid)
         robot_part, goal_part = labels[rows[:, 0], rows[:, 1]], labels[cols[:, 0], cols[:, 1]]
@@ -228,7 +245,7 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         a, b = (tasks, robots) if swap else (robots, tasks)
         lazy = _Lazy(grid, (cols if swap else rows)[a], (rows if swap else cols)[b], diagonal,
                      timer, NEAR if near is None else near)
-        match, match_cost, exact = lazy.run(gap, estimate=near is not None)
+        match, match_cost, exact = lazy.run(gap, estimate=near is not None, rounds=rounds)
         for r, c, cost, known in zip(a, b[match], match_cost, exact, strict=True):
             robot, goal = (int(c), int(r)) if swap else (int(r), int(c))
             pairs[robot], costs[robot] = goal, float(cost)
@@ -240,6 +257,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         ak.record(GAP, executed=1, skipped=0)
     if near is not None:
         ak.record(ESTIMATE, executed=1, skipped=0)
+        if rounds:
+            ak.record(VERIFY, executed=1, skipped=0)
     with timer("assignment solve"):
         n, m = len(rows), len(cols)
         ri, gj, cost = (np.concatenate(x) for x in zip(*found, strict=True)) if found else (
@@ -255,6 +274,13 @@ def _near(x: float) -> int:
     if not (float(x).is_integer() and x >= 0):
         raise OptionError(f"estimate {x!r} nearest pairs costed exactly is not allowed; "
                           "allowed: an integer >= 0 (0: no searches, bounds only)")
+    return int(x)
+
+
+def _rounds(x: float) -> int:
+    if not (float(x).is_integer() and x >= 1):
+        raise OptionError(f"verify {x!r} rounds of verifying the chosen pairs is not allowed; "
+                          "allowed: an integer >= 1")
     return int(x)
 
 
@@ -306,20 +332,26 @@ class _Lazy:
                                                    diagonal=diagonal)
             self.keys, self.cost = _merged(self.keys, self.cost, t * self.m + s, c)
 
-    def run(self, gap: float | None, *,
-            estimate: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def run(self, gap: float | None, *, estimate: bool = False,
+            rounds: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The matching (row -> column), its pairs' exact costs and which of them are exact
         (all): optimal when ``gap`` is None, else within ``gap`` (relative) of the optimum.
         With ``estimate`` the optimum of the cost model as it stands after step 2, with the
-        model's costs (bounds where no search reached the pair, there ``False``)."""
+        model's costs (bounds where no search reached the pair, there ``False``), after
+        ``rounds`` rounds of giving the chosen bounded pairs their exact costs (`_verify`)
+        and solving again."""
         while True:
             match, match_cost = self._optimum()
             with self.stage("assignment solve"):
                 chosen = np.arange(self.n) * self.m + match
                 exact = _members(chosen, self.keys)
                 bounded = np.flatnonzero(~exact)
-            if bounded.size == 0 or estimate:
+            if bounded.size == 0 or (estimate and rounds == 0):
                 return match, match_cost, exact
+            if estimate:
+                rounds -= 1
+                self._verify(bounded, match[bounded])
+                continue
             with self.stage("cost matrix"):
                 self._search_rows(bounded, listed=self._reach(bounded, match_cost[bounded]))
             if gap is not None:
@@ -328,6 +360,25 @@ class _Lazy:
                 # the optimum on the bounds is a lower bound on the true optimum
                 if exact.sum() <= (1.0 + gap) * match_cost.sum():
                     return match, exact, np.ones(self.n, dtype=bool)
+
+    def _verify(self, rows: np.ndarray, cols: np.ndarray) -> None:
+        """The exact costs of the pairs (``rows``, ``cols``) from one exact A* search each
+        (`astar_batch`), into the cost model (and the dense bounds, where the solve uses
+        them)."""
+        with self.stage("cost matrix"):
+            paths = astar_batch(self.grid, self.rows[rows], self.cols[cols],
+                                diagonal=self.diagonal)
+            if not paths.found.all():
+                raise AssertionError("a pair within one component has no path")
+            steps = np.abs(np.diff(paths.cells, axis=0)).sum(axis=1) == 2  # diagonal steps
+            steps[paths.offsets[1:-1] - 1] = False  # one path's last cell to the next's first
+            before = np.concatenate([[0], np.cumsum(steps)])  # diagonal steps before each cell
+            diagonal = before[paths.offsets[1:] - 1] - before[paths.offsets[:-1]]
+            cost = np.diff(paths.offsets) - 1 - diagonal + np.sqrt(2) * diagonal
+            self.keys, self.cost = _merged(self.keys, self.cost, rows * self.m + cols, cost)
+            if self.dense is not None:
+                self.dense = self.dense.astype(np.float64, copy=False)
+                self.dense[rows, cols] = cost
 
     def _reach(self, rows: np.ndarray, chosen: np.ndarray) -> list[np.ndarray]:
         """For each of ``rows``, the bounded pairs a search should settle: those whose

@@ -13,7 +13,7 @@ from hypothesis.extra import numpy as hnp
 import approxkit as ak
 from robotics import GridMap, InvalidCellError, OptionError, assign, cost_matrix, maps
 from robotics.fleets import assign as lazy
-from robotics.fleets.assign import ESTIMATE, GAP, assign_tasks, solve
+from robotics.fleets.assign import ESTIMATE, GAP, VERIFY, assign_tasks, solve
 from robotics.planning.fields import component_labels, map_landmarks
 from tests.robotics.test_astar import reference_distances
 
@@ -269,6 +269,59 @@ def test_an_estimate_keeps_bounds_where_the_exact_method_would_search() -> None:
             result = assign_tasks(grid, cells[:150], cells[150:])
         below += result.cost < sum(exact[i, j] for i, j in result.items())
     assert below > 0
+
+
+@settings(max_examples=80, deadline=None)
+@given(fleets_on_warehouses(), st.sampled_from([0, 2]), st.sampled_from([0, 10**9]),
+       st.sampled_from([1, 2]))
+def test_verifying_the_chosen_pairs_makes_them_exact_and_converges_to_the_optimum(
+        problem, k, dense, rounds) -> None:
+    """Under ``:estimate`` (dense route and column generation), ``rounds`` rounds of
+    ``:verify``: every pair not named ``bounded`` costs exactly its true cost, the others at
+    most it, and fewer bounded pairs than the estimate alone; run to convergence, no pair is
+    left at a bound and the total is the dense Hungarian optimum of the exact costs."""
+    grid, starts, goals, diagonal = problem
+    exact = cost_matrix(grid, starts, goals, diagonal=diagonal)
+    optimum = solve(exact)
+    with mock.patch.multiple(lazy, DENSE_PAIRS=dense):
+        with ak.use(ak.Config({ESTIMATE: ak.Value(k)})):
+            estimate = assign_tasks(grid, starts, goals, diagonal=diagonal)
+        with ak.use(ak.Config({ESTIMATE: ak.Value(k), VERIFY: ak.Value(rounds)})) as run:
+            result = assign_tasks(grid, starts, goals, diagonal=diagonal)
+        with ak.use(ak.Config({ESTIMATE: ak.Value(k), VERIFY: ak.Value(10**6)})):
+            converged = assign_tasks(grid, starts, goals, diagonal=diagonal)
+    assert run.stats[VERIFY].executed == 1
+    assert len(result) == len(optimum) and len(set(result.values())) == len(result)
+    for i, j in result.items():
+        if i in result.bounded:
+            assert result.pair_costs[i] <= exact[i, j] + 1e-9
+        else:
+            assert result.pair_costs[i] == pytest.approx(exact[i, j], abs=1e-9)
+            assert result.costs[i, j] == pytest.approx(exact[i, j], abs=1e-9)
+    assert len(result.bounded) < len(estimate.bounded) or not estimate.bounded
+    assert converged.bounded == [] and len(converged) == len(optimum)
+    assert converged.cost == pytest.approx(optimum.cost, abs=1e-6)
+    assert sum(exact[i, j] for i, j in converged.items()) == pytest.approx(optimum.cost,
+                                                                           abs=1e-6)
+
+
+def test_verify_without_an_estimate_leaves_the_exact_method_as_it_is() -> None:
+    grid = maps.random_warehouse(40, 40, seed=3, clutter=0.1)
+    free = grid.free_cells()
+    cells = [free[i] for i in np.random.default_rng(3).choice(len(free), 60, replace=False)]
+    exact = assign_tasks(grid, cells[:30], cells[30:])
+    with ak.use(ak.Config({VERIFY: ak.Value(1)})) as run:
+        result = assign_tasks(grid, cells[:30], cells[30:])
+    assert dict(result) == dict(exact) and result.cost == exact.cost and result.bounded == []
+    assert VERIFY not in run.stats or run.stats[VERIFY].executed == 0
+
+
+def test_a_bad_verify_is_a_typed_error() -> None:
+    grid = GridMap.from_ascii("...")
+    for bad in (0, -1, 1.5):
+        with ak.use(ak.Config({ESTIMATE: ak.Value(0), VERIFY: ak.Value(bad)})), \
+                pytest.raises(OptionError, match="verify"):
+            assign_tasks(grid, [(0, 0)], [(0, 2)])
 
 
 def test_a_bad_estimate_is_a_typed_error() -> None:
