@@ -278,8 +278,9 @@ def test_verifying_the_chosen_pairs_makes_them_exact_and_converges_to_the_optimu
         problem, k, dense, rounds) -> None:
     """Under ``:estimate`` (dense route and column generation), ``rounds`` rounds of
     ``:verify``: every pair not named ``bounded`` costs exactly its true cost, the others at
-    most it, and fewer bounded pairs than the estimate alone; run to convergence, no pair is
-    left at a bound and the total is the dense Hungarian optimum of the exact costs."""
+    most it, and the model's optimum is no lower than the estimate's alone (its costs only
+    rose) nor above the true optimum; run to convergence, no pair is left at a bound and the
+    total is the dense Hungarian optimum of the exact costs."""
     grid, starts, goals, diagonal = problem
     exact = cost_matrix(grid, starts, goals, diagonal=diagonal)
     optimum = solve(exact)
@@ -298,7 +299,7 @@ def test_verifying_the_chosen_pairs_makes_them_exact_and_converges_to_the_optimu
         else:
             assert result.pair_costs[i] == pytest.approx(exact[i, j], abs=1e-9)
             assert result.costs[i, j] == pytest.approx(exact[i, j], abs=1e-9)
-    assert len(result.bounded) < len(estimate.bounded) or not estimate.bounded
+    assert estimate.cost - 1e-6 <= result.cost <= optimum.cost + 1e-6
     assert converged.bounded == [] and len(converged) == len(optimum)
     assert converged.cost == pytest.approx(optimum.cost, abs=1e-6)
     assert sum(exact[i, j] for i, j in converged.items()) == pytest.approx(optimum.cost,
