@@ -19,6 +19,11 @@ and the recommended assignment both bound with, are searched once per map and ke
 the warm-up run pays for them; their one-time
 CPU cost on a fresh copy of the map is printed and recorded.
 
+The exact pipeline here assigns with the lazy method (`robotics.plan_tasks`' default). The
+verified exact assignment (`robotics.fleets.assign.VERIFIED`) is faster on small fleets, so
+each size also times the whole pipeline exact-lazy against exact-verified, interleaved, and
+states the recommended version's saving against the faster of the two (``fastest exact``).
+
 Run: ``.venv/bin/python benchmarks/fleet_pipeline.py`` (``--robots 50,200,1000``,
 ``--repeat 3``, ``--config JSON``); writes ``benchmarks/results/fleet_pipeline.json``, which
 ``benchmarks/render_docs.py`` turns into the table in docs/benchmarks.md.
@@ -27,6 +32,7 @@ Run: ``.venv/bin/python benchmarks/fleet_pipeline.py`` (``--robots 50,200,1000``
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -36,7 +42,7 @@ from rich.console import Console
 
 import approxkit as ak
 import energy
-from robotics.fleets.assign import assign_tasks, cost_matrix
+from robotics.fleets.assign import VERIFIED, assign_tasks, cost_matrix
 from robotics.fleets.tasks import STAGES, TaskPlan, plan_tasks
 from robotics.planning import maps
 from robotics.planning.fields import map_landmarks
@@ -78,6 +84,20 @@ def rows_of(robots: int, plans: dict[str, list[TaskPlan]]) -> list[dict[str, Any
     return rows
 
 
+def fastest_exact(robots: int, plans: dict[str, list[TaskPlan]],
+                  verified: dict[str, list[TaskPlan]]) -> dict[str, Any]:
+    """Whole-pipeline energy of the two exact assignments (lazy / verified, timed interleaved
+    in ``verified``) and the recommended version's saving against the faster one (medians:
+    the recommended runs were interleaved with another exact run)."""
+    lazy, checked = per_run(verified["exact"], TOTAL, "j"), per_run(verified["approx"], TOTAL, "j")
+    best = min(("lazy", lazy), ("verified", checked), key=lambda kv: statistics.median(kv[1]))
+    approx = per_run(plans["approx"], TOTAL, "j")
+    return {"robots": robots, "exact (lazy) J": spread(lazy), "exact (verified) J": spread(checked),
+            "verified / lazy": ratio(checked, lazy), "fastest exact": best[0],
+            "recommended J": spread(approx),
+            "energy ratio": statistics.median(best[1]) / statistics.median(approx)}
+
+
 def before_repair(fleet: TaskFleet, config: ak.Config) -> dict[str, Any]:
     """The optimum and the ``config`` assignment's true total on ``fleet``, before repair."""
     grid = fleet_map(fleet.map)
@@ -112,6 +132,7 @@ def main() -> None:
     meter = energy.auto()
     console = Console(width=150)
     rows: list[dict[str, Any]] = []
+    fastest: list[dict[str, Any]] = []
     outcomes = []
     for n in [int(x) for x in args.robots.split(",") if x]:
         fleet = TaskFleet(WAREHOUSE, n, TEST_SEED + n)
@@ -120,6 +141,9 @@ def main() -> None:
         run = summary(fleet, config, plans)
         rows += rows_of(n, plans)
         console.print(console_table(f"{n:,} robots", rows_of(n, plans), {}))
+        fastest.append(fastest_exact(n, plans, interleaved_plans(fleet, VERIFIED, args.repeat,
+                                                                 meter)))
+        console.print(console_table(f"{n:,} robots: the fastest exact pipeline", fastest[-1:], {}))
         line = (f"{n:,} robots: total path cost {run.exact_cost:,} exact, {run.approx_cost:,} "
                 f"recommended ({run.cost_increase:+.2%}); makespan {run.exact_makespan} / "
                 f"{run.approx_makespan}; conflicts before repair {run.exact_conflicts_before} / "
@@ -162,6 +186,7 @@ def main() -> None:
     formats = {"exact s": ".4f", "recommended s": ".4f", "exact J": ".3f",
                "recommended J": ".3f", "time ratio": ".1f", "energy ratio": ".1f"}
     console.print(f"wrote {record('fleet_pipeline', rows, {'config': config.to_dict(), 'energy': source, 'formats': formats, 'units': units})}")
+    console.print(f"wrote {record('fleet_pipeline_fastest', fastest, {'config': config.to_dict(), 'energy': source, 'formats': {'exact (lazy) J': '.3f', 'exact (verified) J': '.3f', 'recommended J': '.3f', 'verified / lazy': '.2f', 'energy ratio': '.1f'}, 'units': {'verified / lazy': '×', 'energy ratio': '×'}})}")
     console.print(f"wrote {record('fleet_pipeline_quality', outcomes, {'config': config.to_dict(), 'landmark fields once per map, CPU s': round(once, 3), 'formats': {'cost increase %': '+.2f', 'before repair %': '+.2f'}})}")
 
 

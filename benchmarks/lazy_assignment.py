@@ -1,4 +1,4 @@
-"""The two exact assignments side by side: the lazy method against the dense one.
+"""The exact assignments side by side: the lazy method against the dense and the verified one.
 
 On seeded test fleets of `robotics.workloads:warehouse_fleet` (500 x 500 random warehouse,
 robots and tasks on 2n distinct free cells):
@@ -8,12 +8,16 @@ robots and tasks on 2n distinct free cells):
   full matrix);
 - ``lazy``: `robotics.assign` (`robotics.fleets.assign.assign_tasks`): small searches around
   every robot and task, lower bounds elsewhere, a sparse Hungarian method whose LP duals
-  prove the optimum, exact costs only for the pairs the duals cannot rule out.
+  prove the optimum, exact costs only for the pairs the duals cannot rule out;
+- ``verified``: `assign_tasks` under ``estimate=value:0`` with ``verify`` rounds until none is
+  left (`VERIFIED`): the optimum of the pairs' lower bounds, then exact A* costs for the chosen
+  pairs still at a bound and a re-solve, until every chosen pair is exact, which proves the
+  optimum (the other pairs' costs are lower bounds).
 
-Both reach the same optimal total cost (checked); they may pick different ones of equally
+All reach the same optimal total cost (checked); they may pick different ones of equally
 cheap assignments, and the ``after repair`` columns show what that alone does to the path
 cost after repair (`robotics.plan_tasks` with ``method="dense"`` / ``"lazy"``: planning,
-detection, repair as in the pipeline). Runs interleave (each repeat times both,
+detection, repair as in the pipeline; the verified one is `"lazy"` under `VERIFIED`). Runs interleave (each repeat times both,
 alternating which goes first, after a warm-up); CPU time of this process (all threads),
 median and range over the repeats, and the per-run ratio. The machine may be shared:
 compare the ratios of one run.
@@ -33,7 +37,8 @@ from typing import Any
 
 from rich.console import Console
 
-from robotics.fleets.assign import Assignment, assign_tasks, cost_matrix, solve
+import approxkit as ak
+from robotics.fleets.assign import VERIFIED, Assignment, assign_tasks, cost_matrix, solve
 from robotics.fleets.tasks import plan_tasks
 from robotics.planning.grid import Cell, GridMap
 from robotics.task_workload import TEST_SEED, WAREHOUSE, TaskFleet, fleet_map
@@ -52,8 +57,14 @@ def lazy(grid: GridMap, starts: list[Cell], goals: list[Cell]) -> Assignment:
     return assign_tasks(grid, starts, goals)
 
 
+def verified(grid: GridMap, starts: list[Cell], goals: list[Cell]) -> Assignment:
+    """The verified exact assignment: bounds, then exact costs for the chosen pairs only."""
+    with ak.use(VERIFIED):
+        return assign_tasks(grid, starts, goals)
+
+
 METHODS: dict[str, Callable[[GridMap, list[Cell], list[Cell]], Assignment]] = {
-    "dense": dense, "lazy": lazy}
+    "dense": dense, "lazy": lazy, "verified": verified}
 
 
 def main() -> None:
@@ -79,22 +90,31 @@ def main() -> None:
                 c0 = time.process_time()
                 cost[name] = fn(grid, starts, goals).cost
                 cpu[name].append(time.process_time() - c0)
-        if cost["dense"] != cost["lazy"]:
-            raise SystemExit(f"{n} robots: lazy cost {cost['lazy']} is not the optimum "
-                             f"{cost['dense']}")
-        after = {name: plan_tasks(grid, starts, goals, method=name).cost for name in METHODS}
+        for name in ("lazy", "verified"):
+            if cost[name] != cost["dense"]:
+                raise SystemExit(f"{n} robots: {name} cost {cost[name]} is not the optimum "
+                                 f"{cost['dense']}")
+        after = {name: plan_tasks(grid, starts, goals, method=name).cost for name in ("dense", "lazy")}
+        after["verified"] = plan_tasks(grid, starts, goals, config=VERIFIED).cost
         row = {"robots": n, "dense exact CPU s": spread(cpu["dense"]),
                "lazy exact CPU s": spread(cpu["lazy"]),
+               "verified exact CPU s": spread(cpu["verified"]),
                "dense / lazy": ratio(cpu["dense"], cpu["lazy"]),
+               "verified / lazy": ratio(cpu["verified"], cpu["lazy"]),
                "optimal cost": int(cost["dense"]), "dense: after repair": after["dense"],
-               "lazy: after repair": after["lazy"]}
+               "lazy: after repair": after["lazy"], "verified: after repair": after["verified"]}
         rows.append(row)
         console.print(f"{n:,} robots: dense {row['dense exact CPU s']['median']:.3f} s, lazy "
                       f"{row['lazy exact CPU s']['median']:.3f} s "
-                      f"({row['dense / lazy']['median']:.2f}x), cost {row['optimal cost']:,} "
-                      f"both; after repair {after['dense']:,} dense, {after['lazy']:,} lazy")
-    formats = {"dense exact CPU s": ".3f", "lazy exact CPU s": ".3f", "dense / lazy": ".2f"}
-    path = record("lazy_assignment", rows, {"formats": formats, "units": {"dense / lazy": "×"}})
+                      f"({row['dense / lazy']['median']:.2f}x), verified "
+                      f"{row['verified exact CPU s']['median']:.3f} s "
+                      f"({row['verified / lazy']['median']:.2f}x of lazy), cost "
+                      f"{row['optimal cost']:,} all; after repair {after['dense']:,} dense, "
+                      f"{after['lazy']:,} lazy, {after['verified']:,} verified")
+    formats = {"dense exact CPU s": ".3f", "lazy exact CPU s": ".3f",
+               "verified exact CPU s": ".3f", "dense / lazy": ".2f", "verified / lazy": ".2f"}
+    path = record("lazy_assignment", rows, {"formats": formats,
+                                            "units": {"dense / lazy": "×", "verified / lazy": "×"}})
     console.print(f"wrote {path}")
 
 

@@ -143,22 +143,33 @@ class TaskSafety:
 MOVINGAI_MAX_ROBOTS = 200  # 1,000 robots on its 5,699 free cells: exact repair fails
 
 
-def fleets(sizes: tuple[int, ...], seed: int, per_size: int = 1) -> list[TaskFleet]:
+def fleets(sizes: tuple[int, ...], seed: int, per_size: int = 1,
+           maps: tuple[str, ...] = (WAREHOUSE, MOVINGAI)) -> list[TaskFleet]:
     """Seeded fleets of each size on the warehouse and (where present, up to
-    `MOVINGAI_MAX_ROBOTS`) on the MovingAI map."""
-    names = [WAREHOUSE] + ([] if movingai_skipped() else [MOVINGAI])
+    `MOVINGAI_MAX_ROBOTS`) on the MovingAI map; ``maps`` names which of the two."""
+    names = [m for m in maps if m == WAREHOUSE or (m == MOVINGAI and not movingai_skipped())]
     return [TaskFleet(name, n, seed + 7 * k + n) for name in names for n in sizes
             for k in range(per_size) if name == WAREHOUSE or n <= MOVINGAI_MAX_ROBOTS]
 
 
-def warehouse_fleet_workload() -> ak.Workload:
-    """The workload: train on 50- and 200-robot fleets, test on 50, 200 and 1,000 robots."""
+def warehouse_fleet_workload(maps: tuple[str, ...] = (WAREHOUSE, MOVINGAI),
+                             name: str = "warehouse_fleet") -> ak.Workload:
+    """The workload: train on 50- and 200-robot fleets, test on 50, 200 and 1,000 robots, on
+    ``maps``; the safety constraint checks fleets on both maps whatever ``maps`` is."""
     return ak.Workload(
-        name="warehouse_fleet",
+        name=name,
         run=run_fleet,
-        cases=fleets((50, 200, 1000), TEST_SEED),
-        train=fleets((50, 200), TRAIN_SEED),
+        cases=fleets((50, 200, 1000), TEST_SEED, maps=maps),
+        train=fleets((50, 200), TRAIN_SEED, maps=maps),
         quality=fleet_quality,
         constraints=(TaskSafety(fleets((50,), SAFETY_SEED, per_size=4)),),
         sites=SITES,
     )
+
+
+def warehouse500_fleet_workload() -> ak.Workload:
+    """`warehouse_fleet_workload` on the 500 x 500 warehouse alone: the map of issue 11's
+    targets, whose fleets are not so crowded that repair's waits decide the error (on the
+    MovingAI map's 200-robot fleets two equally optimal assignments end up to ~7 % apart after
+    repair, so no version that breaks ties another way stays within a 1 % bound there)."""
+    return warehouse_fleet_workload((WAREHOUSE,), "warehouse500_fleet")

@@ -10,7 +10,8 @@
   `robotics.FleetSafety` over a larger seeded scenario family as the constraint.
 - ``warehouse_fleet``: the whole task pipeline (`robotics.plan_tasks`: assignment, planning,
   repair) on fleets of 50 to 1,000 robots, with the assignment's cost model and solver as
-  sites; see `robotics.task_workload`.
+  sites; see `robotics.task_workload`. ``warehouse500_fleet``: the same on the 500 x 500
+  warehouse alone (the map of issue 11's targets).
 
 Train and test cases are drawn from different seeds, so a version chosen on the train cases is
 reported on cases it was not tuned on. Each workload is built on first use (``module:attribute``
@@ -31,7 +32,7 @@ from robotics.fleets.safety import FleetSafety
 from robotics.fleets.scenarios import SCENES, family
 from robotics.planning.astar import NEIGHBOURS, OPEN_SCAN, WEIGHT, Path, astar
 from robotics.planning.grid import Cell, GridMap
-from robotics.task_workload import warehouse_fleet_workload
+from robotics.task_workload import warehouse500_fleet_workload, warehouse_fleet_workload
 
 TRAIN_SEED, TEST_SEED, SAFETY_SEED = 101, 202, 303
 SITES = {"textbook": (OPEN_SCAN, WEIGHT), "tuned": (NEIGHBOURS, WEIGHT)}
@@ -143,6 +144,7 @@ _BUILDERS = {
     "fleet": lambda: fleet_workload("textbook"),
     "fleet_tuned": lambda: fleet_workload("tuned"),
     "warehouse_fleet": warehouse_fleet_workload,
+    "warehouse500_fleet": warehouse500_fleet_workload,
 }
 _BUILT: dict[str, ak.Workload] = {}
 

@@ -92,6 +92,11 @@ ESTIMATE = "robotics.fleets.assign.assign_tasks:estimate"
 ak.declare(ESTIMATE, "param", tuple(ak.Value(k) for k in (0, 8, 16)))
 VERIFY = "robotics.fleets.assign.assign_tasks:verify"
 ak.declare(VERIFY, "param", tuple(ak.Value(r) for r in (1, 2, 4)))
+#: The verified exact assignment as a config: the bounds' optimum, then verification rounds
+#: without end; they stop once no chosen pair is at its bound, which proves the optimum (every
+#: other pair's cost is a lower bound). Exact, and faster than the lazy method on small fleets
+#: with long paths (benchmarks/lazy_assignment.py); the fleet benchmarks time it as a peer.
+VERIFIED = ak.Config({ESTIMATE: "value:0", VERIFY: f"value:{10**9}"})
 
 
 class Assignment(Mapping[int, int]):

@@ -13,7 +13,7 @@ from hypothesis.extra import numpy as hnp
 import approxkit as ak
 from robotics import GridMap, InvalidCellError, OptionError, assign, cost_matrix, maps
 from robotics.fleets import assign as lazy
-from robotics.fleets.assign import ESTIMATE, GAP, VERIFY, assign_tasks, solve
+from robotics.fleets.assign import ESTIMATE, GAP, VERIFIED, VERIFY, assign_tasks, solve
 from robotics.planning.fields import component_labels, map_landmarks
 from tests.robotics.test_astar import reference_distances
 
@@ -289,7 +289,8 @@ def test_verifying_the_chosen_pairs_makes_them_exact_and_converges_to_the_optimu
             estimate = assign_tasks(grid, starts, goals, diagonal=diagonal)
         with ak.use(ak.Config({ESTIMATE: ak.Value(k), VERIFY: ak.Value(rounds)})) as run:
             result = assign_tasks(grid, starts, goals, diagonal=diagonal)
-        with ak.use(ak.Config({ESTIMATE: ak.Value(k), VERIFY: ak.Value(10**6)})):
+        with ak.use(VERIFIED if k == 0 else  # the public verified exact method
+                    ak.Config({ESTIMATE: ak.Value(k), VERIFY: ak.Value(10**6)})):
             converged = assign_tasks(grid, starts, goals, diagonal=diagonal)
     assert run.stats[VERIFY].executed == 1
     assert len(result) == len(optimum) and len(set(result.values())) == len(result)

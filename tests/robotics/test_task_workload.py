@@ -21,6 +21,16 @@ def test_the_workload_trains_and_tests_on_different_fleets_of_the_sizes_asked() 
     assert all(c.robots <= tw.MOVINGAI_MAX_ROBOTS for c in w.cases if c.map == tw.MOVINGAI)
 
 
+def test_the_500_warehouse_workload_trains_and_tests_on_that_map_alone() -> None:
+    w, mixed = workloads.warehouse500_fleet, workloads.warehouse_fleet
+    assert w.name == "warehouse500_fleet" and w.sites == mixed.sites
+    for ours, theirs in ((w.cases, mixed.cases), (w.train_cases, mixed.train_cases)):
+        assert {c.map for c in ours} == {tw.WAREHOUSE}
+        assert list(ours) == [c for c in theirs if c.map == tw.WAREHOUSE]  # the same fleets
+    safety = [c for c in w.constraints if isinstance(c, TaskSafety)]
+    assert [s.fleets for s in safety] == [c.fleets for c in mixed.constraints]
+
+
 def test_movingai_fleets_are_left_out_with_a_reason_where_the_data_is_absent(
         monkeypatch: pytest.MonkeyPatch, tmp_path) -> None:
     monkeypatch.setattr(tw, "MOVINGAI_DIR", tmp_path)
