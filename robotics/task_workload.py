@@ -38,13 +38,13 @@ MOVINGAI = "warehouse-10-20-10-2-1"
 MOVINGAI_DIR = Path(os.environ.get("MOVINGAI_DATA")
                     or Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai")
 SITES = (GAP, ESTIMATE, VERIFY)
-#: The config `approxkit profile robotics.workloads:warehouse_fleet --max-error 0.01`
+#: The config `approxkit profile robotics.workloads:warehouse500_fleet --max-error 0.01`
 #: recommends (docs/benchmarks.md: the study, its train and test errors): the cost model's
 #: cheap end, ``estimate=value:0`` (no searches: every pair at its bound from the map's
-#: landmarks); under ``:estimate`` the ``:gap`` stopping rule never comes into play (the
-#: estimate stops before it), so this runs as ``estimate=value:0`` alone. The reproduction
-#: and benchmarks/fleet_pipeline.py use it.
-RECOMMENDED = ak.Config({ESTIMATE: "value:0", GAP: "value:0.005"})
+#: landmarks). The study on the mixed workload (``warehouse_fleet``, with the MovingAI map's
+#: crowded fleets, where repair alone puts an equally optimal assignment ~7 % off) picks
+#: ``estimate=value:8`` instead. The reproduction and benchmarks/fleet_pipeline.py use this.
+RECOMMENDED = ak.Config({ESTIMATE: "value:0"})
 
 
 @cache
