@@ -186,7 +186,7 @@ def pipeline_figure(runs: Sequence[PipelineRun]) -> Figure:
                 ax.bar([0, 1], height, bottom=bottom, color=style.OTHERS[k % len(style.OTHERS)],
                        width=0.6, edgecolor="white", linewidth=0.5, label=s.name)
                 bottom = [b + h for b, h in zip(bottom, height, strict=True)]
-            ax.set_xticks([0, 1], ["fastest exact", "recommended"])
+            ax.set_xticks([0, 1], ["exact (lazy)", "recommended"])
             ax.set_title(f"{run.robots:,} robots: {run.energy_ratio:.1f}× less energy\n"
                          f"path cost {run.cost_increase:+.2%}, "
                          f"{plural(run.approx_conflicts, 'collision')}")

@@ -44,7 +44,10 @@ PAPER_FRAMING = (
     "it still costs: the recommended cost model searches nothing, every pair costs its lower "
     "bound from the Manhattan distance and the map's landmark fields (searched once per map). "
     "The planner stays exact, repair removes every conflict and verification checks the "
-    "result.")
+    "result. The exact pipeline here assigns with the lazy method; on fleets of 50 and 200 "
+    "robots the verified exact assignment (every pair's bound, then one exact search per chosen "
+    "pair until none is left at its bound) is faster still, and issue 11's targets are judged "
+    "against the faster of the two (docs/benchmarks.md, the `fleet_pipeline_fastest` table).")
 ASSIGNMENT = ("cost matrix", "assignment solve")  # the stages the assignment's sites approximate
 
 
@@ -143,7 +146,8 @@ def held_back(run: PipelineRun) -> str:
     target = TARGET_RATIO.get(run.robots)
     if target is not None:
         met = run.energy_ratio >= target
-        parts.append(f"Target ≥ {target:.0f}× less energy: {'met' if met else '**missed**'}.")
+        parts.append(f"Target ≥ {target:.0f}× less energy than this exact pipeline: "
+                     f"{'met' if met else '**missed**'}.")
         if not met:
             total = run.total.approx_j
             parts.append(

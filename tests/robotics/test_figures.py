@@ -171,7 +171,7 @@ def test_pipeline_bars_stack_each_stage_exact_beside_recommended_with_the_meter_
                        conflicts=1)
     fig = figures.pipeline_figure([small, big])
     first, second = fig.axes
-    assert [t.get_text() for t in first.get_xticklabels()] == ["fastest exact", "recommended"]
+    assert [t.get_text() for t in first.get_xticklabels()] == ["exact (lazy)", "recommended"]
     drawn = bars(second)
     assert drawn["cost matrix"] == pytest.approx([8.0, 2.0])
     assert drawn["planning"] == pytest.approx([2.0, 2.0])

@@ -21,7 +21,7 @@ def test_a_missed_saving_names_the_assignment_the_stages_after_it_and_the_bound_
     # exact 10 J; recommended 0.5 + 0.1 J assignment + 0.6 J after it (repair 0.4 J): 8.3x
     text = held_back(run(1000, [9.0, 0.2, 0.2, 0.2, 0.2, 0.2], [0.5, 0.1, 0.1, 0.05, 0.4, 0.05],
                          1005))
-    assert "Target ≥ 10× less energy: **missed**" in text
+    assert "Target ≥ 10× less energy than this exact pipeline: **missed**" in text
     assert "of the recommended 1.200 J the assignment still takes 0.600 J (50 %)" in text
     assert "after it 0.600 J (50 %; the largest, the repair, 0.400 J)" in text
     assert "at most 16.7×" in text
@@ -31,6 +31,6 @@ def test_a_missed_saving_names_the_assignment_the_stages_after_it_and_the_bound_
 def test_met_targets_say_so_and_sizes_without_a_target_give_only_the_cost() -> None:
     text = held_back(run(200, [9.0, 0.2, 0.2, 0.2, 0.2, 0.2], [0.5, 0.1, 0.1, 0.05, 0.4, 0.05],
                          1011))
-    assert "Target ≥ 5× less energy: met." in text and "holds it back" not in text
+    assert "Target ≥ 5× less energy than this exact pipeline: met." in text and "holds it back" not in text
     assert "Target ≤ 1% more path cost: **missed**" in text
     assert "less energy" not in held_back(run(50, [1.0] * 6, [1.0] * 6, 1000))
