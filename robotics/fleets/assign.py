@@ -375,11 +375,7 @@ class _Lazy:
                                 diagonal=self.diagonal)
             if not paths.found.all():
                 raise AssertionError("a pair within one component has no path")
-            steps = np.abs(np.diff(paths.cells, axis=0)).sum(axis=1) == 2  # diagonal steps
-            steps[paths.offsets[1:-1] - 1] = False  # one path's last cell to the next's first
-            before = np.concatenate([[0], np.cumsum(steps)])  # diagonal steps before each cell
-            diagonal = before[paths.offsets[1:] - 1] - before[paths.offsets[:-1]]
-            cost = np.diff(paths.offsets) - 1 - diagonal + np.sqrt(2) * diagonal
+            cost = paths.costs()
             self.keys, self.cost = _merged(self.keys, self.cost, rows * self.m + cols, cost)
             if self.dense is not None:
                 self.dense = self.dense.astype(np.float64, copy=False)

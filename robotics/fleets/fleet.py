@@ -19,7 +19,7 @@ import numpy as np
 import approxkit as ak
 from robotics.errors import FleetError, NoPathError
 from robotics.fleets.conflicts import Conflict, check_options, find_conflicts
-from robotics.fleets.paths import PathLists, TimedPaths
+from robotics.fleets.paths import PathLists, TimedPaths, path_steps, replaced_paths
 from robotics.fleets.repair import repair_paths
 from robotics.planning.astar import astar, astar_batch, no_path, planner_is_exact
 from robotics.planning.grid import Cell, GridMap
@@ -101,8 +101,7 @@ class FleetPlan:
     costs: dict[str, int] = field(init=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "costs", self.paths.steps() if isinstance(self.paths, PathLists)
-                           else {n: len(p) - 1 for n, p in self.paths.items()})
+        object.__setattr__(self, "costs", path_steps(self.paths))
 
     @property
     def cost(self) -> int:
@@ -112,10 +111,7 @@ class FleetPlan:
     @property
     def cost_before(self) -> int:
         """Total path steps of the independent plan."""
-        before = self.paths_before
-        if isinstance(before, PathLists):
-            return sum(before.steps().values())
-        return sum(len(p) - 1 for p in before.values())
+        return sum(path_steps(self.paths_before).values())
 
     @property
     def makespan(self) -> int:
@@ -161,7 +157,7 @@ def plan_fleet(
     paths = planned.paths
     if not repair:
         return FleetPlan(paths=paths, at_goal=at_goal,
-                         paths_before=paths if isinstance(paths, PathLists) else dict(paths),
+                         paths_before=replaced_paths(paths, {}),
                          expansions=planned.expansions)
     fixed = repair_paths(grid, robots, paths, kinds=kinds, clearance=clearance, at_goal=at_goal,
                          diagonal=diagonal, timed=planned.timed)

@@ -165,6 +165,20 @@ class PathLists(Mapping[str, list[Cell]]):
         return self._timed
 
 
+def path_steps(paths: Mapping[str, Sequence[Cell]]) -> dict[str, int]:
+    """Each robot's number of steps (cells - 1); a `PathLists` says without making its lists."""
+    if isinstance(paths, PathLists):
+        return paths.steps()
+    return {name: len(path) - 1 for name, path in paths.items()}
+
+
+def replaced_paths(paths: Mapping[str, list[Cell]],
+                   new: Mapping[str, list[Cell]]) -> Mapping[str, list[Cell]]:
+    """``paths`` with the robots of ``new`` given those instead: a copy (a `PathLists` stays
+    one, its flat paths shared, not converted)."""
+    return paths.replaced(new) if isinstance(paths, PathLists) else {**paths, **new}
+
+
 def _as_array(name: str, path: Sequence[Cell] | np.ndarray) -> np.ndarray:
     """A path as an int64 array of shape (steps, 2), or `FleetError` naming the robot."""
     if isinstance(path, np.ndarray):

@@ -24,7 +24,7 @@ import numpy as np
 
 from robotics.errors import NoPathError, RepairError
 from robotics.fleets.conflicts import SMALL_FLEET, Conflict, find_conflicts, has_conflicts
-from robotics.fleets.paths import PathLists, TimedPaths
+from robotics.fleets.paths import TimedPaths, replaced_paths
 from robotics.fleets.spacetime import Reservations, spacetime_astar
 from robotics.planning.grid import Cell, GridMap
 
@@ -90,7 +90,7 @@ def repair_paths(
     else:
         first = conflicts_of(timed if timed is not None else before)
     if not first:
-        return Repair(paths=_replaced(before, {}), conflicts_before=[])
+        return Repair(paths=replaced_paths(before, {}), conflicts_before=[])
     _check_repairable(robots, clearance, at_goal)
     by_name = {r.name: r for r in robots}
     work = [0]
@@ -111,7 +111,7 @@ def repair_paths(
     repaired, strategy = list[str](), "independent"
     left = _targeted(first, replanned, repaired,
                      reservations(timed if timed is not None else before), replan)
-    paths = _replaced(before, replanned)
+    paths = replaced_paths(before, replanned)
     if repaired:
         strategy = "targeted"
     if left:
@@ -139,12 +139,6 @@ def repair_paths(
         raise RuntimeError(f"internal error: the repaired plan still has conflicts: {remaining[0]}")
     return Repair(paths=paths, conflicts_before=first, repaired=tuple(repaired),
                   strategy=strategy, expansions=work[0])
-
-
-def _replaced(before: Mapping[str, list[Cell]],
-              new: dict[str, list[Cell]]) -> Mapping[str, list[Cell]]:
-    """``before`` with the paths of ``new`` instead (a copy; a `PathLists` is not converted)."""
-    return before.replaced(new) if isinstance(before, PathLists) else {**before, **new}
 
 
 def _targeted(

@@ -280,6 +280,18 @@ class PathBatch:
     expansions: np.ndarray
     found: np.ndarray
 
+    def costs(self) -> np.ndarray:
+        """Each query's path cost from its cells: 1 a straight move, sqrt(2) a diagonal one
+        (0 where ``found`` is False)."""
+        into = np.zeros(len(self.cells), dtype=np.int64)  # 1 where a diagonal move enters a cell
+        into[1:] = np.abs(np.diff(self.cells, axis=0)).sum(axis=1) == 2
+        firsts = self.offsets[:-1]
+        into[firsts[firsts < len(self.cells)]] = 0  # a path's first cell: no move enters it
+        before = np.concatenate([[0], np.cumsum(into)])
+        slanted = before[self.offsets[1:]] - before[firsts]
+        moves = np.maximum(np.diff(self.offsets) - 1, 0)
+        return np.where(self.found, moves - slanted + math.sqrt(2) * slanted, 0.0)
+
 
 def planner_is_exact() -> bool:
     """Whether the active config leaves the tuned planner exact (no knob on its neighbour
