@@ -2,13 +2,16 @@
 
 For each fleet size, one seeded test fleet of `robotics.workloads:warehouse_fleet` on the
 500 x 500 random warehouse (robots and tasks on 2n distinct free cells) runs through
-`robotics.plan_tasks` exactly and under the recommended config
-(`robotics.task_workload.RECOMMENDED`), interleaved: each repeat runs both, alternating which
-goes first, after one warm-up run of each (compiled kernels loaded, not timed;
-`robotics.reproduce.pipeline.interleaved_plans`). Per stage the wall time and energy of every
-run, and the per-run ratios exact / recommended, are kept (median, min, max); energy is the
-`energy` meter's (on a machine without RAPL an estimate from CPU time, labelled). The machine
-may be shared: compare the ratios of one run.
+`robotics.plan_tasks` with both exact assignments (the lazy method, `robotics.plan_tasks`'
+default, and the verified one, `robotics.fleets.assign.VERIFIED`) and under the recommended
+config (`robotics.task_workload.RECOMMENDED`), interleaved: each repeat runs all three, the
+order rotating, after one warm-up run of each (compiled kernels loaded, not timed;
+`robotics.reproduce.pipeline.interleaved_plans`). The baseline is the faster exact pipeline on
+that fleet (least median energy): per stage the wall time and energy of its runs and the
+recommended one's, and the per-run ratios, are kept (median, min, max); a second table gives
+both exact pipelines' whole energy and which one is the baseline. Energy is the `energy`
+meter's (on a machine without RAPL an estimate from CPU time, labelled). The machine may be
+shared: compare the ratios of one run.
 
 Quality, per fleet (these and the MovingAI map's test fleets of 50 and 200 robots): the
 assignment's true total (the exact costs of the pairs it chose, `robotics.cost_matrix`)
@@ -19,10 +22,6 @@ and the recommended assignment both bound with, are searched once per map and ke
 the warm-up run pays for them; their one-time
 CPU cost on a fresh copy of the map is printed and recorded.
 
-The exact pipeline here assigns with the lazy method (`robotics.plan_tasks`' default). The
-verified exact assignment (`robotics.fleets.assign.VERIFIED`) is faster on small fleets, so
-each size also times the whole pipeline exact-lazy against exact-verified, interleaved, and
-states the recommended version's saving against the faster of the two (``fastest exact``).
 
 Run: ``.venv/bin/python benchmarks/fleet_pipeline.py`` (``--robots 50,200,1000``,
 ``--repeat 3``, ``--config JSON``); writes ``benchmarks/results/fleet_pipeline.json``, which
@@ -32,7 +31,6 @@ Run: ``.venv/bin/python benchmarks/fleet_pipeline.py`` (``--robots 50,200,1000``
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -42,11 +40,11 @@ from rich.console import Console
 
 import approxkit as ak
 import energy
-from robotics.fleets.assign import VERIFIED, assign_tasks, cost_matrix
+from robotics.fleets.assign import assign_tasks, cost_matrix
 from robotics.fleets.tasks import STAGES, TaskPlan, plan_tasks
 from robotics.planning import maps
 from robotics.planning.fields import map_landmarks
-from robotics.reproduce.pipeline import interleaved_plans, summary
+from robotics.reproduce.pipeline import APPROX, interleaved_plans, summary
 from robotics.task_workload import (
     MOVINGAI,
     RECOMMENDED,
@@ -71,12 +69,13 @@ def per_run(plans: list[TaskPlan], stage: str, what: str) -> list[float]:
             for p in plans]
 
 
-def rows_of(robots: int, plans: dict[str, list[TaskPlan]]) -> list[dict[str, Any]]:
-    """One result row per stage and the whole pipeline: spreads and per-run ratios."""
+def rows_of(robots: int, plans: dict[str, list[TaskPlan]], exact: str) -> list[dict[str, Any]]:
+    """One result row per stage and the whole pipeline, the ``exact`` pipeline beside the
+    recommended one: spreads and per-run ratios."""
     rows = []
     for stage in (*STAGES, TOTAL):
-        e_s, a_s = per_run(plans["exact"], stage, "s"), per_run(plans["approx"], stage, "s")
-        e_j, a_j = per_run(plans["exact"], stage, "j"), per_run(plans["approx"], stage, "j")
+        e_s, a_s = per_run(plans[exact], stage, "s"), per_run(plans[APPROX], stage, "s")
+        e_j, a_j = per_run(plans[exact], stage, "j"), per_run(plans[APPROX], stage, "j")
         rows.append({"robots": robots, "stage": stage, "exact s": spread(e_s),
                      "recommended s": spread(a_s), "time ratio": ratio(e_s, a_s),
                      "exact J": spread(e_j), "recommended J": spread(a_j),
@@ -84,18 +83,16 @@ def rows_of(robots: int, plans: dict[str, list[TaskPlan]]) -> list[dict[str, Any
     return rows
 
 
-def fastest_exact(robots: int, plans: dict[str, list[TaskPlan]],
-                  verified: dict[str, list[TaskPlan]]) -> dict[str, Any]:
-    """Whole-pipeline energy of the two exact assignments (lazy / verified, timed interleaved
-    in ``verified``) and the recommended version's saving against the faster one (medians:
-    the recommended runs were interleaved with another exact run)."""
-    lazy, checked = per_run(verified["exact"], TOTAL, "j"), per_run(verified["approx"], TOTAL, "j")
-    best = min(("lazy", lazy), ("verified", checked), key=lambda kv: statistics.median(kv[1]))
-    approx = per_run(plans["approx"], TOTAL, "j")
+def exact_pipelines(robots: int, plans: dict[str, list[TaskPlan]], exact: str) -> dict[str, Any]:
+    """Whole-pipeline energy of the two exact assignments and the recommended version, all
+    timed interleaved, and the recommended version's saving against the faster exact one
+    (``exact``)."""
+    lazy, checked = per_run(plans["lazy"], TOTAL, "j"), per_run(plans["verified"], TOTAL, "j")
+    approx = per_run(plans[APPROX], TOTAL, "j")
     return {"robots": robots, "exact (lazy) J": spread(lazy), "exact (verified) J": spread(checked),
-            "verified / lazy": ratio(checked, lazy), "fastest exact": best[0],
+            "verified / lazy": ratio(checked, lazy), "fastest exact": exact,
             "recommended J": spread(approx),
-            "energy ratio": statistics.median(best[1]) / statistics.median(approx)}
+            "energy ratio": ratio(per_run(plans[exact], TOTAL, "j"), approx)}
 
 
 def before_repair(fleet: TaskFleet, config: ak.Config) -> dict[str, Any]:
@@ -139,11 +136,12 @@ def main() -> None:
         console.print(f"running {fleet} ...")
         plans = interleaved_plans(fleet, config, args.repeat, meter)
         run = summary(fleet, config, plans)
-        rows += rows_of(n, plans)
-        console.print(console_table(f"{n:,} robots", rows_of(n, plans), {}))
-        fastest.append(fastest_exact(n, plans, interleaved_plans(fleet, VERIFIED, args.repeat,
-                                                                 meter)))
-        console.print(console_table(f"{n:,} robots: the fastest exact pipeline", fastest[-1:], {}))
+        rows += rows_of(n, plans, run.exact_method)
+        console.print(console_table(f"{n:,} robots: the fastest exact pipeline "
+                                    f"({run.exact_method}) beside the recommended one",
+                                    rows[-len(STAGES) - 1:], {}))
+        fastest.append(exact_pipelines(n, plans, run.exact_method))
+        console.print(console_table(f"{n:,} robots: the exact pipelines", fastest[-1:], {}))
         line = (f"{n:,} robots: total path cost {run.exact_cost:,} exact, {run.approx_cost:,} "
                 f"recommended ({run.cost_increase:+.2%}); makespan {run.exact_makespan} / "
                 f"{run.approx_makespan}; conflicts before repair {run.exact_conflicts_before} / "

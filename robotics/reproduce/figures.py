@@ -175,8 +175,9 @@ def case_figure(grid: GridMap, runs: Sequence[CaseRun], title: str, paper_t: int
 
 
 def pipeline_figure(runs: Sequence[PipelineRun]) -> Figure:
-    """Where a fleet's energy goes: energy per stage stacked, the fastest exact pipeline beside
-    the recommended one, one panel per fleet size (each panel its own scale)."""
+    """Where a fleet's energy goes: energy per stage stacked, the fastest exact pipeline (its
+    assignment named under its bar) beside the recommended one, one panel per fleet size (each
+    panel its own scale)."""
     with style.styled():
         fig, axes = style.new_figure(ncols=len(runs), width=2.6 * len(runs) + 1.2, height=4.4)
         for ax, run in zip(axes, runs, strict=True):
@@ -186,7 +187,7 @@ def pipeline_figure(runs: Sequence[PipelineRun]) -> Figure:
                 ax.bar([0, 1], height, bottom=bottom, color=style.OTHERS[k % len(style.OTHERS)],
                        width=0.6, edgecolor="white", linewidth=0.5, label=s.name)
                 bottom = [b + h for b, h in zip(bottom, height, strict=True)]
-            ax.set_xticks([0, 1], ["exact (lazy)", "recommended"])
+            ax.set_xticks([0, 1], [f"exact ({run.exact_method})", "recommended"])
             ax.set_title(f"{run.robots:,} robots: {run.energy_ratio:.1f}× less energy\n"
                          f"path cost {run.cost_increase:+.2%}, "
                          f"{plural(run.approx_conflicts, 'collision')}")

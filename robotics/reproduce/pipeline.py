@@ -2,9 +2,11 @@
 recommended approximation (the reproduction's section of that name, and
 ``benchmarks/fleet_pipeline.py``).
 
-One fleet of `robotics.task_workload` per size runs through `robotics.plan_tasks` exactly and
-under the recommended config, interleaved (each repeat runs both, alternating which goes first,
-after a warm-up run of each); per stage the median seconds and joules are kept. The
+One fleet of `robotics.task_workload` per size runs through `robotics.plan_tasks` with each
+exact assignment (`EXACT`: the lazy method and the verified one) and under the recommended
+config, interleaved (each repeat runs every version, the order rotating, after a warm-up run of
+each); per stage the median seconds and joules are kept. The baseline is the faster of the
+exact pipelines on that fleet: every saving is stated against the fastest exact method. The
 recommended config is also checked by the workload's `TaskSafety` constraint (zero conflicts
 over a seeded family of fleets).
 """
@@ -16,6 +18,7 @@ from collections.abc import Callable
 
 import approxkit as ak
 import energy
+from robotics.fleets.assign import VERIFIED
 from robotics.fleets.tasks import STAGES, TaskPlan, plan_tasks
 from robotics.reproduce.results import PipelineRun, PipelineSafety, StageCost
 from robotics.task_workload import (
@@ -44,28 +47,41 @@ PAPER_FRAMING = (
     "it still costs: the recommended cost model searches nothing, every pair costs its lower "
     "bound from the Manhattan distance and the map's landmark fields (searched once per map). "
     "The planner stays exact, repair removes every conflict and verification checks the "
-    "result. The exact pipeline here assigns with the lazy method; on fleets of 50 and 200 "
-    "robots the verified exact assignment (every pair's bound, then one exact search per chosen "
-    "pair until none is left at its bound) is faster still, and issue 11's targets are judged "
-    "against the faster of the two (docs/benchmarks.md, the `fleet_pipeline_fastest` table).")
+    "result. Two exact assignments are timed, the lazy method and the verified one (every "
+    "pair's bound, then one exact search per chosen pair until none is left at its bound); "
+    "each saving below is against the faster of the two on that fleet.")
 ASSIGNMENT = ("cost matrix", "assignment solve")  # the stages the assignment's sites approximate
+#: the exact pipelines, by their assignment: `robotics.plan_tasks`' lazy method (no config) and
+#: the verified one (`robotics.fleets.assign.VERIFIED`); the faster is each fleet's baseline
+EXACT: dict[str, ak.Config | None] = {"lazy": None, "verified": VERIFIED}
+APPROX = "approx"
 
 
 def interleaved_plans(fleet: TaskFleet, config: ak.Config, repeats: int,
                       meter: energy.Meter) -> dict[str, list[TaskPlan]]:
-    """``repeats`` runs of the exact (``"exact"``) and the ``config`` (``"approx"``) pipeline
-    on one fleet, taking turns (the order alternates), after a warm-up run of each."""
+    """``repeats`` runs of each exact pipeline (keys of `EXACT`) and of the ``config`` one
+    (`APPROX`) on one fleet, taking turns (the order rotates, so each goes first as often),
+    after a warm-up run of each."""
     grid = fleet_map(fleet.map)
     starts, goals = fleet.tasks()
-    versions: dict[str, ak.Config | None] = {"exact": None, "approx": config}
-    plans: dict[str, list[TaskPlan]] = {name: [] for name in versions}
-    for cfg in versions.values():  # warm-up: compiled kernels loaded, not timed
+    versions = [*EXACT.items(), (APPROX, config)]
+    plans: dict[str, list[TaskPlan]] = {name: [] for name, _ in versions}
+    for _, cfg in versions:  # warm-up: compiled kernels loaded, not timed
         plan_tasks(grid, starts, goals, config=cfg, meter=meter)
     for r in range(repeats):
-        order = list(versions.items())
-        for name, cfg in (order if r % 2 == 0 else order[::-1]):
+        for name, cfg in versions[r % len(versions):] + versions[:r % len(versions)]:
             plans[name].append(plan_tasks(grid, starts, goals, config=cfg, meter=meter))
     return plans
+
+
+def cost(plan: TaskPlan) -> float:
+    """A run's energy, or its seconds where the meter measures time only."""
+    return plan.joules if plan.joules is not None else plan.seconds
+
+
+def fastest_exact(plans: dict[str, list[TaskPlan]]) -> str:
+    """The exact pipeline (a key of `EXACT`) with the least median energy in ``plans``."""
+    return min(EXACT, key=lambda name: statistics.median(cost(p) for p in plans[name]))
 
 
 def measure_pipeline(fleet: TaskFleet, config: ak.Config, repeats: int,
@@ -75,7 +91,11 @@ def measure_pipeline(fleet: TaskFleet, config: ak.Config, repeats: int,
 
 
 def summary(fleet: TaskFleet, config: ak.Config, plans: dict[str, list[TaskPlan]]) -> PipelineRun:
-    """Per-stage medians and the last runs' outcomes of `interleaved_plans`."""
+    """Per-stage medians and the last runs' outcomes of `interleaved_plans`, the fastest exact
+    pipeline (`fastest_exact`) beside the ``config`` one."""
+    method = fastest_exact(plans)
+    plans = {"exact": plans[method], "approx": plans[APPROX],
+             **{f"exact {name}": plans[name] for name in EXACT}}
 
     def median(name: str, stage: str, what: Callable[[TaskPlan, str], float]) -> float:
         return statistics.median(what(p, stage) for p in plans[name])
@@ -98,7 +118,9 @@ def summary(fleet: TaskFleet, config: ak.Config, plans: dict[str, list[TaskPlan]
         approx_conflicts=approx.conflicts,
         exact_conflicts_before=len(plans["exact"][-1].plan.conflicts_before or []),
         approx_conflicts_before=len(plans["approx"][-1].plan.conflicts_before or []),
-        energy_source=plans["exact"][-1].stages[0].source)
+        energy_source=plans["exact"][-1].stages[0].source, exact_method=method,
+        exact_by_method={name: statistics.median(cost(p) for p in plans[f"exact {name}"])
+                 for name in EXACT})
 
 
 def pipeline_runs(sizes: tuple[int, ...], repeats: int, meter: energy.Meter,
@@ -146,7 +168,7 @@ def held_back(run: PipelineRun) -> str:
     target = TARGET_RATIO.get(run.robots)
     if target is not None:
         met = run.energy_ratio >= target
-        parts.append(f"Target ≥ {target:.0f}× less energy than this exact pipeline: "
+        parts.append(f"Target ≥ {target:.0f}× less energy than the fastest exact pipeline: "
                      f"{'met' if met else '**missed**'}.")
         if not met:
             total = run.total.approx_j
@@ -160,6 +182,12 @@ def held_back(run: PipelineRun) -> str:
     met = run.cost_increase <= TARGET_COST
     parts.append(f"Target ≤ {TARGET_COST:.0%} more path cost: {'met' if met else '**missed**'}.")
     return " ".join(parts)
+
+
+def _baseline(run: PipelineRun) -> str:
+    """Which exact pipeline is the baseline, and what each exact one cost."""
+    each = ", ".join(f"{name} {j:.3f} J" for name, j in run.exact_by_method.items())
+    return f"Exact here is the fastest exact pipeline, the {run.exact_method} one ({each})."
 
 
 def markdown(runs: list[PipelineRun], safety: PipelineSafety | None) -> str:
@@ -176,7 +204,7 @@ def markdown(runs: list[PipelineRun], safety: PipelineSafety | None) -> str:
         exact = run.total
         biggest = max(run.stages, key=lambda s: s.exact_j)
         parts += [f"### {run.robots:,} robots ({run.fleet})", _table(run),
-                  f"Exact: the {biggest.name} takes "
+                  f"{_baseline(run)} Exact: the {biggest.name} takes "
                   f"{100 * biggest.exact_j / max(exact.exact_j, 1e-12):.0f} % of the energy. "
                   f"Recommended: {run.energy_ratio:.1f}× less energy and "
                   f"{run.time_ratio:.1f}× less time for the whole pipeline; total path cost "

@@ -148,6 +148,8 @@ class PipelineRun:
     exact_conflicts_before: int
     approx_conflicts_before: int
     energy_source: str
+    exact_method: str = "lazy"  # the faster exact pipeline, the baseline (a key of pipeline.EXACT)
+    exact_by_method: dict[str, float] = field(default_factory=dict)  # median energy per exact method
 
     @property
     def total(self) -> StageCost:

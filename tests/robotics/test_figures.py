@@ -157,21 +157,23 @@ def test_a_caption_beside_a_figure_legend_becomes_its_title():
     assert [t.get_text() for t in ax.figure.texts] == ["alone"]
 
 
-def pipeline_run(robots, stages, conflicts=0):
+def pipeline_run(robots, stages, conflicts=0, exact_method="lazy"):
     return PipelineRun(fleet=f"warehouse-{robots}", map="warehouse", robots=robots, seed=1,
                        config="{}", repeats=3, stages=tuple(StageCost(*s) for s in stages),
                        exact_cost=1000, approx_cost=1012, exact_makespan=90, approx_makespan=91,
                        exact_conflicts=0, approx_conflicts=conflicts, exact_conflicts_before=2,
-                       approx_conflicts_before=3, energy_source=SOURCE)
+                       approx_conflicts_before=3, energy_source=SOURCE, exact_method=exact_method)
 
 
 def test_pipeline_bars_stack_each_stage_exact_beside_recommended_with_the_meter_below():
     small = pipeline_run(50, [("cost matrix", 0.1, 0.8, 0.02, 0.2), ("planning", 0.05, 0.2, 0.05, 0.2)])
     big = pipeline_run(1000, [("cost matrix", 1.0, 8.0, 0.2, 2.0), ("planning", 0.5, 2.0, 0.5, 2.0)],
-                       conflicts=1)
+                       conflicts=1, exact_method="verified")
     fig = figures.pipeline_figure([small, big])
     first, second = fig.axes
     assert [t.get_text() for t in first.get_xticklabels()] == ["exact (lazy)", "recommended"]
+    # each panel names its own baseline, the faster exact pipeline on that fleet
+    assert [t.get_text() for t in second.get_xticklabels()] == ["exact (verified)", "recommended"]
     drawn = bars(second)
     assert drawn["cost matrix"] == pytest.approx([8.0, 2.0])
     assert drawn["planning"] == pytest.approx([2.0, 2.0])
