@@ -63,7 +63,7 @@ from scipy.spatial import cKDTree
 import approxkit as ak
 from robotics.errors import OptionError, TaskError
 from robotics.fleets import assign_kernels as kernels
-from robotics.planning.astar import astar_batch
+from robotics.planning.astar import PathBatch, astar_batch
 from robotics.planning.fields import (
     best_pairs_below,
     bound_matrix,
@@ -111,12 +111,18 @@ class Assignment(Mapping[int, int]):
     - ``bounded``: the robots whose pair's cost in ``cost`` is a lower bound, not its exact
       cost (only under ``:estimate``: the solve chose a pair no search costed);
     - ``unreachable``: every (robot, goal) pair with no path;
-    - ``unassigned``: robots that got no goal (more robots than goals, or none reachable).
+    - ``unassigned``: robots that got no goal (more robots than goals, or none reachable);
+    - ``paths``: a `robotics.planning.astar.PathBatch` whose query i is robot i: its exact
+      tuned A* path (`astar_batch`, the assignment's move model) from its start to its goal
+      where its pair's exact cost came from such a search (``found[i]``): the verification
+      rounds of ``:verify`` (`VERIFIED`). `robotics.plan_tasks` does not plan these robots
+      again. None from the other methods (the lazy method's searches are many-target Dijkstra
+      searches and keep no paths).
     """
 
     def __init__(self, pairs: dict[int, int], pair_costs: Mapping[int, float], *, robots: int,
                  unreachable: list[tuple[int, int]], costs: np.ndarray | csr_matrix,
-                 bounded: Sequence[int] = ()) -> None:
+                 bounded: Sequence[int] = (), paths: PathBatch | None = None) -> None:
         self._pairs = dict(sorted(pairs.items()))
         self.costs = costs
         self.pair_costs = {i: float(pair_costs[i]) for i in self._pairs}
@@ -124,6 +130,7 @@ class Assignment(Mapping[int, int]):
         self.bounded: list[int] = sorted(bounded)
         self.unreachable = unreachable
         self.unassigned: list[int] = [i for i in range(robots) if i not in self._pairs]
+        self.paths = paths
 
     @classmethod
     def from_matrix(cls, pairs: dict[int, int], costs: np.ndarray) -> Assignment:
@@ -243,6 +250,7 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
     pairs: dict[int, int] = {}
     costs: dict[int, float] = {}
     bounded: list[int] = []
+    paths: list[tuple[PathBatch, np.ndarray, np.ndarray]] = []
     found: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     for part in np.intersect1d(robot_part, goal_part):
         robots, tasks = np.flatnonzero(robot_part == part), np.flatnonzero(goal_part == part)
@@ -256,6 +264,10 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
             pairs[robot], costs[robot] = goal, float(cost)
             if not known:
                 bounded.append(robot)
+        if not swap and lazy.searched:  # a swapped component's searches ran from the goals
+            with timer("cost matrix"):
+                batch, verified = lazy.paths(match)
+                paths.append((batch, np.arange(verified.size), a[verified]))
         i, j = lazy.keys // b.size, lazy.keys % b.size
         found.append((b[j], a[i], lazy.cost) if swap else (a[i], b[j], lazy.cost))
     if gap is not None:
@@ -272,7 +284,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         unreachable = [] if single else [
             (int(i), int(j)) for i, j in np.argwhere(robot_part[:, None] != goal_part[None, :])]
         return Assignment(pairs, costs, robots=n, unreachable=unreachable,
-                          costs=csr_matrix((cost, (ri, gj)), shape=(n, m)), bounded=bounded)
+                          costs=csr_matrix((cost, (ri, gj)), shape=(n, m)), bounded=bounded,
+                          paths=PathBatch.combined(n, paths) if paths else None)
 
 
 def _near(x: float) -> int:
@@ -322,6 +335,7 @@ class _Lazy:
         self.row_of_col = np.full(self.m, -1, dtype=np.int64)
         self.searches = near > 0
         self.dense: np.ndarray | None = None  # every pair's bound, where small enough
+        self.searched: list[tuple[np.ndarray, PathBatch]] = []  # `_verify`'s pairs and paths
         with stage("cost matrix"):
             self._landmarks()
             if not self.searches and self.n * self.m <= DENSE_PAIRS:
@@ -376,10 +390,23 @@ class _Lazy:
             if not paths.found.all():
                 raise AssertionError("a pair within one component has no path")
             cost = paths.costs()
+            self.searched.append((rows * self.m + cols, paths))
             self.keys, self.cost = _merged(self.keys, self.cost, rows * self.m + cols, cost)
             if self.dense is not None:
                 self.dense = self.dense.astype(np.float64, copy=False)
                 self.dense[rows, cols] = cost
+
+    def paths(self, match: np.ndarray) -> tuple[PathBatch, np.ndarray]:
+        """The paths `_verify` found for pairs of ``match`` and their rows (a pair is verified
+        once: then it is exact, never at its bound again)."""
+        parts: list[tuple[PathBatch, np.ndarray, np.ndarray]] = []
+        rows: list[np.ndarray] = []
+        for keys, batch in self.searched:
+            picked = np.flatnonzero(match[keys // self.m] == keys % self.m)
+            parts.append((batch, picked, np.arange(picked.size) + sum(r.size for r in rows)))
+            rows.append(keys[picked] // self.m)
+        chosen = np.concatenate(rows)
+        return PathBatch.combined(chosen.size, parts), chosen
 
     def _reach(self, rows: np.ndarray, chosen: np.ndarray) -> list[np.ndarray]:
         """For each of ``rows``, the bounded pairs a search should settle: those whose

@@ -21,7 +21,7 @@ from robotics.errors import FleetError, NoPathError
 from robotics.fleets.conflicts import Conflict, check_options, find_conflicts
 from robotics.fleets.paths import PathLists, TimedPaths, path_steps, replaced_paths
 from robotics.fleets.repair import repair_paths
-from robotics.planning.astar import astar, astar_batch, no_path, planner_is_exact
+from robotics.planning.astar import PathBatch, astar, astar_batch, no_path, planner_is_exact
 from robotics.planning.grid import Cell, GridMap
 
 
@@ -187,6 +187,7 @@ def plan_independent(
     diagonal: bool = False,
     variant: str = "tuned",
     replace_lost: bool = False,
+    known: PathBatch | None = None,
 ) -> Independent:
     """Every robot's path on its own, under ``config`` when given (see `plan_fleet`; cells are
     not validated here). Where the tuned planner is exact under the config, all legs of all
@@ -194,17 +195,32 @@ def plan_independent(
     (`robotics.planning.astar.astar_batch`: the same paths), else robot by robot.
     ``replace_lost``: an approximate planner's lost path is planned exactly (named in
     ``lost``) instead of raising `NoPathError`.
+
+    ``known``: paths already searched by exact tuned A* with this ``diagonal``, query q for
+    ``robots[q]`` (`robotics.fleets.assign.Assignment.paths`). Where the tuned planner is
+    exact under the config, a robot with one waypoint whose known path runs from its start to
+    its goal gets that path and its expansions instead of a search: what the search would
+    give (exact A* is deterministic). Any other known path is ignored.
     """
-    if variant == "tuned" and len(robots) >= BATCH_MIN:
+    given = np.zeros(0, dtype=np.int64)
+    if variant == "tuned":
         with ak.use(config) if config is not None else nullcontext():
             exact = planner_is_exact()
-            legs = _batched_legs(grid, robots, diagonal) if exact else None
+            if exact and known is not None:
+                given = _reusable(robots, known)
+            legs = (_batched_legs(grid, robots, diagonal, known, given)
+                    if exact and len(robots) >= BATCH_MIN else None)
         if legs is not None:
             return legs
     paths: dict[str, list[Cell]] = {}
     expansions: dict[str, int] = {}
     lost: list[str] = []
-    for robot in robots:
+    for q, robot in enumerate(robots):
+        if known is not None and q in given:
+            at = known.cells[known.offsets[q]:known.offsets[q + 1]]
+            paths[robot.name] = list(zip(at[:, 0].tolist(), at[:, 1].tolist(), strict=True))
+            expansions[robot.name] = int(known.expansions[q])
+            continue
         try:
             paths[robot.name], expansions[robot.name] = _independent(
                 grid, robot, config, diagonal, variant
@@ -223,15 +239,41 @@ def plan_independent(
 BATCH_MIN = 16  # robots from which one compiled call plans them all (below: its setup costs more)
 
 
-def _batched_legs(grid: GridMap, robots: Sequence[Robot], diagonal: bool) -> Independent:
-    """All legs in one `astar_batch`, joined per robot with the dwell at waypoints."""
+def _reusable(robots: Sequence[Robot], known: PathBatch) -> np.ndarray:
+    """The robots whose known path is what planning would search: a one-leg robot's, from its
+    start to its goal."""
+    if len(known.found) != len(robots):
+        raise FleetError(f"{len(known.found)} known paths for {len(robots)} robots; expected "
+                         "one query per robot")
+    q = np.flatnonzero(known.found)
+    ends = np.concatenate([known.cells[known.offsets[q]], known.cells[known.offsets[q + 1] - 1]],
+                          axis=1)
+    want = np.array([(*robots[i].start, *robots[i].goal, len(robots[i].waypoints))
+                     for i in q.tolist()], dtype=np.int64).reshape(-1, 5)
+    return q[(ends == want[:, :4]).all(axis=1) & (want[:, 4] == 1)]
+
+
+def _batched_legs(grid: GridMap, robots: Sequence[Robot], diagonal: bool,
+                  known: PathBatch | None, given: np.ndarray) -> Independent:
+    """All legs in one `astar_batch` (but those of robots ``given``, whose ``known`` paths
+    they are), joined per robot with the dwell at waypoints."""
     starts: list[Cell] = []
     goals: list[Cell] = []
     for robot in robots:
         starts.append(robot.start)
         starts.extend(robot.waypoints[:-1])
         goals.extend(robot.waypoints)
-    batch = astar_batch(grid, starts, goals, diagonal=diagonal)
+    if known is None or not given.size:
+        batch = astar_batch(grid, starts, goals, diagonal=diagonal)
+    else:
+        first_leg = np.cumsum([0] + [len(r.waypoints) for r in robots[:-1]])[given]
+        todo = np.ones(len(starts), dtype=bool)
+        todo[first_leg] = False
+        legs = np.flatnonzero(todo)
+        fresh = astar_batch(grid, np.array(starts, dtype=np.int64)[legs],
+                            np.array(goals, dtype=np.int64)[legs], diagonal=diagonal)
+        batch = PathBatch.combined(len(starts), [(fresh, np.arange(legs.size), legs),
+                                                 (known, given, first_leg)])
     if not batch.found.all():
         q = int(np.flatnonzero(~batch.found)[0])
         robot = robots[int(np.searchsorted(np.cumsum([len(r.waypoints) for r in robots]), q,

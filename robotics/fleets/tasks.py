@@ -7,7 +7,8 @@ and energy of each stage (`robotics.fleets.stages`):
 =====================  =============================================================
 ``cost matrix``        `robotics.fleets.assign.assign_tasks`' searches: the path costs it needs
 ``assignment solve``   `robotics.fleets.assign.assign_tasks`' solves: the minimum-cost assignment
-``planning``           `robotics.fleets.fleet.plan_independent`: each robot's path on its own (tuned A*)
+``planning``           `robotics.fleets.fleet.plan_independent`: each robot's path on its own (tuned A*;
+                       a path the assignment found, `Assignment.paths`, is not searched again)
 ``conflict detection`` `robotics.find_conflicts` on the independent paths
 ``repair``             `robotics.fleets.repair.repair_paths` (when asked and needed)
 ``verification``       `robotics.find_conflicts` on the final paths
@@ -129,7 +130,9 @@ def plan_tasks(
     names = tuple(f"robot{i:0{width}d}" for i in range(len(starts)))
     robots = [Robot(names[i], starts[i], (goals[assignment[i]],)) for i in range(len(starts))]
     with stages.stage("planning"):
-        independent = plan_independent(grid, robots, config=config, diagonal=diagonal)
+        # the paths the assignment searched already (its verification's) are not searched again
+        independent = plan_independent(grid, robots, config=config, diagonal=diagonal,
+                                       known=assignment.paths)
         timed = independent.timed or TimedPaths.of(independent.paths)
     with stages.stage("conflict detection"):
         found = find_conflicts(timed, kinds=KINDS)

@@ -280,6 +280,32 @@ class PathBatch:
     expansions: np.ndarray
     found: np.ndarray
 
+    @classmethod
+    def gathered(cls, cells: np.ndarray, first: np.ndarray, lengths: np.ndarray,
+                 expansions: np.ndarray) -> PathBatch:
+        """The batch whose query q has the path ``cells[first[q]:first[q] + lengths[q]]``
+        (none where ``lengths[q]`` is 0) and ``expansions[q]``: paths found in another order
+        or by other calls, put in query order in one copy."""
+        offsets = np.concatenate([[0], np.cumsum(lengths)])
+        within = np.arange(int(offsets[-1])) - np.repeat(offsets[:-1], lengths)
+        return cls(cells[np.repeat(first, lengths) + within], offsets, expansions, lengths > 0)
+
+    @classmethod
+    def combined(cls, n: int,
+                 parts: Sequence[tuple[PathBatch, np.ndarray, np.ndarray]]) -> PathBatch:
+        """The batch of ``n`` queries where, for each part ``(batch, picked, queries)``,
+        query ``queries[i]`` has ``batch``'s path ``picked[i]``; a query in no part has none."""
+        lengths, first, expansions = (np.zeros(n, dtype=np.int64) for _ in range(3))
+        cells = [np.zeros((0, 2), dtype=np.int64)]
+        base = 0
+        for batch, picked, queries in parts:
+            lengths[queries] = np.diff(batch.offsets)[picked]
+            first[queries] = batch.offsets[picked] + base
+            expansions[queries] = batch.expansions[picked]
+            cells.append(batch.cells)
+            base += len(batch.cells)
+        return cls.gathered(np.concatenate(cells), first, lengths, expansions)
+
     def costs(self) -> np.ndarray:
         """Each query's path cost from its cells: 1 a straight move, sqrt(2) a diagonal one
         (0 where ``found`` is False)."""
@@ -299,8 +325,8 @@ def planner_is_exact() -> bool:
     return ak.active(NEIGHBOURS).is_exact and ak.active(WEIGHT).is_exact
 
 
-def astar_batch(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
-                diagonal: bool = False) -> PathBatch:
+def astar_batch(grid: GridMap, starts: Sequence[Cell] | np.ndarray,
+                goals: Sequence[Cell] | np.ndarray, *, diagonal: bool = False) -> PathBatch:
     """Exact tuned `astar` from ``starts[q]`` to ``goals[q]`` for every q in one compiled call:
     the same paths and expansions as `astar` (exact) query by query, without its cost per call.
 
@@ -319,7 +345,7 @@ def astar_batch(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
     return _batch(grid, src, dst, bool(diagonal))
 
 
-def _indices(grid: GridMap, cells: Sequence[Cell], what: str) -> np.ndarray:
+def _indices(grid: GridMap, cells: Sequence[Cell] | np.ndarray, what: str) -> np.ndarray:
     """The `GridMap.padded_free` indices of free ``cells``, checked all at once; cell by cell
     (`GridMap.index_of`, whose error names ``what`` q and the cell) when one is not."""
     arr = None
@@ -347,10 +373,7 @@ def _batch(grid: GridMap, src: np.ndarray, dst: np.ndarray, diagonal: bool) -> P
     back = np.empty_like(order)
     back[order] = np.arange(order.size)
     first = np.concatenate([[0], np.cumsum(lengths)])[back]  # query q's cells in ``cells``
-    lengths, expansions = lengths[back], expansions[back]
-    offsets = np.concatenate([[0], np.cumsum(lengths)])
-    within = np.arange(int(offsets[-1])) - np.repeat(offsets[:-1], lengths)
-    return PathBatch(cells[np.repeat(first, lengths) + within], offsets, expansions, lengths > 0)
+    return PathBatch.gathered(cells, first, lengths[back], expansions[back])
 
 
 def _run_batch(grid: GridMap, src: np.ndarray, dst: np.ndarray,

@@ -2,16 +2,17 @@
 
 import itertools
 import math
+from collections import Counter
 from unittest import mock
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import approxkit as ak
-from robotics import GridMap, InvalidCellError, OptionError, assign, cost_matrix, maps
+from robotics import GridMap, InvalidCellError, OptionError, assign, astar, cost_matrix, maps
 from robotics.fleets import assign as lazy
 from robotics.fleets.assign import ESTIMATE, GAP, VERIFIED, VERIFY, assign_tasks, solve
 from robotics.planning.fields import component_labels, map_landmarks
@@ -305,6 +306,32 @@ def test_verifying_the_chosen_pairs_makes_them_exact_and_converges_to_the_optimu
     assert converged.cost == pytest.approx(optimum.cost, abs=1e-6)
     assert sum(exact[i, j] for i, j in converged.items()) == pytest.approx(optimum.cost,
                                                                            abs=1e-6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(problems())
+@example((GridMap.from_ascii("....."), [(0, 0), (0, 4)], [(0, 1)], False))  # more robots
+def test_the_verified_assignment_keeps_each_robots_path_from_its_start_to_its_goal(problem):
+    """Under `VERIFIED` every chosen pair was searched once (exact A*): ``paths`` has that
+    path, exactly `astar`'s from the robot's start to its goal (and its expansions), for every
+    assigned robot whose component has no more robots than goals (elsewhere the searches ran
+    from the goals), and no path for any other robot."""
+    grid, starts, goals, diagonal = problem
+    with ak.use(VERIFIED):
+        result = assign_tasks(grid, starts, goals, diagonal=diagonal)
+    labels = component_labels(grid)
+    robots_in, goals_in = Counter(labels[s] for s in starts), Counter(labels[g] for g in goals)
+    kept = {i for i in result if robots_in[labels[starts[i]]] <= goals_in[labels[starts[i]]]}
+    paths = result.paths
+    assert assign_tasks(grid, starts, goals, diagonal=diagonal).paths is None  # lazy: none
+    if paths is None:  # no pair searched at all
+        assert kept == set()
+        return
+    assert len(paths.found) == len(starts) and set(np.flatnonzero(paths.found).tolist()) == kept
+    for i in kept:
+        path = astar(grid, starts[i], goals[result[i]], diagonal=diagonal)
+        assert paths.cells[paths.offsets[i]:paths.offsets[i + 1]].tolist() == path.array.tolist()
+        assert paths.expansions[i] == path.expansions
 
 
 def test_verify_without_an_estimate_leaves_the_exact_method_as_it_is() -> None:

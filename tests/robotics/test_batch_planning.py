@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import re
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from hypothesis import strategies as st
 
 import approxkit as ak
 from robotics import GridMap, InvalidCellError, NoPathError, OptionError, Robot, astar, maps
+from robotics.errors import FleetError
 from robotics.fleets import fleet
 from robotics.fleets.assign import GAP
 from robotics.fleets.fleet import plan_independent
@@ -145,6 +147,39 @@ def test_a_fleet_planned_in_one_call_is_the_fleet_planned_robot_by_robot(
     assert (together.timed is not None) == (config is None)  # only the exact planner is batched
     if together.timed is not None:
         assert PathLists(together.timed) == together.paths
+
+
+@pytest.mark.parametrize("n", [5, fleet.BATCH_MIN + 4])  # robot by robot, in one call
+def test_a_known_path_is_taken_only_for_its_own_robot_from_its_start_to_its_goal(n):
+    """Known paths replace searches only where they are what the search gives: another
+    robot's path, a path from a multi-waypoint robot's start to its goal, or any path under an
+    approximate planner is ignored (the plan is the one planned without them)."""
+    grid, robots = fleet_robots(n, seed=6)
+    _, two_legs = fleet_robots(n, seed=6, waypoints=2)
+    mine = astar_batch(grid, [r.start for r in robots], [r.goal for r in robots])
+    half = astar_batch(grid, [r.start for r in robots], [r.goal if i % 2 else r.start
+                                                          for i, r in enumerate(robots)])
+    others = astar_batch(grid, [r.start for r in robots[1:] + robots[:1]],
+                         [r.goal for r in robots[1:] + robots[:1]])
+    legs = astar_batch(grid, [r.start for r in two_legs], [r.goal for r in two_legs])
+    approximate = ak.Config({NEIGHBOURS: "modulo:0.5"})
+
+    def searches(robots, config=None, known=None):
+        with mock.patch.object(fleet, "astar_batch", wraps=fleet.astar_batch) as batch, \
+                mock.patch.object(fleet, "astar", wraps=fleet.astar) as one:
+            got = plan_independent(grid, robots, config=config, known=known, replace_lost=True)
+        fresh = plan_independent(grid, robots, config=config, replace_lost=True)
+        assert got.paths == fresh.paths and got.expansions == fresh.expansions
+        return sum(len(c.args[1]) for c in batch.call_args_list) + one.call_count
+
+    assert searches(robots, known=mine) == 0
+    assert searches(robots, known=half) == (n + 1) // 2  # the others' paths end at their start
+    assert searches(robots, known=others) == n
+    assert searches(two_legs, known=legs) == 2 * n
+    with pytest.raises(FleetError, match=f"{n - 1} known paths for {n} robots"):
+        plan_independent(grid, robots, known=astar_batch(grid, [r.start for r in robots[1:]],
+                                                         [r.goal for r in robots[1:]]))
+    assert searches(robots, config=approximate, known=mine) >= n  # (+ lost paths replanned)
 
 
 def test_a_robot_without_a_path_is_named_in_a_batch():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -24,8 +25,9 @@ from robotics import (
     maps,
     plan_tasks,
 )
-from robotics.fleets.assign import GAP
-from robotics.fleets.tasks import STAGES
+from robotics.fleets import fleet
+from robotics.fleets.assign import GAP, VERIFIED
+from robotics.fleets.tasks import STAGES, TaskPlan
 
 APPROXIMATE = ak.Config({GAP: "value:0.05"})
 
@@ -60,6 +62,34 @@ def test_every_robot_gets_its_own_task_and_the_plan_has_no_conflicts(
         assert chosen <= 1.05 * optimum
     assert result.cost >= result.plan.cost_before and result.makespan == max(
         len(p) - 1 for p in result.plan.paths.values())
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 40), st.booleans())
+def test_planning_takes_the_verified_assignments_paths_and_plans_the_same(
+        seed: int, n: int, diagonal: bool) -> None:
+    """Under `VERIFIED` the assignment searched every robot's path already: planning searches
+    none again, and the plan (paths before and after repair, expansions, conflicts, repairs)
+    is the one planned without taking them."""
+    grid = maps.random_warehouse(24, 30, seed=seed % 7)
+    starts, goals = tasks(grid, n, seed)
+
+    def planned(reusable: object) -> tuple[TaskPlan, int]:
+        with mock.patch.object(fleet, "astar_batch", wraps=fleet.astar_batch) as batch, \
+                mock.patch.object(fleet, "astar", wraps=fleet.astar) as one, \
+                mock.patch.object(fleet, "_reusable", reusable):
+            result = plan_tasks(grid, starts, goals, config=VERIFIED, diagonal=diagonal)
+        return result, sum(len(c.args[1]) for c in batch.call_args_list) + one.call_count
+
+    taken, searched = planned(fleet._reusable)
+    again, searched_again = planned(lambda robots, known: np.zeros(0, dtype=np.int64))
+    assert taken.assignment.paths is not None and taken.assignment.paths.found.all()
+    assert (searched, searched_again) == (0, n)
+    assert dict(taken.plan.paths_before) == dict(again.plan.paths_before)
+    assert dict(taken.plan.paths) == dict(again.plan.paths)
+    assert taken.plan.expansions == again.plan.expansions
+    assert taken.plan.conflicts_before == again.plan.conflicts_before
+    assert taken.plan.repaired == again.plan.repaired and taken.conflicts == again.conflicts == []
 
 
 def test_stages_are_named_timed_and_metered() -> None:
