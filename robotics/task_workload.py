@@ -26,7 +26,7 @@ import numpy as np
 
 import approxkit as ak
 from robotics.errors import OptionError
-from robotics.fleets.assign import ESTIMATE, GAP, VERIFY
+from robotics.fleets.assign import CANDIDATES, ESTIMATE, GAP, VERIFY
 from robotics.fleets.conflicts import find_conflicts
 from robotics.fleets.tasks import TaskPlan, plan_tasks
 from robotics.planning import maps
@@ -37,7 +37,7 @@ WAREHOUSE = "warehouse-500"
 MOVINGAI = "warehouse-10-20-10-2-1"
 MOVINGAI_DIR = Path(os.environ.get("MOVINGAI_DATA")
                     or Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai")
-SITES = (GAP, ESTIMATE, VERIFY)
+SITES = (GAP, ESTIMATE, VERIFY, CANDIDATES)
 #: The config `approxkit profile robotics.workloads:warehouse500_fleet --max-error 0.01`
 #: recommends (docs/benchmarks.md: the study, its train and test errors): the cost model's
 #: cheap end, ``estimate=value:0`` (no searches: every pair at its bound from the map's

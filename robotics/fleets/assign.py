@@ -48,6 +48,21 @@ named in configs and docs):
   exactly the pairs whose bounds are loosest, so a few rounds remove most of the bounds'
   error (measured: docs/benchmarks.md). The site's exact level runs no rounds: the
   estimate alone, as before.
+- ``robotics.fleets.assign.assign_tasks:candidates`` (param ``value:k``, integer k >= 1): the
+  solver. An approximate solve on a fixed sparse set of candidate pairs instead of column
+  generation: each robot's (row's) ``k`` nearest goals by lower bound
+  (`robotics.planning.fields.nearest_pairs`, found without bounding every pair) and one
+  pair of a matching of near pairs along a Z-order curve (`_curve_matching`: so that every
+  row can be matched, no widening), at the cost model's costs (without ``:estimate`` the
+  bounds, as under ``:estimate=value:0``: no searches), solved by an eps-scaling auction
+  (Bertsekas; `robotics.fleets.assign_kernels.auction`; one phase where a component has
+  more goals than robots) to eps `EPS`: its total is within n * `EPS` of the optimum on the
+  candidates (a guarantee on the restricted problem; the pairs left out are not priced, so
+  none on the whole). No dense
+  route either: every component is solved this way. Under ``:verify`` its rounds re-solve
+  on the same candidates. The
+  model's optimum loses little for k >= 32 on the 500 x 500 warehouse (measured:
+  docs/benchmarks.md), at a fraction of column generation's time.
 """
 
 from __future__ import annotations
@@ -70,6 +85,7 @@ from robotics.planning.fields import (
     component_labels,
     field_matrix,
     map_landmarks,
+    nearest_pairs,
     pair_bounds,
     sparse_costs,
 )
@@ -87,6 +103,10 @@ WIDE = 4  # ... and the free goals a robot the solve cannot match gets, at their
 #: there than column generation (measured on the 500 x 500 warehouse: 1.7 against 5 ms at
 #: 200 robots); above it the column generation's sparse solve is
 DENSE_PAIRS = 400_000
+#: under ``:candidates``: the auction's eps (its total is within n * EPS of the optimum on
+#: the candidate pairs), the eps of its first phase and the factor between phases (measured
+#: on the 500 x 500 warehouse's 1,000 robots: the fewest bids among 1-64 and 4-8)
+EPS, START, SCALE = 1.0, 64.0, 8.0
 ak.declare(GAP, "param", tuple(ak.Value(g) for g in (0.005, 0.01, 0.02, 0.05)))
 ESTIMATE = "robotics.fleets.assign.assign_tasks:estimate"
 ak.declare(ESTIMATE, "param", tuple(ak.Value(k) for k in (0, 8, 16)))
@@ -97,6 +117,8 @@ ak.declare(VERIFY, "param", tuple(ak.Value(r) for r in (1, 2, 4)))
 #: other pair's cost is a lower bound). Exact, and faster than the lazy method on small fleets
 #: with long paths (benchmarks/lazy_assignment.py); the fleet benchmarks time it as a peer.
 VERIFIED = ak.Config({ESTIMATE: "value:0", VERIFY: f"value:{10**9}"})
+CANDIDATES = "robotics.fleets.assign.assign_tasks:candidates"
+ak.declare(CANDIDATES, "param", tuple(ak.Value(k) for k in (24, 32, 48)))
 
 
 class Assignment(Mapping[int, int]):
@@ -244,6 +266,11 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
     near = _near(knob.x) if isinstance(knob, ak.Value) else None
     knob = ak.active(VERIFY)
     rounds = _rounds(knob.x) if isinstance(knob, ak.Value) else 0
+    estimate = near is not None
+    knob = ak.active(CANDIDATES)
+    candidates = _candidates(knob.x) if isinstance(knob, ak.Value) else None
+    if candidates is not None and near is None:
+        near = 0  # without ``:estimate`` the candidates cost their bounds: no searches
     with timer("cost matrix"):
         labels = component_labels(grid)
         robot_part, goal_part = labels[rows[:, 0], rows[:, 1]], labels[cols[:, 0], cols[:, 1]]
@@ -257,7 +284,7 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         swap = robots.size > tasks.size
         a, b = (tasks, robots) if swap else (robots, tasks)
         lazy = _Lazy(grid, (cols if swap else rows)[a], (rows if swap else cols)[b], diagonal,
-                     timer, NEAR if near is None else near)
+                     timer, NEAR if near is None else near, candidates)
         match, match_cost, exact = lazy.run(gap, estimate=near is not None, rounds=rounds)
         for r, c, cost, known in zip(a, b[match], match_cost, exact, strict=True):
             robot, goal = (int(c), int(r)) if swap else (int(r), int(c))
@@ -272,10 +299,12 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         found.append((b[j], a[i], lazy.cost) if swap else (a[i], b[j], lazy.cost))
     if gap is not None:
         ak.record(GAP, executed=1, skipped=0)
-    if near is not None:
+    if estimate:
         ak.record(ESTIMATE, executed=1, skipped=0)
         if rounds:
             ak.record(VERIFY, executed=1, skipped=0)
+    if candidates is not None:
+        ak.record(CANDIDATES, executed=1, skipped=0)
     with timer("assignment solve"):
         n, m = len(rows), len(cols)
         ri, gj, cost = (np.concatenate(x) for x in zip(*found, strict=True)) if found else (
@@ -292,6 +321,13 @@ def _near(x: float) -> int:
     if not (float(x).is_integer() and x >= 0):
         raise OptionError(f"estimate {x!r} nearest pairs costed exactly is not allowed; "
                           "allowed: an integer >= 0 (0: no searches, bounds only)")
+    return int(x)
+
+
+def _candidates(x: float) -> int:
+    if not (float(x).is_integer() and x >= 1):
+        raise OptionError(f"candidates {x!r} nearest goals per robot is not allowed; "
+                          "allowed: an integer >= 1")
     return int(x)
 
 
@@ -320,7 +356,7 @@ class _Lazy:
     get bounded pairs to free columns instead of searches."""
 
     def __init__(self, grid: GridMap, rows: np.ndarray, cols: np.ndarray, diagonal: bool,
-                 stage: StageTimer, near: int = NEAR) -> None:
+                 stage: StageTimer, near: int = NEAR, candidates: int | None = None) -> None:
         self.grid, self.rows, self.cols, self.diagonal, self.stage = (grid, rows, cols,
                                                                       diagonal, stage)
         self.n, self.m = len(rows), len(cols)
@@ -334,10 +370,16 @@ class _Lazy:
         self.col_of_row = np.full(self.n, -1, dtype=np.int64)
         self.row_of_col = np.full(self.m, -1, dtype=np.int64)
         self.searches = near > 0
+        self.candidates = candidates
         self.dense: np.ndarray | None = None  # every pair's bound, where small enough
         self.searched: list[tuple[np.ndarray, PathBatch]] = []  # `_verify`'s pairs and paths
         with stage("cost matrix"):
             self._landmarks()
+            if candidates is not None:
+                if self.searches:
+                    self._search_rows(np.arange(self.n), counts=self.counts)
+                self._candidate_pairs(candidates)
+                return
             if not self.searches and self.n * self.m <= DENSE_PAIRS:
                 self.dense = bound_matrix(rows, cols, at_sources=self.at_rows,
                                           at_targets=self.at_cols, diagonal=diagonal)
@@ -427,6 +469,19 @@ class _Lazy:
             with self.stage("assignment solve"):
                 _, match = linear_sum_assignment(self.dense)
                 return match, self.dense[np.arange(self.n), match]
+        if self.candidates is not None:
+            with self.stage("assignment solve"):
+                keys, cost = (_merged(self.keys, self.cost, self.bound_keys, self.bound_cost)
+                              if self.keys.size else (self.bound_keys, self.bound_cost))
+                indptr = np.searchsorted(keys // self.m, np.arange(self.n + 1))
+                start = START
+                if self.n < self.m:
+                    # one phase from v = 0: a goal left free keeps v = 0 (the guarantee)
+                    self.v[:], self.row_of_col[:], self.col_of_row[:], start = 0.0, -1, -1, EPS
+                kernels.auction(indptr, keys % self.m, cost, self.v, self.row_of_col,
+                                self.col_of_row, EPS, start, SCALE)
+                match = self.col_of_row.copy()
+                return match, cost[np.searchsorted(keys, np.arange(self.n) * self.m + match)]
         while True:
             with self.stage("assignment solve"):
                 keys, cost = _merged(self.keys, self.cost, self.bound_keys, self.bound_cost)
@@ -481,6 +536,17 @@ class _Lazy:
         cols = np.concatenate([j.ravel(), np.repeat(np.arange(self.m), i.shape[1])])
         self._add_bounds(rows, cols)
 
+    def _candidate_pairs(self, k: int) -> None:
+        """Each row's ``k`` nearest columns by bound (`nearest_pairs`) and its pair in
+        `_curve_matching` (so that every row can be matched), at their bounds."""
+        curve_rows, curve_cols = _curve_matching(self.rows, self.cols)
+        extra = np.empty(self.n, dtype=np.int64)
+        extra[curve_rows] = curve_cols
+        indptr, j, self.bound_cost = nearest_pairs(
+            self.rows, self.cols, k, at_sources=self.at_rows, at_targets=self.at_cols,
+            extra=extra, diagonal=self.diagonal)
+        self.bound_keys = np.repeat(np.arange(self.n), np.diff(indptr)) * self.m + j
+
     def _add_bounds(self, i: np.ndarray, j: np.ndarray) -> None:
         """Pairs (``i``, ``j``) join the solve's set at their lower bounds (`pair_bounds`)."""
         bound = pair_bounds(self.rows, self.cols, i, j, at_sources=self.at_rows,
@@ -531,6 +597,21 @@ class _Lazy:
         reach = np.isfinite(at_rows[0])  # the landmarks of this component
         self.at_rows = np.ascontiguousarray(at_rows[:, reach], dtype=np.float64)
         self.at_cols = np.ascontiguousarray(at_cols[:, reach], dtype=np.float64)
+
+
+def _curve_matching(rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A matching of every row (cells; no more rows than columns) to a distinct column, of
+    near pairs: rows and columns in Z-order (Morton) along the map, the r-th of n rows to
+    the column at rank r * m // n. With its pairs in the set every row can be matched."""
+    def rank(cells: np.ndarray) -> np.ndarray:
+        key = np.zeros(len(cells), dtype=np.int64)
+        for bit in range(31):
+            key |= (((cells[:, 0] >> bit) & 1) << (2 * bit + 1)) | (((cells[:, 1] >> bit) & 1)
+                                                                    << (2 * bit))
+        return np.argsort(key, kind="stable")
+
+    n, m = len(rows), len(cols)
+    return rank(rows), rank(cols)[np.arange(n) * m // n]
 
 
 def _merged(keys: np.ndarray, cost: np.ndarray, more: np.ndarray,

@@ -235,3 +235,63 @@ def reduce_rows(indptr, cols, cost, u, v, row_of_col, col_of_row, tol):
     for i in range(n):
         free += col_of_row[i] < 0
     return free
+
+
+@njit(cache=True)
+def auction(indptr, cols, cost, v, row_of_col, col_of_row, eps, start, scale):
+    """Bertsekas' forward auction with eps-scaling on sparse pairs (every row must have a
+    matching among them). A free row bids for its least ``cost - v`` column, lowering that
+    column's ``v`` by the gap to its second least plus the phase's eps, and takes it from its
+    holder. Phases run at eps ``start``, ``start / scale``,
+    ... down to ``eps``; ``v`` carries over, and a phase frees only the rows whose pair is not
+    within its eps. At the end every row's pair is within ``eps`` of its least ``cost - v``
+    (eps-complementary slackness) and ``v <= 0``, so the total is within ``n * eps`` of the
+    optimum on these pairs (exact for integer costs when ``n * eps < 1``) where every free
+    column has ``v = 0``: with as many rows as columns, or after a single phase (``start <=
+    eps``) from ``v = 0`` and no matching (a column, once bid for, keeps an owner). Returns
+    the number of bids."""
+    n = col_of_row.size
+    size = n + 1
+    queue = np.empty(size, dtype=np.int64)
+    bids = 0
+    e = max(start, eps)
+    while True:
+        tail = 0
+        for i in range(n):  # free the rows whose pair is not within e of their least
+            if col_of_row[i] >= 0:
+                least, mine = np.inf, np.inf
+                for q in range(indptr[i], indptr[i + 1]):
+                    reduced = cost[q] - v[cols[q]]
+                    least = min(least, reduced)
+                    if cols[q] == col_of_row[i]:
+                        mine = reduced
+                if mine <= least + e:
+                    continue
+                row_of_col[col_of_row[i]] = -1
+                col_of_row[i] = -1
+            queue[tail] = i
+            tail += 1
+        head = 0
+        while head != tail:
+            i = queue[head]
+            head = (head + 1) % size
+            u1, u2, j1 = np.inf, np.inf, -1
+            for q in range(indptr[i], indptr[i + 1]):
+                reduced = cost[q] - v[cols[q]]
+                if reduced < u1:
+                    u2, u1, j1 = u1, reduced, cols[q]
+                elif reduced < u2:
+                    u2 = reduced
+            if u2 == np.inf:
+                u2 = u1
+            v[j1] -= u2 - u1 + e
+            bids += 1
+            owner = row_of_col[j1]
+            row_of_col[j1], col_of_row[i] = i, j1
+            if owner >= 0:
+                col_of_row[owner] = -1
+                queue[tail] = owner
+                tail = (tail + 1) % size
+        if e <= eps:
+            return bids
+        e = max(e / scale, eps)

@@ -462,3 +462,84 @@ def lazy_distance(free, w, diagonal, lazy, k, v):
         else:
             st[0], st[1], _ = _bfs_run(avail[k], w, g[k], on[k], st[0], st[1], free, -1, 0, v)
     return g[k, v]
+
+
+@njit(cache=True)
+def nearest(src, tgt, at_sources, at_targets, k, extra, diagonal, order, ptr, buckets, size):
+    """Each source's ``k`` nearest targets by lower bound (the largest of the Manhattan
+    (octile) distance and the landmark bounds, as `pair_bounds`; ties: the first met in
+    scan order) and, when not among them, its target ``extra[i]`` (-1: none), as CSR sorted
+    by target: ``(indptr, targets, bounds)``. Targets are bucketed in squares of ``size``
+    cells as for `below`; a source scans rings of squares outwards and stops at the first
+    ring whose distance alone is no less than its k-th bound (bounds are never below the
+    distance), and skips a target's landmarks once its bound reaches the k-th."""
+    n, lms = src.shape[0], at_sources.shape[1]
+    rows = (ptr.size - 1) // buckets
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    out_j = np.empty(n * (k + 1), dtype=np.int64)
+    out_b = np.empty(n * (k + 1))
+    kept_j = np.empty(k + 1, dtype=np.int64)
+    kept_b = np.empty(k + 1)
+    for i in range(n):
+        sr, sc, a = src[i, 0], src[i, 1], at_sources[i]
+        r0, c0 = sr // size, sc // size
+        kept = 0
+        ring = 0
+        while ring <= max(rows, buckets):
+            lower = float(max(0, (ring - 1) * size + 1))
+            if kept == k and lower >= kept_b[k - 1]:
+                break
+            for br in range(max(0, r0 - ring), min(rows, r0 + ring + 1)):
+                # the ring's squares in this row: all on its top and bottom, else two
+                step = 1 if abs(br - r0) == ring else 2 * ring
+                for bc in range(c0 - ring, c0 + ring + 1, step):
+                    if bc < 0 or bc >= buckets:
+                        continue
+                    dr = max(0, br * size - sr, sr - (br * size + size - 1))
+                    dc = max(0, bc * size - sc, sc - (bc * size + size - 1))
+                    if kept == k and _grid_distance(dr, dc, diagonal) >= kept_b[k - 1]:
+                        continue
+                    cell = br * buckets + bc
+                    for q in range(ptr[cell], ptr[cell + 1]):
+                        j = order[q]
+                        worst = kept_b[k - 1] if kept == k else np.inf
+                        bound = _grid_distance(abs(sr - tgt[j, 0]), abs(sc - tgt[j, 1]),
+                                               diagonal)
+                        if bound >= worst:
+                            continue
+                        b = at_targets[j]
+                        gap = abs(a[0] - b[0]) if lms else a.dtype.type(0)
+                        for lm in range(1, lms):  # all of them: SIMD lanes, no branch
+                            gap = max(gap, abs(a[lm] - b[lm]))
+                        bound = max(bound, gap)
+                        if bound >= worst:
+                            continue
+                        at = min(kept, k - 1)
+                        kept = min(kept + 1, k)
+                        while at > 0 and kept_b[at - 1] > bound:
+                            kept_j[at], kept_b[at] = kept_j[at - 1], kept_b[at - 1]
+                            at -= 1
+                        kept_j[at], kept_b[at] = j, bound
+            ring += 1
+        if extra[i] >= 0:
+            j = extra[i]
+            for q in range(kept):
+                if kept_j[q] == j:
+                    j = -1
+            if j >= 0:
+                bound = _grid_distance(abs(sr - tgt[j, 0]), abs(sc - tgt[j, 1]), diagonal)
+                for lm in range(lms):
+                    bound = max(bound, abs(a[lm] - at_targets[j, lm]))
+                kept_j[kept], kept_b[kept] = j, bound
+                kept += 1
+        for q in range(1, kept):  # by target
+            at = q
+            while at > 0 and kept_j[at - 1] > kept_j[at]:
+                kept_j[at], kept_j[at - 1] = kept_j[at - 1], kept_j[at]
+                kept_b[at], kept_b[at - 1] = kept_b[at - 1], kept_b[at]
+                at -= 1
+        start = indptr[i]
+        for q in range(kept):
+            out_j[start + q], out_b[start + q] = kept_j[q], kept_b[q]
+        indptr[i + 1] = start + kept
+    return indptr, out_j[:indptr[n]], out_b[:indptr[n]]

@@ -10,7 +10,8 @@ worker's workspace reused and the sources split over ``workers`` threads.
 `sparse_costs` runs small searches that report only the pairs they settle (no matrix), and
 `pairs_below` finds, without searching, the pairs whose lower bound (Manhattan / octile
 distance, raised by landmark (ALT) bounds from exact fields already computed) is below a
-limit: what the lazy assignment (`robotics.fleets.assign.assign_tasks`) is built from.
+limit, and `nearest_pairs` each source's nearest targets by that bound: what the lazy
+assignment (`robotics.fleets.assign.assign_tasks`) is built from.
 """
 
 from __future__ import annotations
@@ -219,6 +220,36 @@ def _below(sources: np.ndarray, targets: np.ndarray, limit_sources: np.ndarray,
     return out_i[:used], out_j[:used], out_b[:used], more
 
 
+def nearest_pairs(sources: np.ndarray, targets: np.ndarray, best: int, *,
+                  at_sources: np.ndarray, at_targets: np.ndarray,
+                  extra: np.ndarray | None = None,
+                  diagonal: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each source's ``best`` nearest targets by lower bound (`pair_bounds`' bound; ties in
+    scan order), found without bounding every pair, plus target ``extra[i]`` of source i
+    where given (-1: none): CSR ``(indptr, targets, bounds)``, each source's targets sorted
+    (cells (n, 2), landmark fields at them as for `pair_bounds`)."""
+    if isinstance(best, bool) or not isinstance(best, int) or best < 1:
+        raise OptionError(f"best {best!r} nearest targets per source is not allowed; "
+                          "allowed: an integer >= 1")
+    src = np.ascontiguousarray(sources, dtype=np.int64).reshape(-1, 2)
+    tgt = np.ascontiguousarray(targets, dtype=np.int64).reshape(-1, 2)
+    extra = (np.full(len(src), -1, dtype=np.int64) if extra is None
+             else np.ascontiguousarray(extra, dtype=np.int64))
+    extent = np.concatenate([src, tgt]).max(axis=0) + 1 if len(src) and len(tgt) else (1, 1)
+    # squares of about two targets each: few squares to scan, few targets per square
+    size = max(4, int(np.sqrt(2.0 * extent[0] * extent[1] / max(len(tgt), 1))))
+    rows, buckets = (int(x) // size + 1 for x in extent)
+    square = (tgt[:, 0] // size) * buckets + tgt[:, 1] // size
+    order = np.argsort(square, kind="stable")
+    ptr = np.searchsorted(square[order], np.arange(rows * buckets + 1))
+    kind = _landmark_kind(at_sources, at_targets, diagonal)
+    result: tuple[np.ndarray, np.ndarray, np.ndarray] = k.nearest(
+        src, tgt, np.ascontiguousarray(at_sources, dtype=kind),
+        np.ascontiguousarray(at_targets, dtype=kind), min(best, len(tgt)), extra,
+        bool(diagonal), order, ptr, buckets, size)
+    return result
+
+
 def pair_bounds(sources: np.ndarray, targets: np.ndarray, i: np.ndarray, j: np.ndarray, *,
                 at_sources: np.ndarray, at_targets: np.ndarray,
                 diagonal: bool = False) -> np.ndarray:
@@ -242,13 +273,21 @@ def bound_matrix(sources: np.ndarray, targets: np.ndarray, *, at_sources: np.nda
     src = np.ascontiguousarray(sources, dtype=np.int64).reshape(-1, 2)
     tgt = np.ascontiguousarray(targets, dtype=np.int64).reshape(-1, 2)
     at_s, at_t = np.asarray(at_sources), np.asarray(at_targets)
-    exact_ints = (not diagonal and at_s.size + at_t.size > 0
-                  and np.isfinite(at_s).all() and np.isfinite(at_t).all()
-                  and max(np.abs(at_s).max(initial=0), np.abs(at_t).max(initial=0)) < 2**31)
-    kind = np.int32 if exact_ints else np.float64
+    kind = _landmark_kind(at_s, at_t, diagonal)
     out: np.ndarray = k.bound_matrix(src, tgt, np.ascontiguousarray(at_s, dtype=kind),
                                      np.ascontiguousarray(at_t, dtype=kind), bool(diagonal))
     return out
+
+
+def _landmark_kind(at_s: np.ndarray, at_t: np.ndarray, diagonal: bool) -> type:
+    """The type the kernels compare landmark fields in: int32 where the fields are integer
+    costs (4-connected, all finite: exact as integers, and the comparisons run on SIMD
+    lanes, several times faster), else float64."""
+    at_s, at_t = np.asarray(at_s), np.asarray(at_t)
+    exact_ints = (not diagonal and at_s.size + at_t.size > 0
+                  and np.isfinite(at_s).all() and np.isfinite(at_t).all()
+                  and max(np.abs(at_s).max(initial=0), np.abs(at_t).max(initial=0)) < 2**31)
+    return np.int32 if exact_ints else np.float64
 
 
 def map_landmarks(grid: GridMap, *, diagonal: bool = False) -> np.ndarray:

@@ -10,11 +10,21 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from scipy.optimize import linear_sum_assignment
 
 import approxkit as ak
 from robotics import GridMap, InvalidCellError, OptionError, assign, astar, cost_matrix, maps
 from robotics.fleets import assign as lazy
-from robotics.fleets.assign import ESTIMATE, GAP, VERIFIED, VERIFY, assign_tasks, solve
+from robotics.fleets import assign_kernels
+from robotics.fleets.assign import (
+    CANDIDATES,
+    ESTIMATE,
+    GAP,
+    VERIFIED,
+    VERIFY,
+    assign_tasks,
+    solve,
+)
 from robotics.planning.fields import component_labels, map_landmarks
 from tests.robotics.test_astar import reference_distances
 
@@ -332,6 +342,74 @@ def test_the_verified_assignment_keeps_each_robots_path_from_its_start_to_its_go
         path = astar(grid, starts[i], goals[result[i]], diagonal=diagonal)
         assert paths.cells[paths.offsets[i]:paths.offsets[i + 1]].tolist() == path.array.tolist()
         assert paths.expansions[i] == path.expansions
+
+
+@settings(max_examples=80, deadline=None)
+@given(fleets_on_warehouses(), st.sampled_from([1, 3, 10**3]), st.sampled_from([None, 0, 2]))
+def test_the_candidates_solver_matches_on_the_cost_model_near_its_optimum(problem, k,
+                                                                         near) -> None:
+    """Under ``:candidates`` (alone: the bounds; with ``:estimate``: its costs) every robot
+    that can be served is, each pair costs its model cost (exact where not ``bounded``, else
+    the bound), the total is no less than the optimum of every pair's bound, and where every
+    pair is a candidate within n * EPS of it (the auction's guarantee)."""
+    grid, starts, goals, diagonal = problem
+    bounds = bounds_reference(grid, starts, goals, diagonal)
+    exact = cost_matrix(grid, starts, goals, diagonal=diagonal)
+    reference = solve(bounds)
+    config = {CANDIDATES: ak.Value(k)} | ({} if near is None else {ESTIMATE: ak.Value(near)})
+    with ak.use(ak.Config(config)) as run:
+        result = assign_tasks(grid, starts, goals, diagonal=diagonal)
+    assert run.stats[CANDIDATES].executed == 1
+    assert (ESTIMATE in run.stats and run.stats[ESTIMATE].executed == 1) == (near is not None)
+    assert len(result) == len(reference) and len(set(result.values())) == len(result)
+    if not near:
+        assert result.bounded == sorted(result)
+    for i, j in result.items():
+        if i in result.bounded:
+            assert result.pair_costs[i] == pytest.approx(bounds[i, j], abs=1e-9)
+        else:
+            assert result.pair_costs[i] == pytest.approx(exact[i, j], abs=1e-9)
+    assert result.cost >= reference.cost - 1e-6
+    if k >= len(goals) and not near:
+        assert result.cost <= reference.cost + lazy.EPS * len(result) + 1e-6
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(1, 14), st.integers(0, 4), st.integers(0, 2**32 - 1),
+       st.sampled_from([0.01, 0.5, 1.0, 3.0]), st.sampled_from([1.0, 8.0, 64.0]))
+def test_the_auction_is_within_n_eps_of_the_optimum_on_its_pairs(n, more, seed, eps,
+                                                                 start) -> None:
+    """On random sparse pairs with a matching of every row: every row matched to a distinct
+    column, each within eps of its least ``cost - v`` (eps-complementary slackness), and the
+    total within n * eps of the optimum on those pairs (scipy's Hungarian method); with more
+    columns than rows from one phase (``start`` = eps), as `assign_tasks` runs it."""
+    rng = np.random.default_rng(seed)
+    m = n + more
+    cost = rng.integers(0, 40, (n, m)).astype(float)
+    pairs = rng.random((n, m)) < 0.3
+    pairs[np.arange(n), rng.permutation(m)[:n]] = True
+    indptr = np.concatenate([[0], np.cumsum(pairs.sum(axis=1))]).astype(np.int64)
+    cols = np.nonzero(pairs)[1].astype(np.int64)
+    v, row_of_col, col_of_row = np.zeros(m), np.full(m, -1), np.full(n, -1)
+    assign_kernels.auction(indptr, cols, cost[pairs], v, row_of_col, col_of_row, eps,
+                           start if more == 0 else eps, 8.0)
+    assert sorted(col_of_row.tolist()) == sorted(set(col_of_row.tolist()))
+    assert all(row_of_col[col_of_row[i]] == i and pairs[i, col_of_row[i]] for i in range(n))
+    reduced = np.where(pairs, cost - v[None, :], np.inf)
+    mine = reduced[np.arange(n), col_of_row]
+    assert np.all(mine <= reduced.min(axis=1) + eps + 1e-9)
+    _, best = linear_sum_assignment(np.where(pairs, cost, 1e6))
+    optimum = cost[np.arange(n), best].sum()
+    total = cost[np.arange(n), col_of_row].sum()
+    assert optimum - 1e-9 <= total <= optimum + n * eps + 1e-9
+
+
+def test_a_bad_candidates_count_is_a_typed_error() -> None:
+    grid = GridMap.from_ascii("...")
+    for bad in (0, -1, 1.5):
+        with ak.use(ak.Config({CANDIDATES: ak.Value(bad)})), \
+                pytest.raises(OptionError, match="candidates"):
+            assign_tasks(grid, [(0, 0)], [(0, 2)])
 
 
 def test_verify_without_an_estimate_leaves_the_exact_method_as_it_is() -> None:

@@ -295,3 +295,45 @@ def test_map_landmarks_are_exact_fields_kept_with_the_map(grid: GridMap, diagona
         assert np.all(np.isinf(np.delete(column, np.flatnonzero(grid.padded_free))))
         np.testing.assert_allclose(inner, reference(grid, source), rtol=1e-7)
     assert len(seen) == kept.shape[1]  # distinct landmarks
+
+
+@given(grids(max_size=40, density=0.3), st.data(), st.booleans(), st.integers(1, 6))
+def test_nearest_pairs_are_each_sources_least_bounds_and_its_extra_target(
+        grid: GridMap, data: st.DataObject, diagonal: bool, best: int) -> None:
+    """Each source gets ``best`` targets (all, where fewer) none of those left out has a
+    lower bound than, plus its ``extra`` target; bounds as the independent reference's."""
+    free = grid.free_cells()
+    cells = st.lists(st.sampled_from(free), min_size=1, max_size=14)
+    sources = _one_component(grid, data.draw(cells))
+    targets = _one_component(grid, sources[:1] + data.draw(cells))
+    landmarks = _one_component(grid, sources[:1] + data.draw(cells))
+    at_s, at_t = (_landmarks_at(grid, c, landmarks, diagonal) for c in (sources, targets))
+    extra = data.draw(st.lists(st.integers(-1, len(targets) - 1), min_size=len(sources),
+                               max_size=len(sources)))
+    indptr, j, b = fields.nearest_pairs(np.array(sources), np.array(targets), best,
+                                        at_sources=at_s, at_targets=at_t,
+                                        extra=np.array(extra), diagonal=diagonal)
+    d = np.abs(np.array(sources)[:, None, :] - np.array(targets)[None, :, :])
+    grid_d = (d.max(axis=2) + (SQRT2 - 1) * d.min(axis=2)) if diagonal else d.sum(axis=2)
+    every = np.maximum(grid_d, np.abs(at_s[:, None, :] - at_t[None, :, :]).max(axis=2,
+                                                                               initial=0.0))
+    k = min(best, len(targets))
+    assert indptr[0] == 0 and indptr[-1] == j.size == b.size
+    for p in range(len(sources)):
+        mine = j[indptr[p]:indptr[p + 1]].tolist()
+        assert mine == sorted(set(mine))
+        assert b[indptr[p]:indptr[p + 1]].tolist() == pytest.approx(every[p, mine].tolist())
+        if extra[p] >= 0:
+            assert extra[p] in mine
+        nearest = [q for q in mine if q != extra[p]] if len(mine) > k else mine
+        assert len(nearest) == k
+        rest = [q for q in range(len(targets)) if q not in nearest]
+        assert all(every[p, q] >= every[p, nearest].max() - 1e-9 for q in rest)
+
+
+def test_nearest_pairs_of_a_bad_count_is_a_typed_error() -> None:
+    cells = np.array([[0, 0]])
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(OptionError, match="best"):
+            fields.nearest_pairs(cells, cells, bad, at_sources=np.zeros((1, 0)),
+                                 at_targets=np.zeros((1, 0)))

@@ -7,13 +7,13 @@ import pytest
 import approxkit as ak
 from robotics import OptionError, workloads
 from robotics import task_workload as tw
-from robotics.fleets.assign import ESTIMATE, GAP, VERIFY
+from robotics.fleets.assign import CANDIDATES, ESTIMATE, GAP, VERIFY
 from robotics.task_workload import FleetOutcome, TaskFleet, TaskSafety, fleet_quality
 
 
 def test_the_workload_trains_and_tests_on_different_fleets_of_the_sizes_asked() -> None:
     w = workloads.warehouse_fleet
-    assert w.sites == (GAP, ESTIMATE, VERIFY)
+    assert w.sites == (GAP, ESTIMATE, VERIFY, CANDIDATES)
     test = {(c.map, c.robots) for c in w.cases}
     assert {(tw.WAREHOUSE, n) for n in (50, 200, 1000)} <= test
     assert {(tw.WAREHOUSE, n) for n in (50, 200)} <= {(c.map, c.robots) for c in w.train_cases}
