@@ -118,7 +118,7 @@ ak.declare(VERIFY, "param", tuple(ak.Value(r) for r in (1, 2, 4)))
 #: with long paths (benchmarks/lazy_assignment.py); the fleet benchmarks time it as a peer.
 VERIFIED = ak.Config({ESTIMATE: "value:0", VERIFY: f"value:{10**9}"})
 CANDIDATES = "robotics.fleets.assign.assign_tasks:candidates"
-ak.declare(CANDIDATES, "param", tuple(ak.Value(k) for k in (24, 32, 48)))
+ak.declare(CANDIDATES, "param", tuple(ak.Value(k) for k in (32, 48, 64)))
 
 
 class Assignment(Mapping[int, int]):
