@@ -179,9 +179,8 @@ def cost_matrix(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
                 diagonal: bool = False) -> np.ndarray:
     """Exact path costs, robots x goals (inf where unreachable): one whole-map search per
     goal, all in one compiled call (`field_matrix`)."""
-    rows = [grid.check_cell(s, f"start {i}") for i, s in enumerate(starts)]
-    cols = [grid.check_cell(g, f"goal {j}") for j, g in enumerate(goals)]
-    if not rows or not cols:
+    rows, cols = grid.check_cells(starts, "start"), grid.check_cells(goals, "goal")
+    if not len(rows) or not len(cols):
         return np.full((len(rows), len(cols)), np.inf)
     return field_matrix(grid, _indices(grid, cols), _indices(grid, rows), diagonal=diagonal)
 
@@ -255,10 +254,7 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
     module docstring) it stops early. Unreachable pairs are reported, never assigned; with more robots than goals in a component some
     robots stay unassigned. Raises `InvalidCellError` for a bad cell.
     """
-    rows = np.array([grid.check_cell(s, f"start {i}") for i, s in enumerate(starts)],
-                    dtype=np.int64).reshape(-1, 2)
-    cols = np.array([grid.check_cell(g, f"goal {j}") for j, g in enumerate(goals)],
-                    dtype=np.int64).reshape(-1, 2)
+    rows, cols = grid.check_cells(starts, "start"), grid.check_cells(goals, "goal")
     timer: StageTimer = stage if stage is not None else (lambda name: nullcontext())
     knob = ak.active(GAP)
     gap = _gap(knob.x) if isinstance(knob, ak.Value) else None

@@ -109,8 +109,8 @@ def plan_tasks(
     on one cell, two tasks on one cell, more robots than tasks, or a robot that can reach no
     task left, `RepairError` when repair finds no conflict-free plan.
     """
-    starts = [grid.check_cell(s, f"start of robot {i}") for i, s in enumerate(starts)]
-    goals = [grid.check_cell(g, f"task {j}") for j, g in enumerate(goals)]
+    starts = [(r, c) for r, c in grid.check_cells(starts, "start of robot").tolist()]
+    goals = [(r, c) for r, c in grid.check_cells(goals, "task").tolist()]
     _check_tasks(starts, goals)
     stages = StageMeter(meter)
     if method not in METHODS:

@@ -9,8 +9,9 @@ from __future__ import annotations
 import math
 import textwrap
 import threading
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from functools import cached_property
+from itertools import chain
 from os import PathLike
 from pathlib import Path as FilePath
 from typing import NamedTuple
@@ -103,6 +104,31 @@ class GridMap:
         if self.blocked[r, c]:
             raise InvalidCellError(f"{what} {cell!r} is blocked; allowed: a free cell")
         return (r, c)
+
+    def check_cells(self, cells: Sequence[object], what: str = "cell") -> np.ndarray:
+        """``cells`` as an ``(n, 2)`` int64 array of (row, col), or the `InvalidCellError`
+        `check_cell` gives the first bad one, named ``f"{what} {i}"``.
+
+        One vectorised check for a fleet's starts or tasks (`check_cell` per cell costs more
+        than a whole approximate assignment of 1,000 robots)."""
+        if len(cells) == 0:
+            return np.empty((0, 2), dtype=np.int64)
+        try:  # numpy would read (True, 0) among integer pairs as (1, 0): look at the types
+            kinds = set(map(type, chain.from_iterable(cells)))  # type: ignore[call-overload]
+            arr = np.asarray(cells)
+        except (TypeError, ValueError):  # not all pairs
+            kinds, arr = {object}, np.empty(0)
+        if (arr.ndim == 2 and arr.shape[1] == 2 and arr.dtype.kind in "iu"
+                and all(_is_int_type(k) for k in kinds)):
+            r, c = arr[:, 0].astype(np.int64), arr[:, 1].astype(np.int64)
+            ok = (r >= 0) & (r < self.rows) & (c >= 0) & (c < self.cols)
+            ok[ok] = ~self.blocked[r[ok], c[ok]]
+            if ok.all():
+                return np.stack([r, c], axis=1)
+        # cell by cell: names the first bad one (or accepts what numpy could not type, e.g.
+        # an object array of valid pairs)
+        return np.array([self.check_cell(cell, f"{what} {i}") for i, cell in enumerate(cells)],
+                        dtype=np.int64)
 
     # --- data for the compiled kernels ---------------------------------------------------------
     @cached_property
@@ -269,6 +295,10 @@ def _as_blocked(blocked: object) -> np.ndarray:
 
 def _is_int(v: object) -> bool:
     return isinstance(v, int | np.integer) and not isinstance(v, bool)
+
+
+def _is_int_type(kind: type) -> bool:
+    return issubclass(kind, int | np.integer) and not issubclass(kind, bool)
 
 
 def _peek(lines: list[str], i: int) -> str:

@@ -5,6 +5,7 @@ import re
 import numpy as np
 import pytest
 from hypothesis import given
+from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from approxkit.errors import ApproxkitError
@@ -127,6 +128,32 @@ def test_check_cell_names_the_problem():
         with pytest.raises(InvalidCellError, match=re.escape(words)) as info:
             grid.check_cell(cell, "start")
         assert str(info.value).startswith(f"start {cell!r}")
+
+
+BAD_OR_GOOD = st.one_of(
+    st.tuples(st.integers(-1, 3), st.integers(-1, 3)),  # on the map, blocked or off it
+    st.tuples(st.integers(0, 2).map(np.int64), st.integers(0, 1)),
+    st.sampled_from([(True, 0), (0, False), (0.5, 0), (0,), (0, 0, 0), 5, "ab", None]))
+
+
+@given(st.lists(BAD_OR_GOOD, max_size=8))
+def test_check_cells_accepts_exactly_what_check_cell_accepts_and_names_the_first_bad_cell(cells):
+    grid = GridMap.from_ascii(".#\n..\n#.")
+    expected = None
+    for i, cell in enumerate(cells):
+        try:
+            grid.check_cell(cell, f"task {i}")
+        except InvalidCellError as error:
+            expected = str(error)
+            break
+    if expected is None:
+        got = grid.check_cells(cells, "task")
+        assert got.dtype == np.int64 and got.shape == (len(cells), 2)
+        assert [tuple(c) for c in got.tolist()] == [grid.check_cell(c) for c in cells]
+    else:
+        with pytest.raises(InvalidCellError) as info:
+            grid.check_cells(cells, "task")
+        assert str(info.value) == expected
 
 
 def test_every_real_map_loads_like_a_direct_character_read():
