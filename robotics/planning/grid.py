@@ -114,7 +114,7 @@ class GridMap:
         if len(cells) == 0:
             return np.empty((0, 2), dtype=np.int64)
         try:  # numpy would read (True, 0) among integer pairs as (1, 0): look at the types
-            kinds = set(map(type, chain.from_iterable(cells)))  # type: ignore[call-overload]
+            kinds = set(map(type, chain.from_iterable(cells)))  # type: ignore[arg-type]
             arr = np.asarray(cells)
         except (TypeError, ValueError):  # not all pairs
             kinds, arr = {object}, np.empty(0)
