@@ -7,12 +7,17 @@ once by this tree's exact `robotics.assign`, run through `robotics.plan_tasks` i
 processes: one imports this tree, the other a `git archive` of ``--base`` (unpacked once under
 the temporary folder, its compiled kernels cached there). Both are handed that assignment (the
 worker replaces the assignment step of its `robotics.fleets.tasks` by it, whatever the step is
-called at that commit), so the four stages after it get the same problem in both. The workers
-take turns, the order alternating from run to run, each after one untimed warm-up run. Per
-stage the CPU seconds of every run are kept (`robotics.fleets.stages.Stage.cpu_seconds`: the
-machine may be shared) and the energy of the `energy` meter (without RAPL an estimate from CPU
-time, labelled); ratios base / this tree are per run. Both versions must plan the same paths,
-find the same conflicts and repair the same robots (a digest of each run), or the script stops.
+called at that commit), so the four stages after it get the same problem in both. Each worker
+plans (its planning stage timed) and then hands the stages after planning this tree's planned
+paths (computed once, like the assignment), whatever its own planner produced: planners that
+break ties differently (equally short paths, some other ones) still give detection, repair and
+verification the same problem. The workers take turns, the order alternating from run to
+run, each after one untimed warm-up run. Per stage the CPU seconds of every run are kept
+(`robotics.fleets.stages.Stage.cpu_seconds`: the machine may be shared) and the energy of the
+`energy` meter (without RAPL an estimate from CPU time, labelled); ratios base / this tree are
+per run. Both versions must plan paths of the same lengths robot by robot (both exact), find
+the same conflicts and repair the same robots (a digest of each run), or the script stops;
+``same planned paths`` says whether their planned paths were the very same cells.
 
 Run: ``.venv/bin/python benchmarks/fleet_stages.py --base REV [--runs 5]
 [--fleets warehouse-500:1000,warehouse-500:200,warehouse-10-20-10-2-1:200]``; writes
@@ -47,6 +52,8 @@ def worker(tasks: str) -> None:
     import numpy as np
 
     import robotics.fleets.tasks as pipeline
+    from robotics.fleets import fleet
+    from robotics.fleets.paths import PathLists, TimedPaths
     from robotics.task_workload import fleet_map
 
     problem = json.loads(Path(tasks).read_text())
@@ -62,13 +69,34 @@ def worker(tasks: str) -> None:
         pipeline.cost_matrix = lambda *a, **kw: np.zeros((n, n))  # type: ignore[attr-defined]
         pipeline.solve = lambda costs: pipeline.Assignment(fixed, costs)  # type: ignore[attr-defined]
 
+    planner = pipeline.plan_independent
+    names = [f"robot{i:0{len(str(n - 1))}d}" for i in range(n)]
+    cells = np.array(problem["planned"]["cells"], dtype=np.int64).reshape(-1, 2)
+    offsets = np.array(problem["planned"]["offsets"], dtype=np.int64)
+    own: list[Any] = []
+
+    def planned_then_given(*args: Any, **kwargs: Any) -> Any:
+        own.append(planner(*args, **kwargs))  # timed as this version's planning
+        return given
+
+    given: Any = None
+    pipeline.plan_independent = planned_then_given  # type: ignore[attr-defined]
+
     def run() -> dict[str, Any]:
+        nonlocal given
+        timed = TimedPaths(names, cells, offsets)
+        given = fleet.Independent(PathLists(timed), timed, dict.fromkeys(names, 0))
+        own.clear()
         plan = pipeline.plan_tasks(grid, starts, goals)
-        made = repr((sorted(plan.plan.paths.items()), plan.plan.conflicts_before,
-                     plan.plan.repaired, plan.plan.strategy, plan.conflicts))
+        mine = own[0].paths
+        made = repr(([len(mine[r]) for r in names], sorted(plan.plan.paths.items()),
+                     plan.plan.conflicts_before, plan.plan.repaired, plan.plan.strategy,
+                     plan.conflicts))
+        paths = repr([list(map(tuple, mine[r])) for r in names])
         return {"stages": {s.name: [s.cpu_seconds, s.joules or 0.0] for s in plan.stages},
                 "energy": plan.stages[0].source,
-                "digest": hashlib.sha256(made.encode()).hexdigest()}
+                "digest": hashlib.sha256(made.encode()).hexdigest(),
+                "paths": hashlib.sha256(paths.encode()).hexdigest()}
 
     run()  # compiled kernels loaded, caches warm
     print("ready", flush=True)
@@ -78,15 +106,26 @@ def worker(tasks: str) -> None:
 
 
 def assigned(map_name: str, robots: int, folder: Path) -> Path:
-    """The fleet's starts and each robot's task by this tree's exact assignment, as a file."""
+    """The fleet's starts, each robot's task by this tree's exact assignment and this tree's
+    planned paths (`robotics.plan_tasks`' planning, given to the stages after it), as a file."""
     from robotics import assign
+    from robotics.fleets.fleet import Robot, plan_independent
+    from robotics.fleets.paths import TimedPaths
+    from robotics.fleets.tasks import PLANNING_TIES
     from robotics.task_workload import TEST_SEED, TaskFleet, fleet_map
 
+    grid = fleet_map(map_name)
     starts, goals = TaskFleet(map_name, robots, TEST_SEED + robots).tasks()
-    pairs = assign(fleet_map(map_name), starts, goals)
+    pairs = assign(grid, starts, goals)
+    tasks = [goals[pairs[i]] for i in range(robots)]
+    planned = plan_independent(grid, [Robot(f"r{i}", s, (g,)) for i, (s, g) in
+                                      enumerate(zip(starts, tasks, strict=True))],
+                               ties=PLANNING_TIES)
+    timed = planned.timed or TimedPaths.of(planned.paths)
     path = folder / f"{map_name}-{robots}.json"
-    path.write_text(json.dumps({"map": map_name, "starts": starts,
-                                "goals": [goals[pairs[i]] for i in range(robots)]}))
+    path.write_text(json.dumps({"map": map_name, "starts": starts, "goals": tasks,
+                                "planned": {"cells": timed.cells.tolist(),
+                                            "offsets": timed.offsets.tolist()}}))
     return path
 
 
@@ -155,7 +194,9 @@ def main() -> None:
             proc.communicate("")
         digests = {r["digest"] for name in trees for r in runs[name]}
         if len(digests) != 1:
-            raise SystemExit(f"{map_name}/{robots}: the two versions planned differently")
+            raise SystemExit(f"{map_name}/{robots}: the two versions' path lengths or later "
+                             "stages differ")
+        same_paths = "yes" if len({r["paths"] for n in trees for r in runs[n]}) == 1 else "no"
         energy = runs["this tree"][0]["energy"]
         part: list[dict[str, Any]] = []
         for stage in [*AFTER_ASSIGNMENT, TOTAL]:
@@ -172,7 +213,7 @@ def main() -> None:
                          "base / this tree": ratio(before, after),
                          "base J": spread(per_run("base", 1)),
                          "this tree J": spread(per_run("this tree", 1)),
-                         "same results": "yes"})
+                         "same results": "yes", "same planned paths": same_paths})
         console.print(console_table(f"{map_name}, {robots} robots", part, {}))
         rows += part
     meta = {"base": subprocess.run(["git", "rev-parse", "--short", args.base], cwd=ROOT,

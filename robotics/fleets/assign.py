@@ -135,11 +135,11 @@ class Assignment(Mapping[int, int]):
     - ``unreachable``: every (robot, goal) pair with no path;
     - ``unassigned``: robots that got no goal (more robots than goals, or none reachable);
     - ``paths``: a `robotics.planning.astar.PathBatch` whose query i is robot i: its exact
-      tuned A* path (`astar_batch`, the assignment's move model) from its start to its goal
-      where its pair's exact cost came from such a search (``found[i]``): the verification
-      rounds of ``:verify`` (`VERIFIED`). `robotics.plan_tasks` does not plan these robots
-      again. None from the other methods (the lazy method's searches are many-target Dijkstra
-      searches and keep no paths).
+      tuned A* path (`astar_batch` with ``ties="last"``, as planning breaks them, and the
+      assignment's move model) from its start to its goal where its pair's exact cost came
+      from such a search (``found[i]``): the verification rounds of ``:verify`` (`VERIFIED`).
+      `robotics.plan_tasks` does not plan these robots again. None from the other methods
+      (the lazy method's searches are many-target Dijkstra searches and keep no paths).
     """
 
     def __init__(self, pairs: dict[int, int], pair_costs: Mapping[int, float], *, robots: int,
@@ -424,7 +424,7 @@ class _Lazy:
         them)."""
         with self.stage("cost matrix"):
             paths = astar_batch(self.grid, self.rows[rows], self.cols[cols],
-                                diagonal=self.diagonal)
+                                diagonal=self.diagonal, ties="last")  # as planning breaks them
             if not paths.found.all():
                 raise AssertionError("a pair within one component has no path")
             cost = paths.costs()

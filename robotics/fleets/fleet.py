@@ -188,6 +188,7 @@ def plan_independent(
     variant: str = "tuned",
     replace_lost: bool = False,
     known: PathBatch | None = None,
+    ties: str = "astar",
 ) -> Independent:
     """Every robot's path on its own, under ``config`` when given (see `plan_fleet`; cells are
     not validated here). Where the tuned planner is exact under the config, all legs of all
@@ -196,11 +197,15 @@ def plan_independent(
     ``replace_lost``: an approximate planner's lost path is planned exactly (named in
     ``lost``) instead of raising `NoPathError`.
 
-    ``known``: paths already searched by exact tuned A* with this ``diagonal``, query q for
-    ``robots[q]`` (`robotics.fleets.assign.Assignment.paths`). Where the tuned planner is
-    exact under the config, a robot with one waypoint whose known path runs from its start to
-    its goal gets that path and its expansions instead of a search: what the search would
-    give (exact A* is deterministic). Any other known path is ignored.
+    ``ties="last"``: where the tuned planner is exact under the config, every fleet is
+    planned in one call with `astar_batch`'s ``ties="last"`` (as short, some paths not
+    `astar`'s; `robotics.plan_tasks` plans so).
+
+    ``known``: paths already searched by exact tuned A* with this ``diagonal`` and ``ties``,
+    query q for ``robots[q]`` (`robotics.fleets.assign.Assignment.paths`). Where the tuned
+    planner is exact under the config, a robot with one waypoint whose known path runs from
+    its start to its goal gets that path and its expansions instead of a search: what the
+    search would give (exact A* is deterministic). Any other known path is ignored.
     """
     given = np.zeros(0, dtype=np.int64)
     if variant == "tuned":
@@ -208,8 +213,9 @@ def plan_independent(
             exact = planner_is_exact()
             if exact and known is not None:
                 given = _reusable(robots, known)
-            legs = (_batched_legs(grid, robots, diagonal, known, given)
-                    if exact and len(robots) >= BATCH_MIN else None)
+            legs = (_batched_legs(grid, robots, diagonal, known, given, ties)
+                    if exact and (len(robots) >= BATCH_MIN or (robots and ties != "astar"))
+                    else None)
         if legs is not None:
             return legs
     paths: dict[str, list[Cell]] = {}
@@ -254,39 +260,43 @@ def _reusable(robots: Sequence[Robot], known: PathBatch) -> np.ndarray:
 
 
 def _batched_legs(grid: GridMap, robots: Sequence[Robot], diagonal: bool,
-                  known: PathBatch | None, given: np.ndarray) -> Independent:
+                  known: PathBatch | None, given: np.ndarray, ties: str) -> Independent:
     """All legs in one `astar_batch` (but those of robots ``given``, whose ``known`` paths
     they are), joined per robot with the dwell at waypoints."""
-    starts: list[Cell] = []
-    goals: list[Cell] = []
-    for robot in robots:
-        starts.append(robot.start)
-        starts.extend(robot.waypoints[:-1])
-        goals.extend(robot.waypoints)
-    if known is None or not given.size:
-        batch = astar_batch(grid, starts, goals, diagonal=diagonal)
+    legs = np.array([len(r.waypoints) for r in robots])
+    ends = np.cumsum(legs)
+    if ends[-1] == len(robots):  # one leg each
+        starts, goals = [r.start for r in robots], [r.waypoints[0] for r in robots]
     else:
-        first_leg = np.cumsum([0] + [len(r.waypoints) for r in robots[:-1]])[given]
+        starts, goals = [], []
+        for robot in robots:
+            starts.append(robot.start)
+            starts.extend(robot.waypoints[:-1])
+            goals.extend(robot.waypoints)
+    # a robot's cells are (int, int) tuples (`Robot` made them so): checked as arrays at once
+    at_starts = np.array(starts, dtype=np.int64).reshape(-1, 2)
+    at_goals = np.array(goals, dtype=np.int64).reshape(-1, 2)
+    if known is None or not given.size:
+        batch = astar_batch(grid, at_starts, at_goals, diagonal=diagonal, ties=ties)
+    else:
+        first_leg = (ends - legs)[given]
         todo = np.ones(len(starts), dtype=bool)
         todo[first_leg] = False
         legs = np.flatnonzero(todo)
-        fresh = astar_batch(grid, np.array(starts, dtype=np.int64)[legs],
-                            np.array(goals, dtype=np.int64)[legs], diagonal=diagonal)
+        fresh = astar_batch(grid, at_starts[legs], at_goals[legs], diagonal=diagonal, ties=ties)
         batch = PathBatch.combined(len(starts), [(fresh, np.arange(legs.size), legs),
                                                  (known, given, first_leg)])
     if not batch.found.all():
         q = int(np.flatnonzero(~batch.found)[0])
-        robot = robots[int(np.searchsorted(np.cumsum([len(r.waypoints) for r in robots]), q,
-                                           side="right"))]
+        robot = robots[int(np.searchsorted(ends, q, side="right"))]
         raise NoPathError(f"robot {robot.name!r}: {no_path(grid, starts[q], goals[q])}")
     names = [r.name for r in robots]
-    legs = np.array([len(r.waypoints) for r in robots])
-    ends = np.cumsum(legs)
-    expansions = dict(zip(names, np.add.reduceat(batch.expansions, ends - legs).tolist(),
-                          strict=True))
-    if (legs == 1).all():  # one leg each: the legs are the paths
+    if ends[-1] == len(robots):  # one leg each: the legs are the paths
+        expansions = dict(zip(names, batch.expansions.tolist(), strict=True))
         timed = TimedPaths(names, batch.cells, batch.offsets)
     else:
+        expansions = dict(zip(names, np.add.reduceat(batch.expansions, ends - legs).tolist(),
+                              strict=True))
         off = batch.offsets
         parts: list[np.ndarray] = []
         lengths = []

@@ -7,8 +7,9 @@ and energy of each stage (`robotics.fleets.stages`):
 =====================  =============================================================
 ``cost matrix``        `robotics.fleets.assign.assign_tasks`' searches: the path costs it needs
 ``assignment solve``   `robotics.fleets.assign.assign_tasks`' solves: the minimum-cost assignment
-``planning``           `robotics.fleets.fleet.plan_independent`: each robot's path on its own (tuned A*;
-                       a path the assignment found, `Assignment.paths`, is not searched again)
+``planning``           `robotics.fleets.fleet.plan_independent`: each robot's path on its own (tuned A*,
+                       ties `PLANNING_TIES`; a path the assignment found, `Assignment.paths`, is
+                       not searched again)
 ``conflict detection`` `robotics.find_conflicts` on the independent paths
 ``repair``             `robotics.fleets.repair.repair_paths` (when asked and needed)
 ``verification``       `robotics.find_conflicts` on the final paths
@@ -40,6 +41,10 @@ STAGES = ("cost matrix", "assignment solve", "planning", "conflict detection", "
           "verification")
 KINDS = ("vertex", "swap")
 METHODS = ("lazy", "dense")  # the exact assignments `plan_tasks` can run
+#: how planning breaks ties between equal (f, g) entries: the last pushed first, a bucket
+#: queue (`robotics.planning.astar.astar_batch`'s ``ties``): about twice as fast as `astar`'s
+#: heap on the warehouse fleets, paths as short (not always `astar`'s)
+PLANNING_TIES = "last"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -132,7 +137,7 @@ def plan_tasks(
     with stages.stage("planning"):
         # the paths the assignment searched already (its verification's) are not searched again
         independent = plan_independent(grid, robots, config=config, diagonal=diagonal,
-                                       known=assignment.paths)
+                                       known=assignment.paths, ties=PLANNING_TIES)
         timed = independent.timed or TimedPaths.of(independent.paths)
     with stages.stage("conflict detection"):
         found = find_conflicts(timed, kinds=KINDS)

@@ -19,7 +19,9 @@ optimal without re-expanding nodes.
 Tie-breaking (deterministic): the tuned planner pops the smallest f, then the larger g
 (deeper nodes first: on open floors it expands little more than the path), remaining ties in
 heap order; the textbook planner keeps the first open-list entry (insertion order) with the
-smallest f.
+smallest f. `astar_batch`'s ``ties="last"`` (what the task pipeline plans with) breaks the
+remaining ties of an exact 4-connected search towards the entry pushed last instead: a bucket
+queue (`astar_kernels.astar_bucket`), about twice as fast, paths as short, some of them other.
 """
 
 from __future__ import annotations
@@ -114,20 +116,28 @@ class _Workspace:
     """Per-grid, per-thread scratch arrays (layout in `robotics.planning.astar_kernels`), valid for one
     query where ``seen == gen`` (`astar_kernels.astar_grid`: where a cell's word holds ``gen``)."""
 
-    def __init__(self, n: int) -> None:
-        self.cells = n
+    def __init__(self, free: np.ndarray) -> None:
+        self.cells = free.size
+        self.blank = np.where(free, 0, -1).astype(np.int64)  # `astar_grid`: blocked cells < 0
+        self.heads: np.ndarray | None = None
         self.gen = 0
-        self.grow(n)
+        self.grow(self.cells)
 
     def grow(self, capacity: int) -> None:
         """(Re)allocate for a heap of ``capacity`` entries (at least one per cell)."""
         size = max(capacity, self.cells)
         self.ints = np.zeros((6, size), dtype=np.int64)
         self.floats = np.empty((3, size), dtype=np.float64)
-        self.words = np.zeros(self.cells, dtype=np.int64)  # `astar_grid`'s cells
+        self.words = self.blank.copy()  # `astar_grid`'s cells
         self.keys = np.empty(size, dtype=np.int64)  # `astar_grid`'s heap keys
         self.heap_capacity = size
         self.gen = 0
+
+    def bucket_heads(self) -> np.ndarray:
+        """`astar_kernels.astar_bucket`'s lists per (g, level), all -1 (made on first use)."""
+        if self.heads is None:
+            self.heads = np.full(2 * self.cells + 6, -1, dtype=np.int64)
+        return self.heads
 
     def integer(self, diagonal: bool) -> bool:
         """Whether exact tuned searches here run on `astar_kernels.astar_grid` (4-connected,
@@ -137,7 +147,7 @@ class _Workspace:
     def restart(self) -> None:
         """Clear every query's marks and count generations from 0 again."""
         self.ints[0] = 0
-        self.words[:] = 0
+        self.words[:] = self.blank
         self.gen = 0
 
     def next_gen(self) -> int:
@@ -151,7 +161,7 @@ def workspace(grid: GridMap) -> _Workspace:
     """The calling thread's scratch space for ``grid`` (created on first use)."""
     ws: _Workspace | None = getattr(grid._local, "astar", None)
     if ws is None:
-        ws = _Workspace(grid.padded_free.size)
+        ws = _Workspace(grid.padded_free)
         grid._local.astar = ws
     return ws
 
@@ -247,7 +257,7 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
     while True:
         if integer:  # the same search on one word per cell (`astar_kernels.astar_grid`)
             n, expansions, ne = k.astar_grid(
-                grid.padded_free, ws.words, ws.keys, ws.ints[3], ws.heap_capacity,
+                ws.words, ws.keys[:0], ws.keys, ws.ints[3], ws.heap_capacity,
                 grid.padded_width, s, t, ws.next_gen(), ws.ints[4], ws.ints[5])
             ns = se = ss = scans = 0
         else:
@@ -287,8 +297,8 @@ class PathBatch:
         (none where ``lengths[q]`` is 0) and ``expansions[q]``: paths found in another order
         or by other calls, put in query order in one copy."""
         offsets = np.concatenate([[0], np.cumsum(lengths)])
-        within = np.arange(int(offsets[-1])) - np.repeat(offsets[:-1], lengths)
-        return cls(cells[np.repeat(first, lengths) + within], offsets, expansions, lengths > 0)
+        return cls(k.gathered_cells(cells, first, lengths, offsets), offsets, expansions,
+                   lengths > 0)
 
     @classmethod
     def combined(cls, n: int,
@@ -326,23 +336,34 @@ def planner_is_exact() -> bool:
 
 
 def astar_batch(grid: GridMap, starts: Sequence[Cell] | np.ndarray,
-                goals: Sequence[Cell] | np.ndarray, *, diagonal: bool = False) -> PathBatch:
+                goals: Sequence[Cell] | np.ndarray, *, diagonal: bool = False,
+                ties: str = "astar") -> PathBatch:
     """Exact tuned `astar` from ``starts[q]`` to ``goals[q]`` for every q in one compiled call:
     the same paths and expansions as `astar` (exact) query by query, without its cost per call.
 
+    ``ties="last"``: on a 4-connected grid, equal (f, g) entries leave the open list last
+    pushed first (`astar_kernels.astar_bucket`'s bucket queue, about twice as fast as the
+    heap): paths as short, some of them other than `astar`'s (8-connected: `astar`'s).
+
     A query without a path is reported (``found``), not raised. The neighbour loop's counts
     go to the active run as `astar`'s do. Raises `InvalidCellError` for a cell off the map or
-    blocked, `OptionError` for ``starts`` and ``goals`` of different lengths.
+    blocked, `OptionError` for ``starts`` and ``goals`` of different lengths or other ``ties``.
     """
     if len(starts) != len(goals):
         raise OptionError(f"{len(starts)} starts but {len(goals)} goals; allowed: one goal per start")
     if diagonal is not False and diagonal is not True and type(diagonal) is not np.bool_:
         raise OptionError(f"diagonal {diagonal!r} is not allowed; allowed: True or False")
+    if ties not in TIES:
+        raise OptionError(f"ties {ties!r} is not allowed; allowed: {', '.join(TIES)}")
     src, dst = _indices(grid, starts, "start"), _indices(grid, goals, "goal")
+    last = ties == "last"
     run = ak.current_run()
     if run is not None and run.observed:  # like `astar`'s calls in an observed run (hotspots)
-        return run.call(FUNCTION_ID, _batch, grid, src, dst, bool(diagonal))
-    return _batch(grid, src, dst, bool(diagonal))
+        return run.call(FUNCTION_ID, _batch, grid, src, dst, bool(diagonal), last)
+    return _batch(grid, src, dst, bool(diagonal), last)
+
+
+TIES = ("astar", "last")  # `astar_batch`'s orders of equal (f, g) entries
 
 
 def _indices(grid: GridMap, cells: Sequence[Cell] | np.ndarray, what: str) -> np.ndarray:
@@ -364,43 +385,48 @@ def _indices(grid: GridMap, cells: Sequence[Cell] | np.ndarray, what: str) -> np
                     dtype=np.int64)
 
 
-def _batch(grid: GridMap, src: np.ndarray, dst: np.ndarray, diagonal: bool) -> PathBatch:
+def _batch(grid: GridMap, src: np.ndarray, dst: np.ndarray, diagonal: bool,
+           last: bool) -> PathBatch:
     """The queries in the order of their start cells (searches from nearby cells touch the
     same cache lines of the workspace: ~10 % less time on a warehouse fleet), each one's
     answer put back in its place."""
     order = np.argsort(src, kind="stable")
-    lengths, expansions, cells = _run_batch(grid, src[order], dst[order], diagonal)
+    lengths, expansions, cells = _run_batch(grid, src[order], dst[order], diagonal, last)
     back = np.empty_like(order)
     back[order] = np.arange(order.size)
     first = np.concatenate([[0], np.cumsum(lengths)])[back]  # query q's cells in ``cells``
     return PathBatch.gathered(cells, first, lengths[back], expansions[back])
 
 
-def _run_batch(grid: GridMap, src: np.ndarray, dst: np.ndarray,
-               diagonal: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _run_batch(grid: GridMap, src: np.ndarray, dst: np.ndarray, diagonal: bool,
+               last: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`astar_kernels.astar_batch` over all queries (the heap grown where it overflowed):
     each query's path length and expansions, and the paths' cells one after another."""
     ws = workspace(grid)
     none = np.zeros(0, dtype=np.int64)
-    parts: list[tuple[np.ndarray, ...]] = [(none, none, none, none)]
+    kernel = k.HEAP if not ws.integer(diagonal) else k.BUCKET if last else k.GRID
+    heads = ws.bucket_heads() if kernel == k.BUCKET else none
+    parts: list[tuple[np.ndarray, ...]] = []
     done = executed = 0
     while done < src.size:
         if ws.gen + src.size - done >= _MAX_GEN:
             ws.restart()
-        answered, lengths, expansions, ne, rows, cols = k.astar_batch(
-            grid.padded_free, ws.ints, ws.floats, ws.words, ws.keys, ws.heap_capacity,
-            grid.padded_width, src[done:], dst[done:], diagonal, ws.integer(diagonal),
-            ws.gen + 1)
+        answered, lengths, expansions, ne, cells = k.astar_batch(
+            grid.padded_free, ws.ints, ws.floats, ws.words, heads, ws.keys, ws.heap_capacity,
+            grid.padded_width, src[done:], dst[done:], diagonal, kernel, ws.gen + 1)
         ws.gen += answered
-        parts.append((lengths, expansions, rows, cols))
+        parts.append((lengths, expansions, cells))
         executed += ne
         done += answered
         if done < src.size:
             ws.grow(2 * ws.heap_capacity)  # query `done`'s heap overflowed: grow it, go on
-    lengths, expansions, rows, cols = (np.concatenate(p) for p in zip(*parts, strict=True))
+    if len(parts) != 1:  # no query, or the heap grew on the way
+        parts = [tuple(np.concatenate(p) for p in zip((none, none, none.reshape(0, 2)), *parts,
+                                                      strict=True))]
+    lengths, expansions, cells = parts[0]
     ak.record(NEIGHBOURS, executed=int(executed), skipped=0,
               entries=int(expansions.sum() - (lengths > 0).sum()))
-    return lengths, expansions, np.stack([rows, cols], axis=1)
+    return lengths, expansions, cells
 
 
 def no_path(grid: GridMap, start: Cell, goal: Cell) -> str:

@@ -442,101 +442,231 @@ def _pop_key(keys, hv, size):
     return size
 
 
-@njit(cache=True)
-def astar_grid(free, cells, keys, hv, cap, w, s, t, gen, out_r, out_c):
-    """Exact tuned A* on a 4-connected grid (moves cost 1, Manhattan heuristic, weight 1):
-    the same expansions, ties and paths as `astar_heap` there, at about a third of its time.
+@njit(inline="always")
+def _settled(cells, u, g):
+    """Close cell u, popped with ``g``, and return its g; -1 (and nothing closed) for a stale
+    entry: u expanded already, or reached more cheaply since."""
+    word = cells[u]
+    gu = word & G_MASK
+    if word & CLOSED_BIT or g > gu:
+        return -1
+    cells[u] = word | CLOSED_BIT
+    return gu
 
-    Everything a search knows of a cell is one int64 word, ``cells[v] = gen << 32 |
-    closed << 31 | move << 28 | g`` (the move that reached it, from which the path is traced),
-    so a relaxation touches one cache line per neighbour instead of one per array (the
-    workspace of a 500 x 500 map outgrows the CPU's cache). A heap entry is one int64 key,
-    ``f << 28 | (2**28 - 1 - g)``: smaller f first, then larger g, compared at once, and the
-    heap moves entries exactly as `_push` / `_pop` do, so equal (f, g) entries keep their
-    order. Returns ``(path_length, expansions, moves_relaxed)`` (path written to ``out_r``,
-    ``out_c``); path_length 0 means no path, -1 that the heap (``cap`` entries) overflowed.
-    """
-    base = gen << 32
-    tr = t // w
-    tc = t % w
+
+@njit(inline="always")
+def _reached(cells, v, gen, ng):
+    """A move into cell v with g ``ng``: -1 when v is blocked (its word is negative), 0 when
+    it is closed or open at most as dear, 1 when the move opens it (unseen this search, or
+    open with a larger g)."""
+    word = cells[v]
+    if word < 0:
+        return -1
+    if word >> 32 == gen and (word & CLOSED_BIT or ng >= word & G_MASK):
+        return 0
+    return 1
+
+
+@njit(inline="always")
+def _trace_words(cells, t, w, n, out_r, out_c):
+    """Write the path of ``n`` cells ending at t as rows and columns of the unpadded map, from
+    the moves the words hold."""
     step = (-w, 1, w, -1)
-    cells[s] = base
-    size = _push_key(keys, hv, 0, (abs(s // w - tr) + abs(s % w - tc)) << G_BITS | G_MASK, s)
-    expansions = relaxed = 0
-    while size > 0:
-        u = hv[0]
-        gtop = G_MASK - (keys[0] & G_MASK)
-        size = _pop_key(keys, hv, size)
-        word = cells[u]
-        gu = word & G_MASK
-        if word & CLOSED_BIT or gtop > gu:
-            continue  # a stale entry: expanded already, or reached more cheaply since
-        cells[u] = word | CLOSED_BIT
-        expansions += 1
-        if u == t:
-            n = gu + 1
-            v = t
-            for i in range(n - 1, -1, -1):
-                out_r[i] = v // w - 1
-                out_c[i] = v % w - 1
-                v -= step[(cells[v] >> DIR_SHIFT) & 3]
-            return n, expansions, relaxed
-        ng = gu + 1
-        for d in range(4):
-            v = u + step[d]
-            if not free[v]:
+    v = t
+    for i in range(n - 1, -1, -1):
+        out_r[i] = v // w - 1
+        out_c[i] = v % w - 1
+        v -= step[(cells[v] >> DIR_SHIFT) & 3]
+
+
+@njit(inline="always")
+def _sides(u, w, tr, tc):
+    """u's Manhattan distance to the goal (tr, tc) and, per move N, E, S, W, whether it
+    brings u nearer (then f stays, else it grows by 2): one division per expansion."""
+    ur = u // w
+    uc = u - ur * w
+    return abs(ur - tr) + abs(uc - tc), (ur > tr, uc < tc, ur < tr, uc > tc)
+
+
+def _grid_search(name: str, bucket: bool, doc: str):
+    """The exact tuned search on 4-connected grids with a binary heap or (``bucket``) a bucket
+    queue for its open list; the flag is a compile-time constant, so each kernel carries only
+    its own open-list code, and the rest (cells' words, relaxation, trace) is written once."""
+
+    def search(cells, heads, keys, hv, cap, w, s, t, gen, out_r, out_c):
+        base = gen << 32
+        tr = t // w
+        tc = t % w
+        step = (-w, 1, w, -1)
+        cells[s] = base
+        f_min = abs(s // w - tr) + abs(s % w - tc)
+        level = (f_min >> 1) & 1
+        top = [0, 0]  # bucket queue, per level: the largest g that may have entries
+        size = [0, 0]  # ... and its entries
+        heap = 0  # the heap's entries
+        if bucket:  # entries: cell ``hv[e]``, next in its list ``keys[e]``
+            hv[0] = s
+            keys[0] = -1
+            heads[level] = 0
+            size[level] = 1
+        else:
+            heap = _push_key(keys, hv, 0, f_min << G_BITS | G_MASK, s)
+        used = 1
+        expansions = relaxed = found = 0
+        while True:
+            if bucket:
+                level = (f_min >> 1) & 1
+                if size[level] == 0:
+                    f_min += 2
+                    level ^= 1
+                    if size[level] == 0:
+                        break
+                g = top[level]
+                while heads[2 * g + level] < 0:
+                    g -= 1
+                top[level] = g
+                e = heads[2 * g + level]
+                heads[2 * g + level] = keys[e]
+                size[level] -= 1
+                u = hv[e]
+            else:
+                if heap == 0:
+                    break
+                u = hv[0]
+                g = G_MASK - (keys[0] & G_MASK)
+                heap = _pop_key(keys, hv, heap)
+            gu = _settled(cells, u, g)
+            if gu < 0:
                 continue
-            relaxed += 1
-            word = cells[v]
-            if word >> 32 == gen and (word & CLOSED_BIT or ng >= word & G_MASK):
-                continue
-            if size == cap:
-                return -1, expansions, relaxed
-            cells[v] = base | d << DIR_SHIFT | ng
-            f = ng + abs(v // w - tr) + abs(v % w - tc)
-            size = _push_key(keys, hv, size, f << G_BITS | (G_MASK - ng), v)
-    return 0, expansions, relaxed
+            expansions += 1
+            if u == t:
+                found = gu + 1
+                _trace_words(cells, t, w, found, out_r, out_c)
+                break
+            ng = gu + 1
+            hu, nearer = _sides(u, w, tr, tc)
+            for d in range(4):
+                v = u + step[d]
+                reached = _reached(cells, v, gen, ng)
+                relaxed += reached >= 0
+                if reached <= 0:
+                    continue
+                if (used if bucket else heap) == cap:
+                    found = -1
+                    break
+                cells[v] = base | d << DIR_SHIFT | ng
+                if bucket:
+                    into = level if nearer[d] else level ^ 1  # f stays, or grows by 2
+                    at = 2 * ng + into
+                    hv[used] = v
+                    keys[used] = heads[at]
+                    heads[at] = used
+                    used += 1
+                    size[into] += 1
+                    if ng > top[into]:
+                        top[into] = ng
+                else:
+                    f = ng + hu - 1 if nearer[d] else ng + hu + 1
+                    heap = _push_key(keys, hv, heap, f << G_BITS | (G_MASK - ng), v)
+            if found < 0:
+                break
+        if bucket:
+            heads[:2 * (f_min + 3)] = -1
+        return found, expansions, relaxed
+
+    search.__name__ = search.__qualname__ = name
+    search.__doc__ = doc
+    return njit(cache=True)(search)
+
+
+astar_grid = _grid_search("astar_grid", bucket=False, doc="""Exact tuned A* on a 4-connected grid (moves cost 1, Manhattan heuristic, weight 1):
+the same expansions, ties and paths as `astar_heap` there, at about a third of its time.
+
+Everything a search knows of a cell is one int64 word, ``cells[v] = gen << 32 | closed << 31 |
+move << 28 | g`` (the move that reached it, from which the path is traced), so a relaxation
+touches one cache line per neighbour instead of one per array (the workspace of a 500 x 500
+map outgrows the CPU's cache); a blocked cell's word is negative (the workspace sets it), so
+the word alone says whether a move is allowed. A heap entry is one int64 key, ``f << 28 |
+(2**28 - 1 - g)``: smaller f first, then larger g, compared at once, and the heap moves entries
+exactly as `_push` / `_pop` do, so equal (f, g) entries keep their order. A neighbour's h is
+the expanded cell's plus or minus one (`_sides`). ``heads`` is unused. Returns
+``(path_length, expansions, moves_relaxed)`` (path written to ``out_r``, ``out_c``);
+path_length 0 means no path, -1 that the heap (``cap`` entries) overflowed.
+""")
+
+astar_bucket = _grid_search("astar_bucket", bucket=True, doc="""`astar_grid`'s search with a bucket queue for its heap: the smallest f first, then the larger
+g, then the entry pushed last (the heap's own order among equal (f, g) entries, which no
+bucket queue can follow, gives way): as optimal, ties broken another way.
+
+A move changes the Manhattan distance to the goal by one either way and g by one, so f stays
+or grows by 2: the open entries have f = F (the smallest) or F + 2, two levels told apart by
+``(f >> 1) & 1``. Each level keeps one list per g (``heads[2 * g + level]``, the entry last
+pushed first; entry e is cell ``hv[e]``, its list goes on at ``keys[e]``) and its largest g
+with entries: a push and a pop cost a few array accesses, where a heap sifts over log2(open)
+levels. A level that runs empty hands over to the other (F grows by 2). ``heads`` is -1
+between searches: entries have g <= f <= F + 2, so the lists up to there are cleared when a
+search ends. Returns as `astar_grid` does; -1 when the entries (``cap``) ran out.
+""")
+
+
+#: `astar_batch`'s kernels
+HEAP, GRID, BUCKET = 0, 1, 2
 
 
 @njit(cache=True)
-def astar_batch(free, ints, floats, cells, keys, cap, w, sources, targets, diagonal, integer,
-                gen):
-    """Exact `astar_heap` for every query ``sources[q] -> targets[q]`` in one call (with
-    ``integer``, on a 4-connected grid, `astar_grid`: the same search), query q with
-    generation ``gen + q``: the paths one after another, so a fleet pays one call.
+def astar_batch(free, ints, floats, cells, heads, keys, cap, w, sources, targets, diagonal,
+                kernel, gen):
+    """Exact `astar_heap` for every query ``sources[q] -> targets[q]`` in one call (``kernel``
+    `GRID`, on a 4-connected grid: `astar_grid`, the same search; `BUCKET`: `astar_bucket`),
+    query q with generation ``gen + q``: the paths one after another, so a fleet pays one call.
 
-    Returns ``(done, lengths, expansions, executed, rows, cols)``: the queries answered (fewer
-    than all when query ``done``'s heap overflowed: grow it and go on from there), each one's
-    path length (0: no path) and expansions, the neighbour moves relaxed in all, and the
-    paths' rows and columns concatenated.
+    Returns ``(done, lengths, expansions, executed, cells)``: the queries answered (fewer than
+    all when query ``done``'s heap overflowed: grow it and go on from there), each one's path
+    length (0: no path) and expansions, the neighbour moves relaxed in all, and the paths'
+    cells (rows, columns) one after another.
     """
     n = sources.size
     lengths = np.zeros(n, dtype=np.int64)
     expansions = np.zeros(n, dtype=np.int64)
-    rows = np.empty(1024, dtype=np.int64)
-    cols = np.empty(1024, dtype=np.int64)
+    out = np.empty((max(1024, 64 * n), 2), dtype=np.int64)
     used = executed = 0
     for q in range(n):
-        if not integer:
+        if kernel == HEAP:
             m, ex, ne, _, _, _, _ = astar_heap(free, ints, floats, cap, w, sources[q],
                                                targets[q], diagonal, 1.0, EXACT_KNOB,
                                                EXACT_KNOB, 0, gen + q)
+        elif kernel == GRID:
+            m, ex, ne = astar_grid(cells, heads, keys, ints[3], cap, w, sources[q],
+                                   targets[q], gen + q, ints[4], ints[5])
         else:
-            m, ex, ne = astar_grid(free, cells, keys, ints[3], cap, w, sources[q], targets[q],
-                                   gen + q, ints[4], ints[5])
+            m, ex, ne = astar_bucket(cells, heads, keys, ints[3], cap, w, sources[q],
+                                     targets[q], gen + q, ints[4], ints[5])
         if m < 0:
-            return q, lengths[:q], expansions[:q], executed, rows[:used], cols[:used]
+            return q, lengths[:q], expansions[:q], executed, out[:used]
         lengths[q], expansions[q] = m, ex
         executed += ne
-        if used + m > rows.size:
-            size = 2 * (used + m)
-            grown_r, grown_c = np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64)
-            grown_r[:used], grown_c[:used] = rows[:used], cols[:used]
-            rows, cols = grown_r, grown_c
-        rows[used:used + m] = ints[4, :m]
-        cols[used:used + m] = ints[5, :m]
+        if used + m > out.shape[0]:
+            grown = np.empty((2 * (used + m), 2), dtype=np.int64)
+            grown[:used] = out[:used]
+            out = grown
+        for i in range(m):
+            out[used + i, 0] = ints[4, i]
+            out[used + i, 1] = ints[5, i]
         used += m
-    return n, lengths, expansions, executed, rows[:used], cols[:used]
+    return n, lengths, expansions, executed, out[:used]
+
+
+@njit(cache=True)
+def gathered_cells(cells, first, lengths, offsets):
+    """``cells[first[q]:first[q] + lengths[q]]`` for every q, one after another (at
+    ``offsets[q]``): paths put in query order in one compiled copy."""
+    out = np.empty((offsets[-1], 2), dtype=np.int64)
+    for q in range(first.size):
+        a, b = first[q], offsets[q]
+        for i in range(lengths[q]):
+            out[b + i, 0] = cells[a + i, 0]
+            out[b + i, 1] = cells[a + i, 1]
+    return out
 
 
 @njit(cache=True)

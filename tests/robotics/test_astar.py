@@ -2,6 +2,7 @@
 on the real MovingAI maps; both planners; 4- and 8-connected; errors; native perforation."""
 
 import contextlib
+import heapq
 import math
 
 import numpy as np
@@ -154,6 +155,29 @@ def test_exact_astar_is_optimal_on_large_open_grids(case, diagonal, variant):
         assert path.cost == pytest.approx(expected, abs=1e-9), (start, goal)
         assert path_cost(path.cells) == pytest.approx(path.cost, abs=1e-9)
         assert moves_ok(grid, path.cells, start, goal, diagonal)
+
+
+@settings(max_examples=60, deadline=None)
+@given(open_grid_and_queries(), st.lists(grid_and_query(), max_size=2), st.booleans())
+def test_batches_breaking_ties_last_pushed_first_are_optimal(case, small, diagonal):
+    """`astar_batch` with ``ties="last"`` (the bucket queue, 4-connected): every path found is
+    valid and as short as the reference distance, and a query without one is reported; on
+    8-connected grids it is `astar`'s."""
+    grid, queries = case
+    grids = [(grid, queries)] + [(g, [(s, t), (t, s)]) for g, s, t in small]
+    for grid, queries in grids:
+        batch = astar_batch(grid, [s for s, _ in queries], [t for _, t in queries],
+                            diagonal=diagonal, ties="last")
+        for q, (start, goal) in enumerate(queries):
+            expected = reference_distances(grid.blocked, start, diagonal)[goal]
+            assert batch.found[q] == math.isfinite(expected)
+            if not batch.found[q]:
+                continue
+            cells = [tuple(c) for c in batch.cells[batch.offsets[q]:batch.offsets[q + 1]].tolist()]
+            assert path_cost(cells) == pytest.approx(expected, abs=1e-9)
+            assert moves_ok(grid, cells, start, goal, diagonal)
+            if diagonal:
+                assert astar(grid, start, goal, diagonal=True).cells == cells
 
 
 @given(grid_and_query(max_side=12), st.booleans())
@@ -364,6 +388,22 @@ def reference_textbook(grid, start, goal, diagonal):
 REFERENCE = f"{__name__}.{reference_textbook.__qualname__}"
 
 
+class LastPushedFirst:
+    """The open list of (f, g, item) entries by smallest f, then larger g, then the entry
+    pushed last (Python's heapq on (f, -g, -push number)): `astar_kernels.astar_bucket`'s."""
+
+    def __init__(self) -> None:
+        self.heap: list[tuple] = []
+        self.pushed = 0
+
+    def push(self, entry):
+        self.pushed += 1
+        heapq.heappush(self.heap, (entry[0], -entry[1], -self.pushed, entry))
+
+    def pop(self):
+        return heapq.heappop(self.heap)[3]
+
+
 class TextbookHeap:
     """A binary heap of (f, g, item) sifted the textbook way: an entry moves past those
     strictly better (smaller f, or equal f and larger g); equal ones keep their places."""
@@ -401,11 +441,12 @@ class TextbookHeap:
         return top
 
 
-def reference_tuned(grid, start, goal, diagonal):
-    """The tuned planner in plain Python: `TextbookHeap` with lazy deletion. Returns (cells or
-    None, cost, expansions)."""
+def reference_tuned(grid, start, goal, diagonal, heap=None):
+    """The tuned planner in plain Python: an open list (`TextbookHeap` unless given) with lazy
+    deletion. Returns (cells or None, cost, expansions)."""
     h, moves = planner_rules(grid, goal, diagonal)
-    g, parent, closed, expansions, heap = {start: 0.0}, {start: start}, set(), 0, TextbookHeap()
+    heap = TextbookHeap() if heap is None else heap
+    g, parent, closed, expansions = {start: 0.0}, {start: start}, set(), 0
     heap.push((h(start), 0.0, start))
     while heap.heap:
         _, gu, u = heap.pop()
@@ -472,6 +513,20 @@ def test_tuned_kernel_expands_like_a_python_planner_with_a_textbook_heap(cases, 
         assert batch.expansions.tolist() == [res.expansions]
         assert batch.cells.tolist() == [list(c) for c in got[-1][0] or []]
     assert got == want
+
+
+@given(st.lists(grid_and_query(max_side=12), min_size=1, max_size=3))
+def test_a_batch_breaking_ties_last_expands_like_a_python_planner_on_that_order(cases):
+    """4-connected, `astar_batch` with ``ties="last"`` has the path, cost and expansions of
+    the plain-Python tuned planner on `LastPushedFirst`: the bucket queue breaks the ties
+    between equal (f, g) entries last pushed first, and only those (`astar`'s heap keeps
+    its own order: `test_tuned_kernel_expands_like_a_python_planner_with_a_textbook_heap`)."""
+    for grid, start, goal in cases:
+        cells, cost, expansions = reference_tuned(grid, start, goal, False, LastPushedFirst())
+        batch = astar_batch(grid, [start], [goal], ties="last")
+        assert batch.found.tolist() == [cells is not None]
+        assert batch.cells.tolist() == [list(c) for c in cells or []]
+        assert batch.expansions.tolist() == [expansions]
 
 
 @given(st.lists(grid_and_query(max_side=10), min_size=1, max_size=3), st.booleans(),

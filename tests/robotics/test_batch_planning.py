@@ -60,13 +60,16 @@ def warehouse_queries(n=60, seed=4):
     return grid, [(free[pick[i]], free[pick[n + i]]) for i in range(n)]
 
 
-def test_a_full_heap_grows_and_the_batch_goes_on_from_that_query():
+@pytest.mark.parametrize(("diagonal", "ties"), [(True, "astar"), (False, "astar"), (False, "last")])
+def test_a_full_heap_grows_and_the_batch_goes_on_from_that_query(diagonal, ties):
     grid, queries = warehouse_queries()
-    expected = one_by_one(grid, queries, True)
-    workspace(grid).heap_capacity = 3  # as if the heap had filled up
-    batch = astar_batch(grid, [s for s, _ in queries], [g for _, g in queries], diagonal=True)
-    assert batched(batch) == expected
+    starts, goals = [s for s, _ in queries], [g for _, g in queries]
+    expected = batched(astar_batch(grid, starts, goals, diagonal=diagonal, ties=ties))
+    workspace(grid).heap_capacity = 3  # as if the heap (or the bucket queue) had filled up
+    assert batched(astar_batch(grid, starts, goals, diagonal=diagonal, ties=ties)) == expected
     assert workspace(grid).heap_capacity >= grid.padded_free.size
+    if ties == "astar":
+        assert expected == one_by_one(grid, queries, diagonal)
 
 
 def test_the_generation_counter_wraps_within_a_batch():
@@ -78,6 +81,11 @@ def test_the_generation_counter_wraps_within_a_batch():
     ws.gen = _MAX_GEN - 3  # the batch would pass the counter's end
     batch = astar_batch(grid, [s for s, _ in queries], [g for _, g in queries])
     assert batched(batch) == expected and ws.gen == len(queries)  # started afresh
+    last = batched(astar_batch(grid, [s for s, _ in queries], [g for _, g in queries],
+                               ties="last"))
+    ws.gen = _MAX_GEN - 3
+    assert batched(astar_batch(grid, [s for s, _ in queries], [g for _, g in queries],
+                               ties="last")) == last
 
 
 def test_a_batch_records_the_neighbour_counts_of_its_queries():
@@ -99,6 +107,8 @@ def test_bad_batches_are_refused():
         astar_batch(grid, [queries[0][0], queries[1][0]], [queries[0][1], (99, 0)])
     with pytest.raises(OptionError, match="diagonal 1 is not allowed"):
         astar_batch(grid, [queries[0][0]], [queries[0][1]], diagonal=1)
+    with pytest.raises(OptionError, match="ties 'first' is not allowed; allowed: astar, last"):
+        astar_batch(grid, [queries[0][0]], [queries[0][1]], ties="first")
     wall = tuple(int(v) for v in np.argwhere(grid.blocked)[0])
     for bad, words in (((0, -1), "is off the map"), ((-1, 0), "is off the map"),
                        ((0, grid.cols), "is off the map"), (wall, "is blocked"),
