@@ -13,7 +13,7 @@ from hypothesis.extra import numpy as hnp
 from scipy.optimize import linear_sum_assignment
 
 import approxkit as ak
-from robotics import GridMap, InvalidCellError, OptionError, assign, astar, cost_matrix, maps
+from robotics import GridMap, InvalidCellError, OptionError, assign, cost_matrix, maps
 from robotics.fleets import assign as lazy
 from robotics.fleets import assign_kernels
 from robotics.fleets.assign import (
@@ -25,6 +25,8 @@ from robotics.fleets.assign import (
     assign_tasks,
     solve,
 )
+from robotics.fleets.tasks import PLANNING_TIES
+from robotics.planning.astar import astar_batch
 from robotics.planning.fields import component_labels, map_landmarks
 from tests.robotics.test_astar import reference_distances
 
@@ -323,7 +325,7 @@ def test_verifying_the_chosen_pairs_makes_them_exact_and_converges_to_the_optimu
 @example((GridMap.from_ascii("....."), [(0, 0), (0, 4)], [(0, 1)], False))  # more robots
 def test_the_verified_assignment_keeps_each_robots_path_from_its_start_to_its_goal(problem):
     """Under `VERIFIED` every chosen pair was searched once (exact A*): ``paths`` has that
-    path, exactly `astar`'s from the robot's start to its goal (and its expansions), for every
+    path, exactly planning's from the robot's start to its goal (and its expansions), for every
     assigned robot whose component has no more robots than goals (elsewhere the searches ran
     from the goals), and no path for any other robot."""
     grid, starts, goals, diagonal = problem
@@ -338,10 +340,11 @@ def test_the_verified_assignment_keeps_each_robots_path_from_its_start_to_its_go
         assert kept == set()
         return
     assert len(paths.found) == len(starts) and set(np.flatnonzero(paths.found).tolist()) == kept
-    for i in kept:
-        path = astar(grid, starts[i], goals[result[i]], diagonal=diagonal)
-        assert paths.cells[paths.offsets[i]:paths.offsets[i + 1]].tolist() == path.array.tolist()
-        assert paths.expansions[i] == path.expansions
+    for i in kept:  # the search planning runs
+        path = astar_batch(grid, [starts[i]], [goals[result[i]]], diagonal=diagonal,
+                           ties=PLANNING_TIES)
+        assert paths.cells[paths.offsets[i]:paths.offsets[i + 1]].tolist() == path.cells.tolist()
+        assert paths.expansions[i] == path.expansions[0]
 
 
 @settings(max_examples=80, deadline=None)
