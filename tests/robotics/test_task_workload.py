@@ -70,7 +70,8 @@ def test_run_and_safety_under_an_approximate_config() -> None:
     exact = tw.run_fleet(fleet)
     with ak.use(tw.RECOMMENDED) as run:
         approx = tw.run_fleet(fleet)
-    assert run.stats[ESTIMATE].executed > 0  # the site was in force
+    assert run.stats[ESTIMATE].executed > 0  # the sites were in force
+    assert run.stats[CANDIDATES].executed > 0
     assert exact.conflicts == approx.conflicts == 0 and approx.served == 30
     assert approx.cost >= exact.cost * 0.9
     verdict = TaskSafety([fleet, TaskFleet(tw.WAREHOUSE, 20, 10)])(tw.RECOMMENDED)
