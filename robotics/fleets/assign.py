@@ -599,9 +599,11 @@ def _curve_matching(rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.
     """A matching of every row (cells; no more rows than columns) to a distinct column, of
     near pairs: rows and columns in Z-order (Morton) along the map, the r-th of n rows to
     the column at rank r * m // n. With its pairs in the set every row can be matched."""
+    bits = int(max(rows.max(), cols.max())).bit_length()
+
     def rank(cells: np.ndarray) -> np.ndarray:
         key = np.zeros(len(cells), dtype=np.int64)
-        for bit in range(31):
+        for bit in range(bits):
             key |= (((cells[:, 0] >> bit) & 1) << (2 * bit + 1)) | (((cells[:, 1] >> bit) & 1)
                                                                     << (2 * bit))
         return np.argsort(key, kind="stable")
