@@ -58,9 +58,9 @@ named in configs and docs):
   (Bertsekas; `robotics.fleets.assign_kernels.auction`; one phase where a component has
   more goals than robots) to eps `EPS`: its total is within n * `EPS` of the optimum on the
   candidates (a guarantee on the restricted problem; the pairs left out are not priced, so
-  none on the whole). No dense
-  route either: every component is solved this way. Under ``:verify`` its rounds re-solve
-  on the same candidates. The
+  none on the whole). Components of at most `DENSE_CANDIDATES` pairs (without searches) are
+  solved whole instead, as under ``:estimate=value:0`` (cheaper there, and the optimum of
+  every pair's bound). Under ``:verify`` its rounds re-solve on the same candidates. The
   model's optimum loses little for k >= 32 on the 500 x 500 warehouse (measured:
   docs/benchmarks.md), at a fraction of column generation's time.
 """
@@ -107,6 +107,11 @@ DENSE_PAIRS = 400_000
 #: the candidate pairs), the eps of its first phase and the factor between phases (measured
 #: on the 500 x 500 warehouse's 1,000 robots: the fewest bids among 1-64 and 4-8)
 EPS, START, SCALE = 1.0, 64.0, 8.0
+#: under ``:candidates`` without searches, components of at most this many pairs are solved
+#: whole as under ``:estimate=value:0`` (every pair's bound, the Hungarian method): cheaper
+#: there (measured on the 500 x 500 warehouse, CPU, cost model + solve: 0.23 against 0.50 ms
+#: at 50 robots, 0.66 / 0.95 at 100, 1.26 / 1.32 at 140, 2.3 / 1.7 at 200)
+DENSE_CANDIDATES = 20_000
 ak.declare(GAP, "param", tuple(ak.Value(g) for g in (0.005, 0.01, 0.02, 0.05)))
 ESTIMATE = "robotics.fleets.assign.assign_tasks:estimate"
 ak.declare(ESTIMATE, "param", tuple(ak.Value(k) for k in (0, 8, 16)))
@@ -371,12 +376,14 @@ class _Lazy:
         self.searched: list[tuple[np.ndarray, PathBatch]] = []  # `_verify`'s pairs and paths
         with stage("cost matrix"):
             self._landmarks()
-            if candidates is not None:
+            whole = DENSE_PAIRS if candidates is None else DENSE_CANDIDATES
+            if candidates is not None and (self.searches or self.n * self.m > whole):
                 if self.searches:
                     self._search_rows(np.arange(self.n), counts=self.counts)
                 self._candidate_pairs(candidates)
                 return
-            if not self.searches and self.n * self.m <= DENSE_PAIRS:
+            self.candidates = None
+            if not self.searches and self.n * self.m <= whole:
                 self.dense = bound_matrix(rows, cols, at_sources=self.at_rows,
                                           at_targets=self.at_cols, diagonal=diagonal)
                 return

@@ -347,20 +347,22 @@ def test_the_verified_assignment_keeps_each_robots_path_from_its_start_to_its_go
         assert paths.expansions[i] == path.expansions[0]
 
 
-@settings(max_examples=80, deadline=None)
-@given(fleets_on_warehouses(), st.sampled_from([1, 3, 10**3]), st.sampled_from([None, 0, 2]))
-def test_the_candidates_solver_matches_on_the_cost_model_near_its_optimum(problem, k,
-                                                                         near) -> None:
-    """Under ``:candidates`` (alone: the bounds; with ``:estimate``: its costs) every robot
-    that can be served is, each pair costs its model cost (exact where not ``bounded``, else
-    the bound), the total is no less than the optimum of every pair's bound, and where every
-    pair is a candidate within n * EPS of it (the auction's guarantee)."""
+@settings(max_examples=100, deadline=None)
+@given(fleets_on_warehouses(), st.sampled_from([1, 3, 10**3]), st.sampled_from([None, 0, 2]),
+       st.sampled_from([0, 10**9]))
+def test_the_candidates_solver_matches_on_the_cost_model_near_its_optimum(problem, k, near,
+                                                                         dense) -> None:
+    """Under ``:candidates`` (alone: the bounds; with ``:estimate``: its costs; by the auction
+    or, below ``DENSE_CANDIDATES`` pairs, whole) every robot that can be served is, each pair
+    costs its model cost (exact where not ``bounded``, else the bound), the total is no less
+    than the optimum of every pair's bound, and where every pair is a candidate within n *
+    EPS of it (the auction's guarantee; solved whole: equal to it)."""
     grid, starts, goals, diagonal = problem
     bounds = bounds_reference(grid, starts, goals, diagonal)
     exact = cost_matrix(grid, starts, goals, diagonal=diagonal)
     reference = solve(bounds)
     config = {CANDIDATES: ak.Value(k)} | ({} if near is None else {ESTIMATE: ak.Value(near)})
-    with ak.use(ak.Config(config)) as run:
+    with mock.patch.multiple(lazy, DENSE_CANDIDATES=dense), ak.use(ak.Config(config)) as run:
         result = assign_tasks(grid, starts, goals, diagonal=diagonal)
     assert run.stats[CANDIDATES].executed == 1
     assert (ESTIMATE in run.stats and run.stats[ESTIMATE].executed == 1) == (near is not None)
@@ -375,6 +377,8 @@ def test_the_candidates_solver_matches_on_the_cost_model_near_its_optimum(proble
     assert result.cost >= reference.cost - 1e-6
     if k >= len(goals) and not near:
         assert result.cost <= reference.cost + lazy.EPS * len(result) + 1e-6
+    if dense and not near:
+        assert result.cost == pytest.approx(reference.cost, abs=1e-6)
 
 
 @settings(max_examples=150, deadline=None)
