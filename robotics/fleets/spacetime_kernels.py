@@ -21,8 +21,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from robotics.fleets.reverse_kernels import FINAL, link, unlink
 from robotics.fleets.reverse_kernels import distance as reverse_distance
-from robotics.fleets.reverse_kernels import link, unlink
 from robotics.planning.field_kernels import SQRT2, lazy_distance
 
 EMPTY = -1
@@ -40,10 +40,18 @@ DR = np.array([0, -1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
 DC = np.array([0, 0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _slot(key: int, mask: int) -> np.int64:
-    h = np.uint64(key) * np.uint64(0x9E3779B97F4A7C15)
-    h ^= h >> np.uint64(29)
+    """The first slot of ``key`` in a table of ``mask + 1`` slots: MurmurHash3's 64-bit
+    finaliser, whose low bits depend on every bit of the key (a multiply and one shift, as
+    before, left the time in the key's high bits out of them: every time of a cell probed one
+    run of slots)."""
+    h = np.uint64(key)
+    h ^= h >> np.uint64(33)
+    h *= np.uint64(0xFF51AFD7ED558CCD)
+    h ^= h >> np.uint64(33)
+    h *= np.uint64(0xC4CEB9FE1A85EC53)
+    h ^= h >> np.uint64(33)
     return np.int64(h & np.uint64(mask))
 
 
@@ -145,13 +153,45 @@ def steps(cost: float, diagonal: bool) -> float:
 
 
 @njit(inline="always")
-def _h(free, width, diagonal, fields, row, q):
-    """The heuristic's distance part: steps from padded cell ``q`` to target ``row``, from the
-    octile lazy fields or (4-connected) the reverse searches of ``fields = (lazy, reverse)``."""
+def _final_distance(diagonal, g, final, row, q):
+    """The distance part of the heuristic at padded cell ``q`` for target ``row`` where it is
+    final already (-1.0 where it is not: `_distance` searches on): ``g`` and ``final`` are
+    the fields' distances and what says which are final (`_known`)."""
+    done = final[row, q] == 0 if diagonal else final[row, q] == FINAL
+    return steps(g[row, q], diagonal) if done else -1.0
+
+
+@njit(cache=True)
+def _distance(free, width, diagonal, fields, row, q):
+    """The distance part of the heuristic at padded cell ``q`` for target ``row``, searching
+    the fields on as far as it takes: the octile lazy fields or (4-connected) the reverse
+    searches of ``fields = (lazy, reverse)``. Not inlined into the search: handing the records
+    on costs a reference count per array in them (about 35 atomic operations, which done for
+    every successor took most of a search's time), so only a distance not final yet pays it."""
     lazy, reverse = fields
     if diagonal:
         return steps(lazy_distance(free, width, diagonal, lazy, row, q), diagonal)
     return reverse_distance(free, width, reverse, row, q)
+
+
+@njit(inline="always")
+def _aim(phase, done, tr, tmap, rest, gmap):
+    """The row of the fields a state in ``phase`` heads for (-1 in a forced wait) and the
+    least cost of the phases after that one."""
+    if phase >= done:
+        return gmap, 0.0
+    if tr[phase] < 0:
+        return -1, rest[phase]
+    return tmap[phase], rest[phase + 1]
+
+
+@njit(inline="always")
+def _known(diagonal, fields):
+    """What `_final_distance` reads: the lazy fields' ``g`` and ``avail`` (with ``diagonal``;
+    a cell not available is final), else the reverse searches' ``g`` and ``state``."""
+    if diagonal:
+        return fields[0][0], fields[0][1]
+    return fields[1][0], fields[1][1]
 
 
 @njit(cache=True)
@@ -366,6 +406,7 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     """
     keys, counts, forever, stay, swap, following, exact_tag, static_from = table
     tr, tc, tmap, rest, fields, gmap = mission
+    dist, final = _known(diagonal, fields)
     done = tr.size
     gr, gc = tr[done - 1], tc[done - 1]
     gp = (gr + 1) * width + gc + 1
@@ -383,9 +424,10 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
         closed[:] = EMPTY  # that goes on in grown room
         phase0 = _settle(0, sr, sc, tr, tc)
         p0 = (sr + 1) * width + sc + 1
-        h0 = _h(free, width, diagonal, fields, gmap, p0) if phase0 >= done else (
-            rest[phase0] if tr[phase0] < 0
-            else _h(free, width, diagonal, fields, tmap[phase0], p0) + rest[phase0 + 1])
+        row, h0 = _aim(phase0, done, tr, tmap, rest, gmap)
+        if row >= 0:
+            d = _final_distance(diagonal, dist, final, row, p0)
+            h0 += d if d >= 0 else _distance(free, width, diagonal, fields, row, p0)
         usable = forever[p0] > 0 and table_count(keys, counts, key(0, VERTEX, sr, sc)) == 0
         if usable and following and not (phase0 == done and not stay):
             usable = table_count(keys, counts, key(0, ENTERED, sr, sc)) == 0
@@ -460,12 +502,10 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
                     if following and not gone and table_count(
                             keys, counts, key(t1, ENTERED, r1, c1)) > 0:
                         continue  # a robot enters our cell right after
-            if phase1 >= done:
-                h = _h(free, width, diagonal, fields, gmap, q)
-            elif tr[phase1] < 0:
-                h = rest[phase1]
-            else:
-                h = _h(free, width, diagonal, fields, tmap[phase1], q) + rest[phase1 + 1]
+            row, h = _aim(phase1, done, tr, tmap, rest, gmap)
+            if row >= 0:  # (the records in `fields` are handed on only when needed)
+                d = _final_distance(diagonal, dist, final, row, q)
+                h += d if d >= 0 else _distance(free, width, diagonal, fields, row, q)
             if h == np.inf:
                 continue
             nr[nodes], nc[nodes], nt[nodes], nph[nodes], npar[nodes] = r1, c1, t1, phase1, node
