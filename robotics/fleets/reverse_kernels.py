@@ -36,8 +36,9 @@ def record(n, w, m):
 
 
 @njit(inline="always")
-def _f(g, v, w, tr, tc):
-    return int(g[v]) + abs(v // w - tr) + abs(v % w - tc)
+def _f(gv, v, w, tr, tc):
+    """f = g + the Manhattan distance to (tr, tc) of padded index ``v`` whose g is ``gv``."""
+    return int(gv) + abs(v // w - tr) + abs(v % w - tc)
 
 
 @njit(inline="always")
@@ -70,7 +71,7 @@ def start(rec, w, sources, towards):
         tr, tc = towards[k] // w, towards[k] % w
         g[k, s] = 0.0
         state[k, s] = OPEN
-        f = _f(g[k], s, w, tr, tc)
+        f = _f(g[k, s], s, w, tr, tc)
         link(head[k], nxt[k], prv[k], s, f)
         touched[k, 0] = s
         info[k, 0], info[k, 1], info[k, 2], info[k, 3], info[k, 4] = 1, 1, f, tr, tc
@@ -79,32 +80,50 @@ def start(rec, w, sources, towards):
 @njit(cache=True)
 def distance(free, w, rec, k, v):
     """The exact distance from source ``k`` to padded index ``v`` (inf where unreachable),
-    searching on until ``v`` is final."""
+    searching on until ``v`` is final.
+
+    The record's rows are indexed in place and the bucket queue's `link` / `unlink` written
+    out: row views, or arrays handed to a helper, cost reference counts (atomic operations)
+    on every use, which took more than two thirds of the search."""
     g, state, head, nxt, prv, touched, info = rec
-    gk, sk, hk, nk, pk, tk = g[k], state[k], head[k], nxt[k], prv[k], touched[k]
+    if state[k, v] == FINAL:  # (most calls: the space-time search asks again and again)
+        return g[k, v]
     size, used, f, tr, tc = info[k, 0], info[k, 1], info[k, 2], info[k, 3], info[k, 4]
-    while sk[v] != FINAL and size > 0:
-        while hk[f] == -1:
+    while state[k, v] != FINAL and size > 0:
+        while head[k, f] == -1:
             f += 1
-        u = hk[f]
-        unlink(hk, nk, pk, u, f)
+        u = head[k, f]  # unlink u, the first of bucket f
+        head[k, f] = nxt[k, u]
+        if nxt[k, u] != -1:
+            prv[k, nxt[k, u]] = -1
         size -= 1
-        sk[u] = FINAL
-        du = gk[u] + 1.0
-        for q in (u - w, u + 1, u + w, u - 1):
-            if not free[q] or sk[q] == FINAL or du >= gk[q]:
+        state[k, u] = FINAL
+        du = g[k, u] + 1.0
+        for i in range(4):
+            q = u - w if i == 0 else u + 1 if i == 1 else u + w if i == 2 else u - 1
+            if not free[q] or state[k, q] == FINAL or du >= g[k, q]:
                 continue
-            if sk[q] == OPEN:  # a shorter way to an open cell: to a lower f
-                unlink(hk, nk, pk, q, _f(gk, q, w, tr, tc))
+            if state[k, q] == OPEN:  # a shorter way to an open cell: unlink it from its f
+                if prv[k, q] == -1:
+                    head[k, _f(g[k, q], q, w, tr, tc)] = nxt[k, q]
+                else:
+                    nxt[k, prv[k, q]] = nxt[k, q]
+                if nxt[k, q] != -1:
+                    prv[k, nxt[k, q]] = prv[k, q]
             else:
-                sk[q] = OPEN
-                tk[used] = q
+                state[k, q] = OPEN
+                touched[k, used] = q
                 used += 1
                 size += 1
-            gk[q] = du
-            link(hk, nk, pk, q, _f(gk, q, w, tr, tc))
+            g[k, q] = du
+            fq = _f(du, q, w, tr, tc)  # link q at the front of bucket fq
+            nxt[k, q] = head[k, fq]
+            prv[k, q] = -1
+            if head[k, fq] != -1:
+                prv[k, head[k, fq]] = q
+            head[k, fq] = q
     info[k, 0], info[k, 1], info[k, 2] = size, used, f
-    return gk[v]
+    return g[k, v]
 
 
 @njit(cache=True)
@@ -117,7 +136,7 @@ def reset(rec, w):
         for i in range(info[k, 1]):
             v = touched[k, i]
             if state[k, v] == OPEN:
-                head[k, _f(g[k], v, w, tr, tc)] = -1
+                head[k, _f(g[k, v], v, w, tr, tc)] = -1
             g[k, v] = np.inf
             state[k, v] = UNSEEN
         info[k, 0] = info[k, 1] = 0
