@@ -25,7 +25,7 @@ import numpy as np
 from robotics.errors import NoPathError, RepairError
 from robotics.fleets.conflicts import SMALL_FLEET, Conflict, find_conflicts, has_conflicts
 from robotics.fleets.paths import TimedPaths, replaced_paths
-from robotics.fleets.spacetime import Reservations, spacetime_astar
+from robotics.fleets.spacetime import Reservations, SpacetimePath, spacetime_astar
 from robotics.planning.grid import Cell, GridMap
 
 
@@ -47,13 +47,16 @@ class Mission(Protocol):
 @dataclass(frozen=True, kw_only=True)
 class Repair:
     """A repaired plan: the paths, the conflicts of the plan before, the robots replanned (in
-    order), the strategy that succeeded and the space-time A* expansions it took."""
+    order), the strategy that succeeded and the space-time A* expansions it took; ``timed``:
+    the paths as a `TimedPaths` where repair had the plan before as one (a caller's check
+    of the repaired plan reads them without a conversion), else None."""
 
     paths: Mapping[str, list[Cell]]
     conflicts_before: list[Conflict]
     repaired: tuple[str, ...] = ()
     strategy: str = "independent"
     expansions: int = 0
+    timed: TimedPaths | None = None
 
 
 def repair_paths(
@@ -95,25 +98,28 @@ def repair_paths(
     by_name = {r.name: r for r in robots}
     work = [0]
 
-    def replan(name: str, res: Reservations) -> list[Cell]:
+    def replan(name: str, res: Reservations) -> SpacetimePath:
         robot = by_name[name]
         found = spacetime_astar(grid, robot.start, robot.waypoints, dwell=robot.dwell,
                                 reservations=res, diagonal=diagonal)
         work[0] += found.expansions
-        return found.cells
+        return found
 
     def reservations(paths: Mapping[str, Sequence[Cell] | np.ndarray],
                      blocked: Iterable[Cell] = ()) -> Reservations:
         return Reservations(paths, at_goal=at_goal, clearance=clearance, kinds=kinds,
                             blocked=blocked)
 
-    replanned: dict[str, list[Cell]] = {}
+    replanned: dict[str, SpacetimePath] = {}
     repaired, strategy = list[str](), "independent"
     left = _targeted(first, replanned, repaired,
                      reservations(timed if timed is not None else before), replan)
-    paths = replaced_paths(before, replanned)
+    paths = replaced_paths(before, {n: p.cells for n, p in replanned.items()})
+    final = None
     if repaired:
         strategy = "targeted"
+        if timed is not None:  # the new paths as arrays: no path is converted again
+            final = timed.replaced({n: p.array for n, p in replanned.items()})
     if left:
         in_conflict = sorted({name for c in first for name in c.robots})
         fixed = {n: p for n, p in before.items() if n not in in_conflict}
@@ -125,6 +131,7 @@ def repair_paths(
                                    by_name, replan)
             if planned is not None:
                 paths, repaired, strategy = {**keep, **planned}, list(group), fallback
+                final = None
                 break
         else:
             raise RepairError(
@@ -133,20 +140,19 @@ def repair_paths(
             )
     remaining = []
     if verify:
-        remaining = conflicts_of(timed.replaced({n: paths[n] for n in repaired})
-                                 if timed is not None and strategy == "targeted" else paths)
+        remaining = conflicts_of(final if final is not None else paths)
     if remaining:
         raise RuntimeError(f"internal error: the repaired plan still has conflicts: {remaining[0]}")
     return Repair(paths=paths, conflicts_before=first, repaired=tuple(repaired),
-                  strategy=strategy, expansions=work[0])
+                  strategy=strategy, expansions=work[0], timed=final)
 
 
 def _targeted(
     conflicts: list[Conflict],
-    paths: dict[str, list[Cell]],
+    paths: dict[str, SpacetimePath],
     repaired: list[str],
     res: Reservations,
-    replan: Callable[[str, Reservations], list[Cell]],
+    replan: Callable[[str, Reservations], SpacetimePath],
 ) -> int:
     """Replan the robot in the most conflicts (ties: the smaller name) around all the others,
     until no conflict is left or no conflicting robot can be replanned; returns the number of
@@ -184,7 +190,7 @@ def _targeted(
             except NoPathError:
                 res.add(name, old)
                 continue
-            res.add(name, paths[name])
+            res.add(name, paths[name].array)
             repaired.append(name)
             break
         else:
@@ -206,7 +212,7 @@ def _prioritised(
     group: list[str],
     res: Reservations,
     by_name: dict[str, Mission],
-    replan: Callable[[str, Reservations], list[Cell]],
+    replan: Callable[[str, Reservations], SpacetimePath],
 ) -> dict[str, list[Cell]] | None:
     """Plan ``group`` in order around what ``res`` holds (the robots kept, and the starts of
     ``group``, blocked): each robot releases its own start, is planned, and is reserved."""
@@ -214,10 +220,11 @@ def _prioritised(
     for name in group:
         res.unblock(by_name[name].start)
         try:
-            planned[name] = replan(name, res)
+            found = replan(name, res)
         except NoPathError:
             return None
-        res.add(name, planned[name])
+        planned[name] = found.cells
+        res.add(name, found.array)
     return planned
 
 

@@ -29,7 +29,7 @@ from __future__ import annotations
 import weakref
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 from typing import Any
 
@@ -80,6 +80,7 @@ class Reservations:
         self._longest = 0
         self._forever: dict[Cell, list[int]] = {}  # cell -> the times it is held from, for good
         self._dense: dict[tuple[int, int], np.ndarray] = {}  # padded `forever` per map shape
+        self._written: dict[tuple[int, int], list[Any]] = {}  # the indices set in each
         for cell in blocked:
             self.block(cell)
         if paths:
@@ -99,10 +100,25 @@ class Reservations:
         self._lengths.update(lengths.tolist())
         self._longest = max(self._longest, int(lengths.max()))
         if self.at_goal == "stay":
-            for cell, t in zip(cells[offsets[1:] - 1].tolist(), (lengths - 1).tolist(),
-                               strict=True):
-                self._hold((cell[0], cell[1]), t, +1)
+            self._hold_goals(cells[offsets[1:] - 1], lengths - 1)
         self._table(self._path_keys(cells, lengths), +1)
+
+    def _hold_goals(self, goals: np.ndarray, times: np.ndarray) -> None:
+        """`_hold` the clearance squares of ``goals`` (an (n, 2) array) from ``times`` on, in one
+        go: the fleet's goals when the reservations are made."""
+        if len(goals) == 1:  # a replanned robot's (`add`)
+            self._hold((int(goals[0, 0]), int(goals[0, 1])), int(times[0]), +1)
+            return
+        forever, square = self._forever, self._square
+        for (r, c), t in zip(goals.tolist(), times.tolist(), strict=True):
+            for dr, dc in square:
+                forever.setdefault((r + dr, c + dc), []).append(t)
+        for (rows, cols), dense in self._dense.items():
+            near = (goals[:, None, :] + np.array(square)[None, :, :]).reshape(-1, 2)
+            on = (near[:, 0] >= -1) & (near[:, 0] <= rows) & (near[:, 1] >= -1) & (near[:, 1] <= cols)
+            index = (near[on, 0] + 1) * (cols + 2) + near[on, 1] + 1
+            dense[index] = [min(forever[(r, c)]) for r, c in near[on].tolist()]
+            self._written[rows, cols].append(index)
 
     # --- changing them ---------------------------------------------------------------------------
     def add(self, name: str, path: Sequence[Cell] | np.ndarray) -> None:
@@ -231,7 +247,9 @@ class Reservations:
                     del self._forever[near]
             for (rows, cols), dense in self._dense.items():
                 if -1 <= near[0] <= rows and -1 <= near[1] <= cols:
-                    dense[(near[0] + 1) * (cols + 2) + near[1] + 1] = min(times, default=k.NEVER)
+                    index = (near[0] + 1) * (cols + 2) + near[1] + 1
+                    dense[index] = min(times, default=k.NEVER)
+                    self._written[rows, cols].append(index)
 
     def compiled(self, grid: GridMap) -> tuple[Any, ...]:
         """The reservations as the compiled search takes them, over ``grid``: ``(keys, counts,
@@ -244,29 +262,37 @@ class Reservations:
         """`forever` as a padded array over ``grid`` (`robotics.planning.astar_kernels` layout), kept current."""
         dense = self._dense.get(grid.shape)
         if dense is None:
-            dense = _never_array(grid, self)
+            dense, written = _never_array(grid, self)
             if self._forever:
                 cells = np.array(list(self._forever), dtype=np.int64)
                 held = np.array([min(times) for times in self._forever.values()])
                 r, c = cells[:, 0], cells[:, 1]
                 on = (r >= -1) & (r <= grid.rows) & (c >= -1) & (c <= grid.cols)
-                dense[(r[on] + 1) * grid.padded_width + c[on] + 1] = held[on]
+                index = (r[on] + 1) * grid.padded_width + c[on] + 1
+                dense[index] = held[on]
+                written.append(index)
             self._dense[grid.shape] = dense
+            self._written[grid.shape] = written
         return dense
 
 
-def _never_array(grid: GridMap, owner: Reservations) -> np.ndarray:
-    """A padded array of `NEVER` over ``grid`` for ``owner``: the one the grid's last
-    Reservations (in this thread) had once that is gone, filled again (~0.1 ms on the 500 x 500
-    map), else a new one (~1 ms of page faults there: more than a small repair's searches)."""
+def _never_array(grid: GridMap, owner: Reservations) -> tuple[np.ndarray, list[Any]]:
+    """A padded array of `NEVER` over ``grid`` for ``owner`` and the list where the owner
+    notes each index it sets: the array the grid's last Reservations (in this thread) had
+    once that is gone, with the indices it noted set back (a stamp reset: filling the whole
+    array took ~0.15 ms on the 500 x 500 map, more than a small repair's searches), else a
+    new one (~1 ms of page faults there)."""
     spare = getattr(grid._local, "forever", None)
     if spare is not None and spare[1]() is None:
         dense: np.ndarray = spare[0]
-        dense.fill(k.NEVER)
+        written: list[Any] = spare[2]
+        for index in written:
+            dense[index] = k.NEVER
+        written.clear()
     else:
-        dense = np.full(grid.padded_free.size, k.NEVER, dtype=np.int64)
-    grid._local.forever = (dense, weakref.ref(owner))
-    return dense
+        dense, written = np.full(grid.padded_free.size, k.NEVER, dtype=np.int64), []
+    grid._local.forever = (dense, weakref.ref(owner), written)
+    return dense, written
 
 
 def _has_code(r: int, c: int) -> bool:
@@ -297,10 +323,13 @@ ROOM = 4096
 
 @dataclass(frozen=True)
 class SpacetimePath:
-    """A timed path (one cell per step from t = 0) and the number of states expanded."""
+    """A timed path (one cell per step from t = 0) and the number of states expanded;
+    ``array`` is the path as an (steps, 2) int64 array (what `Reservations.add` and
+    `robotics.fleets.paths.TimedPaths` take without converting the cells)."""
 
     cells: list[Cell]
     expansions: int
+    array: np.ndarray = field(compare=False, repr=False)
 
 
 class _Phases:
@@ -374,7 +403,8 @@ def spacetime_astar(
             + (f" arriving by t={max_time}" if max_time is not None else "")
             + " against the reservations"
         )
-    return SpacetimePath(list(zip(rows.tolist(), cols.tolist(), strict=True)), expansions)
+    return SpacetimePath(list(zip(rows.tolist(), cols.tolist(), strict=True)), expansions,
+                         np.stack((rows, cols), axis=1))
 
 
 def _room(grid: GridMap) -> tuple[np.ndarray, ...]:

@@ -141,6 +141,7 @@ def plan_tasks(
         timed = independent.timed or TimedPaths.of(independent.paths)
     with stages.stage("conflict detection"):
         found = find_conflicts(timed, kinds=KINDS)
+    final = timed  # the final paths, flat
     with stages.stage("repair"):
         if repair and found:
             # verified below, in its own stage
@@ -151,14 +152,15 @@ def plan_tasks(
                              expansions=independent.expansions, conflicts_before=found,
                              repaired=fixed.repaired, strategy=fixed.strategy,
                              repair_expansions=fixed.expansions)
+            # the paths repair replanned replace theirs; the others are not converted again
+            final = (fixed.timed if fixed.timed is not None
+                     else timed.replaced({n: plan.paths[n] for n in plan.repaired}))
         else:
             plan = FleetPlan(paths=independent.paths, at_goal="stay",
                              paths_before=independent.paths, expansions=independent.expansions,
                              conflicts_before=found)
     with stages.stage("verification"):
-        # the paths repair replanned replace theirs; the others are not converted again
-        left = find_conflicts(timed.replaced({n: plan.paths[n] for n in plan.repaired}),
-                              kinds=KINDS)
+        left = find_conflicts(final, kinds=KINDS)
     return TaskPlan(assignment=assignment, plan=plan, robots=names, conflicts=left,
                     stages=tuple(stages.stages))
 
