@@ -75,7 +75,9 @@ class Reservations:
         self._keys = np.full(1024, k.EMPTY, dtype=np.int64)
         self._counts = np.zeros(1024, dtype=np.int32)
         self._taken = 0  # slots in use, zero counts included
-        self._paths: dict[str, np.ndarray] = {}
+        self._paths: dict[str, np.ndarray] = {}  # robot -> its path, reserved by `add`
+        self._fleet: dict[str, int] = {}  # robot -> i: path i of `_fleet_cells`, by `paths`
+        self._fleet_cells, self._fleet_bounds = np.zeros((0, 2), dtype=np.int64), [0]
         self._lengths: Counter[int] = Counter()  # path lengths, for `static_from`
         self._longest = 0
         self._forever: dict[Cell, list[int]] = {}  # cell -> the times it is held from, for good
@@ -94,9 +96,13 @@ class Reservations:
         the callers have made)."""
         lengths = np.diff(offsets)
         self._check_new(names, cells, offsets, lengths)
-        bounds = offsets.tolist()
-        for i, name in enumerate(names):
-            self._paths[name] = cells[bounds[i]:bounds[i + 1]]
+        if len(names) > 1 and not self._fleet:  # the fleet's: sliced only when removed
+            self._fleet = dict(zip(names, range(len(names)), strict=True))
+            self._fleet_cells, self._fleet_bounds = cells, offsets.tolist()
+        else:
+            bounds = offsets.tolist()
+            for i, name in enumerate(names):
+                self._paths[name] = cells[bounds[i]:bounds[i + 1]]
         self._lengths.update(lengths.tolist())
         self._longest = max(self._longest, int(lengths.max()))
         if self.at_goal == "stay":
@@ -110,9 +116,14 @@ class Reservations:
             self._hold((int(goals[0, 0]), int(goals[0, 1])), int(times[0]), +1)
             return
         forever, square = self._forever, self._square
-        for (r, c), t in zip(goals.tolist(), times.tolist(), strict=True):
-            for dr, dc in square:
-                forever.setdefault((r + dr, c + dc), []).append(t)
+        cells = [(r, c) for r, c in goals.tolist()]
+        held = dict(zip(cells, ([t] for t in times.tolist()), strict=True))
+        if square == [(0, 0)] and not forever and len(held) == len(cells):
+            forever.update(held)  # the usual case: no clearance, no two goals on one cell
+        else:
+            for (r, c), t in zip(cells, times.tolist(), strict=True):
+                for dr, dc in square:
+                    forever.setdefault((r + dr, c + dc), []).append(t)
         for (rows, cols), dense in self._dense.items():
             near = (goals[:, None, :] + np.array(square)[None, :, :]).reshape(-1, 2)
             on = (near[:, 0] >= -1) & (near[:, 0] <= rows) & (near[:, 1] >= -1) & (near[:, 1] <= cols)
@@ -128,10 +139,12 @@ class Reservations:
 
     def remove(self, name: str) -> np.ndarray:
         """Release robot ``name``'s path; returns it as an (steps, 2) array."""
-        try:
-            arr = self._paths.pop(name)
-        except KeyError:
-            raise FleetError(f"robot {name!r} has no reserved path") from None
+        arr = self._paths.pop(name, None)
+        if arr is None:
+            i = self._fleet.pop(name, None)
+            if i is None:
+                raise FleetError(f"robot {name!r} has no reserved path")
+            arr = self._fleet_cells[self._fleet_bounds[i]:self._fleet_bounds[i + 1]]
         self._lengths[len(arr)] -= 1
         if not self._lengths[len(arr)]:
             del self._lengths[len(arr)]
@@ -197,8 +210,8 @@ class Reservations:
 
     def _check_new(self, names: Sequence[str], cells: np.ndarray, offsets: np.ndarray,
                    lengths: np.ndarray) -> None:
-        for name in names:
-            if name in self._paths:
+        for name in names if self._paths or self._fleet else ():  # (no name twice in `names`)
+            if name in self._paths or name in self._fleet:
                 raise FleetError(f"robot {name!r} already has a reserved path")
         k_ = self.clearance
 
