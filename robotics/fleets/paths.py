@@ -86,27 +86,28 @@ class TimedPaths(Mapping[str, np.ndarray]):
                           np.concatenate([[0], np.cumsum(lengths)]))
 
     def replaced(self, new: Mapping[str, Sequence[Cell] | np.ndarray]) -> TimedPaths:
-        """These paths with the robots of ``new`` (known names) given those paths instead;
-        the other paths are copied in one go, not robot by robot."""
+        """These paths with the robots of ``new`` (known names) given those paths instead:
+        the runs of paths between the replaced ones are copied whole (one copy each, not robot
+        by robot) and nothing is validated again but the new paths."""
         arrays = {}
         for name, path in new.items():
             if name not in self._index:
                 raise FleetError(f"robot {name!r} has no path to replace")
             arrays[self._index[name]] = _as_array(name, path)
-        lengths = self.lengths.copy()
-        for i, arr in arrays.items():
-            lengths[i] = len(arr)
-        offsets = np.concatenate([[0], np.cumsum(lengths)])
-        cells = np.empty((int(offsets[-1]), 2), dtype=np.int64)
-        robot = np.repeat(np.arange(len(self.names)), self.lengths)
-        kept = np.ones(len(self.names), dtype=bool)
-        kept[list(arrays)] = False
-        keep = kept[robot]
-        cells[(np.arange(len(self.cells)) + (offsets[:-1] - self.offsets[:-1])[robot])[keep]] = \
-            self.cells[keep]
-        for i, arr in arrays.items():
-            cells[offsets[i]:offsets[i + 1]] = arr
-        return TimedPaths(self.names, cells, offsets)
+        bounds = self.offsets.tolist()
+        parts, lengths, start = [], self.lengths, 0
+        if arrays:
+            lengths = lengths.copy()
+        for i in sorted(arrays):
+            parts += [self.cells[bounds[start]:bounds[i]], arrays[i]]
+            lengths[i] = len(arrays[i])
+            start = i + 1
+        parts.append(self.cells[bounds[start]:])
+        out = TimedPaths.__new__(TimedPaths)  # the same names: their checks and index stand
+        out.names, out._index = self.names, self._index
+        out.cells = np.concatenate(parts) if len(parts) > 1 else self.cells
+        out.offsets = np.concatenate([[0], np.cumsum(lengths)])
+        return out
 
 
 class PathLists(Mapping[str, list[Cell]]):
