@@ -17,7 +17,7 @@ from __future__ import annotations
 import heapq
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -56,7 +56,7 @@ class Repair:
     repaired: tuple[str, ...] = ()
     strategy: str = "independent"
     expansions: int = 0
-    timed: TimedPaths | None = None
+    timed: TimedPaths | None = field(default=None, compare=False, repr=False)
 
 
 def repair_paths(

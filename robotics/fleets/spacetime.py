@@ -111,9 +111,11 @@ class Reservations:
 
     def _hold_goals(self, goals: np.ndarray, times: np.ndarray) -> None:
         """`_hold` the clearance squares of ``goals`` (an (n, 2) array) from ``times`` on, in one
-        go: the fleet's goals when the reservations are made."""
-        if len(goals) == 1:  # a replanned robot's (`add`)
-            self._hold((int(goals[0, 0]), int(goals[0, 1])), int(times[0]), +1)
+        go: the fleet's goals when the reservations are made (before any padded array of
+        them, `_forever_array`, exists: that is made from `_forever` when first asked for)."""
+        if len(goals) == 1 or self._dense:  # a replanned robot's (`add`)
+            for (r, c), t in zip(goals.tolist(), times.tolist(), strict=True):
+                self._hold((r, c), t, +1)
             return
         forever, square = self._forever, self._square
         cells = [(r, c) for r, c in goals.tolist()]
@@ -124,12 +126,6 @@ class Reservations:
             for (r, c), t in zip(cells, times.tolist(), strict=True):
                 for dr, dc in square:
                     forever.setdefault((r + dr, c + dc), []).append(t)
-        for (rows, cols), dense in self._dense.items():
-            near = (goals[:, None, :] + np.array(square)[None, :, :]).reshape(-1, 2)
-            on = (near[:, 0] >= -1) & (near[:, 0] <= rows) & (near[:, 1] >= -1) & (near[:, 1] <= cols)
-            index = (near[on, 0] + 1) * (cols + 2) + near[on, 1] + 1
-            dense[index] = [min(forever[(r, c)]) for r, c in near[on].tolist()]
-            self._written[rows, cols].append(index)
 
     # --- changing them ---------------------------------------------------------------------------
     def add(self, name: str, path: Sequence[Cell] | np.ndarray) -> None:

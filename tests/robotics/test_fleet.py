@@ -257,6 +257,27 @@ def test_repair_given_the_conflicts_equals_repair_finding_them(scenario, kinds):
     assert untouched.paths == before and untouched.strategy == "independent"
 
 
+@settings(max_examples=40)
+@given(fleets(well_formed=True, max_robots=4))
+def test_repair_hands_on_its_paths_flat_when_given_them_flat(scenario):
+    """With the plan before as a `TimedPaths`, a targeted repair's `timed` is its paths, flat
+    (the pipeline verifies those); otherwise, or after a fallback, there is none."""
+    from robotics.fleets.paths import TimedPaths
+
+    before = plan_fleet(scenario.grid, scenario.robots).paths
+    options = {"kinds": ("vertex", "swap"), "clearance": 0, "at_goal": "stay",
+               "diagonal": False}
+    flat = repair_paths(scenario.grid, scenario.robots, before, timed=TimedPaths.of(before),
+                        **options)
+    assert flat == repair_paths(scenario.grid, scenario.robots, before, **options)
+    if flat.strategy == "targeted":
+        assert flat.timed is not None
+        assert {n: p.tolist() for n, p in flat.timed.items()} == \
+            {n: [list(c) for c in p] for n, p in flat.paths.items()}
+    else:
+        assert flat.timed is None
+
+
 def test_repair_counts_the_expansions_of_the_replanning_it_did():
     from robotics.fleets.spacetime import Reservations, spacetime_astar
 

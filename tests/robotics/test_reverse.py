@@ -39,3 +39,23 @@ def test_a_distance_towards_its_aim_searches_a_corridor_not_a_disk():
         touched = int(rev.record[-1][0, 1])
     d = padded_field(grid, source)[aim]
     assert d > 30 and touched < 8 * d < 2 * d * d  # a breadth-first search takes ~2 d^2 cells
+
+
+@settings(max_examples=80)
+@given(grids(max_size=12, density=0.35), st.data())
+def test_the_space_time_search_reads_as_final_only_the_exact_distances(grid, data):
+    """What `spacetime_kernels._final_distance` answers without searching on is the exact
+    distance; any other cell it sends on to the search (-1.0)."""
+    from robotics.fleets.spacetime_kernels import _final_distance
+
+    free = np.flatnonzero(grid.padded_free)
+    source, aim = data.draw(st.sampled_from(free.tolist())), data.draw(st.sampled_from(free.tolist()))
+    asked = data.draw(st.lists(st.sampled_from(free.tolist()), max_size=6))
+    want = padded_field(grid, source)
+    with ReverseDistances(grid, np.array([source]), np.array([aim])) as rev:
+        for v in asked:
+            rev.distance(0, v)
+        g, state = rev.record[0], rev.record[1]
+        for v in free.tolist():
+            known = _final_distance(False, g, state, 0, v)
+            assert known == -1.0 or known == want[v]

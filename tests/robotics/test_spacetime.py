@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -143,6 +144,37 @@ def test_a_grids_array_of_held_cells_is_reused_only_once_its_reservations_are_go
     again = Reservations()  # takes over the array that held the gap, cleared
     assert again.compiled(grid)[2] is held
     assert spacetime_astar(grid, (1, 2), [(0, 4)], reservations=again).cells[-1] == (0, 4)
+
+
+def test_a_held_cell_added_after_the_array_was_made_is_cleared_for_the_next_owner():
+    """The grid's array of held cells passes to the next Reservations reset where its last
+    owner set it, including holds `add` set after the array was made."""
+    grid = GridMap(CORRIDOR.blocked.copy())
+    parked = Reservations()
+    held = parked.compiled(grid)[2]
+    parked.add("a", [(0, 1), (0, 2)])  # holds the gap (0, 2) for good, set into `held`
+    with pytest.raises(NoPathError):
+        spacetime_astar(grid, (1, 2), [(0, 4)], reservations=parked)
+    del parked
+    again = Reservations()
+    assert again.compiled(grid)[2] is held
+    assert spacetime_astar(grid, (1, 2), [(0, 4)], reservations=again).cells[-1] == (0, 4)
+
+
+def test_the_slots_of_one_cell_at_many_times_spread_over_the_table():
+    """Keys differ in the time (the high bits) for a cell that robots pass again and again: the
+    slots they start probing from must differ too, or every look-up walks one long run."""
+    from robotics.fleets import spacetime_kernels as k
+
+    mask = (1 << 16) - 1
+    for tag in (k.VERTEX, k.MOVE0 + 5):
+        slots = {int(k._slot(k.key(t, tag, 12, 34), mask)) for t in range(2000)}
+        assert len(slots) > 1900  # about what 2,000 random slots of 65,536 give (~1,970)
+
+
+def test_a_found_path_as_an_array_is_its_cells():
+    found = spacetime_astar(CORRIDOR, (1, 2), [(0, 4), (0, 0)], dwell=1)
+    assert found.array.dtype == np.int64 and found.array.tolist() == [list(c) for c in found.cells]
 
 
 def test_max_time_bounds_the_arrival():
