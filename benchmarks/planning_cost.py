@@ -8,7 +8,8 @@ exact `robotics.assign`), the queries robot -> its task run through the batch ke
 binary heap: `astar`'s ties and paths), on `astar_bucket` (`astar_batch`'s ``ties="last"``,
 what `robotics.plan_tasks` plans with), and with every goal equal to its start (what a search
 costs beside its expansions); and the whole stage (`robotics.fleets.fleet.plan_independent`
-with either ties). CPU time (``time.process_time``: the machine may be shared), per call and
+with either ties, and on the verified exact assignment's pairs with and without the paths its
+verification searched: `robotics.fleets.assign.Assignment.paths`). CPU time (``time.process_time``: the machine may be shared), per call and
 per path cell and expansion; the counts say how much work a path takes (expansions per path
 cell, moves relaxed per expansion).
 
@@ -27,7 +28,9 @@ import numpy as np
 from results import interleaved, ratio, record, spread
 from rich.console import Console
 
+import approxkit as ak
 from robotics import assign
+from robotics.fleets.assign import VERIFIED, assign_tasks
 from robotics.fleets.fleet import Robot, plan_independent
 from robotics.planning import astar as planner
 from robotics.planning import astar_kernels as k
@@ -51,6 +54,9 @@ def main() -> None:
         tasks = [goals[pairs[i]] for i in range(n)]
         robots = [Robot(f"r{i}", s, (g,)) for i, (s, g) in enumerate(zip(starts, tasks,
                                                                           strict=True))]
+        with ak.use(VERIFIED):
+            verified = assign_tasks(grid, starts, goals)
+        by_verified = [Robot(f"r{i}", s, (goals[verified[i]],)) for i, s in enumerate(starts)]
         src = planner._indices(grid, starts, "start")
         order = np.argsort(src, kind="stable")  # as `astar_batch` orders them
         src, dst = src[order], planner._indices(grid, tasks, "goal")[order]
@@ -71,7 +77,11 @@ def main() -> None:
                  "bucket kernel (ties last)": partial(kernel, k.BUCKET, dst),
                  "fixed cost (goal = start)": partial(kernel, k.GRID, src),
                  "stage, astar's ties": partial(plan_independent, grid, robots),
-                 "stage, ties last": partial(plan_independent, grid, robots, ties="last")}
+                 "stage, ties last": partial(plan_independent, grid, robots, ties="last"),
+                 "stage, verified pairs, searched": partial(plan_independent, grid, by_verified,
+                                                            ties="last"),
+                 "stage, verified pairs, paths taken": partial(
+                     plan_independent, grid, by_verified, ties="last", known=verified.paths)}
         runs = interleaved(peers, runs=args.runs, timer=time.process_time,
                            number=dict.fromkeys(peers, 5))
         cells = int(heap[1].sum())
