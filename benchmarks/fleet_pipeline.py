@@ -23,14 +23,22 @@ the warm-up run pays for them; their one-time
 CPU cost on a fresh copy of the map is printed and recorded.
 
 
+One fleet decides little: which exact pipeline is faster, how many conflicts repair meets and
+where its waits land all vary from fleet to fleet. So each size also runs ``--fleets`` seeded
+test fleets of the workload (the first is the fleet above) the same way and gives, per fleet,
+the fastest exact pipeline's and the recommended one's whole energy, their ratio and the path
+cost after repair, then per size the median (min–max) ratio and the mean and max cost
+increase: the targets are judged on those.
+
 Run: ``.venv/bin/python benchmarks/fleet_pipeline.py`` (``--robots 50,200,1000``,
-``--repeat 3``, ``--config JSON``); writes ``benchmarks/results/fleet_pipeline.json``, which
+``--repeat 3``, ``--fleets 5``, ``--config JSON``); writes ``benchmarks/results/fleet_pipeline*.json``, which
 ``benchmarks/render_docs.py`` turns into the table in docs/benchmarks.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -44,7 +52,8 @@ from robotics.fleets.assign import assign_tasks, cost_matrix
 from robotics.fleets.tasks import STAGES, TaskPlan, plan_tasks
 from robotics.planning import maps
 from robotics.planning.fields import map_landmarks
-from robotics.reproduce.pipeline import APPROX, interleaved_plans, summary
+from robotics.reproduce.pipeline import APPROX, TARGET_RATIO, interleaved_plans, summary
+from robotics.reproduce.results import PipelineRun
 from robotics.task_workload import (
     MOVINGAI,
     RECOMMENDED,
@@ -52,6 +61,7 @@ from robotics.task_workload import (
     WAREHOUSE,
     TaskFleet,
     fleet_map,
+    fleets,
     movingai_skipped,
 )
 
@@ -108,6 +118,33 @@ def before_repair(fleet: TaskFleet, config: ak.Config) -> dict[str, Any]:
             "before repair %": 100 * (true / optimum - 1)}
 
 
+def fleet_row(run: PipelineRun) -> dict[str, Any]:
+    """One fleet's whole-pipeline energy, fastest exact against recommended, and its outcome."""
+    return {"robots": run.robots, "seed": run.seed, "fastest exact": run.exact_method,
+            "exact (lazy) J": run.exact_by_method["lazy"],
+            "exact (verified) J": run.exact_by_method["verified"],
+            "recommended J": run.total.approx_j, "energy ratio": run.energy_ratio,
+            "cost increase %": 100 * run.cost_increase,
+            "conflicts before repair (exact / recommended)":
+                f"{run.exact_conflicts_before} / {run.approx_conflicts_before}",
+            "conflicts after repair": run.approx_conflicts}
+
+
+def size_summary(robots: int, runs: list[PipelineRun]) -> dict[str, Any]:
+    """Per size over its fleets: the energy ratio's median (min–max), the cost increase's mean
+    and max, and every fleet's conflicts after repair."""
+    ratios = [r.energy_ratio for r in runs]
+    costs = [100 * r.cost_increase for r in runs]
+    return {"robots": robots, "fleets": len(runs),
+            "energy ratio (median)": statistics.median(ratios),
+            "energy ratio (min)": min(ratios), "energy ratio (max)": max(ratios),
+            "fleets at target": (f"{sum(x >= TARGET_RATIO[robots] for x in ratios)} of {len(runs)}"
+                                 if robots in TARGET_RATIO else "–"),
+            "cost increase % (mean)": statistics.mean(costs),
+            "cost increase % (max)": max(costs),
+            "conflicts after repair": sum(r.approx_conflicts for r in runs)}
+
+
 def landmark_seconds() -> float:
     """CPU seconds of the 500 x 500 warehouse's landmark fields on a fresh copy of the map."""
     c0 = time.process_time()
@@ -120,19 +157,25 @@ def main() -> None:
     parser.add_argument("--robots", default="50,200,1000", help="fleet sizes, comma-separated")
     parser.add_argument("--repeat", type=int, default=MIN_RUNS,
                         help=f"interleaved runs per version, at least {MIN_RUNS}")
+    parser.add_argument("--fleets", type=int, default=5,
+                        help="seeded test fleets per size for the per-fleet table (at least 1)")
     parser.add_argument("--config", default=RECOMMENDED.to_json(),
                         help="the approximate config (JSON; default: the recommended one)")
     args = parser.parse_args()
     if args.repeat < MIN_RUNS:
         parser.error(f"--repeat must be at least {MIN_RUNS}, got {args.repeat}")
+    if args.fleets < 1:
+        parser.error(f"--fleets must be at least 1, got {args.fleets}")
     config = ak.Config.from_json(args.config)
     meter = energy.auto()
     console = Console(width=150)
     rows: list[dict[str, Any]] = []
     fastest: list[dict[str, Any]] = []
     outcomes = []
+    per_fleet: list[dict[str, Any]] = []
+    per_size: list[dict[str, Any]] = []
     for n in [int(x) for x in args.robots.split(",") if x]:
-        fleet = TaskFleet(WAREHOUSE, n, TEST_SEED + n)
+        fleet, *others = fleets((n,), TEST_SEED, per_size=args.fleets, maps=(WAREHOUSE,))
         console.print(f"running {fleet} ...")
         plans = interleaved_plans(fleet, config, args.repeat, meter)
         run = summary(fleet, config, plans)
@@ -148,6 +191,15 @@ def main() -> None:
                 f"{run.approx_conflicts_before}, after repair {run.exact_conflicts} / "
                 f"{run.approx_conflicts}")
         console.print(line)
+        runs = [run]
+        for other in others:
+            console.print(f"running {other} ...")
+            runs.append(summary(other, config, interleaved_plans(other, config, args.repeat, meter)))
+        per_fleet += [fleet_row(r) for r in runs]
+        per_size.append(size_summary(n, runs))
+        console.print(console_table(f"{n:,} robots: {len(runs)} test fleets",
+                                    per_fleet[-len(runs):], {}))
+        console.print(console_table(f"{n:,} robots over its test fleets", per_size[-1:], {}))
         outcomes.append({"robots": n, "fleet": str(fleet), **before_repair(fleet, config),
                          "exact cost": run.exact_cost,
                          "recommended cost": run.approx_cost,
@@ -185,6 +237,10 @@ def main() -> None:
                "recommended J": ".3f", "time ratio": ".1f", "energy ratio": ".1f"}
     console.print(f"wrote {record('fleet_pipeline', rows, {'config': config.to_dict(), 'energy': source, 'formats': formats, 'units': units})}")
     console.print(f"wrote {record('fleet_pipeline_fastest', fastest, {'config': config.to_dict(), 'energy': source, 'formats': {'exact (lazy) J': '.3f', 'exact (verified) J': '.3f', 'recommended J': '.3f', 'verified / lazy': '.2f', 'energy ratio': '.1f'}, 'units': {'verified / lazy': '×', 'energy ratio': '×'}})}")
+    ratios = [f"energy ratio ({x})" for x in ("median", "min", "max")]
+    joules = {k: ".3f" for k in ("exact (lazy) J", "exact (verified) J", "recommended J")}
+    console.print(f"wrote {record('fleet_pipeline_fleets', per_fleet, {'config': config.to_dict(), 'energy': source, 'formats': {**joules, 'energy ratio': '.1f', 'cost increase %': '+.2f'}, 'units': {'energy ratio': '×'}})}")
+    console.print(f"wrote {record('fleet_pipeline_sizes', per_size, {'config': config.to_dict(), 'energy': source, 'formats': {**dict.fromkeys(ratios, '.1f'), 'cost increase % (mean)': '+.2f', 'cost increase % (max)': '+.2f'}, 'units': dict.fromkeys(ratios, '×')})}")
     console.print(f"wrote {record('fleet_pipeline_quality', outcomes, {'config': config.to_dict(), 'landmark fields once per map, CPU s': round(once, 3), 'formats': {'cost increase %': '+.2f', 'before repair %': '+.2f'}})}")
 
 
