@@ -14,7 +14,7 @@ over a seeded family of fleets).
 from __future__ import annotations
 
 import statistics
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import approxkit as ak
 import energy
@@ -123,15 +123,17 @@ def summary(fleet: TaskFleet, config: ak.Config, plans: dict[str, list[TaskPlan]
                  for name in EXACT})
 
 
-def pipeline_runs(sizes: tuple[int, ...], repeats: int, meter: energy.Meter,
-                  advance: Callable[[str], None]) -> list[PipelineRun]:
-    """`measure_pipeline` of the recommended config on a test fleet of each size."""
-    runs = []
+def pipeline_runs(sizes: tuple[int, ...], repeats: int, per_size: int, meter: energy.Meter,
+                  advance: Callable[[str], None]) -> tuple[list[PipelineRun], list[PipelineRun]]:
+    """`measure_pipeline` of the recommended config on the first ``per_size`` seeded test
+    fleets of each size: each size's first fleet's runs, and the other fleets' runs."""
+    first: list[PipelineRun] = []
+    others: list[PipelineRun] = []
     for n in sizes:
-        fleet = TaskFleet(WAREHOUSE, n, TEST_SEED + n)
-        runs.append(measure_pipeline(fleet, RECOMMENDED, repeats, meter))
-        advance(str(fleet))
-    return runs
+        for k, fleet in enumerate(fleets((n,), TEST_SEED, per_size=per_size, maps=(WAREHOUSE,))):
+            (others if k else first).append(measure_pipeline(fleet, RECOMMENDED, repeats, meter))
+            advance(str(fleet))
+    return first, others
 
 
 def pipeline_safety(per_size: int) -> PipelineSafety:
@@ -157,9 +159,15 @@ def _table(run: PipelineRun) -> str:
     return "\n".join(rows)
 
 
-def held_back(run: PipelineRun) -> str:
+def held_back(run: PipelineRun, family: Sequence[PipelineRun] = ()) -> str:
     """Which targets the run meets and, where the saving falls short, the stages that hold it
-    back: what the recommended version still spends on the assignment and after it."""
+    back: what the recommended version still spends on the assignment and after it. With the
+    size's other test fleets (``family``) the targets are judged on all of them: the median
+    saving and the largest cost increase."""
+    runs = [run, *family]
+    saving = statistics.median(r.energy_ratio for r in runs)
+    worst_cost = max(r.cost_increase for r in runs)
+    where = f" (median of {len(runs)} test fleets)" if family else ""
     rest = [s for s in run.stages if s.name not in ASSIGNMENT]
     after = sum(s.approx_j for s in rest)
     assignment = run.total.approx_j - after
@@ -167,9 +175,9 @@ def held_back(run: PipelineRun) -> str:
     parts = []
     target = TARGET_RATIO.get(run.robots)
     if target is not None:
-        met = run.energy_ratio >= target
-        parts.append(f"Target ≥ {target:.0f}× less energy than the fastest exact pipeline: "
-                     f"{'met' if met else '**missed**'}.")
+        met = saving >= target
+        parts.append(f"Target ≥ {target:.0f}× less energy than the fastest exact pipeline"
+                     f"{where}: {'met' if met else '**missed**'} ({saving:.1f}×).")
         if not met:
             total = run.total.approx_j
             parts.append(
@@ -179,8 +187,10 @@ def held_back(run: PipelineRun) -> str:
                 f"{biggest.name}, {biggest.approx_j:.3f} J), which the config does not "
                 f"approximate; with a free assignment the saving would still be at most "
                 f"{run.total.exact_j / after:.1f}×.")
-    met = run.cost_increase <= TARGET_COST
-    parts.append(f"Target ≤ {TARGET_COST:.0%} more path cost: {'met' if met else '**missed**'}.")
+    met = worst_cost <= TARGET_COST
+    parts.append(f"Target ≤ {TARGET_COST:.0%} more path cost"
+                 f"{' on every test fleet' if family else ''}: {'met' if met else '**missed**'}"
+                 f"{f' (at most {worst_cost:+.2%})' if family else ''}.")
     return " ".join(parts)
 
 
@@ -190,8 +200,26 @@ def _baseline(run: PipelineRun) -> str:
     return f"Exact here is the fastest exact pipeline, the {run.exact_method} one ({each})."
 
 
-def markdown(runs: list[PipelineRun], safety: PipelineSafety | None) -> str:
-    """The section "Where a fleet's energy goes"."""
+def family_table(runs: Sequence[PipelineRun]) -> str:
+    """One size's test fleets, a row each: the fastest exact pipeline and the recommended one's
+    whole energy, the saving, the path cost after repair and the conflicts left."""
+    rows = ["| seed | fastest exact | exact J | recommended J | saving | path cost after repair "
+            "| conflicts after repair |", "|---:|---|---:|---:|---:|---:|---:|"]
+    rows += [f"| {r.seed} | {r.exact_method} | {r.total.exact_j:.3f} | {r.total.approx_j:.3f} | "
+             f"{r.energy_ratio:.1f}× | {r.cost_increase:+.2%} | {r.approx_conflicts} |"
+             for r in runs]
+    ratios = [r.energy_ratio for r in runs]
+    costs = [r.cost_increase for r in runs]
+    rows.append(f"| **median** | | | | **{statistics.median(ratios):.1f}×** "
+                f"({min(ratios):.1f}–{max(ratios):.1f}×) | mean {statistics.mean(costs):+.2%}, "
+                f"max {max(costs):+.2%} | {sum(r.approx_conflicts for r in runs)} |")
+    return "\n".join(rows)
+
+
+def markdown(runs: list[PipelineRun], safety: PipelineSafety | None,
+             others: Sequence[PipelineRun] = ()) -> str:
+    """The section "Where a fleet's energy goes": per size the first test fleet's stages and,
+    with the size's ``others``, every test fleet's saving and cost."""
     if not runs:
         return ""
     parts = ["## Where a fleet's energy goes", PAPER_FRAMING,
@@ -212,7 +240,15 @@ def markdown(runs: list[PipelineRun], safety: PipelineSafety | None) -> str:
                   f"{run.exact_makespan} → {run.approx_makespan}. Conflicts before repair: "
                   f"{run.exact_conflicts_before} exact, {run.approx_conflicts_before} recommended; "
                   f"after repair {run.exact_conflicts} and {run.approx_conflicts}, so "
-                  f"{plural(run.approx_conflicts, 'collision')}. {held_back(run)}"]
+                  f"{plural(run.approx_conflicts, 'collision')}."]
+        family = [o for o in others if o.robots == run.robots]
+        if family:
+            parts += [f"The same measurement on the first {len(family) + 1} seeded test fleets "
+                      f"of {run.robots:,} robots (the first is the fleet above): which exact "
+                      "pipeline is faster, how many conflicts repair meets and where its waits "
+                      "land vary from fleet to fleet, so the targets are judged on all of them.",
+                      family_table([run, *family])]
+        parts.append(held_back(run, family))
     if safety is not None:
         parts.append(f"Safety of the recommended config over {safety.fleets} seeded fleets of 50 "
                      f"robots: {safety.conflicts} conflicts, {safety.unserved} tasks unserved — "

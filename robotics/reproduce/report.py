@@ -171,7 +171,7 @@ def markdown(r: Reproduction) -> str:
           f"({_level(fa.uniform_level)}): saving {saving(fa.uniform_saving)}, "
           f"{plural(fa.uniform_test_colliding, 'test scenario')} collide."
           for fa in r.fleet_aware],
-        pipeline.markdown(r.pipeline, r.pipeline_safety),
+        pipeline.markdown(r.pipeline, r.pipeline_safety, r.pipeline_fleets),
         "## Figures",
         "\n\n".join(f"![{FIGURE_TITLES.get(k, k)}]({v})\n\n*{_sentence(FIGURE_TITLES.get(k, k))}.*"
                      for k, v in r.figures.items()),

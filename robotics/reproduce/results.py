@@ -196,7 +196,8 @@ class Reproduction:
     cases: list[CaseRun] = field(default_factory=list)
     controlled: list[ControlledRow] = field(default_factory=list)
     fleet_aware: list[FleetAware] = field(default_factory=list)
-    pipeline: list[PipelineRun] = field(default_factory=list)
+    pipeline: list[PipelineRun] = field(default_factory=list)  # each size's first test fleet
+    pipeline_fleets: list[PipelineRun] = field(default_factory=list)  # its other test fleets
     pipeline_safety: PipelineSafety | None = None
     families: dict[str, dict[str, int]] = field(default_factory=dict)
     stage_seconds: dict[str, float] = field(default_factory=dict)

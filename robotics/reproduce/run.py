@@ -236,9 +236,10 @@ def pipeline_stage(run: _Run) -> None:
     """Where a fleet's energy goes: the task pipeline per stage, the fastest exact beside the
     recommended config, at each fleet size; and the recommended config's safety check."""
     s = run.settings
-    with run.stage("where a fleet's energy goes", len(s.pipeline_robots) + 1) as bar:
-        run.result.pipeline = pipeline_runs(s.pipeline_robots, s.pipeline_repeats, run.meter,
-                                            bar.advance)
+    with run.stage("where a fleet's energy goes",
+                   len(s.pipeline_robots) * s.pipeline_fleets + 1) as bar:
+        run.result.pipeline, run.result.pipeline_fleets = pipeline_runs(
+            s.pipeline_robots, s.pipeline_repeats, s.pipeline_fleets, run.meter, bar.advance)
         run.result.pipeline_safety = pipeline_safety(s.pipeline_safety)
         bar.advance("safety")
 

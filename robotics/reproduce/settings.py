@@ -32,6 +32,7 @@ class Settings:
     table2_rates: tuple[float, ...] = TABLE2_RATES
     pipeline_robots: tuple[int, ...] = (50, 200, 1000)  # fleet sizes of the task pipeline
     pipeline_repeats: int = 3  # interleaved runs per version and size
+    pipeline_fleets: int = 5  # seeded test fleets per size (the first gets the per-stage table)
     pipeline_safety: int = 4  # fleets per map in the recommended config's safety check
     seed: int = 0
 
@@ -40,6 +41,6 @@ class Settings:
 
 
 QUICK = Settings("quick", n_test=24, repeats=3, min_window_s=0.002, n_warehouse=120, n_room=30,
-                 n_large=50, pipeline_repeats=1, pipeline_safety=2)
+                 n_large=50, pipeline_repeats=1, pipeline_fleets=3, pipeline_safety=2)
 FULL = Settings("full", n_test=60, repeats=4, min_window_s=0.003, n_warehouse=600, n_room=150,
                 n_large=200)

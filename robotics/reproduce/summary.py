@@ -6,6 +6,7 @@ ends with, so both say the same thing.
 
 from __future__ import annotations
 
+import statistics
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -81,15 +82,21 @@ def _fleet_energy(r: Reproduction) -> str | None:
     shares = [max(s.exact_j for s in run.stages) / run.total.exact_j for run in r.pipeline]
     biggest = {max(run.stages, key=lambda s: s.exact_j).name for run in r.pipeline}
     sizes = ", ".join(f"{run.robots:,}" for run in r.pipeline)
-    collisions = sum(run.approx_conflicts for run in r.pipeline)
-    rise = [100 * run.cost_increase for run in r.pipeline]
+    family = {run.robots: [run, *(o for o in r.pipeline_fleets if o.robots == run.robots)]
+              for run in r.pipeline}
+    every = [run for runs in family.values() for run in runs]
+    collisions = sum(run.approx_conflicts for run in every)
+    rise = [100 * run.cost_increase for run in every]
     cost = (f"total path cost {span(rise, '.1f')} % higher" if min(rise) >= 0 else
             f"total path cost changed by {span(rise, '+.1f')} %")
+    savings = ", ".join(f"{statistics.median(x.energy_ratio for x in runs):.1f}×"
+                        for runs in family.values())
+    fleets = min(len(runs) for runs in family.values())
+    median = f" (median of {plural(fleets, 'test fleet')} per size)" if fleets > 1 else ""
     return (f"Fleet energy: in warehouse fleets of {sizes} robots the "
             f"{' / '.join(sorted(biggest))} took {span([100 * x for x in shares], '.0f')} % of "
-            f"the exact task pipeline's energy; approximating it used "
-            f"{span([run.energy_ratio for run in r.pipeline], '.1f')}× less energy for the whole "
-            f"pipeline, {cost}, "
+            f"the exact task pipeline's energy; approximating it used {savings} less energy "
+            f"for the whole pipeline than the fastest exact one{median}, {cost}, "
             f"{plural(collisions, 'collision')} after repair.")
 
 

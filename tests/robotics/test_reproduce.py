@@ -117,3 +117,9 @@ def test_report_says_where_a_fleets_energy_goes(reproduction):
         assert f"### {run['robots']:,} robots" in report
     assert results["pipeline_safety"]["accepted"] and results["pipeline_safety"]["conflicts"] == 0
     assert "pipeline" in results["figures"]
+    # every size's other test fleets (the quick run: 3 per size), each conflict-free after repair
+    others = results["pipeline_fleets"]
+    assert sorted(r["robots"] for r in others) == [50, 50, 200, 200, 1000, 1000]
+    assert {r["seed"] for r in others}.isdisjoint(r["seed"] for r in runs)
+    assert all(r["approx_conflicts"] == 0 for r in others)
+    assert report.count("| **median** |") == 3 and "(median of 3 test fleets)" in report
