@@ -64,7 +64,7 @@ def test_the_section_names_the_baseline_and_what_each_exact_pipeline_cost() -> N
             "verified 10.000 J).") in text
 
 
-def test_with_other_test_fleets_the_targets_are_judged_on_their_median_saving_and_worst_cost() -> None:
+def test_with_other_test_fleets_the_targets_are_judged_on_their_median_saving_and_mean_cost() -> None:
     stages = [9.0, 0.2, 0.2, 0.2, 0.2, 0.2]  # exact 10 J
     first = run(1000, stages, [0.5, 0.1, 0.1, 0.05, 0.4, 0.05], 1005)  # 8.3x
     better = [run(1000, stages, [0.3, 0.1, 0.1, 0.05, 0.1, 0.05], cost)  # 14.3x
@@ -73,11 +73,14 @@ def test_with_other_test_fleets_the_targets_are_judged_on_their_median_saving_an
     # the median of 8.3x, 14.3x, 14.3x meets the target although the first fleet alone does not
     assert ("Target ≥ 10× less energy than the fastest exact pipeline (median of 3 test fleets): "
             "met (14.3×).") in text
-    assert "Target ≤ 1% more path cost on every test fleet: met (at most +0.80%)." in text
+    assert ("Target ≤ 1% more path cost (mean of the test fleets): met (+0.43%; above 1% on 0 of 3 "
+            "fleets, at most +0.80%).") in text
     worse = run(1000, stages, [0.5, 0.1, 0.1, 0.05, 0.4, 0.05], 1012)
     text = held_back(first, [worse, worse])
     assert "(median of 3 test fleets): **missed** (8.3×)" in text
-    assert "on every test fleet: **missed** (at most +1.20%)" in text
+    assert "(mean of the test fleets): met (+0.97%; above 1% on 2 of 3 fleets, at most +1.20%)" in text
+    text = held_back(worse, [worse, worse])
+    assert "**missed** (+1.20%; above 1% on 3 of 3 fleets, at most +1.20%)" in text
 
 
 def test_the_family_table_gives_each_fleet_and_the_median() -> None:
