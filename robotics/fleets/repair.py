@@ -18,6 +18,7 @@ import heapq
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from operator import attrgetter
 from typing import Protocol
 
 import numpy as np
@@ -230,8 +231,8 @@ def _prioritised(
 
 def _check_repairable(robots: Sequence[Mission], clearance: int, at_goal: str) -> None:
     """Conflicts between starts (and, with "stay", between goals) can never be repaired."""
-    if not clearance and len({r.start for r in robots}) == len(robots) and (
-            at_goal != "stay" or len({r.goal for r in robots}) == len(robots)):
+    if not clearance and len(set(map(attrgetter("start"), robots))) == len(robots) and (
+            at_goal != "stay" or len(set(map(attrgetter("goal"), robots))) == len(robots)):
         return  # no two on one cell (the usual case, seen without a search)
     names = [r.name for r in robots]
 

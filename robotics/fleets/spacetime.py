@@ -31,6 +31,7 @@ from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -107,7 +108,7 @@ class Reservations:
         self._longest = max(self._longest, int(lengths.max()))
         if self.at_goal == "stay":
             self._hold_goals(cells[offsets[1:] - 1], lengths - 1)
-        self._table(self._path_keys(cells, lengths), +1)
+        self._table_add(self._path_keys(cells, lengths))
 
     def _hold_goals(self, goals: np.ndarray, times: np.ndarray) -> None:
         """`_hold` the clearance squares of ``goals`` (an (n, 2) array) from ``times`` on, in one
@@ -118,20 +119,28 @@ class Reservations:
                 self._hold((r, c), t, +1)
             return
         forever, square = self._forever, self._square
-        cells = [(r, c) for r, c in goals.tolist()]
-        held = dict(zip(cells, ([t] for t in times.tolist()), strict=True))
-        if square == [(0, 0)] and not forever and len(held) == len(cells):
+        held = {(r, c): [t] for (r, c), t in zip(goals.tolist(), times.tolist(), strict=True)}
+        if square == [(0, 0)] and not forever and len(held) == len(goals):
             forever.update(held)  # the usual case: no clearance, no two goals on one cell
         else:
-            for (r, c), t in zip(cells, times.tolist(), strict=True):
+            for (r, c), t in zip(goals.tolist(), times.tolist(), strict=True):
                 for dr, dc in square:
                     forever.setdefault((r + dr, c + dc), []).append(t)
 
     # --- changing them ---------------------------------------------------------------------------
     def add(self, name: str, path: Sequence[Cell] | np.ndarray) -> None:
-        """Reserve robot ``name``'s timed ``path`` (a name not reserved yet)."""
+        """Reserve robot ``name``'s timed ``path`` (a name not reserved yet): what `_reserve`
+        does for many paths, for one (repair adds a path per robot it replans: the fleet's
+        arrays and numpy calls cost more than the path)."""
         arr = _path_array(name, path)
-        self._reserve((name,), arr, np.array([0, len(arr)]))
+        steps = len(arr)
+        self._check_new((name,), arr, (0, steps), (steps,))
+        self._paths[name] = arr
+        self._lengths[steps] += 1
+        self._longest = max(self._longest, steps)
+        if self.at_goal == "stay":
+            self._hold((int(arr[-1, 0]), int(arr[-1, 1])), steps - 1, +1)
+        self._path_table(arr, +1)
 
     def remove(self, name: str) -> np.ndarray:
         """Release robot ``name``'s path; returns it as an (steps, 2) array."""
@@ -146,9 +155,9 @@ class Reservations:
             del self._lengths[len(arr)]
             if len(arr) == self._longest:
                 self._longest = max(self._lengths, default=0)
-        self._table(self._path_keys(arr, np.array([len(arr)])), -1)
+        self._path_table(arr, -1)
         if self.at_goal == "stay":
-            self._hold(tuple(arr[-1].tolist()), len(arr) - 1, -1)
+            self._hold((int(arr[-1, 0]), int(arr[-1, 1])), len(arr) - 1, -1)
         return arr
 
     def block(self, cell: Cell) -> None:
@@ -204,8 +213,8 @@ class Reservations:
             return 0
         return k.table_count(self._keys, self._counts, k.key(t, tag, r, c))
 
-    def _check_new(self, names: Sequence[str], cells: np.ndarray, offsets: np.ndarray,
-                   lengths: np.ndarray) -> None:
+    def _check_new(self, names: Sequence[str], cells: np.ndarray,
+                   offsets: np.ndarray | Sequence[int], lengths: np.ndarray | Sequence[int]) -> None:
         for name in names if self._paths or self._fleet else ():  # (no name twice in `names`)
             if name in self._paths or name in self._fleet:
                 raise FleetError(f"robot {name!r} already has a reserved path")
@@ -214,7 +223,7 @@ class Reservations:
         def fits(a: np.ndarray) -> bool:
             return bool(a.min() - k_ >= -k.OFF and a.max() + k_ < k.OFF)
 
-        if int(lengths.max()) < k.MAX_TIME and fits(cells):
+        if int(np.max(lengths)) < k.MAX_TIME and fits(cells):
             return  # the usual case, checked for all paths at once
         bad = next(n for i, n in enumerate(names) if lengths[i] >= k.MAX_TIME
                    or not fits(cells[offsets[i]:offsets[i + 1]]))
@@ -230,18 +239,31 @@ class Reservations:
                            lengths, self.clearance, self._exact_tag == k.EXACT, self._swap,
                            self._following)
 
-    def _table(self, keys: np.ndarray, delta: int) -> None:
-        if delta > 0 and 2 * (self._taken + len(keys)) > len(self._keys):
+    def _path_table(self, arr: np.ndarray, delta: int) -> None:
+        """Add (``delta`` +1) or take back (-1) the keys of one path in one compiled call
+        (`robotics.fleets.spacetime_kernels.table_path`)."""
+        if delta > 0:
+            self._make_room(len(arr) * (len(self._square) + 3))  # at most that many keys
+        self._taken += k.table_path(self._keys, self._counts, arr, self.clearance,
+                                    self._exact_tag == k.EXACT, self._swap, self._following,
+                                    delta)
+
+    def _table_add(self, keys: np.ndarray) -> None:
+        self._make_room(len(keys))
+        self._taken += k.table_add(self._keys, self._counts, keys, 1)
+
+    def _make_room(self, new: int) -> None:
+        """Keep the table at most half full with ``new`` more keys: a table 4x the live keys'."""
+        if 2 * (self._taken + new) > len(self._keys):
             live = self._keys[(self._keys != k.EMPTY) & (self._counts > 0)]
             counts = self._counts[(self._keys != k.EMPTY) & (self._counts > 0)]
-            size = 1 << max(10, (4 * (len(live) + len(keys))).bit_length())
+            size = 1 << max(10, (4 * (len(live) + new)).bit_length())
             self._keys = np.full(size, k.EMPTY, dtype=np.int64)
             self._counts = np.zeros(size, dtype=np.int32)
             self._taken = 0
             for count in np.unique(counts):  # re-insert, by count (usually all 1)
                 self._taken += k.table_add(self._keys, self._counts, live[counts == count],
                                            int(count))
-        self._taken += k.table_add(self._keys, self._counts, keys, delta)
 
     def _hold(self, cell: Cell, t: int, delta: int) -> None:
         """Add (``delta`` +1) or take back (-1) a hold of ``cell``'s clearance square from t."""
@@ -273,8 +295,10 @@ class Reservations:
         if dense is None:
             dense, written = _never_array(grid, self)
             if self._forever:
-                cells = np.array(list(self._forever), dtype=np.int64)
-                held = np.array([min(times) for times in self._forever.values()])
+                n = len(self._forever)  # (fromiter: a fleet's 1,000 goals in ~0.1 ms, not ~0.3)
+                cells = np.fromiter(chain.from_iterable(self._forever), dtype=np.int64,
+                                    count=2 * n).reshape(n, 2)
+                held = np.fromiter(map(min, self._forever.values()), dtype=np.int64, count=n)
                 r, c = cells[:, 0], cells[:, 1]
                 on = (r >= -1) & (r <= grid.rows) & (c >= -1) & (c <= grid.cols)
                 index = (r[on] + 1) * grid.padded_width + c[on] + 1
@@ -395,7 +419,7 @@ def spacetime_astar(
                    index[phases.goal])
         room, expansions = _room(grid), 0
         while True:
-            n, work, rows, cols = k.search(
+            n, work, path = k.search(
                 res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0],
                 start[1], diagonal, -1 if max_time is None else int(max_time),
                 int(PRUNE_AFTER * grid.padded_free.size), room,
@@ -412,8 +436,8 @@ def spacetime_astar(
             + (f" arriving by t={max_time}" if max_time is not None else "")
             + " against the reservations"
         )
-    return SpacetimePath(list(zip(rows.tolist(), cols.tolist(), strict=True)), expansions,
-                         np.stack((rows, cols), axis=1))
+    rows, cols = path.T.tolist()
+    return SpacetimePath(list(zip(rows, cols, strict=True)), expansions, path)
 
 
 def _room(grid: GridMap) -> tuple[np.ndarray, ...]:

@@ -135,6 +135,14 @@ def path_keys(rows, cols, lengths, clearance, exact, swap, following):
 
 
 @njit(cache=True)
+def table_path(keys, counts, path, clearance, exact, swap, following, delta):
+    """`table_add` of the keys of one path (an (steps, 2) array; `path_keys`), in one call."""
+    lengths = np.full(1, path.shape[0], dtype=np.int64)
+    return table_add(keys, counts, path_keys(path[:, 0], path[:, 1], lengths, clearance, exact,
+                                             swap, following), delta)
+
+
+@njit(cache=True)
 def last_held(keys: np.ndarray, counts: np.ndarray, r: int, c: int, static_from: int) -> int:
     """The last time < ``static_from`` that cell (r, c) is within the clearance of a robot
     (-1 if never)."""
@@ -375,7 +383,7 @@ def grown(old, factor):
 
 @njit(cache=True)
 def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diagonal: bool,
-           max_time: int, prune_after: int, room) -> tuple[int, int, np.ndarray, np.ndarray]:
+           max_time: int, prune_after: int, room) -> tuple[int, int, np.ndarray]:
     """Space-time A* from (sr, sc) through the mission's phase targets on the padded ``free``
     mask; ``max_time < 0``: no bound on the arrival.
 
@@ -402,7 +410,7 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     where it is in ``room`` and returns `GROW`; called again with `grown` room it goes on from
     there (no work is done twice).
     Returns (number of cells or `NO_PATH` / `START_UNUSABLE` / `GROW`, the expansions of this
-    call, rows, cols).
+    call, the path as an (cells, 2) array of rows and columns: what `SpacetimePath.array` is).
     """
     keys, counts, forever, stay, swap, following, exact_tag, static_from = table
     tr, tc, tmap, rest, fields, gmap = mission
@@ -410,13 +418,13 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     done = tr.size
     gr, gc = tr[done - 1], tc[done - 1]
     gp = (gr + 1) * width + gc + 1
-    empty = np.empty(0, dtype=np.int64)
+    empty = np.empty((0, 2), dtype=np.int64)
     nr, nc, nt, nph, npar, nf, heap, closed, latest, state = room
     cap = nr.size
     ef = 0
     if stay:
         if forever[gp] != NEVER:
-            return NO_PATH, 0, empty, empty  # the goal is held for good: no place to stay
+            return NO_PATH, 0, empty  # the goal is held for good: no place to stay
         ef = last_held(keys, counts, gr, gc, static_from) + 1
     nodes, size, expansions, pruning = state[0], state[1], state[2], state[3] != 0
     before = expansions
@@ -432,7 +440,7 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
         if usable and following and not (phase0 == done and not stay):
             usable = table_count(keys, counts, key(0, ENTERED, sr, sc)) == 0
         if not usable or h0 == np.inf:
-            return START_UNUSABLE, 0, empty, empty
+            return START_UNUSABLE, 0, empty
         nr[0], nc[0], nt[0], nph[0], npar[0], nf[0] = sr, sc, 0, phase0, -1, max(h0, float(ef))
         nodes = 1
         heap[0] = 0
@@ -442,7 +450,7 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
     while size > 0:
         if nodes + steps > cap:  # the next expansion might not fit: save, ask for room
             state[0], state[1], state[2], state[3] = nodes, size, expansions, pruning
-            return GROW, expansions - before, empty, empty
+            return GROW, expansions - before, empty
         node = _pop(heap, size, nf, nt)
         size -= 1
         r, c, t, phase = nr[node], nc[node], nt[node], nph[node]
@@ -461,13 +469,12 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
             while k >= 0:
                 n += 1
                 k = npar[k]
-            rows = np.empty(n, dtype=np.int64)
-            cols = np.empty(n, dtype=np.int64)
+            path = np.empty((n, 2), dtype=np.int64)
             k = node
             for i in range(n - 1, -1, -1):
-                rows[i], cols[i] = nr[k], nc[k]
+                path[i, 0], path[i, 1] = nr[k], nc[k]
                 k = npar[k]
-            return n, expansions - before, rows, cols
+            return n, expansions - before, path
         if max_time >= 0 and t >= max_time:
             continue
         p = (r + 1) * width + c + 1
@@ -513,5 +520,5 @@ def search(table, mission, free: np.ndarray, width: int, sr: int, sc: int, diago
             _push(heap, size, nodes, nf, nt)
             size += 1
             nodes += 1
-    return NO_PATH, expansions - before, empty, empty
+    return NO_PATH, expansions - before, empty
 

@@ -82,6 +82,33 @@ def test_reservations_made_at_once_are_those_made_path_by_path(scenario, kinds, 
     assert live_counts(at_once) == live_counts(rest)
 
 
+@settings(max_examples=20)
+@given(st.integers(0, 1), st.booleans(), st.integers(0, 2**16))
+def test_paths_added_one_by_one_past_the_first_table_keep_it_half_free(clearance, following,
+                                                                        seed):
+    """`Reservations.add` reserves one path in one compiled call (`table_path`), making room
+    first from a bound on its keys: hundreds of added paths outgrow the first table (1,024
+    slots) many times, and the table stays at most half full with the fleet's counts."""
+    rng = np.random.default_rng(seed)
+    kinds = ("vertex", "swap", "following") if following else ("vertex", "swap")
+    paths = {}
+    for i in range(300):  # random walks of 1-12 steps, some waiting
+        steps = rng.integers(-1, 2, size=(int(rng.integers(1, 13)), 2)) * rng.integers(0, 2, (1, 2))
+        paths[f"r{i}"] = np.cumsum(steps, axis=0) + rng.integers(0, 40, size=2)
+    one_by_one = Reservations(kinds=kinds, clearance=clearance)
+    for name, cells in paths.items():
+        one_by_one.add(name, cells)
+        assert 2 * one_by_one._taken <= len(one_by_one._keys)
+    assert len(one_by_one._keys) > 1024
+    at_once = Reservations(paths, kinds=kinds, clearance=clearance)
+    assert live_counts(one_by_one) == live_counts(at_once)
+    for name in list(paths)[::3]:
+        one_by_one.remove(name)
+    rest = Reservations({n: p for i, (n, p) in enumerate(paths.items()) if i % 3},
+                        kinds=kinds, clearance=clearance)
+    assert live_counts(one_by_one) == live_counts(rest)
+
+
 @settings(max_examples=40)
 @given(fleets(min_robots=2, max_robots=6))
 def test_repair_without_its_final_check_repairs_the_same(scenario):
