@@ -189,11 +189,12 @@ def pipeline_figure(runs: Sequence[PipelineRun]) -> Figure:
                 bottom = [b + h for b, h in zip(bottom, height, strict=True)]
             ax.set_xticks([0, 1], [f"exact ({run.exact_method})", "recommended"])
             ax.set_title(f"{run.robots:,} robots: {run.energy_ratio:.1f}× less energy\n"
-                         f"path cost {run.cost_increase:+.2%}, "
+                         f"seed {run.seed}: path cost {run.cost_increase:+.2%}, "
                          f"{plural(run.approx_conflicts, 'collision')}")
         axes[0].set_ylabel("energy per run (J)")
         style.legend_below(fig, ncol=min(len(runs[0].stages), 6))
         fig.suptitle("Where a fleet's energy goes, per stage of the task pipeline")
-        style.caption(fig, f"Energy: {runs[0].energy_source}; medians of "
-                           f"{plural(runs[0].repeats, 'interleaved run')} per version.")
+        style.caption(fig, f"Each size's first test fleet. Energy: {runs[0].energy_source}; "
+                           f"medians of {plural(runs[0].repeats, 'interleaved run')} per "
+                           "version.")
     return fig

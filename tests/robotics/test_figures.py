@@ -179,7 +179,8 @@ def test_pipeline_bars_stack_each_stage_exact_beside_recommended_with_the_meter_
     assert drawn["planning"] == pytest.approx([2.0, 2.0])
     planning = next(c for c in second.containers if c.get_label() == "planning")
     assert [p.get_y() for p in planning.patches] == pytest.approx([8.0, 2.0])  # stacked on the matrix
-    assert first.get_title() == "50 robots: 2.5× less energy\npath cost +1.20%, 0 collisions"
+    assert first.get_title() == ("50 robots: 2.5× less energy\n"
+                                 "seed 1: path cost +1.20%, 0 collisions")
     assert second.get_title().startswith("1,000 robots: 2.5× less energy") and "1 collision" in second.get_title()
     (legend,) = fig.legends
     assert legend_texts(legend) == ["cost matrix", "planning"]
