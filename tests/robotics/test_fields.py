@@ -220,15 +220,21 @@ def _landmarks_at(grid: GridMap, cells: list, landmarks: list, diagonal: bool) -
     return np.array([[f[c] for f in fields_at] for c in cells]).reshape(len(cells), -1)
 
 
-@given(grids(max_size=30, density=0.3), st.data(), st.booleans(), st.integers(1, 4))
-def test_best_pairs_below_are_each_sources_pairs_most_below_but_the_known_ones(
-        grid: GridMap, data: st.DataObject, diagonal: bool, best: int) -> None:
-    free = grid.free_cells()
-    cells = st.lists(st.sampled_from(free), min_size=1, max_size=12)
+def _bounded_cells(grid: GridMap, data: st.DataObject, diagonal: bool, most: int
+                   ) -> tuple[list, list, np.ndarray, np.ndarray]:
+    """Drawn sources and targets in one component, with drawn landmarks' fields at them."""
+    cells = st.lists(st.sampled_from(grid.free_cells()), min_size=1, max_size=most)
     sources = _one_component(grid, data.draw(cells))
     targets = _one_component(grid, sources[:1] + data.draw(cells))
     landmarks = _one_component(grid, sources[:1] + data.draw(cells))
     at_s, at_t = (_landmarks_at(grid, c, landmarks, diagonal) for c in (sources, targets))
+    return sources, targets, at_s, at_t
+
+
+@given(grids(max_size=30, density=0.3), st.data(), st.booleans(), st.integers(1, 4))
+def test_best_pairs_below_are_each_sources_pairs_most_below_but_the_known_ones(
+        grid: GridMap, data: st.DataObject, diagonal: bool, best: int) -> None:
+    sources, targets, at_s, at_t = _bounded_cells(grid, data, diagonal, 12)
     values = st.floats(0, 30, allow_nan=False)
     limit_s = np.array(data.draw(st.lists(values, min_size=len(sources), max_size=len(sources))))
     limit_t = -np.array(data.draw(st.lists(values, min_size=len(targets), max_size=len(targets))))
@@ -302,12 +308,7 @@ def test_nearest_pairs_are_each_sources_least_bounds_and_its_extra_target(
         grid: GridMap, data: st.DataObject, diagonal: bool, best: int) -> None:
     """Each source gets ``best`` targets (all, where fewer) none of those left out has a
     lower bound than, plus its ``extra`` target; bounds as the independent reference's."""
-    free = grid.free_cells()
-    cells = st.lists(st.sampled_from(free), min_size=1, max_size=14)
-    sources = _one_component(grid, data.draw(cells))
-    targets = _one_component(grid, sources[:1] + data.draw(cells))
-    landmarks = _one_component(grid, sources[:1] + data.draw(cells))
-    at_s, at_t = (_landmarks_at(grid, c, landmarks, diagonal) for c in (sources, targets))
+    sources, targets, at_s, at_t = _bounded_cells(grid, data, diagonal, 14)
     extra = data.draw(st.lists(st.integers(-1, len(targets) - 1), min_size=len(sources),
                                max_size=len(sources)))
     indptr, j, b = fields.nearest_pairs(np.array(sources), np.array(targets), best,
