@@ -227,8 +227,9 @@ def markdown(runs: list[PipelineRun], safety: PipelineSafety | None,
     if not runs:
         return ""
     parts = ["## Where a fleet's energy goes", PAPER_FRAMING,
-             f"Recommended config (`approxkit profile robotics.workloads:warehouse500_fleet "
-             f"--max-error 0.01`, see docs/benchmarks.md): `{runs[0].config}`. Energy: "
+             f"Recommended config (`robotics.task_workload.RECOMMENDED`, from the studies of "
+             f"`approxkit profile robotics.workloads:warehouse500_fleet --max-error 0.01`; how "
+             f"it was chosen: docs/benchmarks.md): `{runs[0].config}`. Energy: "
              f"{runs[0].energy_source}. Medians of "
              f"{plural(runs[0].repeats, 'interleaved run')} per version; the machine may be "
              "shared, so compare the ratios."]
