@@ -38,7 +38,6 @@ Run: ``.venv/bin/python benchmarks/fleet_pipeline.py`` (``--robots 50,200,1000``
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -53,7 +52,7 @@ from robotics.fleets.tasks import STAGES, TaskPlan, plan_tasks
 from robotics.planning import maps
 from robotics.planning.fields import map_landmarks
 from robotics.reproduce.pipeline import APPROX, TARGET_RATIO, interleaved_plans, summary
-from robotics.reproduce.results import PipelineRun
+from robotics.reproduce.results import FleetFamily, PipelineRun
 from robotics.task_workload import (
     MOVINGAI,
     RECOMMENDED,
@@ -133,16 +132,16 @@ def fleet_row(run: PipelineRun) -> dict[str, Any]:
 def size_summary(robots: int, runs: list[PipelineRun]) -> dict[str, Any]:
     """Per size over its fleets: the energy ratio's median (min–max), the cost increase's mean
     and max, and every fleet's conflicts after repair."""
-    ratios = [r.energy_ratio for r in runs]
-    costs = [100 * r.cost_increase for r in runs]
+    family = FleetFamily(tuple(runs))
+    ratios = family.savings
     return {"robots": robots, "fleets": len(runs),
-            "energy ratio (median)": statistics.median(ratios),
+            "energy ratio (median)": family.saving,
             "energy ratio (min)": min(ratios), "energy ratio (max)": max(ratios),
             "fleets at target": (f"{sum(x >= TARGET_RATIO[robots] for x in ratios)} of {len(runs)}"
                                  if robots in TARGET_RATIO else "–"),
-            "cost increase % (mean)": statistics.mean(costs),
-            "cost increase % (max)": max(costs),
-            "conflicts after repair": sum(r.approx_conflicts for r in runs)}
+            "cost increase % (mean)": 100 * family.mean_cost,
+            "cost increase % (max)": 100 * family.worst_cost,
+            "conflicts after repair": family.conflicts}
 
 
 def landmark_seconds() -> float:

@@ -319,23 +319,23 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
 
 
 def _near(x: float) -> int:
-    if not (float(x).is_integer() and x >= 0):
-        raise OptionError(f"estimate {x!r} nearest pairs costed exactly is not allowed; "
-                          "allowed: an integer >= 0 (0: no searches, bounds only)")
-    return int(x)
+    return _integer(x, 0, "estimate {!r} nearest pairs costed exactly",
+                    " (0: no searches, bounds only)")
 
 
 def _candidates(x: float) -> int:
-    if not (float(x).is_integer() and x >= 1):
-        raise OptionError(f"candidates {x!r} nearest goals per robot is not allowed; "
-                          "allowed: an integer >= 1")
-    return int(x)
+    return _integer(x, 1, "candidates {!r} nearest goals per robot")
 
 
 def _rounds(x: float) -> int:
-    if not (float(x).is_integer() and x >= 1):
-        raise OptionError(f"verify {x!r} rounds of verifying the chosen pairs is not allowed; "
-                          "allowed: an integer >= 1")
+    return _integer(x, 1, "verify {!r} rounds of verifying the chosen pairs")
+
+
+def _integer(x: float, least: int, what: str, note: str = "") -> int:
+    """A site's level ``x`` as an integer of at least ``least``, else `OptionError` saying
+    ``what`` (``{!r}``: the level) is not allowed."""
+    if not (float(x).is_integer() and x >= least):
+        raise OptionError(f"{what.format(x)} is not allowed; allowed: an integer >= {least}{note}")
     return int(x)
 
 
@@ -446,10 +446,12 @@ class _Lazy:
         once: then it is exact, never at its bound again)."""
         parts: list[tuple[PathBatch, np.ndarray, np.ndarray]] = []
         rows: list[np.ndarray] = []
+        done = 0
         for keys, batch in self.searched:
             picked = np.flatnonzero(match[keys // self.m] == keys % self.m)
-            parts.append((batch, picked, np.arange(picked.size) + sum(r.size for r in rows)))
+            parts.append((batch, picked, np.arange(done, done + picked.size)))
             rows.append(keys[picked] // self.m)
+            done += picked.size
         chosen = np.concatenate(rows)
         return PathBatch.combined(chosen.size, parts), chosen
 

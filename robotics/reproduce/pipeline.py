@@ -20,7 +20,13 @@ import approxkit as ak
 import energy
 from robotics.fleets.assign import VERIFIED
 from robotics.fleets.tasks import STAGES, TaskPlan, plan_tasks
-from robotics.reproduce.results import PipelineRun, PipelineSafety, StageCost
+from robotics.reproduce.results import (
+    FleetFamily,
+    PipelineRun,
+    PipelineSafety,
+    StageCost,
+    families,
+)
 from robotics.task_workload import (
     RECOMMENDED,
     SAFETY_SEED,
@@ -94,8 +100,8 @@ def summary(fleet: TaskFleet, config: ak.Config, plans: dict[str, list[TaskPlan]
     """Per-stage medians and the last runs' outcomes of `interleaved_plans`, the fastest exact
     pipeline (`fastest_exact`) beside the ``config`` one."""
     method = fastest_exact(plans)
-    plans = {"exact": plans[method], "approx": plans[APPROX],
-             **{f"exact {name}": plans[name] for name in EXACT}}
+    exact_by_method = {name: statistics.median(cost(p) for p in plans[name]) for name in EXACT}
+    plans = {"exact": plans[method], "approx": plans[APPROX]}
 
     def median(name: str, stage: str, what: Callable[[TaskPlan, str], float]) -> float:
         return statistics.median(what(p, stage) for p in plans[name])
@@ -119,8 +125,7 @@ def summary(fleet: TaskFleet, config: ak.Config, plans: dict[str, list[TaskPlan]
         exact_conflicts_before=len(plans["exact"][-1].plan.conflicts_before or []),
         approx_conflicts_before=len(plans["approx"][-1].plan.conflicts_before or []),
         energy_source=plans["exact"][-1].stages[0].source, exact_method=method,
-        exact_by_method={name: statistics.median(cost(p) for p in plans[f"exact {name}"])
-                 for name in EXACT})
+        exact_by_method=exact_by_method)
 
 
 def pipeline_runs(sizes: tuple[int, ...], repeats: int, per_size: int, meter: energy.Meter,
@@ -164,10 +169,8 @@ def held_back(run: PipelineRun, family: Sequence[PipelineRun] = ()) -> str:
     back: what the recommended version still spends on the assignment and after it. With the
     size's other test fleets (``family``) the targets are judged on all of them: the median
     saving and the mean cost increase (the fleets above the limit are counted)."""
-    runs = [run, *family]
-    saving = statistics.median(r.energy_ratio for r in runs)
-    worst_cost = max(r.cost_increase for r in runs)
-    where = f" (median of {len(runs)} test fleets)" if family else ""
+    judged = FleetFamily((run, *family))
+    where = f" (median of {len(judged.runs)} test fleets)" if family else ""
     rest = [s for s in run.stages if s.name not in ASSIGNMENT]
     after = sum(s.approx_j for s in rest)
     assignment = run.total.approx_j - after
@@ -175,9 +178,9 @@ def held_back(run: PipelineRun, family: Sequence[PipelineRun] = ()) -> str:
     parts = []
     target = TARGET_RATIO.get(run.robots)
     if target is not None:
-        met = saving >= target
+        met = judged.saving >= target
         parts.append(f"Target ≥ {target:.0f}× less energy than the fastest exact pipeline"
-                     f"{where}: {'met' if met else '**missed**'} ({saving:.1f}×).")
+                     f"{where}: {'met' if met else '**missed**'} ({judged.saving:.1f}×).")
         if not met:
             total = run.total.approx_j
             parts.append(
@@ -187,14 +190,14 @@ def held_back(run: PipelineRun, family: Sequence[PipelineRun] = ()) -> str:
                 f"{biggest.name}, {biggest.approx_j:.3f} J), which the config does not "
                 f"approximate; with a free assignment the saving would still be at most "
                 f"{run.total.exact_j / after:.1f}×.")
-    cost = statistics.mean(r.cost_increase for r in runs)
-    over = sum(r.cost_increase > TARGET_COST for r in runs)
-    met = cost <= TARGET_COST
+    over = sum(r.cost_increase > TARGET_COST for r in judged.runs)
+    met = judged.mean_cost <= TARGET_COST
     parts.append(f"Target ≤ {TARGET_COST:.0%} more path cost"
                  f"{' (mean of the test fleets)' if family else ''}: "
                  f"{'met' if met else '**missed**'}"
-                 + (f" ({cost:+.2%}; above {TARGET_COST:.0%} on {over} of {len(runs)} fleets, "
-                    f"at most {worst_cost:+.2%})" if family else "") + ".")
+                 + (f" ({judged.mean_cost:+.2%}; above {TARGET_COST:.0%} on {over} of "
+                    f"{len(judged.runs)} fleets, at most {judged.worst_cost:+.2%})"
+                    if family else "") + ".")
     return " ".join(parts)
 
 
@@ -207,16 +210,15 @@ def _baseline(run: PipelineRun) -> str:
 def family_table(runs: Sequence[PipelineRun]) -> str:
     """One size's test fleets, a row each: the fastest exact pipeline and the recommended one's
     whole energy, the saving, the path cost after repair and the conflicts left."""
+    family = FleetFamily(tuple(runs))
     rows = ["| seed | fastest exact | exact J | recommended J | saving | path cost after repair "
             "| conflicts after repair |", "|---:|---|---:|---:|---:|---:|---:|"]
     rows += [f"| {r.seed} | {r.exact_method} | {r.total.exact_j:.3f} | {r.total.approx_j:.3f} | "
              f"{r.energy_ratio:.1f}× | {r.cost_increase:+.2%} | {r.approx_conflicts} |"
              for r in runs]
-    ratios = [r.energy_ratio for r in runs]
-    costs = [r.cost_increase for r in runs]
-    rows.append(f"| **median** | | | | **{statistics.median(ratios):.1f}×** "
-                f"({min(ratios):.1f}–{max(ratios):.1f}×) | mean {statistics.mean(costs):+.2%}, "
-                f"max {max(costs):+.2%} | {sum(r.approx_conflicts for r in runs)} |")
+    rows.append(f"| **median** | | | | **{family.saving:.1f}×** "
+                f"({min(family.savings):.1f}–{max(family.savings):.1f}×) | mean "
+                f"{family.mean_cost:+.2%}, max {family.worst_cost:+.2%} | {family.conflicts} |")
     return "\n".join(rows)
 
 
@@ -233,7 +235,8 @@ def markdown(runs: list[PipelineRun], safety: PipelineSafety | None,
              f"{runs[0].energy_source}. Medians of "
              f"{plural(runs[0].repeats, 'interleaved run')} per version; the machine may be "
              "shared, so compare the ratios."]
-    for run in runs:
+    for group in families(runs, others):
+        run, family = group.runs[0], list(group.runs[1:])
         exact = run.total
         biggest = max(run.stages, key=lambda s: s.exact_j)
         parts += [f"### {run.robots:,} robots ({run.fleet})", _table(run),
@@ -246,7 +249,6 @@ def markdown(runs: list[PipelineRun], safety: PipelineSafety | None,
                   f"{run.exact_conflicts_before} exact, {run.approx_conflicts_before} recommended; "
                   f"after repair {run.exact_conflicts} and {run.approx_conflicts}, so "
                   f"{plural(run.approx_conflicts, 'collision')}."]
-        family = [o for o in others if o.robots == run.robots]
         if family:
             parts += [f"The same measurement on the first {len(family) + 1} seeded test fleets "
                       f"of {run.robots:,} robots (the first is the fleet above): which exact "

@@ -3,6 +3,8 @@ produces and `Reproduction`, which holds them all."""
 
 from __future__ import annotations
 
+import statistics
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -170,6 +172,39 @@ class PipelineRun:
     @property
     def cost_increase(self) -> float:
         return (self.approx_cost - self.exact_cost) / max(self.exact_cost, 1)
+
+
+@dataclass(frozen=True)
+class FleetFamily:
+    """One size's test fleets, judged together: the median saving and its range, the mean and
+    the largest cost increase, the conflicts left (the first run is the size's first fleet)."""
+
+    runs: tuple[PipelineRun, ...]
+
+    @property
+    def savings(self) -> list[float]:
+        return [r.energy_ratio for r in self.runs]
+
+    @property
+    def saving(self) -> float:
+        return statistics.median(self.savings)
+
+    @property
+    def mean_cost(self) -> float:
+        return statistics.mean(r.cost_increase for r in self.runs)
+
+    @property
+    def worst_cost(self) -> float:
+        return max(r.cost_increase for r in self.runs)
+
+    @property
+    def conflicts(self) -> int:
+        return sum(r.approx_conflicts for r in self.runs)
+
+
+def families(first: Sequence[PipelineRun], others: Sequence[PipelineRun]) -> list[FleetFamily]:
+    """Each of ``first`` (a size's first fleet) with the runs of ``others`` of its size."""
+    return [FleetFamily((run, *(o for o in others if o.robots == run.robots))) for run in first]
 
 
 @dataclass(frozen=True)

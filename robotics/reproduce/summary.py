@@ -6,12 +6,11 @@ ends with, so both say the same thing.
 
 from __future__ import annotations
 
-import statistics
 from collections.abc import Sequence
 from pathlib import Path
 
 from robotics.reproduce import paper
-from robotics.reproduce.results import Reproduction, Table1
+from robotics.reproduce.results import Reproduction, Table1, families
 from robotics.wording import plural
 
 #: figure key -> what the figure shows (the terminal summary lists each figure with it)
@@ -82,16 +81,14 @@ def _fleet_energy(r: Reproduction) -> str | None:
     shares = [max(s.exact_j for s in run.stages) / run.total.exact_j for run in r.pipeline]
     biggest = {max(run.stages, key=lambda s: s.exact_j).name for run in r.pipeline}
     sizes = ", ".join(f"{run.robots:,}" for run in r.pipeline)
-    family = {run.robots: [run, *(o for o in r.pipeline_fleets if o.robots == run.robots)]
-              for run in r.pipeline}
-    every = [run for runs in family.values() for run in runs]
+    groups = families(r.pipeline, r.pipeline_fleets)
+    every = [run for group in groups for run in group.runs]
     collisions = sum(run.approx_conflicts for run in every)
     rise = [100 * run.cost_increase for run in every]
     cost = (f"total path cost {span(rise, '.1f')} % higher" if min(rise) >= 0 else
             f"total path cost changed by {span(rise, '+.1f')} %")
-    savings = ", ".join(f"{statistics.median(x.energy_ratio for x in runs):.1f}×"
-                        for runs in family.values())
-    fleets = min(len(runs) for runs in family.values())
+    savings = ", ".join(f"{group.saving:.1f}×" for group in groups)
+    fleets = min(len(group.runs) for group in groups)
     median = f" (median of {plural(fleets, 'test fleet')} per size)" if fleets > 1 else ""
     return (f"Fleet energy: in warehouse fleets of {sizes} robots the "
             f"{' / '.join(sorted(biggest))} took {span([100 * x for x in shares], '.0f')} % of "
