@@ -30,7 +30,8 @@ named in configs and docs):
   ``bounded`` names the robots whose pair only has its bound.
   ``value:0`` is the cheap end: no searches at all. Every pair costs its bound from the
   Manhattan / octile distance and the map's landmarks, and the assignment is the optimum
-  of the bounds: where a component has at most `DENSE_PAIRS` pairs, by the Hungarian
+  of the bounds: where a component has at most `DENSE_PAIRS` pairs (`DENSE_VERIFIED` under
+  ``:verify``, whose rounds solve again), by the Hungarian
   method on every pair's bound (`bound_matrix`); above, the solve starts on each robot's
   and task's `BOUNDED` nearest pairs (free rows first matched by augmenting row reduction,
   `robotics.fleets.assign_kernels.reduce_rows`), rows it cannot match (Hall's condition
@@ -103,6 +104,12 @@ WIDE = 4  # ... and the free goals a robot the solve cannot match gets, at their
 #: there than column generation (measured on the 500 x 500 warehouse: 1.7 against 5 ms at
 #: 200 robots); above it the column generation's sparse solve is
 DENSE_PAIRS = 400_000
+#: ... but under ``:verify`` (rounds that solve again) at most this many: there every round
+#: solves the dense route cold (scipy's Hungarian method) while column generation starts warm
+#: from the last round's duals and matching (measured, `VERIFIED`'s whole pipeline, CPU, on
+#: both warehouse maps: the dense route faster up to 130-160 robots, column generation
+#: 1.0-2.1x faster at 200)
+DENSE_VERIFIED = 25_000
 #: under ``:candidates``: the auction's eps (its total is within n * EPS of the optimum on
 #: the candidate pairs), the eps of its first phase and the factor between phases (measured
 #: on the 500 x 500 warehouse's 1,000 robots: the fewest bids among 1-64 and 4-8)
@@ -285,7 +292,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         swap = robots.size > tasks.size
         a, b = (tasks, robots) if swap else (robots, tasks)
         lazy = _Lazy(grid, (cols if swap else rows)[a], (rows if swap else cols)[b], diagonal,
-                     timer, NEAR if near is None else near, candidates)
+                     timer, NEAR if near is None else near, candidates,
+                     verified=estimate and rounds > 0)
         match, match_cost, exact = lazy.run(gap, estimate=near is not None, rounds=rounds)
         for r, c, cost, known in zip(a, b[match], match_cost, exact, strict=True):
             robot, goal = (int(c), int(r)) if swap else (int(r), int(c))
@@ -354,10 +362,12 @@ class _Lazy:
     row i's search settled at least. With ``near`` 0 nothing is searched: the pairs start
     as each row's and column's `BOUNDED` nearest (by Manhattan / Chebyshev distance) at
     their bounds from the map's landmarks (`map_landmarks`), and rows the solve cannot match
-    get bounded pairs to free columns instead of searches."""
+    get bounded pairs to free columns instead of searches. ``verified``: verification rounds
+    will solve again (`DENSE_VERIFIED`)."""
 
     def __init__(self, grid: GridMap, rows: np.ndarray, cols: np.ndarray, diagonal: bool,
-                 stage: StageTimer, near: int = NEAR, candidates: int | None = None) -> None:
+                 stage: StageTimer, near: int = NEAR, candidates: int | None = None, *,
+                 verified: bool = False) -> None:
         self.grid, self.rows, self.cols, self.diagonal, self.stage = (grid, rows, cols,
                                                                       diagonal, stage)
         self.n, self.m = len(rows), len(cols)
@@ -376,7 +386,8 @@ class _Lazy:
         self.searched: list[tuple[np.ndarray, PathBatch]] = []  # `_verify`'s pairs and paths
         with stage("cost matrix"):
             self._landmarks()
-            whole = DENSE_PAIRS if candidates is None else DENSE_CANDIDATES
+            whole = (DENSE_CANDIDATES if candidates is not None else
+                     min(DENSE_PAIRS, DENSE_VERIFIED) if verified else DENSE_PAIRS)
             if candidates is not None and (self.searches or self.n * self.m > whole):
                 if self.searches:
                     self._search_rows(np.arange(self.n), counts=self.counts)
