@@ -13,6 +13,8 @@ import operator
 from collections.abc import Iterable, Mapping, Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass, field
+from itertools import chain
+from operator import attrgetter
 
 import numpy as np
 
@@ -55,6 +57,18 @@ class Robot:
     @property
     def goal(self) -> Cell:
         return self.waypoints[-1]
+
+    @classmethod
+    def _unchecked(cls, name: str, start: Cell, goal: Cell) -> Robot:
+        """The robot ``name`` from ``start`` to ``goal`` (one waypoint, no dwell), made without
+        the checks of ``__init__``: for a caller whose name is a str and cells (int, int)
+        tuples already (`robotics.plan_tasks`: a 1,000-robot fleet's robots in ~0.3 ms, not
+        ~2 ms)."""
+        robot = object.__new__(cls)
+        fields = robot.__dict__
+        fields["name"], fields["start"], fields["waypoints"], fields["dwell"] = (
+            name, start, (goal,), 0)
+        return robot
 
 
 @dataclass(frozen=True)
@@ -211,11 +225,12 @@ def plan_independent(
     if variant == "tuned":
         with ak.use(config) if config is not None else nullcontext():
             exact = planner_is_exact()
-            if exact and known is not None:
-                given = _reusable(robots, known)
-            legs = (_batched_legs(grid, robots, diagonal, known, given, ties)
-                    if exact and (len(robots) >= BATCH_MIN or (robots and ties != "astar"))
-                    else None)
+            batched = exact and (len(robots) >= BATCH_MIN or (robots and ties != "astar"))
+            ends = _ends(robots) if batched or (exact and known is not None) else None
+            if ends is not None and known is not None:
+                given = _reusable(ends, known)
+            legs = (_batched_legs(grid, robots, diagonal, known, given, ties, ends)
+                    if batched and ends is not None else None)
         if legs is not None:
             return legs
     paths: dict[str, list[Cell]] = {}
@@ -245,52 +260,62 @@ def plan_independent(
 BATCH_MIN = 16  # robots from which one compiled call plans them all (below: its setup costs more)
 
 
-def _reusable(robots: Sequence[Robot], known: PathBatch) -> np.ndarray:
-    """The robots whose known path is what planning would search: a one-leg robot's, from its
-    start to its goal."""
-    if len(known.found) != len(robots):
-        raise FleetError(f"{len(known.found)} known paths for {len(robots)} robots; expected "
+def _ends(robots: Sequence[Robot]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every robot's start and goal as (n, 2) int64 arrays and its number of legs, each read in
+    one pass over the robots (a robot's cells are (int, int) tuples: `Robot` made them so)."""
+    n = len(robots)
+    legs = np.fromiter(map(len, map(attrgetter("waypoints"), robots)), np.int64, n)
+    starts = np.fromiter(chain.from_iterable(map(attrgetter("start"), robots)), np.int64, 2 * n)
+    goals = np.fromiter(chain.from_iterable(map(attrgetter("goal"), robots)), np.int64, 2 * n)
+    return starts.reshape(n, 2), goals.reshape(n, 2), legs
+
+
+def _reusable(ends: tuple[np.ndarray, np.ndarray, np.ndarray], known: PathBatch) -> np.ndarray:
+    """The robots (of `_ends` ``ends``) whose known path is what planning would search: a
+    one-leg robot's, from its start to its goal."""
+    starts, goals, legs = ends
+    if len(known.found) != len(legs):
+        raise FleetError(f"{len(known.found)} known paths for {len(legs)} robots; expected "
                          "one query per robot")
     q = np.flatnonzero(known.found)
-    ends = np.concatenate([known.cells[known.offsets[q]], known.cells[known.offsets[q + 1] - 1]],
-                          axis=1)
-    want = np.array([(*robots[i].start, *robots[i].goal, len(robots[i].waypoints))
-                     for i in q.tolist()], dtype=np.int64).reshape(-1, 5)
-    return q[(ends == want[:, :4]).all(axis=1) & (want[:, 4] == 1)]
+    first, last = known.cells[known.offsets[q]], known.cells[known.offsets[q + 1] - 1]
+    return q[(first == starts[q]).all(axis=1) & (last == goals[q]).all(axis=1) & (legs[q] == 1)]
 
 
 def _batched_legs(grid: GridMap, robots: Sequence[Robot], diagonal: bool,
-                  known: PathBatch | None, given: np.ndarray, ties: str) -> Independent:
+                  known: PathBatch | None, given: np.ndarray, ties: str,
+                  robot_ends: tuple[np.ndarray, np.ndarray, np.ndarray]) -> Independent:
     """All legs in one `astar_batch` (but those of robots ``given``, whose ``known`` paths
-    they are), joined per robot with the dwell at waypoints."""
-    legs = np.array([len(r.waypoints) for r in robots])
+    they are), joined per robot with the dwell at waypoints; ``robot_ends`` are the robots'
+    `_ends`."""
+    at_starts, at_goals, legs = robot_ends
     ends = np.cumsum(legs)
-    if ends[-1] == len(robots):  # one leg each
-        starts, goals = [r.start for r in robots], [r.waypoints[0] for r in robots]
-    else:
-        starts, goals = [], []
+    if ends[-1] != len(robots):  # legs between waypoints
+        starts: list[Cell] = []
+        goals: list[Cell] = []
         for robot in robots:
             starts.append(robot.start)
             starts.extend(robot.waypoints[:-1])
             goals.extend(robot.waypoints)
-    # a robot's cells are (int, int) tuples (`Robot` made them so): checked as arrays at once
-    at_starts = np.array(starts, dtype=np.int64).reshape(-1, 2)
-    at_goals = np.array(goals, dtype=np.int64).reshape(-1, 2)
+        at_starts = np.array(starts, dtype=np.int64).reshape(-1, 2)
+        at_goals = np.array(goals, dtype=np.int64).reshape(-1, 2)
     if known is None or not given.size:
         batch = astar_batch(grid, at_starts, at_goals, diagonal=diagonal, ties=ties)
     else:
         first_leg = (ends - legs)[given]
-        todo = np.ones(len(starts), dtype=bool)
+        todo = np.ones(len(at_starts), dtype=bool)
         todo[first_leg] = False
-        legs = np.flatnonzero(todo)
-        fresh = astar_batch(grid, at_starts[legs], at_goals[legs], diagonal=diagonal, ties=ties)
-        batch = PathBatch.combined(len(starts), [(fresh, np.arange(legs.size), legs),
-                                                 (known, given, first_leg)])
+        fresh_legs = np.flatnonzero(todo)
+        fresh = astar_batch(grid, at_starts[fresh_legs], at_goals[fresh_legs],
+                            diagonal=diagonal, ties=ties)
+        batch = PathBatch.combined(len(at_starts), [(fresh, np.arange(fresh_legs.size),
+                                                     fresh_legs), (known, given, first_leg)])
     if not batch.found.all():
         q = int(np.flatnonzero(~batch.found)[0])
         robot = robots[int(np.searchsorted(ends, q, side="right"))]
-        raise NoPathError(f"robot {robot.name!r}: {no_path(grid, starts[q], goals[q])}")
-    names = [r.name for r in robots]
+        start, goal = tuple(at_starts[q].tolist()), tuple(at_goals[q].tolist())
+        raise NoPathError(f"robot {robot.name!r}: {no_path(grid, start, goal)}")
+    names = list(map(attrgetter("name"), robots))
     if ends[-1] == len(robots):  # one leg each: the legs are the paths
         expansions = dict(zip(names, batch.expansions.tolist(), strict=True))
         timed = TimedPaths(names, batch.cells, batch.offsets)

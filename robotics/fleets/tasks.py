@@ -26,6 +26,8 @@ from collections.abc import Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass
 
+import numpy as np
+
 import approxkit as ak
 import energy
 from robotics.errors import OptionError, TaskError
@@ -114,9 +116,11 @@ def plan_tasks(
     on one cell, two tasks on one cell, more robots than tasks, or a robot that can reach no
     task left, `RepairError` when repair finds no conflict-free plan.
     """
-    starts = [(r, c) for r, c in grid.check_cells(starts, "start of robot").tolist()]
-    goals = [(r, c) for r, c in grid.check_cells(goals, "task").tolist()]
-    _check_tasks(starts, goals)
+    start_cells = grid.check_cells(starts, "start of robot")
+    goal_cells = grid.check_cells(goals, "task")
+    starts = [(r, c) for r, c in start_cells.tolist()]
+    goals = [(r, c) for r, c in goal_cells.tolist()]
+    _check_tasks(grid, (start_cells, starts), (goal_cells, goals))
     stages = StageMeter(meter)
     if method not in METHODS:
         raise OptionError(f"assignment method {method!r} is not allowed; allowed: "
@@ -133,7 +137,8 @@ def plan_tasks(
     _check_served(assignment, starts, goals)
     width = len(str(len(starts) - 1))
     names = tuple(f"robot{i:0{width}d}" for i in range(len(starts)))
-    robots = [Robot(names[i], starts[i], (goals[assignment[i]],)) for i in range(len(starts))]
+    robots = [Robot._unchecked(names[i], starts[i], goals[assignment[i]])
+              for i in range(len(starts))]
     with stages.stage("planning"):
         # the paths the assignment searched already (its verification's) are not searched again
         independent = plan_independent(grid, robots, config=config, diagonal=diagonal,
@@ -165,10 +170,15 @@ def plan_tasks(
                     stages=tuple(stages.stages))
 
 
-def _check_tasks(starts: list[Cell], goals: list[Cell]) -> None:
-    """Robots on distinct cells, tasks on distinct cells, no more robots than tasks."""
-    check_distinct("robots", starts)
-    check_distinct("tasks", goals)
+def _check_tasks(grid: GridMap, robots: tuple[np.ndarray, list[Cell]],
+                 tasks: tuple[np.ndarray, list[Cell]]) -> None:
+    """Robots on distinct cells, tasks on distinct cells, no more robots than tasks. The
+    robots' and the tasks' cells come as `GridMap.check_cells`' array and as tuples: the
+    array says at once whether two share a cell, `check_distinct` names them if so."""
+    for what, (cells, pairs) in (("robots", robots), ("tasks", tasks)):
+        if np.unique(cells[:, 0] * grid.cols + cells[:, 1]).size < len(pairs):
+            check_distinct(what, pairs)
+    starts, goals = robots[1], tasks[1]
     if not starts:
         raise TaskError("no robots; allowed: at least one start")
     if len(starts) > len(goals):

@@ -257,7 +257,7 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
     while True:
         if integer:  # the same search on one word per cell (`astar_kernels.astar_grid`)
             n, expansions, ne = k.astar_grid(
-                ws.words, ws.keys[:0], ws.keys, ws.ints[3], ws.heap_capacity,
+                ws.words, ws.keys[:0], ws.keys, ws.ints[3], ws.ints[2], ws.heap_capacity,
                 grid.padded_width, s, t, ws.next_gen(), ws.ints[4], ws.ints[5])
             ns = se = ss = scans = 0
         else:

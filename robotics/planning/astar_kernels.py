@@ -480,10 +480,9 @@ def _trace_words(cells, t, w, n, out_r, out_c):
 
 
 @njit(inline="always")
-def _sides(u, w, tr, tc):
-    """u's Manhattan distance to the goal (tr, tc) and, per move N, E, S, W, whether it
-    brings u nearer (then f stays, else it grows by 2): one division per expansion."""
-    ur = u // w
+def _sides(u, ur, w, tr, tc):
+    """u's (in row ``ur``) Manhattan distance to the goal (tr, tc) and, per move N, E, S, W,
+    whether it brings u nearer (then f stays, else it grows by 2)."""
     uc = u - ur * w
     return abs(ur - tr) + abs(uc - tc), (ur > tr, uc < tc, ur < tr, uc > tc)
 
@@ -493,22 +492,24 @@ def _grid_search(name: str, bucket: bool, doc: str):
     queue for its open list; the flag is a compile-time constant, so each kernel carries only
     its own open-list code, and the rest (cells' words, relaxation, trace) is written once."""
 
-    def search(cells, heads, keys, hv, cap, w, s, t, gen, out_r, out_c):
+    def search(cells, heads, keys, hv, rows, cap, w, s, t, gen, out_r, out_c):
         base = gen << 32
         tr = t // w
         tc = t % w
         step = (-w, 1, w, -1)
+        down = (-1, 0, 1, 0)  # the row a move adds
         cells[s] = base
         f_min = abs(s // w - tr) + abs(s % w - tc)
         level = (f_min >> 1) & 1
-        top = [0, 0]  # bucket queue, per level: the largest g that may have entries
-        size = [0, 0]  # ... and its entries
+        # bucket queue, per level 0 / 1: the largest g that may have entries, and its entries
+        top0 = top1 = size0 = size1 = 0
         heap = 0  # the heap's entries
-        if bucket:  # entries: cell ``hv[e]``, next in its list ``keys[e]``
+        if bucket:  # entries: cell ``hv[e]`` in row ``rows[e]``, next in its list ``keys[e]``
             hv[0] = s
+            rows[0] = s // w
             keys[0] = -1
             heads[level] = 0
-            size[level] = 1
+            size0, size1 = 1 - level, level
         else:
             heap = _push_key(keys, hv, 0, f_min << G_BITS | G_MASK, s)
         used = 1
@@ -516,25 +517,29 @@ def _grid_search(name: str, bucket: bool, doc: str):
         while True:
             if bucket:
                 level = (f_min >> 1) & 1
-                if size[level] == 0:
+                if (size1 if level else size0) == 0:
                     f_min += 2
                     level ^= 1
-                    if size[level] == 0:
+                    if (size1 if level else size0) == 0:
                         break
-                g = top[level]
+                g = top1 if level else top0
                 while heads[2 * g + level] < 0:
                     g -= 1
-                top[level] = g
+                if level:
+                    top1, size1 = g, size1 - 1
+                else:
+                    top0, size0 = g, size0 - 1
                 e = heads[2 * g + level]
                 heads[2 * g + level] = keys[e]
-                size[level] -= 1
                 u = hv[e]
+                ur = rows[e]
             else:
                 if heap == 0:
                     break
                 u = hv[0]
                 g = G_MASK - (keys[0] & G_MASK)
                 heap = _pop_key(keys, hv, heap)
+                ur = u // w
             gu = _settled(cells, u, g)
             if gu < 0:
                 continue
@@ -544,7 +549,7 @@ def _grid_search(name: str, bucket: bool, doc: str):
                 _trace_words(cells, t, w, found, out_r, out_c)
                 break
             ng = gu + 1
-            hu, nearer = _sides(u, w, tr, tc)
+            hu, nearer = _sides(u, ur, w, tr, tc)
             for d in range(4):
                 v = u + step[d]
                 reached = _reached(cells, v, gen, ng)
@@ -559,12 +564,16 @@ def _grid_search(name: str, bucket: bool, doc: str):
                     into = level if nearer[d] else level ^ 1  # f stays, or grows by 2
                     at = 2 * ng + into
                     hv[used] = v
+                    rows[used] = ur + down[d]
                     keys[used] = heads[at]
                     heads[at] = used
                     used += 1
-                    size[into] += 1
-                    if ng > top[into]:
-                        top[into] = ng
+                    if into:
+                        size1 += 1
+                        top1 = max(top1, ng)
+                    else:
+                        size0 += 1
+                        top0 = max(top0, ng)
                 else:
                     f = ng + hu - 1 if nearer[d] else ng + hu + 1
                     heap = _push_key(keys, hv, heap, f << G_BITS | (G_MASK - ng), v)
@@ -636,10 +645,10 @@ def astar_batch(free, ints, floats, cells, heads, keys, cap, w, sources, targets
                                                targets[q], diagonal, 1.0, EXACT_KNOB,
                                                EXACT_KNOB, 0, gen + q)
         elif kernel == GRID:
-            m, ex, ne = astar_grid(cells, heads, keys, ints[3], cap, w, sources[q],
+            m, ex, ne = astar_grid(cells, heads, keys, ints[3], ints[2], cap, w, sources[q],
                                    targets[q], gen + q, ints[4], ints[5])
         else:
-            m, ex, ne = astar_bucket(cells, heads, keys, ints[3], cap, w, sources[q],
+            m, ex, ne = astar_bucket(cells, heads, keys, ints[3], ints[2], cap, w, sources[q],
                                      targets[q], gen + q, ints[4], ints[5])
         if m < 0:
             return q, lengths[:q], expansions[:q], executed, out[:used]

@@ -82,7 +82,7 @@ def test_planning_takes_the_verified_assignments_paths_and_plans_the_same(
         return result, sum(len(c.args[1]) for c in batch.call_args_list) + one.call_count
 
     taken, searched = planned(fleet._reusable)
-    again, searched_again = planned(lambda robots, known: np.zeros(0, dtype=np.int64))
+    again, searched_again = planned(lambda ends, known: np.zeros(0, dtype=np.int64))
     assert taken.assignment.paths is not None and taken.assignment.paths.found.all()
     assert (searched, searched_again) == (0, n)
     assert dict(taken.plan.paths_before) == dict(again.plan.paths_before)
