@@ -203,6 +203,7 @@ def plan_independent(
     replace_lost: bool = False,
     known: PathBatch | None = None,
     ties: str = "astar",
+    ends: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Independent:
     """Every robot's path on its own, under ``config`` when given (see `plan_fleet`; cells are
     not validated here). Where the tuned planner is exact under the config, all legs of all
@@ -220,17 +221,21 @@ def plan_independent(
     planner is exact under the config, a robot with one waypoint whose known path runs from
     its start to its goal gets that path and its expansions instead of a search: what the
     search would give (exact A* is deterministic). Any other known path is ignored.
+
+    ``ends``: the robots' starts and goals as (n, 2) int arrays, where the caller has them and
+    every robot has one waypoint (`robotics.plan_tasks`): not read from the robots again.
     """
     given = np.zeros(0, dtype=np.int64)
     if variant == "tuned":
         with ak.use(config) if config is not None else nullcontext():
             exact = planner_is_exact()
             batched = exact and (len(robots) >= BATCH_MIN or (robots and ties != "astar"))
-            ends = _ends(robots) if batched or (exact and known is not None) else None
-            if ends is not None and known is not None:
-                given = _reusable(ends, known)
-            legs = (_batched_legs(grid, robots, diagonal, known, given, ties, ends)
-                    if batched and ends is not None else None)
+            cells = (None if not (batched or (exact and known is not None))
+                     else _ends(robots) if ends is None else _one_leg(robots, ends))
+            if cells is not None and known is not None:
+                given = _reusable(cells, known)
+            legs = (_batched_legs(grid, robots, diagonal, known, given, ties, cells)
+                    if batched and cells is not None else None)
         if legs is not None:
             return legs
     paths: dict[str, list[Cell]] = {}
@@ -268,6 +273,16 @@ def _ends(robots: Sequence[Robot]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     starts = np.fromiter(chain.from_iterable(map(attrgetter("start"), robots)), np.int64, 2 * n)
     goals = np.fromiter(chain.from_iterable(map(attrgetter("goal"), robots)), np.int64, 2 * n)
     return starts.reshape(n, 2), goals.reshape(n, 2), legs
+
+
+def _one_leg(robots: Sequence[Robot],
+             ends: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`_ends` of one-leg robots whose starts and goals their caller gave as ``ends``."""
+    starts, goals = (np.asarray(cells, dtype=np.int64) for cells in ends)
+    if starts.shape != (len(robots), 2) or goals.shape != starts.shape:
+        raise FleetError(f"ends of shapes {starts.shape} and {goals.shape} for {len(robots)} "
+                         "robots; expected (robots, 2) each")
+    return starts, goals, np.ones(len(robots), dtype=np.int64)
 
 
 def _reusable(ends: tuple[np.ndarray, np.ndarray, np.ndarray], known: PathBatch) -> np.ndarray:

@@ -137,12 +137,13 @@ def plan_tasks(
     _check_served(assignment, starts, goals)
     width = len(str(len(starts) - 1))
     names = tuple(f"robot{i:0{width}d}" for i in range(len(starts)))
-    robots = [Robot._unchecked(names[i], starts[i], goals[assignment[i]])
-              for i in range(len(starts))]
+    task = np.fromiter(map(assignment.__getitem__, range(len(starts))), np.int64, len(starts))
+    robots = [Robot._unchecked(names[i], starts[i], goals[j]) for i, j in enumerate(task.tolist())]
     with stages.stage("planning"):
         # the paths the assignment searched already (its verification's) are not searched again
         independent = plan_independent(grid, robots, config=config, diagonal=diagonal,
-                                       known=assignment.paths, ties=PLANNING_TIES)
+                                       known=assignment.paths, ties=PLANNING_TIES,
+                                       ends=(start_cells, goal_cells[task]))
         timed = independent.timed or TimedPaths.of(independent.paths)
     with stages.stage("conflict detection"):
         found = find_conflicts(timed, kinds=KINDS)

@@ -114,11 +114,12 @@ class SearchResult:
 
 class _Workspace:
     """Per-grid, per-thread scratch arrays (layout in `robotics.planning.astar_kernels`), valid for one
-    query where ``seen == gen`` (`astar_kernels.astar_grid`: where a cell's word holds ``gen``)."""
+    query where ``seen == gen`` (`astar_kernels.astar_grid`'s words: unseen between queries, each
+    search sets back the cells it saw)."""
 
     def __init__(self, free: np.ndarray) -> None:
         self.cells = free.size
-        self.blank = np.where(free, 0, -1).astype(np.int64)  # `astar_grid`: blocked cells < 0
+        self.blank = np.where(free, 0, -1).astype(np.int32)  # `astar_grid`: blocked cells < 0
         self.heads: np.ndarray | None = None
         self.gen = 0
         self.grow(self.cells)
@@ -258,7 +259,7 @@ def _plan(grid: GridMap, start: Cell, goal: Cell, diagonal: bool, variant: str, 
         if integer:  # the same search on one word per cell (`astar_kernels.astar_grid`)
             n, expansions, ne = k.astar_grid(
                 ws.words, ws.keys[:0], ws.keys, ws.ints[3], ws.ints[2], ws.heap_capacity,
-                grid.padded_width, s, t, ws.next_gen(), ws.ints[4], ws.ints[5])
+                grid.padded_width, s, t, ws.ints[4], ws.ints[5])
             ns = se = ss = scans = 0
         else:
             n, expansions, ne, ns, se, ss, scans = kernel(

@@ -6,7 +6,10 @@ passed as two arrays (numba's call overhead grows with the number of array argum
 rows are seen, state, parent, open node (heap entries, or the textbook planner's open list),
 path rows, path columns; ``floats`` rows are g, open f (heap entries, or the textbook planner's
 per-node f), open g (heap entries). ``seen[v] == gen`` marks the entries that belong to the
-current query, so nothing of size N is cleared per query.
+current query, so nothing of size N is cleared per query. The integer searches on 4-connected
+grids (`astar_grid`, `astar_bucket`) keep one int32 word per cell instead, set back by each
+search for the cells it saw (listed in the parent row: the heap's cells, the bucket queue's
+entries' rows).
 
 Both planners are one search (`_planner`), specialised twice at compile time: the tuned one
 keeps its open list as a binary heap, the textbook one as an insertion-ordered list scanned
@@ -394,11 +397,12 @@ nb_executed, nb_skipped, scan_executed, scan_skipped, scans)``; path_length 0 me
 
 
 # -- exact tuned A* on 4-connected grids: integer costs, one word per cell --------------------------
-#: bits of g in a cell's word and in a heap key (paths shorter than 2**28 steps)
-G_BITS = 28
+#: bits of g in a cell's word and in a heap key (paths shorter than 2**27 steps)
+G_BITS = 27
 G_MASK = (1 << G_BITS) - 1
-CLOSED_BIT = 1 << 31
-DIR_SHIFT = G_BITS  # the move that reached the cell (0-3: N, E, S, W), bits 28-30
+DIR_SHIFT = G_BITS  # the move that reached the cell (0-3: N, E, S, W), bits 27-28
+SEEN_BIT = 1 << 29  # reached by this search
+CLOSED_BIT = 1 << 30
 
 
 @njit(inline="always")
@@ -455,14 +459,14 @@ def _settled(cells, u, g):
 
 
 @njit(inline="always")
-def _reached(cells, v, gen, ng):
+def _reached(cells, v, ng):
     """A move into cell v with g ``ng``: -1 when v is blocked (its word is negative), 0 when
-    it is closed or open at most as dear, 1 when the move opens it (unseen this search, or
-    open with a larger g)."""
+    it is closed or open at most as dear, 1 when the move opens it again (open with a larger
+    g), 2 when it opens it first (unseen this search: its word is 0)."""
     word = cells[v]
-    if word < 0:
-        return -1
-    if word >> 32 == gen and (word & CLOSED_BIT or ng >= word & G_MASK):
+    if word <= 0:
+        return -1 if word else 2
+    if word & CLOSED_BIT or ng >= word & G_MASK:
         return 0
     return 1
 
@@ -492,18 +496,18 @@ def _grid_search(name: str, bucket: bool, doc: str):
     queue for its open list; the flag is a compile-time constant, so each kernel carries only
     its own open-list code, and the rest (cells' words, relaxation, trace) is written once."""
 
-    def search(cells, heads, keys, hv, rows, cap, w, s, t, gen, out_r, out_c):
-        base = gen << 32
+    def search(cells, heads, keys, hv, rows, cap, w, s, t, out_r, out_c):
         tr = t // w
         tc = t % w
         step = (-w, 1, w, -1)
         down = (-1, 0, 1, 0)  # the row a move adds
-        cells[s] = base
+        cells[s] = SEEN_BIT
         f_min = abs(s // w - tr) + abs(s % w - tc)
         level = (f_min >> 1) & 1
         # bucket queue, per level 0 / 1: the largest g that may have entries, and its entries
         top0 = top1 = size0 = size1 = 0
         heap = 0  # the heap's entries
+        touched = 1  # the heap: cells seen, in ``rows`` (the bucket's are its entries' cells)
         if bucket:  # entries: cell ``hv[e]`` in row ``rows[e]``, next in its list ``keys[e]``
             hv[0] = s
             rows[0] = s // w
@@ -512,6 +516,7 @@ def _grid_search(name: str, bucket: bool, doc: str):
             size0, size1 = 1 - level, level
         else:
             heap = _push_key(keys, hv, 0, f_min << G_BITS | G_MASK, s)
+            rows[0] = s
         used = 1
         expansions = relaxed = found = 0
         while True:
@@ -552,14 +557,14 @@ def _grid_search(name: str, bucket: bool, doc: str):
             hu, nearer = _sides(u, ur, w, tr, tc)
             for d in range(4):
                 v = u + step[d]
-                reached = _reached(cells, v, gen, ng)
+                reached = _reached(cells, v, ng)
                 relaxed += reached >= 0
                 if reached <= 0:
                     continue
                 if (used if bucket else heap) == cap:
                     found = -1
                     break
-                cells[v] = base | d << DIR_SHIFT | ng
+                cells[v] = SEEN_BIT | d << DIR_SHIFT | ng
                 if bucket:
                     into = level if nearer[d] else level ^ 1  # f stays, or grows by 2
                     at = 2 * ng + into
@@ -577,10 +582,18 @@ def _grid_search(name: str, bucket: bool, doc: str):
                 else:
                     f = ng + hu - 1 if nearer[d] else ng + hu + 1
                     heap = _push_key(keys, hv, heap, f << G_BITS | (G_MASK - ng), v)
+                    if reached == 2:
+                        rows[touched] = v
+                        touched += 1
             if found < 0:
                 break
-        if bucket:
+        if bucket:  # every cell seen was pushed: back to unseen from the entries
             heads[:2 * (f_min + 3)] = -1
+            for e in range(used):
+                cells[hv[e]] = 0
+        else:
+            for i in range(touched):
+                cells[rows[i]] = 0
         return found, expansions, relaxed
 
     search.__name__ = search.__qualname__ = name
@@ -591,16 +604,18 @@ def _grid_search(name: str, bucket: bool, doc: str):
 astar_grid = _grid_search("astar_grid", bucket=False, doc="""Exact tuned A* on a 4-connected grid (moves cost 1, Manhattan heuristic, weight 1):
 the same expansions, ties and paths as `astar_heap` there, at about a third of its time.
 
-Everything a search knows of a cell is one int64 word, ``cells[v] = gen << 32 | closed << 31 |
-move << 28 | g`` (the move that reached it, from which the path is traced), so a relaxation
-touches one cache line per neighbour instead of one per array (the workspace of a 500 x 500
-map outgrows the CPU's cache); a blocked cell's word is negative (the workspace sets it), so
-the word alone says whether a move is allowed. A heap entry is one int64 key, ``f << 28 |
-(2**28 - 1 - g)``: smaller f first, then larger g, compared at once, and the heap moves entries
-exactly as `_push` / `_pop` do, so equal (f, g) entries keep their order. A neighbour's h is
-the expanded cell's plus or minus one (`_sides`). ``heads`` is unused. Returns
-``(path_length, expansions, moves_relaxed)`` (path written to ``out_r``, ``out_c``);
-path_length 0 means no path, -1 that the heap (``cap`` entries) overflowed.
+Everything a search knows of a cell is one int32 word, ``cells[v] = closed << 30 | seen << 29 |
+move << 27 | g`` (the move that reached it, from which the path is traced), so a relaxation
+touches one cache line per neighbour instead of one per array, and a line holds 16 cells (the
+workspace of a 500 x 500 map outgrows the CPU's cache, and the planning stage of a pipeline
+finds it cold); a blocked cell's word is negative, an unseen one's 0 (the workspace sets them),
+so the word alone says whether a move is allowed. The cells a search saw (``rows``, in order)
+are set back to 0 when it ends. A heap entry is one int64 key, ``f << 27 | (2**27 - 1 - g)``:
+smaller f first, then larger g, compared at once, and the heap moves entries exactly as
+`_push` / `_pop` do, so equal (f, g) entries keep their order. A neighbour's h is the
+expanded cell's plus or minus one (`_sides`). ``heads`` is unused. Returns ``(path_length,
+expansions, moves_relaxed)`` (path written to ``out_r``, ``out_c``); path_length 0 means no
+path, -1 that the heap (``cap`` entries) overflowed.
 """)
 
 astar_bucket = _grid_search("astar_bucket", bucket=True, doc="""`astar_grid`'s search with a bucket queue for its heap: the smallest f first, then the larger
@@ -612,9 +627,11 @@ or grows by 2: the open entries have f = F (the smallest) or F + 2, two levels t
 ``(f >> 1) & 1``. Each level keeps one list per g (``heads[2 * g + level]``, the entry last
 pushed first; entry e is cell ``hv[e]``, its list goes on at ``keys[e]``) and its largest g
 with entries: a push and a pop cost a few array accesses, where a heap sifts over log2(open)
-levels. A level that runs empty hands over to the other (F grows by 2). ``heads`` is -1
-between searches: entries have g <= f <= F + 2, so the lists up to there are cleared when a
-search ends. Returns as `astar_grid` does; -1 when the entries (``cap``) ran out.
+levels. A level that runs empty hands over to the other (F grows by 2). An entry's row is
+``rows[e]`` (a neighbour's is one off: no division per expansion). ``heads`` is -1 between
+searches: entries have g <= f <= F + 2, so the lists up to there are cleared when a search
+ends, and every cell seen is an entry's, set back to unseen from them. Returns as
+`astar_grid` does; -1 when the entries (``cap``) ran out.
 """)
 
 
@@ -646,10 +663,10 @@ def astar_batch(free, ints, floats, cells, heads, keys, cap, w, sources, targets
                                                EXACT_KNOB, 0, gen + q)
         elif kernel == GRID:
             m, ex, ne = astar_grid(cells, heads, keys, ints[3], ints[2], cap, w, sources[q],
-                                   targets[q], gen + q, ints[4], ints[5])
+                                   targets[q], ints[4], ints[5])
         else:
             m, ex, ne = astar_bucket(cells, heads, keys, ints[3], ints[2], cap, w, sources[q],
-                                     targets[q], gen + q, ints[4], ints[5])
+                                     targets[q], ints[4], ints[5])
         if m < 0:
             return q, lengths[:q], expansions[:q], executed, out[:used]
         lengths[q], expansions[q] = m, ex

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import re
 from unittest import mock
 
@@ -70,6 +71,29 @@ def test_a_full_heap_grows_and_the_batch_goes_on_from_that_query(diagonal, ties)
     assert workspace(grid).heap_capacity >= grid.padded_free.size
     if ties == "astar":
         assert expected == one_by_one(grid, queries, diagonal)
+
+
+@settings(max_examples=30)
+@given(open_grid_and_queries(), st.lists(grid_and_query(), max_size=1), st.booleans())
+def test_every_integer_search_sets_the_cells_it_saw_back_to_unseen(case, unreachable, full):
+    """`astar_kernels.astar_grid` and `astar_bucket` keep no generation in a cell's word: a
+    search that ends (a path, none, or a full heap) leaves every word as the workspace made it,
+    or the next search would take this one's cells as seen."""
+    grid, queries = case
+    if unreachable:  # a small grid's query, often without a path
+        grid, start, goal = unreachable[0]
+        queries = [(start, goal), (goal, start), (start, start)]
+    ws = workspace(grid)
+    starts, goals = [s for s, _ in queries], [g for _, g in queries]
+    for ties in ("astar", "last"):
+        if full:
+            ws.heap_capacity = 3  # as if the heap (or the bucket queue) had filled up
+        astar_batch(grid, starts, goals, ties=ties)
+        assert np.array_equal(ws.words, ws.blank)
+    for start, goal in queries:
+        with contextlib.suppress(NoPathError):
+            astar(grid, start, goal)
+        assert np.array_equal(ws.words, ws.blank)
 
 
 def test_the_generation_counter_wraps_within_a_batch():
@@ -190,6 +214,38 @@ def test_a_known_path_is_taken_only_for_its_own_robot_from_its_start_to_its_goal
         plan_independent(grid, robots, known=astar_batch(grid, [r.start for r in robots[1:]],
                                                          [r.goal for r in robots[1:]]))
     assert searches(robots, config=approximate, known=mine) >= n  # (+ lost paths replanned)
+
+
+def test_known_paths_are_taken_for_one_leg_robots_among_robots_with_more():
+    """In a fleet of one-leg and two-leg robots the one-leg robots' known paths are taken and
+    the rest searched: the plan (paths joined with their dwell, expansions per robot) is the
+    one planned without them."""
+    _, one = fleet_robots(fleet.BATCH_MIN, seed=8)
+    grid, two = fleet_robots(fleet.BATCH_MIN, seed=8, waypoints=2, dwell=1)
+    robots = [one[i] if i % 3 else two[i] for i in range(fleet.BATCH_MIN)]
+    known = astar_batch(grid, [r.start for r in robots], [r.goal for r in robots])
+    with mock.patch.object(fleet, "astar_batch", wraps=fleet.astar_batch) as batch:
+        got = plan_independent(grid, robots, known=known)
+    fresh = plan_independent(grid, robots)
+    assert got.paths == fresh.paths and got.expansions == fresh.expansions
+    assert len(batch.call_args.args[1]) == 2 * sum(len(r.waypoints) == 2 for r in robots)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000), st.booleans())
+def test_robots_ends_given_as_arrays_plan_as_the_robots_themselves(seed, known):
+    """``ends`` (the starts and goals `robotics.plan_tasks` has as arrays) give the plan read
+    from the robots; ends of another shape are refused."""
+    grid, robots = fleet_robots(fleet.BATCH_MIN + seed % 5, seed=seed)
+    starts = np.array([r.start for r in robots])
+    goals = np.array([r.goal for r in robots])
+    paths = astar_batch(grid, starts, goals, ties="last") if known else None
+    got = plan_independent(grid, robots, known=paths, ties="last", ends=(starts, goals))
+    fresh = plan_independent(grid, robots, ties="last")
+    assert got.paths == fresh.paths and got.expansions == fresh.expansions
+    with pytest.raises(FleetError, match=r"ends of shapes \(\d+, 2\) and \(\d+, 2\) for \d+ "
+                                         r"robots; expected \(robots, 2\) each"):
+        plan_independent(grid, robots, ties="last", ends=(starts, goals[1:]))
 
 
 def test_a_robot_without_a_path_is_named_in_a_batch():

@@ -189,6 +189,18 @@ def test_repair_error_when_robots_must_pass_in_a_one_wide_corridor():
         plan_fleet(corridor, robots, repair=True)
 
 
+@given(st.text(min_size=1), st.tuples(st.integers(0, 99), st.integers(0, 99)),
+       st.tuples(st.integers(0, 99), st.integers(0, 99)))
+def test_a_robot_made_unchecked_is_the_robot_made_checked(name, start, goal):
+    """`Robot._unchecked` (for cells checked already) makes the robot ``Robot`` makes: equal,
+    the same hash, fields and repr."""
+    checked, unchecked = Robot(name, start, (goal,)), Robot._unchecked(name, start, goal)
+    assert unchecked == checked and hash(unchecked) == hash(checked)
+    assert repr(unchecked) == repr(checked) and unchecked.goal == goal
+    assert (unchecked.name, unchecked.start, unchecked.waypoints, unchecked.dwell) == (
+        checked.name, checked.start, checked.waypoints, checked.dwell)
+
+
 def test_bad_robots():
     grid = maps.room()
     with pytest.raises(FleetError, match="no waypoints"):
