@@ -2,8 +2,12 @@
 stage, the same robots and tasks, one run.
 
 The seeded 1,000- and 200-robot test fleets of `robotics.workloads:warehouse_fleet` on the
-500 x 500 random warehouse and its 200-robot fleet on the MovingAI warehouse map, with the tasks assigned
-once by this tree's exact `robotics.assign`, run through `robotics.plan_tasks` in two worker
+500 x 500 random warehouse and its 200-robot fleet on the MovingAI warehouse map (``--fleets``:
+others, ``MAP:ROBOTS`` for the test fleet of that size, ``MAP:ROBOTS:SEED`` for the fleet of
+that seed), with the tasks assigned once by this tree's exact `robotics.assign`
+(``--assignment recommended``: by `robotics.fleets.assign.assign_tasks` under
+`robotics.task_workload.RECOMMENDED`, the pairs the recommended pipeline plans), run through
+`robotics.plan_tasks` in two worker
 processes: one imports this tree, the other a `git archive` of ``--base`` (unpacked once under
 the temporary folder, its compiled kernels cached there). Both are handed that assignment (the
 worker replaces the assignment step of its `robotics.fleets.tasks` by it, whatever the step is
@@ -20,8 +24,10 @@ the same conflicts and repair the same robots (a digest of each run), or the scr
 ``same planned paths`` says whether their planned paths were the very same cells.
 
 Run: ``.venv/bin/python benchmarks/fleet_stages.py --base REV [--runs 5]
-[--fleets warehouse-500:1000,warehouse-500:200,warehouse-10-20-10-2-1:200]``; writes
-``benchmarks/results/fleet_stages.json``.
+[--fleets warehouse-500:1000,warehouse-500:200,warehouse-10-20-10-2-1:200]
+[--assignment exact|recommended] [--stages planning,...] [--name fleet_stages]``; writes
+``benchmarks/results/NAME.json`` (the rows of ``--stages`` only: a stage of
+`AFTER_ASSIGNMENT` or ``the four stages``).
 """
 
 from __future__ import annotations
@@ -105,24 +111,31 @@ def worker(tasks: str) -> None:
             print(json.dumps(run()), flush=True)
 
 
-def assigned(map_name: str, robots: int, folder: Path) -> Path:
-    """The fleet's starts, each robot's task by this tree's exact assignment and this tree's
-    planned paths (`robotics.plan_tasks`' planning, given to the stages after it), as a file."""
+def assigned(map_name: str, robots: int, seed: int, recommended: bool, folder: Path) -> Path:
+    """The fleet's starts, each robot's task by this tree's exact assignment (``recommended``:
+    the recommended pipeline's) and this tree's planned paths (`robotics.plan_tasks`' planning,
+    given to the stages after it), as a file."""
+    import approxkit as ak
     from robotics import assign
+    from robotics.fleets.assign import assign_tasks
     from robotics.fleets.fleet import Robot, plan_independent
     from robotics.fleets.paths import TimedPaths
     from robotics.fleets.tasks import PLANNING_TIES
-    from robotics.task_workload import TEST_SEED, TaskFleet, fleet_map
+    from robotics.task_workload import RECOMMENDED, TaskFleet, fleet_map
 
     grid = fleet_map(map_name)
-    starts, goals = TaskFleet(map_name, robots, TEST_SEED + robots).tasks()
-    pairs = assign(grid, starts, goals)
+    starts, goals = TaskFleet(map_name, robots, seed).tasks()
+    if recommended:
+        with ak.use(RECOMMENDED):
+            pairs = assign_tasks(grid, starts, goals)
+    else:
+        pairs = assign(grid, starts, goals)
     tasks = [goals[pairs[i]] for i in range(robots)]
     planned = plan_independent(grid, [Robot(f"r{i}", s, (g,)) for i, (s, g) in
                                       enumerate(zip(starts, tasks, strict=True))],
                                ties=PLANNING_TIES)
     timed = planned.timed or TimedPaths.of(planned.paths)
-    path = folder / f"{map_name}-{robots}.json"
+    path = folder / f"{map_name}-{robots}-{seed}.json"
     path.write_text(json.dumps({"map": map_name, "starts": starts, "goals": tasks,
                                 "planned": {"cells": timed.cells.tolist(),
                                             "offsets": timed.offsets.tolist()}}))
@@ -167,6 +180,11 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5, help="interleaved runs (at least 3)")
     parser.add_argument("--fleets", default="warehouse-500:1000,warehouse-500:200,warehouse-10-20-10-2-1:200",
                         help="MAP:ROBOTS,... (maps of robotics.task_workload.fleet_map)")
+    parser.add_argument("--assignment", choices=("exact", "recommended"), default="exact",
+                        help="whose assignment the fleets' robots get (default exact)")
+    parser.add_argument("--stages", default=",".join([*AFTER_ASSIGNMENT, TOTAL]),
+                        help="the stages whose rows are kept (default all four and their sum)")
+    parser.add_argument("--name", default="fleet_stages", help="the results file's name")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
@@ -176,15 +194,22 @@ def main() -> None:
         parser.error("--base REV is required: the commit to compare this tree with")
     if args.runs < 3:
         parser.error(f"--runs {args.runs}: at least 3 runs are needed for a spread")
+    kept = args.stages.split(",")
+    if not set(kept) <= {*AFTER_ASSIGNMENT, TOTAL}:
+        parser.error(f"--stages {args.stages}: allowed: {', '.join([*AFTER_ASSIGNMENT, TOTAL])}")
     console = Console(width=150)
     trees = {"base": base_tree(args.base), "this tree": ROOT}
     folder = Path(tempfile.mkdtemp(prefix="fleet_stages_"))
     rows: list[dict[str, Any]] = []
     energy = ""
+    from robotics.task_workload import TEST_SEED
+
     for item in args.fleets.split(","):
-        map_name, robots = item.split(":")
-        console.print(f"{map_name}, {robots} robots: assigning, starting the workers ...")
-        tasks = assigned(map_name, int(robots), folder)
+        map_name, robots, *seeded = item.split(":")
+        seed = int(seeded[0]) if seeded else TEST_SEED + int(robots)
+        console.print(f"{map_name}, {robots} robots, seed {seed}: assigning, starting the "
+                      "workers ...")
+        tasks = assigned(map_name, int(robots), seed, args.assignment == "recommended", folder)
         procs = {name: start(tree, tasks) for name, tree in trees.items()}
         runs: dict[str, list[dict[str, Any]]] = {name: [] for name in trees}
         for i in range(args.runs):
@@ -199,7 +224,7 @@ def main() -> None:
         same_paths = "yes" if len({r["paths"] for n in trees for r in runs[n]}) == 1 else "no"
         energy = runs["this tree"][0]["energy"]
         part: list[dict[str, Any]] = []
-        for stage in [*AFTER_ASSIGNMENT, TOTAL]:
+        for stage in [s for s in [*AFTER_ASSIGNMENT, TOTAL] if s in kept]:
             parts = AFTER_ASSIGNMENT if stage == TOTAL else (stage,)
 
             def per_run(name: str, what: int, parts: tuple[str, ...] = parts,
@@ -207,7 +232,8 @@ def main() -> None:
                 return [sum(r["stages"][p][what] for p in parts) for r in runs[name]]
 
             before, after = per_run("base", 0), per_run("this tree", 0)
-            part.append({"fleet": f"{map_name}, {int(robots):,} robots", "stage": stage,
+            part.append({"fleet": f"{map_name}, {int(robots):,} robots"
+                                  + (f", seed {seed}" if seeded else ""), "stage": stage,
                          "base CPU ms": spread([1e3 * s for s in before]),
                          "this tree CPU ms": spread([1e3 * s for s in after]),
                          "base / this tree": ratio(before, after),
@@ -218,12 +244,12 @@ def main() -> None:
         rows += part
     meta = {"base": subprocess.run(["git", "rev-parse", "--short", args.base], cwd=ROOT,
                                    check=True, capture_output=True, text=True).stdout.strip(),
-            "energy": energy,
+            "energy": energy, "assignment": args.assignment,
             "formats": {"base CPU ms": ".1f", "this tree CPU ms": ".1f",
                         "base / this tree": ".1f", "base J": ".3f", "this tree J": ".3f"},
             "units": {"base / this tree": "×"}}
     console.print(f"energy: {energy}")
-    console.print(f"wrote {record('fleet_stages', rows, meta)}")
+    console.print(f"wrote {record(args.name, rows, meta)}")
 
 
 if __name__ == "__main__":
