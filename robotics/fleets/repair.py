@@ -10,6 +10,11 @@ the paths of the robots before it and the starts of those after it), first of th
 that were in conflicts (the others keep their paths), then, if that fails, of every robot.
 The second fallback is complete on well-formed instances (every leg has a path avoiding
 every other robot's start and goal).
+
+Speed: given the plan as a `TimedPaths`, for the usual missions (one goal each, a 4-connected
+grid, no clearance) the whole targeted loop is one compiled call
+(`robotics.fleets.repair_kernels.targeted`), with the same reservations and searches as the
+loop here, so the same paths.
 """
 
 from __future__ import annotations
@@ -24,9 +29,20 @@ from typing import Protocol
 import numpy as np
 
 from robotics.errors import NoPathError, RepairError
+from robotics.fleets import repair_kernels as kernels
 from robotics.fleets.conflicts import SMALL_FLEET, Conflict, find_conflicts, has_conflicts
 from robotics.fleets.paths import TimedPaths, replaced_paths
-from robotics.fleets.spacetime import Reservations, SpacetimePath, spacetime_astar
+from robotics.fleets.reverse import ReverseDistances
+from robotics.fleets.spacetime import (
+    PRUNE_AFTER,
+    Reservations,
+    SpacetimePath,
+    clean_forever,
+    no_lazy_record,
+    search_room,
+    spacetime_astar,
+)
+from robotics.fleets.spacetime_kernels import EMPTY, key_bound
 from robotics.planning.grid import Cell, GridMap
 
 
@@ -111,16 +127,24 @@ def repair_paths(
         return Reservations(paths, at_goal=at_goal, clearance=clearance, kinds=kinds,
                             blocked=blocked)
 
-    replanned: dict[str, SpacetimePath] = {}
+    replanned: dict[str, np.ndarray] = {}
     repaired, strategy = list[str](), "independent"
-    left = _targeted(first, replanned, repaired,
-                     reservations(timed if timed is not None else before), replan)
-    paths = replaced_paths(before, {n: p.cells for n, p in replanned.items()})
+    compiled = None
+    if timed is not None and not diagonal and not clearance:
+        compiled = _targeted_compiled(grid, first, by_name, timed, replanned, repaired, kinds,
+                                      at_goal)
+    if compiled is not None:
+        left, work[0] = compiled
+    else:
+        left = _targeted(first, replanned, repaired,
+                         reservations(timed if timed is not None else before), replan)
+    paths = replaced_paths(before, {n: list(zip(*a.T.tolist(), strict=True))
+                                    for n, a in replanned.items()})
     final = None
     if repaired:
         strategy = "targeted"
         if timed is not None:  # the new paths as arrays: no path is converted again
-            final = timed.replaced({n: p.array for n, p in replanned.items()})
+            final = timed.replaced(replanned)
     if left:
         in_conflict = sorted({name for c in first for name in c.robots})
         fixed = {n: p for n, p in before.items() if n not in in_conflict}
@@ -150,7 +174,7 @@ def repair_paths(
 
 def _targeted(
     conflicts: list[Conflict],
-    paths: dict[str, SpacetimePath],
+    paths: dict[str, np.ndarray],
     repaired: list[str],
     res: Reservations,
     replan: Callable[[str, Reservations], SpacetimePath],
@@ -187,11 +211,11 @@ def _targeted(
         for name in most_first():
             old = res.remove(name)
             try:
-                paths[name] = replan(name, res)
+                paths[name] = replan(name, res).array
             except NoPathError:
                 res.add(name, old)
                 continue
-            res.add(name, paths[name].array)
+            res.add(name, paths[name])
             repaired.append(name)
             break
         else:
@@ -207,6 +231,58 @@ def _targeted(
                     else:
                         del count[other]
     return left
+
+
+def _targeted_compiled(
+    grid: GridMap,
+    conflicts: list[Conflict],
+    by_name: dict[str, Mission],
+    timed: TimedPaths,
+    paths: dict[str, np.ndarray],
+    repaired: list[str],
+    kinds: tuple[str, ...],
+    at_goal: str,
+) -> tuple[int, int] | None:
+    """`_targeted` in one compiled call (`robotics.fleets.repair_kernels.targeted`: the fleet's
+    reservations made and every replanning done there, on the same reservations, so the same
+    paths) for the usual missions: on a 4-connected grid without clearance, every robot in
+    the conflicts bound for one goal from a free start; returns (conflicts left, expansions),
+    or None where that does not hold (the caller runs `_targeted`)."""
+    names, index = timed.names, timed._index
+    involved = sorted({name for c in conflicts for name in c.robots})
+    missions = [by_name[name] for name in involved]
+    if any(len(m.waypoints) != 1 for m in missions):
+        return None
+    ends = np.array([(m.start, m.goal) for m in missions], dtype=np.int64).reshape(-1, 2)
+    r, c = ends[:, 0], ends[:, 1]
+    if not ((r >= 0) & (r < grid.rows) & (c >= 0) & (c < grid.cols)).all() or \
+            grid.blocked[r, c].any():
+        return None  # (`spacetime_astar` names the bad cell)
+    width = grid.padded_width
+    at = np.array([index[name] for name in involved], dtype=np.int64)
+    padded = (r + 1) * width + c + 1
+    starts, goals = np.zeros(len(names), dtype=np.int64), np.zeros(len(names), dtype=np.int64)
+    starts[at], goals[at] = padded[0::2], padded[1::2]
+    rank = np.empty(len(names), dtype=np.int64)
+    rank[sorted(range(len(names)), key=names.__getitem__)] = np.arange(len(names))
+    pairs = np.array([(index[a], index[b]) for a, b in (c.robots for c in conflicts)],
+                     dtype=np.int64).reshape(-1, 2)
+    swap, following = "swap" in kinds, "following" in kinds
+    bound = key_bound(len(timed.cells), len(names), 0, False, swap, following)
+    size = 1 << max(10, (4 * bound).bit_length())
+    keys, counts = np.full(size, EMPTY, dtype=np.int64), np.zeros(size, dtype=np.int32)
+    with ReverseDistances(grid, goals[at[:1]], starts[at[:1]]) as fields:
+        left, expansions, done, bounds, cells = kernels.targeted(
+            timed.cells, timed.offsets, rank, starts, goals, pairs, keys, counts,
+            grid.padded_free, width, clean_forever(grid), at_goal == "stay", swap, following,
+            (no_lazy_record(), fields.record), search_room(grid),
+            int(PRUNE_AFTER * grid.padded_free.size))
+    if left == kernels.UNSUPPORTED:
+        return None
+    for j, i in enumerate(done.tolist()):
+        paths[names[i]] = cells[bounds[j]:bounds[j + 1]]
+        repaired.append(names[i])
+    return int(left), int(expansions)
 
 
 def _prioritised(

@@ -18,7 +18,10 @@ may block a later one for good).
 
 Speed (fleets of a thousand robots): the reservations are a compiled hash table that a robot's
 path can be added to and removed from again (`Reservations.add` / `remove`), so repair builds
-it once for the whole fleet; the search is compiled (`robotics.fleets.spacetime_kernels`). A
+it once for the whole fleet (in one compiled call from the flat paths,
+`robotics.fleets.spacetime_kernels.table_paths`); the search is compiled
+(`robotics.fleets.spacetime_kernels`; `robotics.fleets.repair_kernels` runs repair's whole
+loop of them in one call). A
 search without a path would fill the whole space-time cone up to the last reservation (a
 robot whose goal a later robot's stay cuts off); after `PRUNE_AFTER` work it prunes the
 states that can no longer reach the goal, which changes no path found.
@@ -108,7 +111,9 @@ class Reservations:
         self._longest = max(self._longest, int(lengths.max()))
         if self.at_goal == "stay":
             self._hold_goals(cells[offsets[1:] - 1], lengths - 1)
-        self._table_add(self._path_keys(cells, lengths))
+        self._make_room(self._key_bound(len(cells), len(names)))
+        self._taken += k.table_paths(self._keys, self._counts, cells, offsets, self.clearance,
+                                     self._exact_tag == k.EXACT, self._swap, self._following, 1)
 
     def _hold_goals(self, goals: np.ndarray, times: np.ndarray) -> None:
         """`_hold` the clearance squares of ``goals`` (an (n, 2) array) from ``times`` on, in one
@@ -232,25 +237,19 @@ class Reservations:
             f"{k.MAX_TIME} steps on cells within +-{k.OFF - k_ - 1}"
         )
 
-    def _path_keys(self, arr: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-        """The table keys of paths (``arr``, one after another, of ``lengths``): their vertex
-        cells (within the clearance) and moves (`robotics.fleets.spacetime_kernels.path_keys`)."""
-        return k.path_keys(np.ascontiguousarray(arr[:, 0]), np.ascontiguousarray(arr[:, 1]),
-                           lengths, self.clearance, self._exact_tag == k.EXACT, self._swap,
+    def _key_bound(self, cells: int, paths: int) -> int:
+        """At most how many table keys ``paths`` paths of ``cells`` cells in all reserve."""
+        return k.key_bound(cells, paths, self.clearance, self._exact_tag == k.EXACT, self._swap,
                            self._following)
 
     def _path_table(self, arr: np.ndarray, delta: int) -> None:
         """Add (``delta`` +1) or take back (-1) the keys of one path in one compiled call
         (`robotics.fleets.spacetime_kernels.table_path`)."""
         if delta > 0:
-            self._make_room(len(arr) * (len(self._square) + 3))  # at most that many keys
+            self._make_room(self._key_bound(len(arr), 1))
         self._taken += k.table_path(self._keys, self._counts, arr, self.clearance,
                                     self._exact_tag == k.EXACT, self._swap, self._following,
                                     delta)
-
-    def _table_add(self, keys: np.ndarray) -> None:
-        self._make_room(len(keys))
-        self._taken += k.table_add(self._keys, self._counts, keys, 1)
 
     def _make_room(self, new: int) -> None:
         """Keep the table at most half full with ``new`` more keys: a table 4x the live keys'."""
@@ -326,6 +325,16 @@ def _never_array(grid: GridMap, owner: Reservations) -> tuple[np.ndarray, list[A
         dense, written = np.full(grid.padded_free.size, k.NEVER, dtype=np.int64), []
     grid._local.forever = (dense, weakref.ref(owner), written)
     return dense, written
+
+
+def clean_forever(grid: GridMap) -> np.ndarray:
+    """A padded array of `NEVER` over ``grid`` for a compiled caller that holds cells in it
+    and sets them back before it returns (`robotics.fleets.repair_kernels.targeted`): made
+    once per grid and thread (a new one cost ~1 ms of page faults on the 500 x 500 map)."""
+    dense: np.ndarray | None = getattr(grid._local, "clean_forever", None)
+    if dense is None:
+        dense = grid._local.clean_forever = np.full(grid.padded_free.size, k.NEVER, dtype=np.int64)
+    return dense
 
 
 def _has_code(r: int, c: int) -> bool:
@@ -414,10 +423,10 @@ def spacetime_astar(
     tmap = np.array([-1 if c is None else index[c] for c in phases.targets], dtype=np.int64)
     sources = np.array([grid.cell_index(c) for c in unique])
     with _distances(grid, sources, _aims(grid, start, phases, unique), diagonal) as fields:
-        records = (fields.record, _NO_REVERSE()) if diagonal else (_NO_LAZY(), fields.record)
+        records = (fields.record, _NO_REVERSE()) if diagonal else (no_lazy_record(), fields.record)
         mission = (tr, tc, tmap, _rest(grid, phases, fields, index, diagonal), records,
                    index[phases.goal])
-        room, expansions = _room(grid), 0
+        room, expansions = search_room(grid), 0
         while True:
             n, work, path = k.search(
                 res.compiled(grid), mission, grid.padded_free, grid.padded_width, start[0],
@@ -440,7 +449,7 @@ def spacetime_astar(
     return SpacetimePath(list(zip(rows, cols, strict=True)), expansions, path)
 
 
-def _room(grid: GridMap) -> tuple[np.ndarray, ...]:
+def search_room(grid: GridMap) -> tuple[np.ndarray, ...]:
     """The calling thread's room for `ROOM` nodes of a search on ``grid``
     (`robotics.fleets.spacetime_kernels.room`), made once and reused: making it anew for
     every search (its `latest_times` array has one entry per cell) cost more than a small
@@ -473,8 +482,8 @@ def _aims(grid: GridMap, start: Cell, phases: _Phases, unique: list[Cell]) -> np
 
 
 @cache
-def _NO_LAZY() -> tuple[np.ndarray, ...]:  # noqa: N802 - a constant, made on first use
-    """The lazy-fields record a 4-connected search passes and never reads."""
+def no_lazy_record() -> tuple[np.ndarray, ...]:
+    """The lazy-fields record a 4-connected search passes and never reads (made once)."""
     return lazy_fields(np.zeros(1, dtype=np.uint8), 0, True)
 
 

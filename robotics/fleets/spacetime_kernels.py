@@ -55,6 +55,21 @@ def _slot(key: int, mask: int) -> np.int64:
     return np.int64(h & np.uint64(mask))
 
 
+@njit(inline="always")
+def _count_key(keys: np.ndarray, counts: np.ndarray, k: int, delta: int, mask: int) -> int:
+    """`table_add` of one key: 1 if it took a new slot."""
+    i = _slot(k, mask)
+    while True:
+        if keys[i] == k:
+            counts[i] += delta
+            return 0
+        if keys[i] == EMPTY:
+            keys[i] = k
+            counts[i] = delta
+            return 1
+        i = (i + 1) & mask
+
+
 @njit(cache=True)
 def table_add(keys: np.ndarray, counts: np.ndarray, new: np.ndarray, delta: int) -> int:
     """Add ``delta`` to the count of every key of ``new``; returns how many slots were taken.
@@ -63,17 +78,7 @@ def table_add(keys: np.ndarray, counts: np.ndarray, new: np.ndarray, delta: int)
     mask = keys.size - 1
     taken = 0
     for k in new:
-        i = _slot(k, mask)
-        while True:
-            if keys[i] == k:
-                counts[i] += delta
-                break
-            if keys[i] == EMPTY:
-                keys[i] = k
-                counts[i] = delta
-                taken += 1
-                break
-            i = (i + 1) & mask
+        taken += _count_key(keys, counts, k, delta, mask)
     return taken
 
 
@@ -103,43 +108,51 @@ def key(t: int, tag: int, r: int, c: int) -> int:
 
 
 @njit(cache=True)
-def path_keys(rows, cols, lengths, clearance, exact, swap, following):
-    """The keys paths reserve (cells ``rows``, ``cols`` of paths of ``lengths``, one after
-    another; times from 0 in each): `VERTEX` of every cell within ``clearance``, with ``exact``
-    `EXACT` of the cell itself, with ``swap`` ``MOVE0 + direction`` of every one-cell move and
-    with ``following`` `ENTERED` of the cell every move enters."""
-    square = (2 * clearance + 1) ** 2
-    out = np.empty(rows.size * (square + 3), dtype=np.int64)
-    n = 0
-    e = 0
-    for length in lengths:
-        for t in range(length):
-            r, c = rows[e], cols[e]
+def table_paths(keys, counts, cells, offsets, clearance, exact, swap, following, delta):
+    """Add ``delta`` to the count of every key that the paths ``cells[offsets[i]:offsets[i +
+    1]]`` (times from 0 in each) reserve, straight into the table (no array of keys): `VERTEX`
+    of every cell within ``clearance``, with ``exact`` `EXACT` of the cell itself, with ``swap``
+    ``MOVE0 + direction`` of every one-cell move and with ``following`` `ENTERED` of the cell
+    every move enters. Returns how many slots were taken (the caller keeps the table at most
+    half full: at most `key_bound` keys)."""
+    mask = keys.size - 1
+    taken = 0
+    for i in range(offsets.size - 1):
+        lo, hi = offsets[i], offsets[i + 1]
+        for e in range(lo, hi):
+            t = e - lo
+            r, c = cells[e, 0], cells[e, 1]
             for dr in range(-clearance, clearance + 1):
                 for dc in range(-clearance, clearance + 1):
-                    out[n] = key(t, VERTEX, r + dr, c + dc)
-                    n += 1
+                    taken += _count_key(keys, counts, key(t, VERTEX, r + dr, c + dc), delta, mask)
             if exact:
-                out[n] = key(t, EXACT, r, c)
-                n += 1
-            if t + 1 < length and (rows[e + 1] != r or cols[e + 1] != c):
-                dr, dc = rows[e + 1] - r, cols[e + 1] - c
+                taken += _count_key(keys, counts, key(t, EXACT, r, c), delta, mask)
+            if e + 1 < hi and (cells[e + 1, 0] != r or cells[e + 1, 1] != c):
+                dr, dc = cells[e + 1, 0] - r, cells[e + 1, 1] - c
                 if swap and max(abs(dr), abs(dc)) == 1:  # no one-step move swaps with a jump
-                    out[n] = key(t, MOVE0 + (dr + 1) * 3 + dc + 1, r, c)
-                    n += 1
+                    taken += _count_key(keys, counts, key(t, MOVE0 + (dr + 1) * 3 + dc + 1, r, c),
+                                        delta, mask)
                 if following:
-                    out[n] = key(t, ENTERED, rows[e + 1], cols[e + 1])
-                    n += 1
-            e += 1
-    return out[:n]
+                    taken += _count_key(keys, counts, key(t, ENTERED, cells[e + 1, 0],
+                                                          cells[e + 1, 1]), delta, mask)
+    return taken
 
 
 @njit(cache=True)
 def table_path(keys, counts, path, clearance, exact, swap, following, delta):
-    """`table_add` of the keys of one path (an (steps, 2) array; `path_keys`), in one call."""
-    lengths = np.full(1, path.shape[0], dtype=np.int64)
-    return table_add(keys, counts, path_keys(path[:, 0], path[:, 1], lengths, clearance, exact,
-                                             swap, following), delta)
+    """`table_paths` of one path (an (steps, 2) array)."""
+    offsets = np.empty(2, dtype=np.int64)
+    offsets[0], offsets[1] = 0, path.shape[0]
+    return table_paths(keys, counts, path, offsets, clearance, exact, swap, following, delta)
+
+
+@njit(cache=True)
+def key_bound(cells: int, paths: int, clearance: int, exact: bool, swap: bool,
+              following: bool) -> int:
+    """At most how many keys `table_paths` makes for ``paths`` paths of ``cells`` cells in all:
+    one per cell of each clearance square (and `EXACT`), one per move and kind."""
+    return (cells * ((2 * clearance + 1) ** 2 + int(exact))
+            + (cells - paths) * (int(swap) + int(following)))
 
 
 @njit(cache=True)
