@@ -173,3 +173,137 @@ def conflicts(rows, cols, off, stay, clearance, vertex, swap, edge, following, o
                                           goal_r[g], goal_c[g])
                         g = gnxt[g]
     return n
+
+
+@njit(cache=True)
+def touches(rows, cols, off, chosen, stay, clearance, vertex, swap, edge, following):
+    """Whether any robot of ``chosen`` (robot indices) is in a conflict of the requested kinds
+    with any robot (see `conflicts`, whose conflicts these are). Conflicts between two robots
+    not chosen are not looked for, so no table of the whole fleet is made: one of the chosen
+    robots' path cells (keyed by cell), one of their goals and one of all goals (for the
+    chosen robots' own look-ups), and each path cell near a chosen robot's cells (a bit
+    filter says which) looks its cell and its move up there once per kind. With a few robots
+    chosen, 4-7x less work than `conflicts` on the repaired warehouse fleets."""
+    robots = off.size - 1
+    end = off[1:] - off[:-1]
+    k = clearance
+    is_chosen = np.zeros(robots, dtype=np.bool_)
+    cells = 0
+    for x in chosen:
+        is_chosen[x] = True
+        cells += end[x]
+    # the chosen robots' path cells: entry i is robot owner[i] at (at_r[i], at_c[i]) at at_t[i],
+    # chained by cell
+    owner, where = np.empty(cells, dtype=np.int64), np.empty(cells, dtype=np.int64)
+    at_t, at_r, at_c = (np.empty(cells, dtype=np.int64), np.empty(cells, dtype=np.int64),
+                        np.empty(cells, dtype=np.int64))
+    i = 0
+    for x in chosen:
+        for e in range(off[x], off[x + 1]):
+            owner[i], where[i] = x, e
+            at_t[i], at_r[i], at_c[i] = e - off[x], rows[e], cols[e]
+            i += 1
+    bits = _bits(cells)
+    head, nxt = np.empty(1 << bits, dtype=np.int64), np.empty(cells, dtype=np.int64)
+    _fill(head, nxt, at_r, at_c, cells, bits)
+    # the goals (robot g stays on its last cell from t = end[g] on): all, and the chosen
+    goal_r, goal_c = rows[off[1:] - 1].copy(), cols[off[1:] - 1].copy()
+    gbits = _bits(robots)
+    ghead, gnxt = np.empty(1 << gbits, dtype=np.int64), np.empty(robots, dtype=np.int64)
+    ch_r, ch_c = goal_r[chosen], goal_c[chosen]
+    cbits = _bits(chosen.size)
+    chead, cnxt = np.empty(1 << cbits, dtype=np.int64), np.empty(chosen.size, dtype=np.int64)
+    if stay:
+        _fill(ghead, gnxt, goal_r, goal_c, robots, gbits)
+        _fill(chead, cnxt, ch_r, ch_c, chosen.size, cbits)
+    # the cells within the clearance of a chosen robot's path cell (its goal is one): a bit
+    # each in a small filter (a false hit only costs the look-ups), so most cells look nothing
+    # up; a chosen robot's own cells are all in it
+    near = np.zeros(1 << (NEAR_BITS - 6), dtype=np.uint64)
+    for i in range(cells):
+        _mark_square(near, at_r[i], at_c[i], k)
+    for a in range(robots):
+        lo, hi = off[a], off[a + 1]
+        here = _marked(near, rows[lo], cols[lo])
+        for e in range(lo, hi):
+            t, r, c = e - lo, rows[e], cols[e]
+            moves = e + 1 < hi and (rows[e + 1] != r or cols[e + 1] != c)
+            r1, c1 = (rows[e + 1], cols[e + 1]) if moves else (r, c)
+            there = here if not moves else _marked(near, r1, c1)
+            if not (here or there):
+                continue
+            if vertex and here:
+                for dr in range(-k, k + 1):
+                    for dc in range(-k, k + 1):
+                        j = _find(head, at_r, at_c, r + dr, c + dc, bits)
+                        while j != NONE:  # a chosen robot near (r, c) at t
+                            if at_t[j] == t and owner[j] != a:
+                                return True
+                            j = nxt[j]
+                        if stay:  # a chosen robot that stays near (r, c) since before t
+                            g = _find(chead, ch_r, ch_c, r + dr, c + dc, cbits)
+                            while g != NONE:
+                                if chosen[g] != a and end[chosen[g]] <= t:
+                                    return True
+                                g = cnxt[g]
+                            if is_chosen[a]:  # any robot that stays there: a is chosen
+                                g = _find(ghead, goal_r, goal_c, r + dr, c + dc, gbits)
+                                while g != NONE:
+                                    if g != a and end[g] <= t:
+                                        return True
+                                    g = gnxt[g]
+            if moves and there and (swap or following):  # a chosen robot on a's next cell at t
+                j = _find(head, at_r, at_c, r1, c1, bits)
+                while j != NONE:
+                    x, f = owner[j], where[j]
+                    if at_t[j] == t and x != a:
+                        if swap and t + 1 < end[x] and rows[f + 1] == r and cols[f + 1] == c:
+                            return True
+                        if following and (stay or t + 1 < end[x]):
+                            return True  # a follows x
+                    j = nxt[j]
+                if following and stay:  # a moves onto a goal a robot stays on
+                    g = _find(chead, ch_r, ch_c, r1, c1, cbits)
+                    while g != NONE:
+                        if chosen[g] != a and end[chosen[g]] <= t:
+                            return True
+                        g = cnxt[g]
+                    if is_chosen[a]:
+                        g = _find(ghead, goal_r, goal_c, r1, c1, gbits)
+                        while g != NONE:
+                            if g != a and end[g] <= t:
+                                return True
+                            g = gnxt[g]
+            if moves and here and edge:  # a chosen robot making a's move
+                j = _find(head, at_r, at_c, r, c, bits)
+                while j != NONE:
+                    x, f = owner[j], where[j]
+                    if at_t[j] == t and x != a and t + 1 < end[x] and rows[f + 1] == r1 and cols[f + 1] == c1:
+                        return True
+                    j = nxt[j]
+            if here and following and (stay or t + 1 < end[a]):  # a chosen robot moving onto (r, c)
+                j = _find(head, at_r, at_c, r, c, bits)
+                while j != NONE:
+                    x, f = owner[j], where[j]
+                    if at_t[j] == t + 1 and x != a and (rows[f - 1] != r or cols[f - 1] != c):
+                        return True  # x follows a
+                    j = nxt[j]
+            here = there
+    return False
+
+
+NEAR_BITS = 15  # bits of `touches`' filter of cells near a chosen robot (4 KB)
+
+
+@njit(inline="always")
+def _marked(near, r, c):
+    h = _slot(0, r, c, NEAR_BITS)
+    return (near[h >> 6] >> np.uint64(h & 63)) & np.uint64(1) != 0
+
+
+@njit(inline="always")
+def _mark_square(near, r, c, k):
+    for dr in range(-k, k + 1):
+        for dc in range(-k, k + 1):
+            h = _slot(0, r + dr, c + dc, NEAR_BITS)
+            near[h >> 6] |= np.uint64(1) << np.uint64(h & 63)

@@ -30,7 +30,13 @@ import numpy as np
 
 from robotics.errors import NoPathError, RepairError
 from robotics.fleets import repair_kernels as kernels
-from robotics.fleets.conflicts import SMALL_FLEET, Conflict, find_conflicts, has_conflicts
+from robotics.fleets.conflicts import (
+    SMALL_FLEET,
+    Conflict,
+    conflicts_after_replacing,
+    find_conflicts,
+    has_conflicts,
+)
 from robotics.fleets.paths import TimedPaths, replaced_paths
 from robotics.fleets.reverse import ReverseDistances
 from robotics.fleets.spacetime import (
@@ -164,8 +170,10 @@ def repair_paths(
                 "prioritised planning failed in every order tried"
             )
     remaining = []
-    if verify:
-        remaining = conflicts_of(final if final is not None else paths)
+    if verify:  # (the conflicts of the robots kept are known: those of `first`)
+        remaining = conflicts_after_replacing(final if final is not None else paths, first,
+                                              repaired, kinds=kinds, clearance=clearance,
+                                              at_goal=at_goal)
     if remaining:
         raise RuntimeError(f"internal error: the repaired plan still has conflicts: {remaining[0]}")
     return Repair(paths=paths, conflicts_before=first, repaired=tuple(repaired),

@@ -12,7 +12,8 @@ and energy of each stage (`robotics.fleets.stages`):
                        not searched again)
 ``conflict detection`` `robotics.find_conflicts` on the independent paths
 ``repair``             `robotics.fleets.repair.repair_paths` (when asked and needed)
-``verification``       `robotics.find_conflicts` on the final paths
+``verification``       the final paths' conflicts (`robotics.fleets.conflicts.conflicts_after_replacing`:
+                       what `robotics.find_conflicts` finds, the robots not replanned not searched again)
 =====================  =============================================================
 
 Under ``config`` every site of the pipeline applies: the assignment's cost model and solver
@@ -32,7 +33,7 @@ import approxkit as ak
 import energy
 from robotics.errors import OptionError, TaskError
 from robotics.fleets.assign import Assignment, assign_tasks, check_distinct, cost_matrix, solve
-from robotics.fleets.conflicts import Conflict, find_conflicts
+from robotics.fleets.conflicts import Conflict, conflicts_after_replacing, find_conflicts
 from robotics.fleets.fleet import FleetPlan, Robot, plan_independent
 from robotics.fleets.paths import TimedPaths
 from robotics.fleets.repair import repair_paths
@@ -165,8 +166,8 @@ def plan_tasks(
             plan = FleetPlan(paths=independent.paths, at_goal="stay",
                              paths_before=independent.paths, expansions=independent.expansions,
                              conflicts_before=found)
-    with stages.stage("verification"):
-        left = find_conflicts(final, kinds=KINDS)
+    with stages.stage("verification"):  # (the robots not replanned: their conflicts are found)
+        left = conflicts_after_replacing(final, found, plan.repaired, kinds=KINDS)
     return TaskPlan(assignment=assignment, plan=plan, robots=names, conflicts=left,
                     stages=tuple(stages.stages))
 
