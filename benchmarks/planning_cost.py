@@ -57,9 +57,7 @@ def main() -> None:
         with ak.use(VERIFIED):
             verified = assign_tasks(grid, starts, goals)
         by_verified = [Robot(f"r{i}", s, (goals[verified[i]],)) for i, s in enumerate(starts)]
-        src = planner._indices(grid, starts, "start")
-        order = np.argsort(src, kind="stable")  # as `astar_batch` orders them
-        src, dst = src[order], planner._indices(grid, tasks, "goal")[order]
+        src, dst = planner._indices(grid, starts, "start"), planner._indices(grid, tasks, "goal")
 
         def kernel(kind: int, targets: np.ndarray, src: np.ndarray = src) -> tuple[Any, ...]:
             if ws.gen + src.size >= planner._MAX_GEN:
@@ -84,7 +82,7 @@ def main() -> None:
                      plan_independent, grid, by_verified, ties="last", known=verified.paths)}
         runs = interleaved(peers, runs=args.runs, timer=time.process_time,
                            number=dict.fromkeys(peers, 5))
-        cells = int(heap[1].sum())
+        cells = int(heap[1][-1])
         work = {"heap kernel (astar's ties)": heap, "bucket kernel (ties last)": bucket}
         for name, times in runs.items():
             ms = [1e3 * t for t in times]

@@ -388,46 +388,23 @@ def _indices(grid: GridMap, cells: Sequence[Cell] | np.ndarray, what: str) -> np
 
 def _batch(grid: GridMap, src: np.ndarray, dst: np.ndarray, diagonal: bool,
            last: bool) -> PathBatch:
-    """The queries in the order of their start cells (searches from nearby cells touch the
-    same cache lines of the workspace: ~10 % less time on a warehouse fleet), each one's
-    answer put back in its place."""
-    order = np.argsort(src, kind="stable")
-    lengths, expansions, cells = _run_batch(grid, src[order], dst[order], diagonal, last)
-    back = np.empty_like(order)
-    back[order] = np.arange(order.size)
-    first = np.concatenate([[0], np.cumsum(lengths)])[back]  # query q's cells in ``cells``
-    return PathBatch.gathered(cells, first, lengths[back], expansions[back])
-
-
-def _run_batch(grid: GridMap, src: np.ndarray, dst: np.ndarray, diagonal: bool,
-               last: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """`astar_kernels.astar_batch` over all queries (the heap grown where it overflowed):
-    each query's path length and expansions, and the paths' cells one after another."""
+    """`astar_kernels.astar_batch` over all queries (the heap grown, and the batch run again,
+    where one overflowed), its neighbour counts recorded."""
     ws = workspace(grid)
-    none = np.zeros(0, dtype=np.int64)
     kernel = k.HEAP if not ws.integer(diagonal) else k.BUCKET if last else k.GRID
-    heads = ws.bucket_heads() if kernel == k.BUCKET else none
-    parts: list[tuple[np.ndarray, ...]] = []
-    done = executed = 0
-    while done < src.size:
-        if ws.gen + src.size - done >= _MAX_GEN:
+    heads = ws.bucket_heads() if kernel == k.BUCKET else ws.keys[:0]
+    while True:
+        if ws.gen + src.size >= _MAX_GEN:
             ws.restart()
-        answered, lengths, expansions, ne, cells = k.astar_batch(
+        done, offsets, expansions, executed, entries, cells = k.astar_batch(
             grid.padded_free, ws.ints, ws.floats, ws.words, heads, ws.keys, ws.heap_capacity,
-            grid.padded_width, src[done:], dst[done:], diagonal, kernel, ws.gen + 1)
-        ws.gen += answered
-        parts.append((lengths, expansions, cells))
-        executed += ne
-        done += answered
-        if done < src.size:
-            ws.grow(2 * ws.heap_capacity)  # query `done`'s heap overflowed: grow it, go on
-    if len(parts) != 1:  # no query, or the heap grew on the way
-        parts = [tuple(np.concatenate(p) for p in zip((none, none, none.reshape(0, 2)), *parts,
-                                                      strict=True))]
-    lengths, expansions, cells = parts[0]
-    ak.record(NEIGHBOURS, executed=int(executed), skipped=0,
-              entries=int(expansions.sum() - (lengths > 0).sum()))
-    return lengths, expansions, cells
+            grid.padded_width, src, dst, diagonal, kernel, ws.gen + 1)
+        ws.gen += done
+        if done == src.size:
+            break
+        ws.grow(2 * ws.heap_capacity)  # a query's heap overflowed: grow it, run them again
+    ak.record(NEIGHBOURS, executed=int(executed), skipped=0, entries=int(entries))
+    return PathBatch(cells, offsets, expansions, offsets[1:] > offsets[:-1])
 
 
 def no_path(grid: GridMap, start: Cell, goal: Cell) -> str:

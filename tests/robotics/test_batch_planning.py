@@ -62,7 +62,7 @@ def warehouse_queries(n=60, seed=4):
 
 
 @pytest.mark.parametrize(("diagonal", "ties"), [(True, "astar"), (False, "astar"), (False, "last")])
-def test_a_full_heap_grows_and_the_batch_goes_on_from_that_query(diagonal, ties):
+def test_a_full_heap_grows_and_the_batch_is_searched_again(diagonal, ties):
     grid, queries = warehouse_queries()
     starts, goals = [s for s, _ in queries], [g for _, g in queries]
     expected = batched(astar_batch(grid, starts, goals, diagonal=diagonal, ties=ties))
