@@ -21,13 +21,14 @@ from robotics.planning.grid import Cell
 class TimedPaths(Mapping[str, np.ndarray]):
     """Robot ``names[i]``'s path is ``cells[offsets[i]:offsets[i + 1]]`` (at least one cell)."""
 
-    __slots__ = ("names", "cells", "offsets", "_index")
+    __slots__ = ("names", "cells", "offsets", "_index", "_sorted")
 
     def __init__(self, names: Sequence[str], cells: np.ndarray, offsets: np.ndarray) -> None:
         self.names = tuple(names)
         self.cells = np.ascontiguousarray(cells, dtype=np.int64).reshape(-1, 2)
         self.offsets = np.ascontiguousarray(offsets, dtype=np.int64)
         self._index = {name: i for i, name in enumerate(self.names)}
+        self._sorted: bool | None = None  # whether the names are sorted (`by_name`), once asked
         for name in self.names:
             if not isinstance(name, str):
                 raise FleetError(f"robot name {name!r} is not allowed; allowed: a string")
@@ -74,8 +75,12 @@ class TimedPaths(Mapping[str, np.ndarray]):
         return np.diff(self.offsets)
 
     def by_name(self) -> TimedPaths:
-        """The same paths with the names sorted (itself when they are)."""
-        if all(a < b for a, b in zip(self.names, self.names[1:], strict=False)):
+        """The same paths with the names sorted (itself when they are: asked once per set of
+        names, which `replaced` copies share, so detection and verification of one fleet's
+        paths look once)."""
+        if self._sorted is None:
+            self._sorted = all(a < b for a, b in zip(self.names, self.names[1:], strict=False))
+        if self._sorted:
             return self
         order = np.array(sorted(range(len(self.names)), key=self.names.__getitem__),
                          dtype=np.int64)
@@ -104,7 +109,7 @@ class TimedPaths(Mapping[str, np.ndarray]):
             start = i + 1
         parts.append(self.cells[bounds[start]:])
         out = TimedPaths.__new__(TimedPaths)  # the same names: their checks and index stand
-        out.names, out._index = self.names, self._index
+        out.names, out._index, out._sorted = self.names, self._index, self._sorted
         out.cells = np.concatenate(parts) if len(parts) > 1 else self.cells
         out.offsets = np.concatenate([[0], np.cumsum(lengths)])
         return out

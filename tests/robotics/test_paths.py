@@ -34,6 +34,10 @@ def test_flat_paths_are_the_mapping_and_replace_like_a_dict(paths, data):
                           np.concatenate([[0], np.cumsum([len(paths[n]) for n in shuffled])]))
     assert unsorted.by_name().names == flat.names
     assert as_lists(unsorted.by_name()) == as_lists(flat) == as_lists(unsorted)
+    again = unsorted.replaced(new)  # shares the names and what was found out about their order
+    assert again.by_name().names == flat.names and unsorted.by_name().names == flat.names
+    assert as_lists(again.by_name()) == as_lists(flat.replaced(new))
+    assert flat.replaced(new).by_name().names == flat.names
     assert find_conflicts(unsorted, kinds=ALL) == find_conflicts(paths, kinds=ALL)
 
 
