@@ -26,6 +26,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -119,20 +120,24 @@ def plan_tasks(
     """
     start_cells = grid.check_cells(starts, "start of robot")
     goal_cells = grid.check_cells(goals, "task")
-    starts = [(r, c) for r, c in start_cells.tolist()]
-    goals = [(r, c) for r, c in goal_cells.tolist()]
+    # (int, int) tuples zipped from two lists: no list per cell made (and collected) on the way
+    starts = list(zip(start_cells[:, 0].tolist(), start_cells[:, 1].tolist(), strict=True))
+    goals = list(zip(goal_cells[:, 0].tolist(), goal_cells[:, 1].tolist(), strict=True))
     _check_tasks(grid, (start_cells, starts), (goal_cells, goals))
     stages = StageMeter(meter)
     if method not in METHODS:
         raise OptionError(f"assignment method {method!r} is not allowed; allowed: "
                           f"{', '.join(METHODS)}")
+    # the assignment gets the cells checked above as arrays (its own check of them is then one
+    # vectorised pass, not a look at every coordinate's type)
+    at_starts, at_goals = cast(Sequence[Cell], start_cells), cast(Sequence[Cell], goal_cells)
     with ak.use(config) if config is not None else nullcontext():
         if method == "lazy":
-            assignment = assign_tasks(grid, starts, goals, diagonal=diagonal,
+            assignment = assign_tasks(grid, at_starts, at_goals, diagonal=diagonal,
                                       stage=stages.stage)
         else:
             with stages.stage("cost matrix"):
-                costs = cost_matrix(grid, starts, goals, diagonal=diagonal)
+                costs = cost_matrix(grid, at_starts, at_goals, diagonal=diagonal)
             with stages.stage("assignment solve"):
                 assignment = solve(costs)
     _check_served(assignment, starts, goals)

@@ -113,11 +113,16 @@ class GridMap:
         than a whole approximate assignment of 1,000 robots)."""
         if len(cells) == 0:
             return np.empty((0, 2), dtype=np.int64)
-        try:  # numpy would read (True, 0) among integer pairs as (1, 0): look at the types
-            kinds = set(map(type, chain.from_iterable(cells)))  # type: ignore[arg-type]
-            arr = np.asarray(cells)
-        except (TypeError, ValueError):  # not all pairs
-            kinds, arr = {object}, np.empty(0)
+        kinds: set[type]
+        integer = isinstance(cells, np.ndarray) and cells.dtype.kind in "iu"
+        if integer:
+            kinds, arr = set(), np.asarray(cells)  # no bools or floats in it to look for
+        else:
+            try:  # numpy would read (True, 0) among integer pairs as (1, 0): look at the types
+                kinds = set(map(type, chain.from_iterable(cells)))  # type: ignore[arg-type]
+                arr = np.asarray(cells)
+            except (TypeError, ValueError):  # not all pairs
+                kinds, arr = {object}, np.empty(0)
         if (arr.ndim == 2 and arr.shape[1] == 2 and arr.dtype.kind in "iu"
                 and all(_is_int_type(k) for k in kinds)):
             r, c = arr[:, 0].astype(np.int64), arr[:, 1].astype(np.int64)
@@ -126,8 +131,9 @@ class GridMap:
             if ok.all():
                 return np.stack([r, c], axis=1)
         # cell by cell: names the first bad one (or accepts what numpy could not type, e.g.
-        # an object array of valid pairs)
-        return np.array([self.check_cell(cell, f"{what} {i}") for i, cell in enumerate(cells)],
+        # an object array of valid pairs); an integer array's rows named as (row, col) tuples
+        rows = map(tuple, arr.tolist()) if integer and arr.ndim == 2 else cells
+        return np.array([self.check_cell(cell, f"{what} {i}") for i, cell in enumerate(rows)],
                         dtype=np.int64)
 
     # --- data for the compiled kernels ---------------------------------------------------------

@@ -156,6 +156,26 @@ def test_check_cells_accepts_exactly_what_check_cell_accepts_and_names_the_first
         assert str(info.value) == expected
 
 
+@given(st.lists(st.tuples(st.integers(-2, 4), st.integers(-2, 3)), max_size=8),
+       st.sampled_from([np.int64, np.int32, np.uint16]))
+def test_check_cells_takes_an_integer_array_as_its_rows_of_cells(cells, dtype):
+    """An integer array (what `robotics.plan_tasks` hands the assignment: cells it checked) is
+    checked without a look at each coordinate's type: accepted as its rows would be, the first
+    bad row named as that cell would be."""
+    grid = GridMap.from_ascii(".#\n..\n#.")
+    if dtype is np.uint16:
+        cells = [c for c in cells if min(c) >= 0]
+    arr = np.array(cells, dtype=dtype).reshape(-1, 2)
+    try:
+        expected = grid.check_cells(cells, "task")
+    except InvalidCellError as error:
+        with pytest.raises(InvalidCellError, match=re.escape(str(error))):
+            grid.check_cells(arr, "task")
+    else:
+        got = grid.check_cells(arr, "task")
+        assert got.dtype == np.int64 and np.array_equal(got, expected)
+
+
 def test_every_real_map_loads_like_a_direct_character_read():
     data = need_data()
     maps = sorted((data / "maps").glob("*.map"))
