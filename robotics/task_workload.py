@@ -144,6 +144,7 @@ class TaskSafety:
                            "unserved": unserved})
 
 
+SIZES = (50, 200, 1000)  # robots per fleet, train and test
 MOVINGAI_MAX_ROBOTS = 200  # 1,000 robots on its 5,699 free cells: exact repair fails
 
 
@@ -158,13 +159,15 @@ def fleets(sizes: tuple[int, ...], seed: int, per_size: int = 1,
 
 def warehouse_fleet_workload(maps: tuple[str, ...] = (WAREHOUSE, MOVINGAI),
                              name: str = "warehouse_fleet") -> ak.Workload:
-    """The workload: train on 50- and 200-robot fleets, test on 50, 200 and 1,000 robots, on
-    ``maps``; the safety constraint checks fleets on both maps whatever ``maps`` is."""
+    """The workload: train and test on fleets of 50, 200 and 1,000 robots (issue 11's targets
+    are stated for 200 and 1,000: a version is chosen on the sizes it is judged on), from
+    different seeds, on ``maps``; the safety constraint checks fleets on both maps whatever
+    ``maps`` is."""
     return ak.Workload(
         name=name,
         run=run_fleet,
-        cases=fleets((50, 200, 1000), TEST_SEED, maps=maps),
-        train=fleets((50, 200), TRAIN_SEED, maps=maps),
+        cases=fleets(SIZES, TEST_SEED, maps=maps),
+        train=fleets(SIZES, TRAIN_SEED, maps=maps),
         quality=fleet_quality,
         constraints=(TaskSafety(fleets((50,), SAFETY_SEED, per_size=4)),),
         sites=SITES,

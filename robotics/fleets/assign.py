@@ -21,7 +21,8 @@ named in configs and docs):
 - ``robotics.fleets.assign.assign_tasks:gap`` (param ``value:g``, 0 <= g < 1): the solver's
   stopping rule. The lazy method stops once its matching costs at most 1 + g times its
   proven lower bound on the optimum, instead of proving it optimal: fewer exact costs and
-  solves, total cost within g of the optimum (a guarantee, not an estimate).
+  solves, total cost within g of the optimum (a guarantee, not an estimate). Under
+  ``:estimate`` or ``:candidates`` it does not apply: not consulted, not recorded as run.
 - ``robotics.fleets.assign.assign_tasks:estimate`` (param ``value:k``, k >= 0): the cost
   model. Exact costs only for each robot's and task's k nearest pairs (small searches);
   every other pair keeps its lower bound (Manhattan / octile, frontiers, landmarks), also
@@ -38,7 +39,8 @@ named in configs and docs):
   fails) get bounded pairs to their `WIDE` nearest free goals, and column generation adds
   each row's `PRICED` pairs whose bounds undercut the duals most, until none does.
 - ``robotics.fleets.assign.assign_tasks:verify`` (param ``value:r``, integer r >= 1): under
-  ``:estimate`` (ignored without it: the exact method verifies every chosen pair anyway),
+  ``:estimate`` or ``:candidates`` (without them not consulted, not recorded as run: the
+  exact method verifies every chosen pair anyway),
   r rounds of checking the pairs the solve chose: each chosen pair that still costs its
   bound gets its exact cost (one exact A* search per pair, `astar_batch`), and the model
   is solved again (the dense route: the Hungarian method on the updated matrix; the sparse
@@ -268,17 +270,25 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
     """
     rows, cols = grid.check_cells(starts, "start"), grid.check_cells(goals, "goal")
     timer: StageTimer = stage if stage is not None else (lambda name: nullcontext())
-    knob = ak.active(GAP)
-    gap = _gap(knob.x) if isinstance(knob, ak.Value) else None
     knob = ak.active(ESTIMATE)
     near = _near(knob.x) if isinstance(knob, ak.Value) else None
-    knob = ak.active(VERIFY)
-    rounds = _rounds(knob.x) if isinstance(knob, ak.Value) else 0
     estimate = near is not None
     knob = ak.active(CANDIDATES)
     candidates = _candidates(knob.x) if isinstance(knob, ak.Value) else None
     if candidates is not None and near is None:
         near = 0  # without ``:estimate`` the candidates cost their bounds: no searches
+    # a site is consulted (and recorded as run) only where it applies: ``:gap`` is the exact
+    # solver's stopping rule (the cost model's solves never prove a gap), ``:verify`` checks
+    # the cost model's chosen pairs (the exact method verifies every one anyway); a level of
+    # a site that does not apply is then a no-op a study sees as one (not run)
+    gap: float | None = None
+    rounds: int | None = None
+    if near is None:
+        knob = ak.active(GAP)
+        gap = _gap(knob.x) if isinstance(knob, ak.Value) else None
+    else:
+        knob = ak.active(VERIFY)
+        rounds = _rounds(knob.x) if isinstance(knob, ak.Value) else None
     with timer("cost matrix"):
         labels = component_labels(grid)
         robot_part, goal_part = labels[rows[:, 0], rows[:, 1]], labels[cols[:, 0], cols[:, 1]]
@@ -293,8 +303,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         a, b = (tasks, robots) if swap else (robots, tasks)
         lazy = _Lazy(grid, (cols if swap else rows)[a], (rows if swap else cols)[b], diagonal,
                      timer, NEAR if near is None else near, candidates,
-                     verified=estimate and rounds > 0)
-        match, match_cost, exact = lazy.run(gap, estimate=near is not None, rounds=rounds)
+                     verified=estimate and bool(rounds))
+        match, match_cost, exact = lazy.run(gap, estimate=near is not None, rounds=rounds or 0)
         for r, c, cost, known in zip(a, b[match], match_cost, exact, strict=True):
             robot, goal = (int(c), int(r)) if swap else (int(r), int(c))
             pairs[robot], costs[robot] = goal, float(cost)
@@ -310,8 +320,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         ak.record(GAP, executed=1, skipped=0)
     if estimate:
         ak.record(ESTIMATE, executed=1, skipped=0)
-        if rounds:
-            ak.record(VERIFY, executed=1, skipped=0)
+    if rounds is not None:
+        ak.record(VERIFY, executed=1, skipped=0)
     if candidates is not None:
         ak.record(CANDIDATES, executed=1, skipped=0)
     with timer("assignment solve"):

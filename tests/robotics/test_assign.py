@@ -430,6 +430,28 @@ def test_verify_without_an_estimate_leaves_the_exact_method_as_it_is() -> None:
     assert VERIFY not in run.stats or run.stats[VERIFY].executed == 0
 
 
+@pytest.mark.parametrize("model", [{ESTIMATE: "value:0"}, {ESTIMATE: "value:4"},
+                                   {CANDIDATES: "value:8"},
+                                   {ESTIMATE: "value:0", CANDIDATES: "value:8"}])
+def test_a_gap_under_a_cost_model_is_not_consulted_nor_recorded_as_run(model) -> None:
+    """``:gap`` is the exact solver's stopping rule: under ``:estimate`` / ``:candidates`` it
+    does nothing, so it is not recorded as run (a study then sees its levels as one) and even
+    a bad level is not read; ``:verify`` there is recorded whenever it is in force."""
+    grid = maps.random_warehouse(40, 40, seed=3, clutter=0.1)
+    free = grid.free_cells()
+    cells = [free[i] for i in np.random.default_rng(3).choice(len(free), 60, replace=False)]
+    with ak.use(ak.Config(model)):
+        alone = assign_tasks(grid, cells[:30], cells[30:])
+    for gap in (0.05, 2.0):  # 2.0 is no allowed gap: an error, were it read
+        with ak.use(ak.Config({**model, GAP: ak.Value(gap), VERIFY: "value:1"})) as run:
+            result = assign_tasks(grid, cells[:30], cells[30:])
+        assert GAP not in run.stats or run.stats[GAP].entries == 0
+        assert run.stats[VERIFY].executed == 1
+    with ak.use(ak.Config({**model, GAP: "value:0.05"})):
+        result = assign_tasks(grid, cells[:30], cells[30:])
+    assert dict(result) == dict(alone) and result.cost == alone.cost
+
+
 def test_a_bad_verify_is_a_typed_error() -> None:
     grid = GridMap.from_ascii("...")
     for bad in (0, -1, 1.5):

@@ -16,7 +16,8 @@ def test_the_workload_trains_and_tests_on_different_fleets_of_the_sizes_asked() 
     assert w.sites == (GAP, ESTIMATE, VERIFY, CANDIDATES)
     test = {(c.map, c.robots) for c in w.cases}
     assert {(tw.WAREHOUSE, n) for n in (50, 200, 1000)} <= test
-    assert {(tw.WAREHOUSE, n) for n in (50, 200)} <= {(c.map, c.robots) for c in w.train_cases}
+    assert {(tw.WAREHOUSE, n) for n in (50, 200, 1000)} <= {(c.map, c.robots)
+                                                            for c in w.train_cases}
     assert not {c.seed for c in w.cases} & {c.seed for c in w.train_cases}
     assert all(c.robots <= tw.MOVINGAI_MAX_ROBOTS for c in w.cases if c.map == tw.MOVINGAI)
 
