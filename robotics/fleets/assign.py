@@ -292,9 +292,7 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
     with timer("cost matrix"):
         labels = component_labels(grid)
         robot_part, goal_part = labels[rows[:, 0], rows[:, 1]], labels[cols[:, 0], cols[:, 1]]
-    pairs: dict[int, int] = {}
-    costs: dict[int, float] = {}
-    bounded: list[int] = []
+    chosen: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
     paths: list[tuple[PathBatch, np.ndarray, np.ndarray]] = []
     found: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     for part in np.intersect1d(robot_part, goal_part):
@@ -305,11 +303,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
                      timer, NEAR if near is None else near, candidates,
                      verified=estimate and bool(rounds))
         match, match_cost, exact = lazy.run(gap, estimate=near is not None, rounds=rounds or 0)
-        for r, c, cost, known in zip(a, b[match], match_cost, exact, strict=True):
-            robot, goal = (int(c), int(r)) if swap else (int(r), int(c))
-            pairs[robot], costs[robot] = goal, float(cost)
-            if not known:
-                bounded.append(robot)
+        chosen.append((b[match], a, match_cost, exact) if swap else (a, b[match], match_cost,
+                                                                      exact))
         if not swap and lazy.searched:  # a swapped component's searches ran from the goals
             with timer("cost matrix"):
                 batch, verified = lazy.paths(match)
@@ -326,13 +321,19 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         ak.record(CANDIDATES, executed=1, skipped=0)
     with timer("assignment solve"):
         n, m = len(rows), len(cols)
+        robot, goal, pair_cost, known = ((np.concatenate(x) for x in zip(*chosen, strict=True))
+                                         if chosen else (np.zeros(0, dtype=np.int64),) * 4)
         ri, gj, cost = (np.concatenate(x) for x in zip(*found, strict=True)) if found else (
             np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
         single = np.unique(np.concatenate([robot_part, goal_part])).size <= 1
         unreachable = [] if single else [
             (int(i), int(j)) for i, j in np.argwhere(robot_part[:, None] != goal_part[None, :])]
-        return Assignment(pairs, costs, robots=n, unreachable=unreachable,
-                          costs=csr_matrix((cost, (ri, gj)), shape=(n, m)), bounded=bounded,
+        assigned = robot.tolist()
+        return Assignment(dict(zip(assigned, goal.tolist(), strict=True)),
+                          dict(zip(assigned, pair_cost.tolist(), strict=True)), robots=n,
+                          unreachable=unreachable,
+                          costs=csr_matrix((cost, (ri, gj)), shape=(n, m)),
+                          bounded=robot[~known.astype(bool)].tolist(),
                           paths=PathBatch.combined(n, paths) if paths else None)
 
 
@@ -629,17 +630,23 @@ def _curve_matching(rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.
     """A matching of every row (cells; no more rows than columns) to a distinct column, of
     near pairs: rows and columns in Z-order (Morton) along the map, the r-th of n rows to
     the column at rank r * m // n. With its pairs in the set every row can be matched."""
-    bits = int(max(rows.max(), cols.max())).bit_length()
-
     def rank(cells: np.ndarray) -> np.ndarray:
-        key = np.zeros(len(cells), dtype=np.int64)
-        for bit in range(bits):
-            key |= (((cells[:, 0] >> bit) & 1) << (2 * bit + 1)) | (((cells[:, 1] >> bit) & 1)
-                                                                    << (2 * bit))
+        key = (_spread(cells[:, 0]) << 1) | _spread(cells[:, 1])
         return np.argsort(key, kind="stable")
 
     n, m = len(rows), len(cols)
     return rank(rows), rank(cols)[np.arange(n) * m // n]
+
+
+def _spread(x: np.ndarray) -> np.ndarray:
+    """The bits of ``x`` (non-negative, below 2**31) spread apart, bit b to bit 2b (Morton
+    interleaving by shifts and masks)."""
+    x = x.astype(np.int64)
+    for shift, mask in ((16, 0x0000FFFF0000FFFF), (8, 0x00FF00FF00FF00FF),
+                        (4, 0x0F0F0F0F0F0F0F0F), (2, 0x3333333333333333),
+                        (1, 0x5555555555555555)):
+        x = (x | (x << shift)) & mask
+    return x
 
 
 def _merged(keys: np.ndarray, cost: np.ndarray, more: np.ndarray,

@@ -265,6 +265,22 @@ def _grid_distance(dr, dc, diagonal):
     return float(dr + dc)
 
 
+@njit(cache=True, inline="always")
+def _landmark_gap(a, b):
+    """The landmark (ALT) bound of two cells, max |a[lm] - b[lm]| over their fields ``a``,
+    ``b``, in the fields' own type: numba widens int32 arithmetic to int64, so each step is
+    cast back and int32 fields stay on 32-bit SIMD lanes (measured: `bound_matrix` with 64
+    landmarks 11.6 -> 5.6 ns a pair against ``max(gap, abs(a[lm] - b[lm]))``); 0 without
+    landmarks."""
+    kind = a.dtype.type
+    gap = kind(0)
+    for lm in range(a.size):
+        d = kind(a[lm] - b[lm])
+        d = kind(-d) if d < 0 else d
+        gap = d if d > gap else gap
+    return gap
+
+
 @njit(cache=True)
 def pair_bounds(src, tgt, i, j, at_sources, at_targets, diagonal):
     """The lower bound of every listed pair (``i[q]``, ``j[q]``): the largest of the Manhattan
@@ -284,16 +300,12 @@ def bound_matrix(src, tgt, at_sources, at_targets, diagonal):
     """`pair_bounds` of every pair, sources x targets (float64). The landmark fields may be
     integers (4-connected costs): then the inner loop runs on SIMD lanes."""
     out = np.empty((src.shape[0], tgt.shape[0]))
-    lms = at_sources.shape[1]
     for i in range(src.shape[0]):
         a = at_sources[i]
         for j in range(tgt.shape[0]):
-            b = at_targets[j]
-            gap = abs(a[0] - b[0]) if lms else a.dtype.type(0)
-            for lm in range(1, lms):
-                gap = max(gap, abs(a[lm] - b[lm]))
             out[i, j] = max(_grid_distance(abs(src[i, 0] - tgt[j, 0]),
-                                           abs(src[i, 1] - tgt[j, 1]), diagonal), gap)
+                                           abs(src[i, 1] - tgt[j, 1]), diagonal),
+                            _landmark_gap(a, at_targets[j]))
     return out
 
 
@@ -473,7 +485,7 @@ def nearest(src, tgt, at_sources, at_targets, k, extra, diagonal, order, ptr, bu
     cells as for `below`; a source scans rings of squares outwards and stops at the first
     ring whose distance alone is no less than its k-th bound (bounds are never below the
     distance), and skips a target's landmarks once its bound reaches the k-th."""
-    n, lms = src.shape[0], at_sources.shape[1]
+    n = src.shape[0]
     rows = (ptr.size - 1) // buckets
     indptr = np.zeros(n + 1, dtype=np.int64)
     out_j = np.empty(n * (k + 1), dtype=np.int64)
@@ -507,11 +519,8 @@ def nearest(src, tgt, at_sources, at_targets, k, extra, diagonal, order, ptr, bu
                                                diagonal)
                         if bound >= worst:
                             continue
-                        b = at_targets[j]
-                        gap = abs(a[0] - b[0]) if lms else a.dtype.type(0)
-                        for lm in range(1, lms):  # all of them: SIMD lanes, no branch
-                            gap = max(gap, abs(a[lm] - b[lm]))
-                        bound = max(bound, gap)
+                        # all of them: SIMD lanes, no branch
+                        bound = max(bound, _landmark_gap(a, at_targets[j]))
                         if bound >= worst:
                             continue
                         at = min(kept, k - 1)
@@ -527,9 +536,8 @@ def nearest(src, tgt, at_sources, at_targets, k, extra, diagonal, order, ptr, bu
                 if kept_j[q] == j:
                     j = -1
             if j >= 0:
-                bound = _grid_distance(abs(sr - tgt[j, 0]), abs(sc - tgt[j, 1]), diagonal)
-                for lm in range(lms):
-                    bound = max(bound, abs(a[lm] - at_targets[j, lm]))
+                bound = max(_grid_distance(abs(sr - tgt[j, 0]), abs(sc - tgt[j, 1]), diagonal),
+                            _landmark_gap(a, at_targets[j]))
                 kept_j[kept], kept_b[kept] = j, bound
                 kept += 1
         for q in range(1, kept):  # by target

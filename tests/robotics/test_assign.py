@@ -411,6 +411,31 @@ def test_the_auction_is_within_n_eps_of_the_optimum_on_its_pairs(n, more, seed, 
     assert optimum - 1e-9 <= total <= optimum + n * eps + 1e-9
 
 
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 2**31 - 1), st.integers(0, 2**31 - 1)), min_size=1,
+                max_size=30), st.integers(0, 10), st.integers(0, 2**32 - 1))
+def test_the_curve_matching_pairs_every_row_with_a_distinct_column_in_z_order(cells, more,
+                                                                              seed) -> None:
+    """`_curve_matching`: rows and columns ranked by their Morton key (the bits of row and
+    column interleaved, against a bit-by-bit reference), the r-th of n rows to the column at
+    rank r * m // n: every row to a distinct column."""
+    rng = np.random.default_rng(seed)
+    rows = np.array(cells, dtype=np.int64)
+    cols = rng.integers(0, 2**31, size=(len(cells) + more, 2))
+
+    def key(cell) -> int:
+        return sum(((int(cell[0]) >> b & 1) << (2 * b + 1)) | ((int(cell[1]) >> b & 1) << (2 * b))
+                   for b in range(31))
+
+    row_order, col_at = lazy._curve_matching(rows, cols)
+    row_keys, col_keys = [key(c) for c in rows], sorted(key(c) for c in cols)
+    assert sorted(row_order.tolist()) == list(range(len(rows)))
+    assert [row_keys[i] for i in row_order] == sorted(row_keys)
+    n, m = len(rows), len(cols)
+    assert [key(cols[j]) for j in col_at] == [col_keys[r * m // n] for r in range(n)]
+    assert len(set(col_at.tolist())) == n
+
+
 def test_a_bad_candidates_count_is_a_typed_error() -> None:
     grid = GridMap.from_ascii("...")
     for bad in (0, -1, 1.5):
