@@ -277,18 +277,17 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
     candidates = _candidates(knob.x) if isinstance(knob, ak.Value) else None
     if candidates is not None and near is None:
         near = 0  # without ``:estimate`` the candidates cost their bounds: no searches
-    # a site is consulted (and recorded as run) only where it applies: ``:gap`` is the exact
-    # solver's stopping rule (the cost model's solves never prove a gap), ``:verify`` checks
-    # the cost model's chosen pairs (the exact method verifies every one anyway); a level of
-    # a site that does not apply is then a no-op a study sees as one (not run)
+    # a site is recorded as run only where it applies: ``:gap`` is the exact solver's stopping
+    # rule (consulted only there: the cost model's solves never prove a gap), ``:verify``
+    # checks the cost model's chosen pairs (the exact method verifies every one anyway; it is
+    # looked up in the exact run too, which a study's hotspots read as "the site is there")
     gap: float | None = None
-    rounds: int | None = None
     if near is None:
         knob = ak.active(GAP)
         gap = _gap(knob.x) if isinstance(knob, ak.Value) else None
-    else:
-        knob = ak.active(VERIFY)
-        rounds = _rounds(knob.x) if isinstance(knob, ak.Value) else None
+    knob = ak.active(VERIFY)
+    rounds = (_rounds(knob.x) if isinstance(knob, ak.Value) and near is not None
+              else None)
     with timer("cost matrix"):
         labels = component_labels(grid)
         robot_part, goal_part = labels[rows[:, 0], rows[:, 1]], labels[cols[:, 0], cols[:, 1]]

@@ -472,9 +472,22 @@ def test_a_gap_under_a_cost_model_is_not_consulted_nor_recorded_as_run(model) ->
             result = assign_tasks(grid, cells[:30], cells[30:])
         assert GAP not in run.stats or run.stats[GAP].entries == 0
         assert run.stats[VERIFY].executed == 1
-    with ak.use(ak.Config({**model, GAP: "value:0.05"})):
+    with ak.use(ak.Config({**model, GAP: "value:0.05"})), \
+            mock.patch.object(lazy.ak, "active", wraps=ak.active) as active:
         result = assign_tasks(grid, cells[:30], cells[30:])
     assert dict(result) == dict(alone) and result.cost == alone.cost
+    assert GAP not in {c.args[0] for c in active.call_args_list}
+
+
+def test_the_exact_method_looks_up_every_assignment_site() -> None:
+    """A study keeps only the sites its exact run looked up (hotspots: "never ran"): the exact
+    method consults ``:gap`` (its stopping rule) and also ``:estimate``, ``:candidates`` and
+    ``:verify``, which apply only in a version that sets them."""
+    grid = maps.random_warehouse(20, 20, seed=1)
+    free = grid.free_cells()
+    with mock.patch.object(lazy.ak, "active", wraps=ak.active) as active:
+        assign_tasks(grid, free[:5], free[5:10])
+    assert {c.args[0] for c in active.call_args_list} == {GAP, ESTIMATE, CANDIDATES, VERIFY}
 
 
 def test_a_bad_verify_is_a_typed_error() -> None:
