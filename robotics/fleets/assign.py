@@ -324,6 +324,8 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
                                          if chosen else (np.zeros(0, dtype=np.int64),) * 4)
         ri, gj, cost = (np.concatenate(x) for x in zip(*found, strict=True)) if found else (
             np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
+        known_costs = (csr_matrix((cost, (ri, gj)), shape=(n, m)) if ri.size
+                       else csr_matrix((n, m)))  # none (bounds only): ~2x cheaper to make
         single = np.unique(np.concatenate([robot_part, goal_part])).size <= 1
         unreachable = [] if single else [
             (int(i), int(j)) for i, j in np.argwhere(robot_part[:, None] != goal_part[None, :])]
@@ -331,7 +333,7 @@ def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *
         return Assignment(dict(zip(assigned, goal.tolist(), strict=True)),
                           dict(zip(assigned, pair_cost.tolist(), strict=True)), robots=n,
                           unreachable=unreachable,
-                          costs=csr_matrix((cost, (ri, gj)), shape=(n, m)),
+                          costs=known_costs,
                           bounded=robot[~known.astype(bool)].tolist(),
                           paths=PathBatch.combined(n, paths) if paths else None)
 
@@ -394,6 +396,8 @@ class _Lazy:
         self.candidates = candidates
         self.dense: np.ndarray | None = None  # every pair's bound, where small enough
         self.searched: list[tuple[np.ndarray, PathBatch]] = []  # `_verify`'s pairs and paths
+        # the candidates (CSR by row, `nearest_pairs`): each row's start, indices by bound
+        self.indptr = self.by_bound = np.zeros(0, dtype=np.int64)
         with stage("cost matrix"):
             self._landmarks()
             whole = (DENSE_CANDIDATES if candidates is not None else
@@ -499,13 +503,19 @@ class _Lazy:
             with self.stage("assignment solve"):
                 keys, cost = (_merged(self.keys, self.cost, self.bound_keys, self.bound_cost)
                               if self.keys.size else (self.bound_keys, self.bound_cost))
-                indptr = np.searchsorted(keys // self.m, np.arange(self.n + 1))
+                # each row's pairs by cost, least first (the auction's bids stop early on it)
+                if self.keys.size:
+                    row = keys // self.m
+                    indptr, order = (np.searchsorted(row, np.arange(self.n + 1)),
+                                     np.lexsort((cost, row)))
+                else:
+                    indptr, order = self.indptr, self.by_bound
                 start = START
                 if self.n < self.m:
                     # one phase from v = 0: a goal left free keeps v = 0 (the guarantee)
                     self.v[:], self.row_of_col[:], self.col_of_row[:], start = 0.0, -1, -1, EPS
-                kernels.auction(indptr, keys % self.m, cost, self.v, self.row_of_col,
-                                self.col_of_row, EPS, start, SCALE)
+                kernels.auction(indptr, keys[order] % self.m, cost[order], self.v,
+                                self.row_of_col, self.col_of_row, EPS, start, SCALE)
                 match = self.col_of_row.copy()
                 return match, cost[np.searchsorted(keys, np.arange(self.n) * self.m + match)]
         while True:
@@ -568,10 +578,10 @@ class _Lazy:
         curve_rows, curve_cols = _curve_matching(self.rows, self.cols)
         extra = np.empty(self.n, dtype=np.int64)
         extra[curve_rows] = curve_cols
-        indptr, j, self.bound_cost = nearest_pairs(
+        self.indptr, j, self.bound_cost, self.by_bound = nearest_pairs(
             self.rows, self.cols, k, at_sources=self.at_rows, at_targets=self.at_cols,
             extra=extra, diagonal=self.diagonal)
-        self.bound_keys = np.repeat(np.arange(self.n), np.diff(indptr)) * self.m + j
+        self.bound_keys = np.repeat(np.arange(self.n), np.diff(self.indptr)) * self.m + j
 
     def _add_bounds(self, i: np.ndarray, j: np.ndarray) -> None:
         """Pairs (``i``, ``j``) join the solve's set at their lower bounds (`pair_bounds`)."""

@@ -481,7 +481,8 @@ def nearest(src, tgt, at_sources, at_targets, k, extra, diagonal, order, ptr, bu
     """Each source's ``k`` nearest targets by lower bound (the largest of the Manhattan
     (octile) distance and the landmark bounds, as `pair_bounds`; ties: the first met in
     scan order) and, when not among them, its target ``extra[i]`` (-1: none), as CSR sorted
-    by target: ``(indptr, targets, bounds)``. Targets are bucketed in squares of ``size``
+    by target: ``(indptr, targets, bounds, by_bound)``; ``by_bound[indptr[i] + r]`` is the
+    index of source i's pair of r-th least bound. Targets are bucketed in squares of ``size``
     cells as for `below`; a source scans rings of squares outwards and stops at the first
     ring whose distance alone is no less than its k-th bound (bounds are never below the
     distance), and skips a target's landmarks once its bound reaches the k-th."""
@@ -490,8 +491,10 @@ def nearest(src, tgt, at_sources, at_targets, k, extra, diagonal, order, ptr, bu
     indptr = np.zeros(n + 1, dtype=np.int64)
     out_j = np.empty(n * (k + 1), dtype=np.int64)
     out_b = np.empty(n * (k + 1))
+    by_bound = np.empty(n * (k + 1), dtype=np.int64)
     kept_j = np.empty(k + 1, dtype=np.int64)
     kept_b = np.empty(k + 1)
+    rank = np.empty(k + 1, dtype=np.int64)
     for i in range(n):
         sr, sc, a = src[i, 0], src[i, 1], at_sources[i]
         r0, c0 = sr // size, sc // size
@@ -538,16 +541,20 @@ def nearest(src, tgt, at_sources, at_targets, k, extra, diagonal, order, ptr, bu
             if j >= 0:
                 bound = max(_grid_distance(abs(sr - tgt[j, 0]), abs(sc - tgt[j, 1]), diagonal),
                             _landmark_gap(a, at_targets[j]))
-                kept_j[kept], kept_b[kept] = j, bound
+                kept_j[kept], kept_b[kept] = j, bound  # no less than the k-th: still by bound
                 kept += 1
+        for q in range(kept):
+            rank[q] = q
         for q in range(1, kept):  # by target
             at = q
             while at > 0 and kept_j[at - 1] > kept_j[at]:
                 kept_j[at], kept_j[at - 1] = kept_j[at - 1], kept_j[at]
                 kept_b[at], kept_b[at - 1] = kept_b[at - 1], kept_b[at]
+                rank[at], rank[at - 1] = rank[at - 1], rank[at]
                 at -= 1
         start = indptr[i]
         for q in range(kept):
             out_j[start + q], out_b[start + q] = kept_j[q], kept_b[q]
+            by_bound[start + rank[q]] = start + q
         indptr[i + 1] = start + kept
-    return indptr, out_j[:indptr[n]], out_b[:indptr[n]]
+    return indptr, out_j[:indptr[n]], out_b[:indptr[n]], by_bound[:indptr[n]]

@@ -223,11 +223,14 @@ def _below(sources: np.ndarray, targets: np.ndarray, limit_sources: np.ndarray,
 def nearest_pairs(sources: np.ndarray, targets: np.ndarray, best: int, *,
                   at_sources: np.ndarray, at_targets: np.ndarray,
                   extra: np.ndarray | None = None,
-                  diagonal: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  diagonal: bool = False,
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Each source's ``best`` nearest targets by lower bound (`pair_bounds`' bound; ties in
     scan order), found without bounding every pair, plus target ``extra[i]`` of source i
-    where given (-1: none): CSR ``(indptr, targets, bounds)``, each source's targets sorted
-    (cells (n, 2), landmark fields at them as for `pair_bounds`)."""
+    where given (-1: none): CSR ``(indptr, targets, bounds, by_bound)``, each source's
+    targets sorted, and ``by_bound`` its pairs' indices by bound, least first (what an
+    auction's bids stop early on; cells (n, 2), landmark fields at them as for
+    `pair_bounds`)."""
     if isinstance(best, bool) or not isinstance(best, int) or best < 1:
         raise OptionError(f"best {best!r} nearest targets per source is not allowed; "
                           "allowed: an integer >= 1")
@@ -243,7 +246,7 @@ def nearest_pairs(sources: np.ndarray, targets: np.ndarray, best: int, *,
     order = np.argsort(square, kind="stable")
     ptr = np.searchsorted(square[order], np.arange(rows * buckets + 1))
     kind = _landmark_kind(at_sources, at_targets, diagonal)
-    result: tuple[np.ndarray, np.ndarray, np.ndarray] = k.nearest(
+    result: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] = k.nearest(
         src, tgt, np.ascontiguousarray(at_sources, dtype=kind),
         np.ascontiguousarray(at_targets, dtype=kind), min(best, len(tgt)), extra,
         bool(diagonal), order, ptr, buckets, size)

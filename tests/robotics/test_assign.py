@@ -389,16 +389,19 @@ def test_the_auction_is_within_n_eps_of_the_optimum_on_its_pairs(n, more, seed, 
     """On random sparse pairs with a matching of every row: every row matched to a distinct
     column, each within eps of its least ``cost - v`` (eps-complementary slackness), and the
     total within n * eps of the optimum on those pairs (scipy's Hungarian method); with more
-    columns than rows from one phase (``start`` = eps), as `assign_tasks` runs it."""
+    columns than rows from one phase (``start`` = eps), as `assign_tasks` runs it. Each row's
+    pairs are given by cost, least first (ties in any order), as the auction asks."""
     rng = np.random.default_rng(seed)
     m = n + more
     cost = rng.integers(0, 40, (n, m)).astype(float)
     pairs = rng.random((n, m)) < 0.3
     pairs[np.arange(n), rng.permutation(m)[:n]] = True
     indptr = np.concatenate([[0], np.cumsum(pairs.sum(axis=1))]).astype(np.int64)
-    cols = np.nonzero(pairs)[1].astype(np.int64)
+    row, col = np.nonzero(pairs)
+    by_cost = np.lexsort((rng.random(row.size), cost[row, col], row))
+    cols = col[by_cost].astype(np.int64)
     v, row_of_col, col_of_row = np.zeros(m), np.full(m, -1), np.full(n, -1)
-    assign_kernels.auction(indptr, cols, cost[pairs], v, row_of_col, col_of_row, eps,
+    assign_kernels.auction(indptr, cols, cost[row, col][by_cost], v, row_of_col, col_of_row, eps,
                            start if more == 0 else eps, 8.0)
     assert sorted(col_of_row.tolist()) == sorted(set(col_of_row.tolist()))
     assert all(row_of_col[col_of_row[i]] == i and pairs[i, col_of_row[i]] for i in range(n))

@@ -311,7 +311,7 @@ def test_nearest_pairs_are_each_sources_least_bounds_and_its_extra_target(
     sources, targets, at_s, at_t = _bounded_cells(grid, data, diagonal, 14)
     extra = data.draw(st.lists(st.integers(-1, len(targets) - 1), min_size=len(sources),
                                max_size=len(sources)))
-    indptr, j, b = fields.nearest_pairs(np.array(sources), np.array(targets), best,
+    indptr, j, b, by_bound = fields.nearest_pairs(np.array(sources), np.array(targets), best,
                                         at_sources=at_s, at_targets=at_t,
                                         extra=np.array(extra), diagonal=diagonal)
     d = np.abs(np.array(sources)[:, None, :] - np.array(targets)[None, :, :])
@@ -323,6 +323,9 @@ def test_nearest_pairs_are_each_sources_least_bounds_and_its_extra_target(
     for p in range(len(sources)):
         mine = j[indptr[p]:indptr[p + 1]].tolist()
         assert mine == sorted(set(mine))
+        ranked = by_bound[indptr[p]:indptr[p + 1]]
+        assert sorted(ranked.tolist()) == list(range(indptr[p], indptr[p + 1]))
+        assert np.all(np.diff(b[ranked]) >= 0)
         assert b[indptr[p]:indptr[p + 1]].tolist() == pytest.approx(every[p, mine].tolist())
         if extra[p] >= 0:
             assert extra[p] in mine
