@@ -42,9 +42,9 @@ SITES = (GAP, ESTIMATE, VERIFY, CANDIDATES)
 #: recommends (docs/benchmarks.md: the study, its train and test errors): the cost model's
 #: cheap end, ``estimate=value:0`` (no searches: every pair at its bound from the map's
 #: landmarks), solved approximately on each robot's 32 nearest goals by bound
-#: (``candidates=value:32``: an auction, no column generation; the restricted reruns of the
-#: study pick 48 within the train cases' noise, and 32 saves more on the test fleets at the
-#: same quality after repair: docs/benchmarks.md). The study on the mixed
+#: (``candidates=value:32``: an auction, no column generation; with the 1,000-robot train
+#: fleet the study separates it from 48 and 64, which earlier studies on 50 and 200 robots
+#: alone could not: docs/benchmarks.md). The study on the mixed
 #: workload (``warehouse_fleet``, with the MovingAI map's crowded fleets, where repair alone
 #: puts an equally optimal assignment ~7 % off) picks ``estimate=value:8`` instead. The
 #: reproduction and benchmarks/fleet_pipeline.py use this.
