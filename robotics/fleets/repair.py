@@ -20,6 +20,7 @@ loop here, so the same paths.
 from __future__ import annotations
 
 import heapq
+import threading
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -278,19 +279,35 @@ def _targeted_compiled(
     swap, following = "swap" in kinds, "following" in kinds
     bound = key_bound(len(timed.cells), len(names), 0, False, swap, following)
     size = 1 << max(10, (4 * bound).bit_length())
-    keys, counts = np.full(size, EMPTY, dtype=np.int64), np.zeros(size, dtype=np.int32)
+    keys, counts = _clean_table(size)
     with ReverseDistances(grid, goals[at[:1]], starts[at[:1]]) as fields:
-        left, expansions, done, bounds, cells = kernels.targeted(
+        left, expansions, done, bounds, cells, keys, counts = kernels.targeted(
             timed.cells, timed.offsets, rank, starts, goals, pairs, keys, counts,
             grid.padded_free, width, clean_forever(grid), at_goal == "stay", swap, following,
             (no_lazy_record(), fields.record), search_room(grid),
             int(PRUNE_AFTER * grid.padded_free.size))
+    _TABLES.by_size[len(keys)] = keys, counts  # (clean again)
     if left == kernels.UNSUPPORTED:
         return None
     for j, i in enumerate(done.tolist()):
         paths[names[i]] = cells[bounds[j]:bounds[j + 1]]
         repaired.append(names[i])
     return int(left), int(expansions)
+
+
+_TABLES = threading.local()
+
+
+def _clean_table(size: int) -> tuple[np.ndarray, np.ndarray]:
+    """An empty reservation table of ``size`` slots (keys, counts) for the compiled loop, which
+    leaves it empty again: one per size and thread, reused (a new one of a 1,000-robot fleet,
+    3 MB, cost ~0.5-1 ms of page faults in the pipeline, more than its fill)."""
+    tables: dict[int, tuple[np.ndarray, np.ndarray]] = getattr(_TABLES, "by_size", None) or {}
+    _TABLES.by_size = tables
+    table = tables.pop(size, None)
+    if table is None:
+        table = np.full(size, EMPTY, dtype=np.int64), np.zeros(size, dtype=np.int32)
+    return table
 
 
 def _prioritised(

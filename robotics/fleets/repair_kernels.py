@@ -43,17 +43,19 @@ def targeted(cells, offsets, rank, starts, goals, pairs, keys, counts, free, wid
     does; robot i's mission goes from padded cell ``starts[i]`` to ``goals[i]`` (both free),
     ``rank[i]`` is its place in the order of the names.
 
-    ``keys`` / ``counts``: an empty table with room for the fleet's keys at most half full;
+    ``keys`` / ``counts``: an empty table with room for the fleet's keys at most half full,
+    returned empty again (or the larger table it outgrew it for, empty);
     ``forever``: the padded map's all-`NEVER` array the searches read the goals' holds from
     (left all `NEVER` again on return); ``records``: the search's distance records (lazy, unused;
     a one-source `robotics.fleets.reverse_kernels.record`); ``room``: a search's room
     (`spacetime_kernels.room`). Returns (conflicts left or `UNSUPPORTED`, expansions, the
-    robots replanned in order, the offsets of their new paths in the next, the new paths).
+    robots replanned in order, the offsets of their new paths in the next, the new paths, the
+    table's keys and counts).
     """
     n = offsets.size - 1
     length, last = _fleet_ends(cells, offsets, free, width, forever, stay)
     if length.size == 0:
-        return UNSUPPORTED, 0, offsets[:0], offsets[:1], cells[:0]
+        return UNSUPPORTED, 0, offsets[:0], offsets[:1], cells[:0], keys, counts
     taken = table_paths(keys, counts, cells, offsets, 0, False, swap, following, 1)
     longest = length.max()
 
@@ -126,7 +128,10 @@ def targeted(cells, offsets, rank, starts, goals, pairs, keys, counts, free, wid
     if stay:
         for i in range(n):
             forever[last[i]] = NEVER
-    return left, expansions, repaired[:done], bounds[:done + 1], out[:bounds[done]]
+    # the table made clean again: every key it ever held is one of the fleet's paths or new
+    table_paths(keys, counts, cells, offsets, 0, False, swap, following, 0)
+    table_paths(keys, counts, out, bounds[:done + 1], 0, False, swap, following, 0)
+    return left, expansions, repaired[:done], bounds[:done + 1], out[:bounds[done]], keys, counts
 
 
 @njit(cache=True)

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robotics import GridMap, RepairError, Robot
-from robotics.fleets import repair_kernels, spacetime
+from robotics.fleets import repair, repair_kernels, spacetime
 from robotics.fleets import spacetime_kernels as k
 from robotics.fleets.conflicts import find_conflicts
 from robotics.fleets.paths import TimedPaths
@@ -132,3 +132,15 @@ def test_crowded_fleets_repair_the_same(grid, data):
     for kinds in KINDS[1:]:
         same(repaired(scenario, paths, True, kinds, "stay"),
              repaired(scenario, paths, False, kinds, "stay"))
+
+
+@settings(max_examples=60, deadline=None)
+@given(fleets(min_robots=2, max_robots=9, max_waypoints=1), st.sampled_from(KINDS))
+def test_the_reused_tables_are_left_empty(scenario, kinds):
+    """The compiled loop reuses its reservation table from repair to repair (`_clean_table`)
+    and empties it at the end: every table kept is empty, so a second repair is the first."""
+    paths = independent_paths(scenario)
+    first = repaired(scenario, paths, True, kinds, "stay")
+    for keys, counts in getattr(repair._TABLES, "by_size", {}).values():
+        assert (keys == k.EMPTY).all() and (counts == 0).all()
+    same(repaired(scenario, paths, True, kinds, "stay"), first)
