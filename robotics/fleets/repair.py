@@ -31,6 +31,7 @@ import numpy as np
 
 from robotics.errors import NoPathError, RepairError
 from robotics.fleets import repair_kernels as kernels
+from robotics.fleets import spacetime_kernels
 from robotics.fleets.conflicts import (
     SMALL_FLEET,
     Conflict,
@@ -48,6 +49,7 @@ from robotics.fleets.spacetime import (
     no_lazy_record,
     search_room,
     spacetime_astar,
+    unreservable,
 )
 from robotics.fleets.spacetime_kernels import EMPTY, key_bound
 from robotics.planning.grid import Cell, GridMap
@@ -267,6 +269,11 @@ def _targeted_compiled(
     if not ((r >= 0) & (r < grid.rows) & (c >= 0) & (c < grid.cols)).all() or \
             grid.blocked[r, c].any():
         return None  # (`spacetime_astar` names the bad cell)
+    cells = timed.cells
+    if len(cells) and (timed.lengths.max() >= spacetime_kernels.MAX_TIME
+                       or cells.min() < -spacetime_kernels.OFF
+                       or cells.max() >= spacetime_kernels.OFF):
+        return None  # (`Reservations` names the path it cannot hold)
     width = grid.padded_width
     at = np.array([index[name] for name in involved], dtype=np.int64)
     padded = (r + 1) * width + c + 1
@@ -285,10 +292,12 @@ def _targeted_compiled(
             timed.cells, timed.offsets, rank, starts, goals, pairs, keys, counts,
             grid.padded_free, width, clean_forever(grid), at_goal == "stay", swap, following,
             (no_lazy_record(), fields.record), search_room(grid),
-            int(PRUNE_AFTER * grid.padded_free.size))
+            int(PRUNE_AFTER * grid.padded_free.size), spacetime_kernels.MAX_TIME)
     _TABLES.by_size[len(keys)] = keys, counts  # (clean again)
     if left == kernels.UNSUPPORTED:
         return None
+    if left == kernels.TOO_LONG:  # (what `Reservations.add` raises in `_targeted`)
+        raise unreservable(names[int(done[-1])], 0)
     for j, i in enumerate(done.tolist()):
         paths[names[i]] = cells[bounds[j]:bounds[j + 1]]
         repaired.append(names[i])

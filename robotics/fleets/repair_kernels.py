@@ -33,11 +33,14 @@ from robotics.fleets.spacetime_kernels import (
 #: what `targeted` returns for ``left`` when the paths' last cells are not on distinct cells of
 #: the map (a cell held for good by two robots): the caller repairs with `Reservations`
 UNSUPPORTED = -1
+#: ... and when the last robot it replanned found a path of ``max_steps`` or more (the table's
+#: keys hold fewer: `Reservations.add` would refuse it)
+TOO_LONG = -2
 
 
 @njit(cache=True)
 def targeted(cells, offsets, rank, starts, goals, pairs, keys, counts, free, width, forever,
-             stay, swap, following, records, room, prune_after):
+             stay, swap, following, records, room, prune_after, max_steps):
     """Reserve the fleet's paths (robot i's: ``cells[offsets[i]:offsets[i + 1]]``) and repair
     the conflicts ``pairs`` (one (robot, robot) row each) as `robotics.fleets.repair._targeted`
     does; robot i's mission goes from padded cell ``starts[i]`` to ``goals[i]`` (both free),
@@ -48,7 +51,8 @@ def targeted(cells, offsets, rank, starts, goals, pairs, keys, counts, free, wid
     ``forever``: the padded map's all-`NEVER` array the searches read the goals' holds from
     (left all `NEVER` again on return); ``records``: the search's distance records (lazy, unused;
     a one-source `robotics.fleets.reverse_kernels.record`); ``room``: a search's room
-    (`spacetime_kernels.room`). Returns (conflicts left or `UNSUPPORTED`, expansions, the
+    (`spacetime_kernels.room`); ``max_steps``: the steps a path must stay under. Returns
+    (conflicts left or `UNSUPPORTED` / `TOO_LONG`, expansions, the
     robots replanned in order, the offsets of their new paths in the next, the new paths, the
     table's keys and counts).
     """
@@ -119,6 +123,9 @@ def targeted(cells, offsets, rank, starts, goals, pairs, keys, counts, free, wid
         repaired[done] = chosen
         bounds[done + 1] = bounds[done] + steps
         done += 1
+        if steps >= max_steps:
+            left = TOO_LONG
+            break
         for j in of_robot[first[chosen]:first[chosen + 1]]:
             if alive[j]:
                 alive[j] = False

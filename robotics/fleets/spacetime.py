@@ -232,10 +232,7 @@ class Reservations:
             return  # the usual case, checked for all paths at once
         bad = next(n for i, n in enumerate(names) if lengths[i] >= k.MAX_TIME
                    or not fits(cells[offsets[i]:offsets[i + 1]]))
-        raise FleetError(
-            f"path of robot {bad!r} cannot be reserved: allowed are fewer than "
-            f"{k.MAX_TIME} steps on cells within +-{k.OFF - k_ - 1}"
-        )
+        raise unreservable(bad, k_)
 
     def _key_bound(self, cells: int, paths: int) -> int:
         """At most how many table keys ``paths`` paths of ``cells`` cells in all reserve."""
@@ -335,6 +332,13 @@ def clean_forever(grid: GridMap) -> np.ndarray:
     if dense is None:
         dense = grid._local.clean_forever = np.full(grid.padded_free.size, k.NEVER, dtype=np.int64)
     return dense
+
+
+def unreservable(name: str, clearance: int) -> FleetError:
+    """The error for robot ``name``'s path that the table cannot hold (too long, or cells too
+    far out for a key)."""
+    return FleetError(f"path of robot {name!r} cannot be reserved: allowed are fewer than "
+                      f"{k.MAX_TIME} steps on cells within +-{k.OFF - clearance - 1}")
 
 
 def _has_code(r: int, c: int) -> bool:

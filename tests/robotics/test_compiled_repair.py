@@ -10,7 +10,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robotics import GridMap, RepairError, Robot
+from robotics import FleetError, GridMap, RepairError, Robot
 from robotics.fleets import repair, repair_kernels, spacetime
 from robotics.fleets import spacetime_kernels as k
 from robotics.fleets.conflicts import find_conflicts
@@ -92,7 +92,7 @@ def test_paths_that_end_on_one_cell_are_left_to_the_python_loop():
         np.zeros(2, dtype=np.int64), np.array([[0, 1]]), np.full(1024, k.EMPTY),
         np.zeros(1024, dtype=np.int32), grid.padded_free, grid.padded_width, forever, True,
         True, False, (spacetime.no_lazy_record(), spacetime._NO_REVERSE()),
-        spacetime.search_room(grid), 1000)
+        spacetime.search_room(grid), 1000, k.MAX_TIME)
     assert left == repair_kernels.UNSUPPORTED
     assert (forever == k.NEVER).all()
     scenario = type("S", (), {"grid": grid, "robots": robots})()
@@ -144,3 +144,23 @@ def test_the_reused_tables_are_left_empty(scenario, kinds):
     for keys, counts in getattr(repair._TABLES, "by_size", {}).values():
         assert (keys == k.EMPTY).all() and (counts == 0).all()
     same(repaired(scenario, paths, True, kinds, "stay"), first)
+
+
+@settings(max_examples=60, deadline=None)
+@given(fleets(min_robots=2, max_robots=8, max_waypoints=1), st.integers(0, 3))
+def test_paths_too_long_for_the_table_are_refused_alike(scenario, over):
+    """With the table's time limit just above (or at) the fleet's longest path, a longer
+    replanned path (or the fleet itself) is refused with the `FleetError` the Python loop's
+    `Reservations` gives."""
+    paths = independent_paths(scenario)
+    limit = max(map(len, paths.values())) + over
+
+    def outcome(timed: bool) -> Repair | str:
+        try:
+            return repaired(scenario, paths, timed, ("vertex", "swap"), "stay")
+        except FleetError as exc:
+            return f"FleetError: {exc}"
+
+    with mock.patch.object(k, "MAX_TIME", limit):
+        compiled, python = outcome(True), outcome(False)
+    same(compiled, python)
