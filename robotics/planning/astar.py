@@ -377,11 +377,11 @@ def _indices(grid: GridMap, cells: Sequence[Cell] | np.ndarray, what: str) -> np
              for c in cells):  # no bools, floats, numpy scalars: those get `index_of`'s words
         arr = np.array(cells, dtype=np.int64).reshape(-1, 2)
     if arr is not None and arr.ndim == 2 and arr.shape[1] == 2 and arr.dtype.kind in "iu":
-        r, c = arr[:, 0].astype(np.int64), arr[:, 1].astype(np.int64)
-        at = (r + 1) * grid.padded_width + c + 1
-        if ((r >= 0) & (r < grid.rows) & (c >= 0) & (c < grid.cols)).all() and \
-                grid.padded_free[at].all():
+        at = k.padded_indices(grid.padded_free, grid.padded_width, grid.rows, grid.cols,
+                              np.ascontiguousarray(arr, dtype=np.int64))
+        if len(at) == len(arr):
             return at
+        cells = list(map(tuple, arr.tolist()))  # named as (row, col) pairs, not array rows
     return np.array([grid.index_of(c, f"{what} {q}") for q, c in enumerate(cells)],
                     dtype=np.int64)
 

@@ -706,6 +706,21 @@ def gathered_cells(cells, first, lengths, offsets):
 
 
 @njit(cache=True)
+def padded_indices(free, w, rows, cols, cells):
+    """The padded indices (``free``'s layout, width ``w``) of ``cells`` (n x 2 rows and columns
+    of a ``rows`` x ``cols`` map); none at all when one is off the map or blocked (its caller
+    names it). One compiled pass: a fleet's starts and goals cost no dozen numpy steps."""
+    n = cells.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        r, c = cells[i, 0], cells[i, 1]
+        if r < 0 or r >= rows or c < 0 or c >= cols or not free[(r + 1) * w + c + 1]:
+            return out[:0]
+        out[i] = (r + 1) * w + c + 1
+    return out
+
+
+@njit(cache=True)
 def path_is_valid(blocked, cells, sr, sc, gr, gc, diagonal):
     """True when ``cells`` (n x 2 rows and columns) runs from (sr, sc) to (gr, gc) through free
     cells of ``blocked`` by single allowed moves, without cutting corners on diagonals."""

@@ -123,6 +123,25 @@ def test_a_batch_records_the_neighbour_counts_of_its_queries():
     assert alone.stats[NEIGHBOURS].entries > 0
 
 
+@given(st.lists(st.tuples(st.integers(-2, 5), st.integers(-2, 4)), max_size=8),
+       st.sampled_from(["list", np.int64, np.int32]))
+def test_a_batchs_cells_are_the_padded_indices_index_of_gives(cells, kind):
+    """`astar_batch`'s cells (a list of pairs or an integer array), checked in one compiled
+    pass: the indices `GridMap.index_of` gives them one by one, or its error for the first
+    cell off the map or blocked."""
+    from robotics.planning.astar import _indices
+
+    grid = GridMap.from_ascii(".#..\n....\n#..#")
+    given_cells = cells if kind == "list" else np.array(cells, dtype=kind).reshape(-1, 2)
+    try:
+        expected = [grid.index_of(c, f"start {q}") for q, c in enumerate(cells)]
+    except InvalidCellError as error:
+        with pytest.raises(InvalidCellError, match=re.escape(str(error))):
+            _indices(grid, given_cells, "start")
+    else:
+        assert _indices(grid, given_cells, "start").tolist() == expected
+
+
 def test_bad_batches_are_refused():
     grid, queries = warehouse_queries(n=2)
     with pytest.raises(OptionError, match="2 starts but 1 goals"):
