@@ -631,8 +631,10 @@ class _Lazy:
         fields = map_landmarks(self.grid, diagonal=self.diagonal)
         at_rows, at_cols = fields[self.rows_at], fields[self.cols_at]
         reach = np.isfinite(at_rows[0])  # the landmarks of this component
-        self.at_rows = np.ascontiguousarray(at_rows[:, reach], dtype=np.float64)
-        self.at_cols = np.ascontiguousarray(at_cols[:, reach], dtype=np.float64)
+        if not reach.all():  # (a map of one component: every landmark, no second copy)
+            at_rows, at_cols = at_rows[:, reach], at_cols[:, reach]
+        self.at_rows = np.ascontiguousarray(at_rows, dtype=np.float64)
+        self.at_cols = np.ascontiguousarray(at_cols, dtype=np.float64)
 
 
 def _curve_matching(rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

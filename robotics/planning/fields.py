@@ -287,9 +287,11 @@ def _landmark_kind(at_s: np.ndarray, at_t: np.ndarray, diagonal: bool) -> type:
     costs (4-connected, all finite: exact as integers, and the comparisons run on SIMD
     lanes, several times faster), else float64."""
     at_s, at_t = np.asarray(at_s), np.asarray(at_t)
-    exact_ints = (not diagonal and at_s.size + at_t.size > 0
-                  and np.isfinite(at_s).all() and np.isfinite(at_t).all()
-                  and max(np.abs(at_s).max(initial=0), np.abs(at_t).max(initial=0)) < 2**31)
+    if diagonal or at_s.size + at_t.size == 0:
+        return np.float64
+    # the extremes alone, no temporary arrays (an inf or a nan anywhere fails the comparison)
+    ends = [x for a in (at_s, at_t) for x in (a.min(initial=0), a.max(initial=0))]
+    exact_ints = bool(np.abs(ends).max() < 2**31)
     return np.int32 if exact_ints else np.float64
 
 

@@ -9,7 +9,7 @@ from unittest import mock
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from robotics import GridMap, InvalidCellError, OptionError, maps
@@ -341,3 +341,21 @@ def test_nearest_pairs_of_a_bad_count_is_a_typed_error() -> None:
         with pytest.raises(OptionError, match="best"):
             fields.nearest_pairs(cells, cells, bad, at_sources=np.zeros((1, 0)),
                                  at_targets=np.zeros((1, 0)))
+
+
+@given(st.lists(st.sampled_from([0.0, 3.0, 1e3, 2.0**31 - 1, 2.0**31, -5.0, -2.0**31,
+                                 math.inf, -math.inf, math.nan]), max_size=6),
+       st.lists(st.sampled_from([0.0, 7.0, 2.0**31, math.inf, math.nan]), max_size=6),
+       st.booleans())
+@example([-math.inf, 3.0], [7.0], False)
+@example([-2.0**31], [], False)
+@example([3.0], [math.nan], False)
+def test_landmark_fields_are_compared_as_int32_only_where_that_is_exact(
+        at_s: list[float], at_t: list[float], diagonal: bool) -> None:
+    """int32 exactly when 4-connected, some fields given, every value finite and within
+    int32 (independent reference: every element looked at)."""
+    a, b = np.array(at_s).reshape(-1, 1), np.array(at_t).reshape(-1, 1)
+    every = np.concatenate([a.ravel(), b.ravel()])
+    exact = (not diagonal and every.size > 0 and bool(np.isfinite(every).all())
+             and all(abs(x) < 2**31 for x in every))
+    assert fields._landmark_kind(a, b, diagonal) is (np.int32 if exact else np.float64)
