@@ -135,9 +135,8 @@ def targeted(cells, offsets, rank, starts, goals, pairs, keys, counts, free, wid
     if stay:
         for i in range(n):
             forever[last[i]] = NEVER
-    # the table made clean again: every key it ever held is one of the fleet's paths or new
-    table_paths(keys, counts, cells, offsets, 0, False, swap, following, 0)
-    table_paths(keys, counts, out, bounds[:done + 1], 0, False, swap, following, 0)
+    keys[:] = EMPTY  # the table clean again (cheaper than looking each key up again)
+    counts[:] = 0
     return left, expansions, repaired[:done], bounds[:done + 1], out[:bounds[done]], keys, counts
 
 

@@ -57,15 +57,8 @@ def _slot(key: int, mask: int) -> np.int64:
 
 @njit(inline="always")
 def _count_key(keys: np.ndarray, counts: np.ndarray, k: int, delta: int, mask: int) -> int:
-    """`table_add` of one key: 1 if it took a new slot. ``delta`` 0 empties the run of slots
-    from the key's first on (`table_paths`' clearing)."""
+    """`table_add` of one key: 1 if it took a new slot."""
     i = _slot(k, mask)
-    if delta == 0:
-        while keys[i] != EMPTY:
-            keys[i] = EMPTY
-            counts[i] = 0
-            i = (i + 1) & mask
-        return 0
     while True:
         if keys[i] == k:
             counts[i] += delta
@@ -121,13 +114,7 @@ def table_paths(keys, counts, cells, offsets, clearance, exact, swap, following,
     of every cell within ``clearance``, with ``exact`` `EXACT` of the cell itself, with ``swap``
     ``MOVE0 + direction`` of every one-cell move and with ``following`` `ENTERED` of the cell
     every move enters. Returns how many slots were taken (the caller keeps the table at most
-    half full: at most `key_bound` keys).
-
-    ``delta`` 0 empties a table that holds no keys but those of these paths (some counts may
-    be 0): the run of slots from each key's first slot on (any order leaves every slot empty:
-    a key's slot is in the run from its first slot, and a run emptied before ends at an empty
-    slot past every key that probed through it), so a table is made clean again in the time
-    it took to fill, not in the time of writing all of it."""
+    half full: at most `key_bound` keys)."""
     mask = keys.size - 1
     taken = 0
     for i in range(offsets.size - 1):
