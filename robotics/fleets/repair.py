@@ -279,8 +279,9 @@ def _targeted_compiled(
     padded = (r + 1) * width + c + 1
     starts, goals = np.zeros(len(names), dtype=np.int64), np.zeros(len(names), dtype=np.int64)
     starts[at], goals[at] = padded[0::2], padded[1::2]
-    rank = np.empty(len(names), dtype=np.int64)
-    rank[sorted(range(len(names)), key=names.__getitem__)] = np.arange(len(names))
+    rank = np.arange(len(names), dtype=np.int64)  # (the names are usually in order: known once)
+    if timed.by_name() is not timed:
+        rank[sorted(range(len(names)), key=names.__getitem__)] = rank.copy()
     pairs = np.array([(index[a], index[b]) for a, b in (c.robots for c in conflicts)],
                      dtype=np.int64).reshape(-1, 2)
     swap, following = "swap" in kinds, "following" in kinds

@@ -164,3 +164,22 @@ def test_paths_too_long_for_the_table_are_refused_alike(scenario, over):
     with mock.patch.object(k, "MAX_TIME", limit):
         compiled, python = outcome(True), outcome(False)
     same(compiled, python)
+
+
+@settings(max_examples=60, deadline=None)
+@given(fleets(min_robots=3, max_robots=9, max_waypoints=1), st.randoms(use_true_random=False))
+def test_paths_handed_over_in_any_order_of_the_names_repair_the_same(scenario, rnd):
+    """Ties go to the smaller name whatever order the flat paths come in."""
+    paths = independent_paths(scenario)
+    names = list(paths)
+    rnd.shuffle(names)
+    sorted_flat = TimedPaths.of(paths)
+    shuffled = TimedPaths(names, np.concatenate([sorted_flat[n] for n in names]),
+                          np.concatenate([[0], np.cumsum([len(paths[n]) for n in names])]))
+    try:
+        got: Repair | str = repair_paths(scenario.grid, scenario.robots, paths,
+                                         kinds=("vertex", "swap"), clearance=0, at_goal="stay",
+                                         diagonal=False, timed=shuffled)
+    except RepairError as exc:
+        got = str(exc)
+    same(got, repaired(scenario, paths, False, ("vertex", "swap"), "stay"))
