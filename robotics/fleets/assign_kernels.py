@@ -243,8 +243,10 @@ def auction(indptr, cols, cost, v, row_of_col, col_of_row, eps, start, scale):
     matching among them), each row's pairs by ``cost``, least first. A free row bids for its
     least ``cost - v`` column, lowering that column's ``v`` by the gap to its second least
     plus the phase's eps, and takes it from its holder; its scan stops at the first pair
-    whose cost alone is no less than the second least so far (``v <= 0``: no later pair can
-    undercut it; ~1.3-1.5x fewer pairs looked at on the 500 x 500 warehouse's fleets). Phases run at eps ``start``, ``start / scale``,
+    whose cost alone is above the second least so far (``v <= 0``: no later pair can undercut
+    it; ~1.3-1.5x fewer pairs looked at on the 500 x 500 warehouse's fleets), and of equally
+    cheap columns it bids for the first by index: every bid as a full scan by column would
+    make it, whatever the order of the pairs. Phases run at eps ``start``, ``start / scale``,
     ... down to ``eps``; ``v`` carries over, and a phase frees only the rows whose pair is not
     within its eps. At the end every row's pair is within ``eps`` of its least ``cost - v``
     (eps-complementary slackness) and ``v <= 0``, so the total is within ``n * eps`` of the
@@ -279,10 +281,10 @@ def auction(indptr, cols, cost, v, row_of_col, col_of_row, eps, start, scale):
             head = (head + 1) % size
             u1, u2, j1 = np.inf, np.inf, -1
             for q in range(indptr[i], indptr[i + 1]):
-                if cost[q] >= u2:
+                if cost[q] > u2:
                     break
                 reduced = cost[q] - v[cols[q]]
-                if reduced < u1:
+                if reduced < u1 or (reduced == u1 and cols[q] < j1):
                     u2, u1, j1 = u1, reduced, cols[q]
                 elif reduced < u2:
                     u2 = reduced

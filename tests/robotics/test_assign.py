@@ -439,6 +439,64 @@ def test_the_curve_matching_pairs_every_row_with_a_distinct_column_in_z_order(ce
     assert len(set(col_at.tolist())) == n
 
 
+def reference_auction(indptr, cols, cost, v, row_of_col, col_of_row, eps, start, scale) -> int:
+    """The auction as plain Python, every bid a full scan of the row's pairs (in the order
+    given), the first least ``cost - v`` column winning: what the kernel's early stop must
+    not change."""
+    n, e, bids = col_of_row.size, max(start, eps), 0
+    while True:
+        queue = []
+        for i in range(n):
+            pairs = range(indptr[i], indptr[i + 1])
+            if col_of_row[i] >= 0:
+                least = min(cost[q] - v[cols[q]] for q in pairs)
+                mine = next(cost[q] - v[cols[q]] for q in pairs if cols[q] == col_of_row[i])
+                if mine <= least + e:
+                    continue
+                row_of_col[col_of_row[i]], col_of_row[i] = -1, -1
+            queue.append(i)
+        while queue:
+            i = queue.pop(0)
+            reduced = sorted((cost[q] - v[cols[q]], q) for q in range(indptr[i], indptr[i + 1]))
+            u1, j1 = reduced[0][0], cols[reduced[0][1]]
+            u2 = reduced[1][0] if len(reduced) > 1 else u1
+            v[j1] -= u2 - u1 + e
+            bids += 1
+            owner = row_of_col[j1]
+            row_of_col[j1], col_of_row[i] = i, j1
+            if owner >= 0:
+                col_of_row[owner] = -1
+                queue.append(owner)
+        if e <= eps:
+            return bids
+        e = max(e / scale, eps)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(1, 10), st.integers(0, 3), st.integers(0, 2**32 - 1),
+       st.sampled_from([0.5, 1.0]), st.sampled_from([1.0, 8.0, 64.0]))
+def test_the_auctions_early_stop_changes_no_bid(n, more, seed, eps, start) -> None:
+    """Pairs given by cost (ties in any order), the kernel makes the very bids of a full scan
+    by column (`reference_auction` on the pairs by column): the same matching, prices and
+    number of bids; costs with many ties, so that equally cheap columns are common."""
+    rng = np.random.default_rng(seed)
+    m = n + more
+    cost = rng.integers(0, 6, (n, m)).astype(float)
+    pairs = rng.random((n, m)) < 0.5
+    pairs[np.arange(n), rng.permutation(m)[:n]] = True
+    indptr = np.concatenate([[0], np.cumsum(pairs.sum(axis=1))]).astype(np.int64)
+    row, col = np.nonzero(pairs)
+    by_cost = np.lexsort((rng.random(row.size), cost[row, col], row))
+    start = start if more == 0 else eps
+    mine = (np.zeros(m), np.full(m, -1), np.full(n, -1))
+    bids = assign_kernels.auction(indptr, col[by_cost].astype(np.int64),
+                                  cost[row, col][by_cost], *mine, eps, start, 8.0)
+    theirs = (np.zeros(m), np.full(m, -1), np.full(n, -1))
+    assert bids == reference_auction(indptr, col, cost[row, col], *theirs, eps, start, 8.0)
+    for a, b in zip(mine, theirs, strict=True):
+        assert a.tolist() == b.tolist()
+
+
 def test_a_bad_candidates_count_is_a_typed_error() -> None:
     grid = GridMap.from_ascii("...")
     for bad in (0, -1, 1.5):
