@@ -381,6 +381,20 @@ def test_the_candidates_solver_matches_on_the_cost_model_near_its_optimum(proble
         assert result.cost == pytest.approx(reference.cost, abs=1e-6)
 
 
+def sparse_pairs(n: int, m: int, seed: int, *, high: int, density: float) -> tuple:
+    """Random integer costs below ``high`` on random pairs (each kept with ``density``) that
+    hold a matching of every row: (cost, pairs, the rows' CSR starts, the pairs' rows and
+    columns, and their order by row, then cost, ties in random order: as the auction asks)."""
+    rng = np.random.default_rng(seed)
+    cost = rng.integers(0, high, (n, m)).astype(float)
+    pairs = rng.random((n, m)) < density
+    pairs[np.arange(n), rng.permutation(m)[:n]] = True
+    indptr = np.concatenate([[0], np.cumsum(pairs.sum(axis=1))]).astype(np.int64)
+    row, col = np.nonzero(pairs)
+    by_cost = np.lexsort((rng.random(row.size), cost[row, col], row))
+    return cost, pairs, indptr, row, col, by_cost
+
+
 @settings(max_examples=150, deadline=None)
 @given(st.integers(1, 14), st.integers(0, 4), st.integers(0, 2**32 - 1),
        st.sampled_from([0.01, 0.5, 1.0, 3.0]), st.sampled_from([1.0, 8.0, 64.0]))
@@ -391,14 +405,8 @@ def test_the_auction_is_within_n_eps_of_the_optimum_on_its_pairs(n, more, seed, 
     total within n * eps of the optimum on those pairs (scipy's Hungarian method); with more
     columns than rows from one phase (``start`` = eps), as `assign_tasks` runs it. Each row's
     pairs are given by cost, least first (ties in any order), as the auction asks."""
-    rng = np.random.default_rng(seed)
     m = n + more
-    cost = rng.integers(0, 40, (n, m)).astype(float)
-    pairs = rng.random((n, m)) < 0.3
-    pairs[np.arange(n), rng.permutation(m)[:n]] = True
-    indptr = np.concatenate([[0], np.cumsum(pairs.sum(axis=1))]).astype(np.int64)
-    row, col = np.nonzero(pairs)
-    by_cost = np.lexsort((rng.random(row.size), cost[row, col], row))
+    cost, pairs, indptr, row, col, by_cost = sparse_pairs(n, m, seed, high=40, density=0.3)
     cols = col[by_cost].astype(np.int64)
     v, row_of_col, col_of_row = np.zeros(m), np.full(m, -1), np.full(n, -1)
     assign_kernels.auction(indptr, cols, cost[row, col][by_cost], v, row_of_col, col_of_row, eps,
@@ -479,14 +487,8 @@ def test_the_auctions_early_stop_changes_no_bid(n, more, seed, eps, start) -> No
     """Pairs given by cost (ties in any order), the kernel makes the very bids of a full scan
     by column (`reference_auction` on the pairs by column): the same matching, prices and
     number of bids; costs with many ties, so that equally cheap columns are common."""
-    rng = np.random.default_rng(seed)
     m = n + more
-    cost = rng.integers(0, 6, (n, m)).astype(float)
-    pairs = rng.random((n, m)) < 0.5
-    pairs[np.arange(n), rng.permutation(m)[:n]] = True
-    indptr = np.concatenate([[0], np.cumsum(pairs.sum(axis=1))]).astype(np.int64)
-    row, col = np.nonzero(pairs)
-    by_cost = np.lexsort((rng.random(row.size), cost[row, col], row))
+    cost, _, indptr, row, col, by_cost = sparse_pairs(n, m, seed, high=6, density=0.5)
     start = start if more == 0 else eps
     mine = (np.zeros(m), np.full(m, -1), np.full(n, -1))
     bids = assign_kernels.auction(indptr, col[by_cost].astype(np.int64),
