@@ -189,8 +189,8 @@ class Assignment(Mapping[int, int]):
                 f"unreachable={len(self.unreachable)} pairs, bounded={len(self.bounded)})")
 
 
-def cost_matrix(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
-                diagonal: bool = False) -> np.ndarray:
+def cost_matrix(grid: GridMap, starts: Sequence[Cell] | np.ndarray,
+                goals: Sequence[Cell] | np.ndarray, *, diagonal: bool = False) -> np.ndarray:
     """Exact path costs, robots x goals (inf where unreachable): one whole-map search per
     goal, all in one compiled call (`field_matrix`)."""
     rows, cols = grid.check_cells(starts, "start"), grid.check_cells(goals, "goal")
@@ -239,8 +239,9 @@ def assign(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
 StageTimer = Callable[[str], AbstractContextManager[object]]
 
 
-def assign_tasks(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *,
-                 diagonal: bool = False, stage: StageTimer | None = None) -> Assignment:
+def assign_tasks(grid: GridMap, starts: Sequence[Cell] | np.ndarray,
+                 goals: Sequence[Cell] | np.ndarray, *, diagonal: bool = False,
+                 stage: StageTimer | None = None) -> Assignment:
     """The least-total-cost assignment, lazily: exact costs only where the optimum needs them.
 
     Per component of the map (a robot reaches exactly the goals of its own component), the

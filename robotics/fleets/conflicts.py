@@ -140,7 +140,7 @@ def conflicts_after_replacing(
     changed = set(replaced)
     if not kinds or len(flat) < 2:
         return []
-    unknown = changed - set(flat._index)
+    unknown = changed - set(flat.positions)
     if unknown:
         raise FleetError(f"robot {sorted(unknown)[0]!r} was replaced but has no path")
 
@@ -149,7 +149,7 @@ def conflicts_after_replacing(
 
     if any(a not in changed and b not in changed for a, b in (c.robots for c in before)):
         return everything()  # (two robots not replaced are in a conflict)
-    chosen = np.array(sorted(flat._index[name] for name in changed), dtype=np.int64)
+    chosen = np.array(sorted(flat.positions[name] for name in changed), dtype=np.int64)
     rows, cols = np.ascontiguousarray(flat.cells[:, 0]), np.ascontiguousarray(flat.cells[:, 1])
     if chosen.size and k.touches(rows, cols, flat.offsets, chosen, at_goal == "stay",
                                  int(clearance), "vertex" in kinds, "swap" in kinds,

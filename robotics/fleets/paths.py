@@ -74,6 +74,11 @@ class TimedPaths(Mapping[str, np.ndarray]):
         """The number of cells of each path, in the order of `names`."""
         return np.diff(self.offsets)
 
+    @property
+    def positions(self) -> Mapping[str, int]:
+        """Robot name -> its place i in ``names`` (its path: ``offsets[i]:offsets[i + 1]``)."""
+        return self._index
+
     def by_name(self) -> TimedPaths:
         """The same paths with the names sorted (itself when they are: asked once per set of
         names, which `replaced` copies share, so detection and verification of one fleet's

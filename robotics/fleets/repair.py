@@ -259,7 +259,7 @@ def _targeted_compiled(
     paths) for the usual missions: on a 4-connected grid without clearance, every robot in
     the conflicts bound for one goal from a free start; returns (conflicts left, expansions),
     or None where that does not hold (the caller runs `_targeted`)."""
-    names, index = timed.names, timed._index
+    names, index = timed.names, timed.positions
     involved = sorted({name for c in conflicts for name in c.robots})
     missions = [by_name[name] for name in involved]
     if any(len(m.waypoints) != 1 for m in missions):

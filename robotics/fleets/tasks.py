@@ -26,7 +26,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass
-from typing import cast
 
 import numpy as np
 
@@ -130,14 +129,13 @@ def plan_tasks(
                           f"{', '.join(METHODS)}")
     # the assignment gets the cells checked above as arrays (its own check of them is then one
     # vectorised pass, not a look at every coordinate's type)
-    at_starts, at_goals = cast(Sequence[Cell], start_cells), cast(Sequence[Cell], goal_cells)
     with ak.use(config) if config is not None else nullcontext():
         if method == "lazy":
-            assignment = assign_tasks(grid, at_starts, at_goals, diagonal=diagonal,
+            assignment = assign_tasks(grid, start_cells, goal_cells, diagonal=diagonal,
                                       stage=stages.stage)
         else:
             with stages.stage("cost matrix"):
-                costs = cost_matrix(grid, at_starts, at_goals, diagonal=diagonal)
+                costs = cost_matrix(grid, start_cells, goal_cells, diagonal=diagonal)
             with stages.stage("assignment solve"):
                 assignment = solve(costs)
     _check_served(assignment, starts, goals)

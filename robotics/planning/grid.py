@@ -105,7 +105,7 @@ class GridMap:
             raise InvalidCellError(f"{what} {cell!r} is blocked; allowed: a free cell")
         return (r, c)
 
-    def check_cells(self, cells: Sequence[object], what: str = "cell") -> np.ndarray:
+    def check_cells(self, cells: Sequence[object] | np.ndarray, what: str = "cell") -> np.ndarray:
         """``cells`` as an ``(n, 2)`` int64 array of (row, col), or the `InvalidCellError`
         `check_cell` gives the first bad one, named ``f"{what} {i}"``.
 
